@@ -1,0 +1,372 @@
+"""Configuration: pydantic models of the TOML file, ``--set`` overrides and derived parameters.
+
+All inputs are SI (m, kg, s, N/m).  A stiffness may also be given in the paper's reduced form
+``"6840 K*"`` with K* = K d / (m g) (Walton 1993, section 3).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from .errors import ChuteflowError, ConfigError
+
+#: Default loading stiffness K1 (N/m).  Walton (1993, section 3) calls "relatively soft" the spheres whose
+#: static overlap under the overburden of the deepest (40 per d^2) flow is ~0.5 % of d: the bottom layer
+#: carries ~35 m g per sphere, so K1 = 35 m g / (0.005 d) ~ 100 N/m (K* ~ 6.8e3).  The paper's stiffer
+#: cases are 10x and 100x this.
+DEFAULT_K_LOAD = 100.0
+
+#: Auto time step as a fraction of the binary contact duration t_c.
+DT_FRACTION = 1.0 / 50.0
+#: Largest time step accepted, as a fraction of t_c.
+DT_SAFE_FRACTION = 1.0 / 10.0
+
+
+def _parse_stiffness(value: float | str, field: str, mass: float, diameter: float, gravity: float) -> float:
+    """Return a stiffness in N/m from a number (N/m) or a string ``"<K*> K*"`` (K* = K d/(m g))."""
+    if isinstance(value, str):
+        text = value.strip()
+        if not text.endswith("K*"):
+            raise ConfigError(field, value, "give a number in N/m or a reduced stiffness like '6840 K*'")
+        try:
+            k_star = float(text[:-2])
+        except ValueError:
+            raise ConfigError(field, value, "give a number in N/m or a reduced stiffness like '6840 K*'") from None
+        k = k_star * mass * gravity / diameter
+    else:
+        k = float(value)
+    if not (k > 0 and math.isfinite(k)):
+        raise ConfigError(field, value, "must be a finite stiffness > 0")
+    return k
+
+
+Stiffness = float | str
+Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class Particles(_Section):
+    """Monodisperse spheres: diameter (m), mass (kg), number per d^2 of base (``per_area``, N/d^2)."""
+
+    diameter: Positive = 1e-3
+    mass: Positive = 1.492e-6
+    per_area: Positive = 5.0
+
+
+class Contact(_Section):
+    """Sphere-sphere contact laws and their parameters (Walton 1993, sections 2.1-2.2)."""
+
+    normal: Literal["walton-braun", "linear"] = "walton-braun"
+    tangential: Literal["walton", "linear-history"] = "walton"
+    k_load: Stiffness = DEFAULT_K_LOAD
+    k_unload: Stiffness | None = None
+    restitution: float = Field(0.85, gt=0, le=1)
+    k_tangential: Stiffness | None = None
+    friction: float = Field(0.4, ge=0, allow_inf_nan=False)
+    gamma: float = Field(1.0 / 3.0, ge=0, allow_inf_nan=False)
+    damping_normal: float | None = Field(None, ge=0, allow_inf_nan=False)
+    damping_tangential: float | None = Field(None, ge=0, allow_inf_nan=False)
+
+
+class Base(_Section):
+    """The chute floor: a flat frictional plane at z = 0, or a layer of frozen spheres.
+
+    Unset stiffness, restitution and gamma values are taken from [contact].
+    """
+
+    kind: Literal["flat", "frozen"] = "flat"
+    friction: float = Field(0.4, ge=0, allow_inf_nan=False)
+    restitution: float | None = Field(None, gt=0, le=1)
+    k_load: Stiffness | None = None
+    k_unload: Stiffness | None = None
+    k_tangential: Stiffness | None = None
+    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
+    layout: Literal["random", "ordered"] = "random"
+    diameter: Positive | None = None
+
+
+class Chute(_Section):
+    """Inclination (degrees), periodic cell size (m; default 10 d each) and gravity (m/s^2)."""
+
+    angle: float = Field(17.0, ge=0, lt=90)
+    length: Positive | None = None
+    width: Positive | None = None
+    gravity: float = Field(9.8, ge=0, allow_inf_nan=False)
+
+
+class Init(_Section):
+    """Random initial packing (Walton 1993, section 1)."""
+
+    solids_fraction: float = Field(0.3, gt=0, le=0.4)
+    mean_velocity: float = Field(0.5, allow_inf_nan=False)
+    velocity_spread: float = Field(0.05, ge=0, allow_inf_nan=False)
+    seed: int = Field(0, ge=0)
+
+
+class Run(_Section):
+    """Run length (``duration`` in s, or ``steps``) and time step (``"auto"`` or seconds)."""
+
+    duration: Positive | None = 0.5
+    steps: int | None = Field(None, gt=0)
+    dt: Literal["auto"] | Positive = "auto"
+    threads: int | None = Field(None, gt=0)
+
+
+class Neighbors(_Section):
+    """Verlet list: ``skin`` (m; default 0.1 d)."""
+
+    skin: Positive | None = None
+
+
+class Config(_Section):
+    """A chuteflow run.  ``Config()`` is the paper's base case; ``Config.from_toml(path)`` reads a file."""
+
+    particles: Particles = Field(default_factory=Particles)
+    contact: Contact = Field(default_factory=Contact)
+    base: Base = Field(default_factory=Base)
+    chute: Chute = Field(default_factory=Chute)
+    init: Init = Field(default_factory=Init)
+    run: Run = Field(default_factory=Run)
+    neighbors: Neighbors = Field(default_factory=Neighbors)
+
+    @model_validator(mode="after")
+    def _check_cell(self) -> Config:
+        d = self.particles.diameter
+        for name in ("length", "width"):
+            value = getattr(self.chute, name)
+            if value is not None and value < 2 * d:
+                raise ValueError(
+                    f"chute.{name} = {value!r}: the periodic cell must be at least 2 diameters "
+                    f"({2 * d!r} m) wide"
+                )
+        return self
+
+    # ---- construction -------------------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path: str | Path, overrides: list[str] | None = None) -> Config:
+        """Read a TOML file (``path`` may be None for the default) and apply ``section.key=value`` strings."""
+        data: dict[str, Any] = {}
+        if path is not None:
+            p = Path(path)
+            if not p.is_file():
+                raise ChuteflowError(f"config file {str(p)!r} does not exist")
+            try:
+                data = tomllib.loads(p.read_text())
+            except tomllib.TOMLDecodeError as exc:
+                raise ChuteflowError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
+        for item in overrides or []:
+            apply_override(data, item)
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Config:
+        """Validate a nested dict; a bad value raises :class:`ChuteflowError` with one clear line."""
+        try:
+            return cls.model_validate(data)
+        except ValidationError as exc:
+            raise ChuteflowError(format_validation_error(exc)) from None
+
+    def with_overrides(self, overrides: list[str]) -> Config:
+        data = self.model_dump(exclude_none=True)
+        for item in overrides:
+            apply_override(data, item)
+        return Config.from_dict(data)
+
+    def to_toml(self) -> str:
+        """The config as TOML text (None values omitted), readable by :meth:`from_toml`."""
+        lines = []
+        for section, values in self.model_dump(exclude_none=True).items():
+            lines.append(f"[{section}]")
+            for key, value in values.items():
+                lines.append(f"{key} = {_toml_value(value)}")
+            lines.append("")
+        return "\n".join(lines)
+
+    def resolved(self) -> Resolved:
+        """Derived SI parameters of the run (stiffnesses in N/m, dt, cell size, particle count)."""
+        return resolve(self)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    return repr(value)
+
+
+def apply_override(data: dict[str, Any], item: str) -> None:
+    """Apply one ``section.key=value`` override (value parsed as TOML, else kept as a string)."""
+    if "=" not in item:
+        raise ChuteflowError(f"--set {item!r}: expected section.key=value")
+    key, raw = item.split("=", 1)
+    parts = key.strip().split(".")
+    if len(parts) != 2 or not all(parts):
+        raise ChuteflowError(f"--set {item!r}: expected section.key=value, e.g. contact.friction=0.5")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()
+    section = data.setdefault(parts[0], {})
+    if not isinstance(section, dict):
+        raise ChuteflowError(f"--set {item!r}: {parts[0]!r} is not a section")
+    section[parts[1]] = value
+
+
+def format_validation_error(exc: ValidationError) -> str:
+    """One line per problem: ``field = value: what is allowed``."""
+    lines = []
+    for err in exc.errors():
+        loc = ".".join(str(x) for x in err["loc"] if not str(x).startswith("function-"))
+        msg = err["msg"]
+        if msg.startswith("Value error, "):
+            msg = msg[len("Value error, ") :]
+            if " = " in msg.split(":")[0]:
+                lines.append(msg)
+                continue
+        if err["type"] == "extra_forbidden":
+            lines.append(f"{loc}: unknown key (not a chuteflow setting)")
+            continue
+        value = err.get("input")
+        # a union type reports one error per member: name the field once
+        loc = loc.replace(".float", "").replace(".str", "").replace(".literal['auto']", "")
+        lines.append(f"{loc} = {value!r}: {msg[0].lower() + msg[1:]}")
+    seen: list[str] = []
+    for line in lines:
+        if line not in seen:
+            seen.append(line)
+    return "; ".join(seen)
+
+
+# ---- derived parameters ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Species:
+    """Parameters of one kind of contact (sphere-sphere or sphere-base), in SI units."""
+
+    k_load: float
+    k_unload: float
+    k_tangential: float
+    friction: float
+    gamma: float
+    damping_normal: float
+    damping_tangential: float
+    restitution: float
+
+
+@dataclass(frozen=True)
+class Resolved:
+    diameter: float
+    radius: float
+    mass: float
+    inertia: float
+    count: int
+    length: float
+    width: float
+    gravity: tuple[float, float, float]
+    skin: float
+    pair: Species
+    base: Species
+    contact_time: float
+    dt: float
+    base_diameter: float
+
+
+def linear_damping_for_restitution(e: float, k: float, m_eff: float) -> float:
+    """gamma_n (1/s) of the linear spring-dashpot m* x'' + m* gamma_n x' + k x = 0 with restitution e."""
+    if e >= 1.0:
+        return 0.0
+    w0 = math.sqrt(k / m_eff)
+    ln = -math.log(e)
+    return 2.0 * w0 * ln / math.sqrt(math.pi**2 + ln**2)
+
+
+def contact_duration(model: str, sp: Species, m_eff: float) -> float:
+    """Binary contact duration t_c (s).
+
+    walton-braun: t_c = (pi/2)(sqrt(m*/K1) + sqrt(m*/K2)) (half periods of loading and unloading);
+    linear: t_c = pi / sqrt(k/m* - gamma_n^2/4).
+    """
+    if model == "walton-braun":
+        return 0.5 * math.pi * (math.sqrt(m_eff / sp.k_load) + math.sqrt(m_eff / sp.k_unload))
+    w2 = sp.k_load / m_eff - 0.25 * sp.damping_normal**2
+    if w2 <= 0:
+        raise ConfigError("contact.damping_normal", sp.damping_normal, "overdamped: the contact never ends")
+    return math.pi / math.sqrt(w2)
+
+
+def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Particles, g: float,
+             prefix: str, m_eff: float) -> Species:
+    def pick(name):
+        v = getattr(c, name, None)
+        if v is None and parent is not None:
+            v = getattr(parent, name)
+        return v
+
+    def stiff(name):
+        v = pick(name)
+        field = f"{prefix}.{name}" if getattr(c, name, None) is not None else f"contact.{name}"
+        return None if v is None else _parse_stiffness(v, field, p.mass, p.diameter, max(g, 1e-300))
+
+    e = pick("restitution")
+    k1 = stiff("k_load")
+    k2 = stiff("k_unload")
+    if k2 is None:
+        k2 = k1 / e**2
+    if k2 < k1:
+        raise ConfigError(f"{prefix}.k_unload", pick("k_unload"), f"must be >= k_load ({k1} N/m)")
+    e_eff = math.sqrt(k1 / k2)
+    kt = stiff("k_tangential")
+    if kt is None:
+        kt = 2.0 / 7.0 * k1
+    gamma = pick("gamma")
+    dn = model.damping_normal
+    if dn is None:
+        dn = linear_damping_for_restitution(e, k1, m_eff) if model.normal == "linear" else 0.0
+    dtan = model.damping_tangential
+    if dtan is None:
+        dtan = 0.5 * dn if model.tangential == "linear-history" else 0.0
+    return Species(k1, k2, kt, float(c.friction), float(gamma), dn, dtan,
+                   e_eff if model.normal == "walton-braun" else e)
+
+
+def resolve(cfg: Config) -> Resolved:
+    p, ch = cfg.particles, cfg.chute
+    d = p.diameter
+    r = 0.5 * d
+    length = ch.length if ch.length is not None else 10 * d
+    width = ch.width if ch.width is not None else 10 * d
+    count = int(round(p.per_area * length * width / d**2))
+    if count < 1:
+        raise ConfigError("particles.per_area", p.per_area, f"gives {count} spheres in the cell; need >= 1")
+    th = math.radians(ch.angle)
+    g = ch.gravity
+    gvec = (g * math.sin(th), 0.0, -g * math.cos(th))
+    pair = _species(cfg.contact, None, cfg.contact, p, g, "contact", 0.5 * p.mass)
+    base = _species(cfg.base, cfg.contact, cfg.contact, p, g, "base", p.mass)
+    tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * p.mass),
+             contact_duration(cfg.contact.normal, base, p.mass))
+    if cfg.run.dt == "auto":
+        dt = DT_FRACTION * tc
+    else:
+        dt = float(cfg.run.dt)
+        bound = DT_SAFE_FRACTION * tc
+        if dt > bound:
+            raise ConfigError("run.dt", dt, f"exceeds the safe bound t_c/10 = {bound:.4g} s (t_c = {tc:.4g} s)")
+    skin = cfg.neighbors.skin if cfg.neighbors.skin is not None else 0.1 * d
+    bd = cfg.base.diameter if cfg.base.diameter is not None else d
+    return Resolved(
+        diameter=d, radius=r, mass=p.mass, inertia=0.4 * p.mass * r * r, count=count,
+        length=length, width=width, gravity=gvec, skin=skin, pair=pair, base=base,
+        contact_time=tc, dt=dt, base_diameter=bd,
+    )

@@ -1,0 +1,66 @@
+"""Contact laws by the names users type (LAMMPS-style registry of granular sub-models).
+
+A normal law is ``force(params, overlap, approach_speed, dt, m_eff, hist, row, col) -> (F_N, dissipated)``
+and ``energy(params, overlap, hist, row, col)``; a tangential law is
+``force(params, k, ds, v_t, F_N, m_eff, hist, row, col) -> (T, dissipated)`` (vectors as 3 scalars) and
+``energy(params, hist, row, col)``.  Each declares its history size and which history columns are vectors
+(they change sign when the roles of spheres i and j swap).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from . import linear, walton, walton_braun
+
+
+@dataclass(frozen=True)
+class Law:
+    name: str
+    force: Callable
+    energy: Callable
+    history: int
+    vector_columns: tuple[int, ...]
+    parameters: Callable
+
+
+NORMAL: dict[str, Law] = {
+    walton_braun.NAME: Law(walton_braun.NAME, walton_braun.force, walton_braun.energy, walton_braun.HISTORY,
+                           walton_braun.VECTOR_COLUMNS, walton_braun.parameters),
+    linear.NORMAL_NAME: Law(linear.NORMAL_NAME, linear.normal_force, linear.normal_energy,
+                            linear.NORMAL_HISTORY, (), linear.normal_parameters),
+}
+
+TANGENTIAL: dict[str, Law] = {
+    walton.NAME: Law(walton.NAME, walton.force, walton.energy, walton.HISTORY, walton.VECTOR_COLUMNS,
+                     walton.parameters),
+    linear.TANGENTIAL_NAME: Law(linear.TANGENTIAL_NAME, linear.tangential_force, linear.tangential_energy,
+                                linear.TANGENTIAL_HISTORY, linear.TANGENTIAL_VECTOR_COLUMNS,
+                                linear.tangential_parameters),
+}
+
+
+@dataclass(frozen=True)
+class ContactModel:
+    """A (normal, tangential) pair of laws and the layout of their history columns."""
+
+    normal: Law
+    tangential: Law
+
+    @property
+    def history(self) -> int:
+        return self.normal.history + self.tangential.history
+
+    @property
+    def vector_columns(self) -> tuple[int, ...]:
+        off = self.normal.history
+        return tuple(self.normal.vector_columns) + tuple(off + c for c in self.tangential.vector_columns)
+
+    @property
+    def key(self) -> tuple[str, str]:
+        return (self.normal.name, self.tangential.name)
+
+
+def get_model(normal: str, tangential: str) -> ContactModel:
+    return ContactModel(NORMAL[normal], TANGENTIAL[tangential])

@@ -1,0 +1,163 @@
+"""Walton's two-dimensional tangential (friction) force (Walton 1993, section 2.2).
+
+History per contact: the tangential force T (N, vector, the force on sphere i), the turning point T*
+(N, signed), F_N of the previous step (N) and the loading direction (+1 increasing, -1 decreasing,
+0 new contact).  Each step:
+
+1. T_old is projected onto the current tangent plane and rescaled to its old magnitude,
+   T = |T_old| T0/|T0| with T0 = T_old - k (k . T_old); t = T/|T|.
+2. T* is scaled with the normal force, T*' = T* |F_N^n / F_N^(n-1)|.
+3. The relative surface displacement ds (m) of j with respect to i is split into
+   ds_par = (ds . t) t and ds_perp = ds - ds_par.  A change of the sign of ds . t is a turning point:
+   T* = T.
+4. Incremental stiffness of the parallel part, Eq. (1), with mu F_N the friction limit:
+
+   .. math::
+
+      K_T = K_0 \\left(1 - \\frac{T - T^*}{\\mu F_N - T^*}\\right)^\\gamma  \\text{ (T increasing)},\\qquad
+      K_T = K_0 \\left(1 - \\frac{T^* - T}{\\mu F_N + T^*}\\right)^\\gamma  \\text{ (T decreasing)}
+
+   T_par = T + K_T (ds . t).  If ds . t < 0 and T_par < 0 the force has reversed: T* -> -T*.
+5. The perpendicular part is new displacement with stiffness K0: T_perp = K0 ds_perp.
+6. T' = T_par t + T_perp, scaled back to magnitude mu F_N if larger.
+
+gamma = 0 gives K_T = K0: the linear Cundall-Strack spring with a Coulomb cap.  Dissipated energy per step
+is the work (1/2)(T + T') . ds minus the change of |T|^2 / (2 K0).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+NAME = "walton"
+HISTORY = 6  # Tx, Ty, Tz, T*, F_N(previous), direction
+VECTOR_COLUMNS = (0, 1, 2)
+
+
+def parameters(species) -> np.ndarray:
+    """[K0 (N/m), mu, gamma]."""
+    return np.array([species.k_tangential, species.friction, species.gamma, 0.0])
+
+
+@njit(cache=True)
+def stiffness(k0, gamma, t, t_star, limit, increasing):
+    """Eq. (1): the incremental tangential stiffness K_T (N/m) at force magnitude t (N)."""
+    if gamma == 0.0:
+        return k0
+    if increasing:
+        den = limit - t_star
+        base = 1.0 - (t - t_star) / den if den > 0.0 else 0.0
+    else:
+        den = limit + t_star
+        base = 1.0 - (t_star - t) / den if den > 0.0 else 0.0
+    if base <= 0.0:
+        return 0.0
+    if base >= 1.0:
+        return k0
+    return k0 * base**gamma
+
+
+@njit(cache=True)
+def force(params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist, row, col):
+    """Return (Tx, Ty, Tz, dissipated energy) for the force T on sphere i; update the history."""
+    k0 = params[0]
+    mu = params[1]
+    gamma = params[2]
+    tx = hist[row, col]
+    ty = hist[row, col + 1]
+    tz = hist[row, col + 2]
+    t_star = hist[row, col + 3]
+    f_prev = hist[row, col + 4]
+    direction = hist[row, col + 5]
+    fabs = abs(fn)
+    limit = mu * fabs
+
+    # 1. rotate T_old into the current tangent plane, keeping its magnitude
+    t_mag = math.sqrt(tx * tx + ty * ty + tz * tz)
+    kt_dot = tx * kx + ty * ky + tz * kz
+    px = tx - kt_dot * kx
+    py = ty - kt_dot * ky
+    pz = tz - kt_dot * kz
+    p_mag = math.sqrt(px * px + py * py + pz * pz)
+    if p_mag > 0.0:
+        s = t_mag / p_mag
+        tx = px * s
+        ty = py * s
+        tz = pz * s
+    else:
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        t_mag = 0.0
+
+    # 2. T* follows the normal force
+    if f_prev > 0.0:
+        t_star *= fabs / f_prev
+    else:
+        t_star = 0.0
+
+    if t_mag > 0.0:
+        ux = tx / t_mag
+        uy = ty / t_mag
+        uz = tz / t_mag
+        d_par = dsx * ux + dsy * uy + dsz * uz
+        # 3. turning points
+        if d_par > 0.0:
+            new_dir = 1.0
+        elif d_par < 0.0:
+            new_dir = -1.0
+        else:
+            new_dir = direction if direction != 0.0 else 1.0
+        if direction != 0.0 and new_dir != direction:
+            t_star = t_mag
+        direction = new_dir
+        # 4. Eq. (1)
+        k_t = stiffness(k0, gamma, t_mag, t_star, limit, direction > 0.0)
+        t_par = t_mag + k_t * d_par
+        if d_par < 0.0 and t_par < 0.0:
+            t_star = -t_star
+            direction = 1.0
+        # 5. perpendicular part: new displacement with stiffness K0
+        qx = dsx - d_par * ux
+        qy = dsy - d_par * uy
+        qz = dsz - d_par * uz
+        nx = t_par * ux + k0 * qx
+        ny = t_par * uy + k0 * qy
+        nz = t_par * uz + k0 * qz
+    else:
+        # no force yet: the whole displacement is new
+        t_star = 0.0
+        direction = 1.0
+        nx = k0 * dsx
+        ny = k0 * dsy
+        nz = k0 * dsz
+
+    # 6. Coulomb cap
+    n_mag = math.sqrt(nx * nx + ny * ny + nz * nz)
+    if n_mag > limit:
+        if n_mag > 0.0:
+            c = limit / n_mag
+            nx *= c
+            ny *= c
+            nz *= c
+            n_mag = limit
+    work = 0.5 * ((tx + nx) * dsx + (ty + ny) * dsy + (tz + nz) * dsz)
+    diss = work - (n_mag * n_mag - t_mag * t_mag) / (2.0 * k0)
+
+    hist[row, col] = nx
+    hist[row, col + 1] = ny
+    hist[row, col + 2] = nz
+    hist[row, col + 3] = t_star
+    hist[row, col + 4] = fabs
+    hist[row, col + 5] = direction
+    return nx, ny, nz, diss
+
+
+@njit(cache=True)
+def energy(params, hist, row, col):
+    """Elastic energy of the tangential spring (J), |T|^2 / (2 K0)."""
+    tx = hist[row, col]
+    ty = hist[row, col + 1]
+    tz = hist[row, col + 2]
+    return (tx * tx + ty * ty + tz * tz) / (2.0 * params[0])

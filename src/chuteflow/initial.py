@@ -1,0 +1,156 @@
+"""Initial states (Walton 1993, section 1): spheres placed at random, without overlap, above the base at a
+solids fraction of at most ``init.solids_fraction``; small random velocities plus a mean down-slope speed.
+Also the frozen base layer of the Silbert et al. (2001) rough chute.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .errors import ChuteflowError
+
+
+@njit(cache=True)
+def _rsa(candidates, n_target, diameter, lx, ly, z_lo, z_hi, dims):
+    """Random sequential addition of equal spheres (dims=3) or discs in a plane (dims=2).
+
+    ``candidates`` holds uniform numbers in [0, 1); returns the accepted centres (m).
+    """
+    cs = diameter
+    ncx = max(1, int(lx / cs))
+    ncy = max(1, int(ly / cs))
+    ncz = max(1, int((z_hi - z_lo) / cs) + 1) if dims == 3 else 1
+    wx = lx / ncx
+    wy = ly / ncy
+    cap = 8
+    grid = -np.ones((ncx, ncy, ncz, cap), dtype=np.int64)
+    out = np.empty((n_target, 3))
+    count = 0
+    d2 = diameter * diameter
+    sx = np.array([-1, 0, 1]) if ncx >= 3 else (np.array([0, 1]) if ncx == 2 else np.array([0]))
+    sy = np.array([-1, 0, 1]) if ncy >= 3 else (np.array([0, 1]) if ncy == 2 else np.array([0]))
+    for t in range(candidates.shape[0]):
+        if count == n_target:
+            break
+        x = candidates[t, 0] * lx
+        y = candidates[t, 1] * ly
+        z = z_lo + candidates[t, 2] * (z_hi - z_lo) if dims == 3 else z_lo
+        ix = min(int(x / wx), ncx - 1)
+        iy = min(int(y / wy), ncy - 1)
+        iz = min(int((z - z_lo) / cs), ncz - 1) if dims == 3 else 0
+        ok = True
+        for oz in range(-1, 2):
+            jz = iz + oz
+            if jz < 0 or jz >= ncz:
+                continue
+            for oy in sy:
+                jy = (iy + oy) % ncy
+                for ox in sx:
+                    jx = (ix + ox) % ncx
+                    for m in range(cap):
+                        b = grid[jx, jy, jz, m]
+                        if b < 0:
+                            break
+                        dx = out[b, 0] - x
+                        dx -= lx * np.rint(dx / lx)
+                        dy = out[b, 1] - y
+                        dy -= ly * np.rint(dy / ly)
+                        dz = out[b, 2] - z
+                        if dx * dx + dy * dy + dz * dz < d2:
+                            ok = False
+                            break
+                    if not ok:
+                        break
+                if not ok:
+                    break
+            if not ok:
+                break
+        if not ok:
+            continue
+        placed = False
+        for m in range(cap):
+            if grid[ix, iy, iz, m] < 0:
+                grid[ix, iy, iz, m] = count
+                placed = True
+                break
+        if not placed:
+            continue
+        out[count, 0] = x
+        out[count, 1] = y
+        out[count, 2] = z
+        count += 1
+    return out[:count]
+
+
+def _lattice(n, diameter, lx, ly, z_lo, z_hi, rng):
+    """Fallback for dense starts: a random choice of sites of a simple lattice, each jittered."""
+    nx = max(1, int(lx / diameter))
+    ny = max(1, int(ly / diameter))
+    nz_needed = math.ceil(n / (nx * ny))
+    nz = max(nz_needed, int((z_hi - z_lo) / diameter) + 1)
+    ax, ay = lx / nx, ly / ny
+    az = max(diameter, (z_hi - z_lo) / max(nz - 1, 1)) if nz > 1 else diameter
+    sites = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1).reshape(-1, 3)
+    pick = rng.choice(sites.shape[0], size=n, replace=False)
+    pick.sort()
+    s = sites[pick].astype(float)
+    jit = 0.5 * np.array([ax - diameter, ay - diameter, az - diameter]) * 0.999
+    pos = np.empty((n, 3))
+    pos[:, 0] = (s[:, 0] + 0.5) * ax + rng.uniform(-1, 1, n) * jit[0]
+    pos[:, 1] = (s[:, 1] + 0.5) * ay + rng.uniform(-1, 1, n) * jit[1]
+    pos[:, 2] = z_lo + s[:, 2] * az + rng.uniform(0, 1, n) * max(jit[2], 0.0)
+    return pos
+
+
+def random_packing(n: int, diameter: float, lx: float, ly: float, z_floor: float, solids_fraction: float,
+                   rng: np.random.Generator) -> np.ndarray:
+    """n non-overlapping sphere centres (m) above ``z_floor`` filling a layer at ``solids_fraction``."""
+    volume = n * math.pi / 6.0 * diameter**3
+    height = max(volume / (lx * ly * solids_fraction), diameter)
+    z_lo = z_floor + 0.5 * diameter
+    z_hi = z_floor + height - 0.5 * diameter
+    if z_hi < z_lo:
+        z_hi = z_lo
+    if solids_fraction <= 0.3:
+        for _ in range(5):
+            cand = rng.random((20 * n + 10000, 3))
+            pos = _rsa(cand, n, diameter, lx, ly, z_lo, z_hi, 3)
+            if pos.shape[0] == n:
+                return pos
+    pos = _lattice(n, diameter, lx, ly, z_lo, z_hi, rng)
+    if pos.shape[0] != n:
+        raise ChuteflowError(f"init.solids_fraction = {solids_fraction}: could not place {n} spheres")
+    return pos
+
+
+def frozen_base(diameter: float, lx: float, ly: float, layout: str, rng: np.random.Generator) -> np.ndarray:
+    """Centres (m) of a monolayer of frozen spheres resting on z = 0 (Silbert et al. 2001 rough base).
+
+    ``ordered``: a hexagonal layer; ``random``: random sequential addition of discs to saturation, which
+    leaves no hole a sphere of the same size can pass.
+    """
+    r = 0.5 * diameter
+    if layout == "ordered":
+        nx = max(1, int(lx / diameter))
+        ny = max(2, 2 * int(ly / (diameter * math.sqrt(3.0))))
+        ax, ay = lx / nx, ly / ny
+        pts = [((ix + 0.5 * (iy % 2) + 0.25) * ax, (iy + 0.5) * ay, r) for iy in range(ny) for ix in range(nx)]
+        return np.array(pts, dtype=float)
+    target = int(lx * ly / (math.pi * r * r)) + 1
+    # random trials, then every point of a fine grid (in random order) to fill the remaining holes
+    nx = int(lx / diameter * 20) + 1
+    ny = int(ly / diameter * 20) + 1
+    grid = np.stack(np.meshgrid((np.arange(nx) + 0.5) / nx, (np.arange(ny) + 0.5) / ny, [0.0],
+                                indexing="ij"), -1).reshape(-1, 3)
+    cand = np.concatenate([rng.random((50 * target, 3)), grid[rng.permutation(grid.shape[0])]])
+    return _rsa(cand, target, diameter, lx, ly, r, r, 2)
+
+
+def velocities(n: int, mean: float, spread: float, rng: np.random.Generator) -> np.ndarray:
+    """Gaussian velocities (m/s) with standard deviation ``spread`` per component, plus ``mean`` along x."""
+    v = rng.normal(0.0, 1.0, (n, 3)) * spread
+    v[:, 0] += mean
+    return v

@@ -1,0 +1,299 @@
+"""Simulation: owns the state, the contact table and the step loop of one chute cell."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from . import initial, neighbors
+from .config import Config, Resolved
+from .contact.registry import ContactModel, get_model
+from .engine import engine
+from .errors import ChuteflowError
+
+
+@dataclass(frozen=True)
+class StateView:
+    """Read-only copies of the particle state at the current step (SI units).
+
+    ``velocities`` and ``angular_velocities`` are synchronous with ``positions`` (leap-frog half-step
+    values advanced by half a step); ``positions`` are wrapped into the periodic cell.
+    """
+
+    positions: np.ndarray
+    velocities: np.ndarray
+    angular_velocities: np.ndarray
+    orientations: np.ndarray
+    radii: np.ndarray
+    masses: np.ndarray
+    frozen: np.ndarray
+    ids: np.ndarray
+    unwrapped_positions: np.ndarray
+
+
+class Simulation:
+    """A chute cell: spheres on an inclined base, periodic in x (down-slope) and y, free top.
+
+    ``Simulation(config)`` builds the paper's random initial state; ``Simulation.from_arrays`` starts from
+    given positions and velocities.  ``run(duration=...)`` or ``run(steps=...)`` advances it.
+    """
+
+    def __init__(self, config: Config | None = None, *, _arrays: dict | None = None):
+        self.config = config if config is not None else Config()
+        self.params: Resolved = self.config.resolved()
+        c = self.config.contact
+        self.model: ContactModel = get_model(c.normal, c.tangential)
+        self._eng = engine(self.model)
+        self._threads(self.config.run.threads)
+        p = self.params
+        self.dt = p.dt
+        self.step = 0
+        self.base_plane = self.config.base.kind == "flat"
+        self.rng = np.random.default_rng(self.config.init.seed)
+        if _arrays is None:
+            _arrays = self._initial_arrays()
+        self._set_arrays(**_arrays)
+        self.pn = np.stack([self.model.normal.parameters(p.pair), self.model.normal.parameters(p.base)])
+        self.pt = np.stack([self.model.tangential.parameters(p.pair), self.model.tangential.parameters(p.base)])
+        self.pairs: neighbors.PairList | None = None
+        self.rebuilds = 0
+        self.wall_time = 0.0
+        self._rebuild()
+        self._check_overlaps()
+        self._start()
+
+    # ---- construction ----------------------------------------------------------------------------
+    @classmethod
+    def from_arrays(cls, config: Config, positions, velocities, angular_velocities=None,
+                    frozen=None) -> Simulation:
+        """Start from hand-made positions (m), velocities (m/s) and angular velocities (rad/s).
+
+        The state is checked: finite values, every sphere inside the cell and above the base plane, and
+        no two spheres overlapping.
+        """
+        pos = np.array(positions, dtype=float, copy=True)
+        if pos.ndim != 2 or pos.shape[1] != 3 or pos.shape[0] < 1:
+            raise ChuteflowError(f"positions: shape {pos.shape} is not allowed; need (N, 3) with N >= 1")
+        n = pos.shape[0]
+        vel = _vectors(velocities, n, "velocities")
+        omg = _vectors(angular_velocities, n, "angular_velocities") if angular_velocities is not None \
+            else np.zeros((n, 3))
+        frz = np.zeros(n, dtype=np.bool_) if frozen is None else np.asarray(frozen, dtype=np.bool_).copy()
+        if frz.shape != (n,):
+            raise ChuteflowError(f"frozen: shape {frz.shape} is not allowed; need ({n},)")
+        for name, arr in (("positions", pos), ("velocities", vel), ("angular_velocities", omg)):
+            if not np.all(np.isfinite(arr)):
+                raise ChuteflowError(f"{name}: contains non-finite values; all must be finite")
+        p = config.resolved()
+        r = p.radius
+        bad = np.nonzero((pos[:, 0] < 0) | (pos[:, 0] >= p.length) | (pos[:, 1] < 0) | (pos[:, 1] >= p.width))[0]
+        if bad.size:
+            a = int(bad[0])
+            raise ChuteflowError(
+                f"positions[{a}] = {pos[a].tolist()}: outside the cell; x must be in [0, {p.length}) and "
+                f"y in [0, {p.width}) m")
+        if config.base.kind == "flat":
+            low = np.nonzero(pos[:, 2] < r)[0]
+            if low.size:
+                a = int(low[0])
+                raise ChuteflowError(
+                    f"positions[{a}] = {pos[a].tolist()}: overlaps the base plane; z must be >= the radius {r} m")
+        vel[frz] = 0.0
+        omg[frz] = 0.0
+        arrays = dict(pos=pos, vel=vel, omg=omg, frozen=frz)
+        return cls(config, _arrays=arrays)
+
+    def _initial_arrays(self) -> dict:
+        p, cfg = self.params, self.config
+        parts = []
+        if cfg.base.kind == "frozen":
+            base = initial.frozen_base(p.base_diameter, p.length, p.width, cfg.base.layout, self.rng)
+            floor = p.base_diameter
+        else:
+            base = np.zeros((0, 3))
+            floor = 0.0
+        mobile = initial.random_packing(p.count, p.diameter, p.length, p.width, floor,
+                                        cfg.init.solids_fraction, self.rng)
+        parts = [base, mobile]
+        pos = np.concatenate(parts)
+        n = pos.shape[0]
+        frozen = np.zeros(n, dtype=np.bool_)
+        frozen[: base.shape[0]] = True
+        vel = np.zeros((n, 3))
+        vel[~frozen] = initial.velocities(p.count, cfg.init.mean_velocity, cfg.init.velocity_spread, self.rng)
+        radius = np.full(n, p.radius)
+        radius[frozen] = 0.5 * p.base_diameter
+        return dict(pos=pos, vel=vel, omg=np.zeros((n, 3)), frozen=frozen, radius=radius)
+
+    def _set_arrays(self, pos, vel, omg, frozen, radius=None, quat=None, ids=None):
+        p = self.params
+        n = pos.shape[0]
+        self.pos = np.ascontiguousarray(pos, dtype=float)
+        self.vel = np.ascontiguousarray(vel, dtype=float)
+        self.omg = np.ascontiguousarray(omg, dtype=float)
+        self.frozen = np.ascontiguousarray(frozen, dtype=np.bool_)
+        self.radius = np.full(n, p.radius) if radius is None else np.ascontiguousarray(radius, dtype=float)
+        self.mass = np.full(n, p.mass)
+        self.inertia = 0.4 * self.mass * self.radius**2
+        if quat is None:
+            quat = np.zeros((n, 4))
+            quat[:, 0] = 1.0
+        self.quat = np.ascontiguousarray(quat, dtype=float)
+        self.ids = np.arange(n, dtype=np.int64) if ids is None else np.asarray(ids, dtype=np.int64)
+        self.image = np.zeros((n, 2), dtype=np.int64)
+        self.force = np.zeros((n, 3))
+        self.torque = np.zeros((n, 3))
+        self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
+        self.base_hist = np.zeros((n, self.model.history))
+        self.x_ref = self.pos.copy()
+        self.drift = np.zeros(3)
+        self.since = np.zeros(1, dtype=np.int64)
+
+    @staticmethod
+    def _threads(threads: int | None) -> None:
+        if threads is not None:
+            numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
+
+    # ---- the loop ----------------------------------------------------------------------------------
+    def _rebuild(self) -> None:
+        p = self.params
+        neighbors.wrap_positions(self.pos, self.image, p.length, p.width)
+        self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
+                                     self.model.history, self.pairs)
+        self.x_ref[:] = self.pos
+        mobile = ~self.frozen
+        if mobile.all():
+            self.drift[:] = self.vel.mean(axis=0)
+        else:
+            self.drift[:] = 0.0
+        self.since[0] = 0
+        self.rebuilds += 1
+
+    def _check_overlaps(self) -> None:
+        pl = self.pairs
+        p = neighbors.first_overlap(self.pos, self.radius, pl.pair_i, pl.pair_j, self.params.length,
+                                    self.params.width, 0.0)
+        if p >= 0:
+            i, j = int(pl.pair_i[p]), int(pl.pair_j[p])
+            raise ChuteflowError(f"positions[{i}] and positions[{j}] overlap: spheres must not overlap at the start")
+
+    def _compute_forces(self, dt_disp: float) -> None:
+        p, pl = self.params, self.pairs
+        self._eng.compute_forces(self.pos, self.vel, self.omg, self.radius, self.mass, self.frozen, pl.pair_i,
+                                 pl.pair_j, pl.row_start, pl.col_start, pl.col_pairs, pl.history,
+                                 pl.pair_force, pl.pair_couple, pl.pair_dissipation, self.base_plane,
+                                 self.base_hist, self.pn, self.pt, p.length, p.width, self.dt, dt_disp,
+                                 self.force, self.torque, self.energy)
+
+    def _start(self) -> None:
+        """F^0 at x^0 (no surface displacement yet), then v^(-1/2) = v^0 - (F^0/m + g) dt/2."""
+        self._compute_forces(0.0)
+        g = np.array(self.params.gravity)
+        free = ~self.frozen
+        self.vel[free] -= 0.5 * self.dt * (self.force[free] / self.mass[free, None] + g)
+        self.omg[free] -= 0.5 * self.dt * self.torque[free] / self.inertia[free, None]
+
+    def run(self, duration: float | None = None, steps: int | None = None,
+            callback: Callable[[Simulation], None] | None = None, interval: int | None = None) -> None:
+        """Advance by ``steps`` steps or ``duration`` seconds, calling ``callback(sim)`` every ``interval``."""
+        if steps is None:
+            if duration is None:
+                raise ChuteflowError("run: give duration (s) or steps")
+            if not (duration >= 0 and math.isfinite(duration)):
+                raise ChuteflowError(f"run.duration = {duration!r}: must be a finite time >= 0 s")
+            steps = int(round(duration / self.dt))
+        if steps < 0:
+            raise ChuteflowError(f"run.steps = {steps}: must be >= 0")
+        chunk = interval if interval else max(1, steps)
+        left = steps
+        while left > 0:
+            n = min(chunk, left)
+            self._advance(n)
+            left -= n
+            if callback is not None:
+                callback(self)
+
+    def _advance(self, steps: int) -> None:
+        p, pl = self.params, self.pairs
+        gx, gy, gz = p.gravity
+        half_skin2 = (0.5 * p.skin) ** 2
+        t0 = time.perf_counter()
+        left = steps
+        while left > 0:
+            pl = self.pairs
+            done, rebuild = self._eng.run_steps(
+                left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.inertia,
+                self.frozen, pl.pair_i, pl.pair_j, pl.row_start, pl.col_start, pl.col_pairs, pl.history,
+                pl.pair_force, pl.pair_couple, pl.pair_dissipation, self.base_plane, self.base_hist, self.pn,
+                self.pt, p.length, p.width, gx, gy, gz, self.dt, self.x_ref, self.drift, self.since,
+                half_skin2, self.force, self.torque, self.energy)
+            left -= done
+            self.step += done
+            if rebuild:
+                self._rebuild()
+                self._compute_forces(self.dt)
+        self.wall_time += time.perf_counter() - t0
+
+    # ---- observation -------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self.step * self.dt
+
+    @property
+    def n_mobile(self) -> int:
+        return int((~self.frozen).sum())
+
+    def synchronous_velocities(self) -> tuple[np.ndarray, np.ndarray]:
+        g = np.array(self.params.gravity)
+        v = self.vel + 0.5 * self.dt * (self.force / self.mass[:, None] + g)
+        w = self.omg + 0.5 * self.dt * self.torque / self.inertia[:, None]
+        v[self.frozen] = 0.0
+        w[self.frozen] = 0.0
+        return v, w
+
+    @property
+    def state(self) -> StateView:
+        v, w = self.synchronous_velocities()
+        p = self.params
+        pos = self.pos.copy()
+        pos[:, 0] %= p.length
+        pos[:, 1] %= p.width
+        unwrapped = self.pos.copy()
+        unwrapped[:, 0] += self.image[:, 0] * p.length
+        unwrapped[:, 1] += self.image[:, 1] * p.width
+        return StateView(pos, v, w, self.quat.copy(), self.radius.copy(), self.mass.copy(), self.frozen.copy(),
+                         self.ids.copy(), unwrapped)
+
+    def mean_velocity(self) -> float:
+        """Mean down-slope velocity of the free spheres (m/s)."""
+        v, _ = self.synchronous_velocities()
+        return float(v[~self.frozen, 0].mean())
+
+    def contact_count(self) -> int:
+        pl = self.pairs
+        return int(np.count_nonzero(np.any(pl.pair_force != 0.0, axis=1)))
+
+    def kinetic_energy(self) -> tuple[float, float]:
+        """Translational and rotational kinetic energy (J), from synchronous velocities."""
+        v, w = self.synchronous_velocities()
+        return (float(0.5 * np.sum(self.mass * np.sum(v * v, axis=1))),
+                float(0.5 * np.sum(self.inertia * np.sum(w * w, axis=1))))
+
+    def stored_energy(self) -> tuple[float, float]:
+        """Elastic energy in normal and tangential contact springs (J)."""
+        p, pl = self.params, self.pairs
+        en, et = self._eng.stored_energy(self.pos, self.radius, self.frozen, pl.pair_i, pl.pair_j, pl.history,
+                                         self.pn, self.pt, p.length, p.width, self.base_plane, self.base_hist)
+        return float(en), float(et)
+
+
+def _vectors(values, n: int, name: str) -> np.ndarray:
+    arr = np.array(values, dtype=float, copy=True)
+    if arr.shape != (n, 3):
+        raise ChuteflowError(f"{name}: shape {arr.shape} is not allowed; need ({n}, 3) like the positions")
+    return arr
