@@ -1,0 +1,63 @@
+"""Command line: ``chuteflow run | resume | plot | verify | sweep | reproduce``."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+
+from .errors import ChuteflowError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Discrete-element simulation of granular flow down inclined chutes.")
+console = Console(stderr=True)
+
+
+@app.callback()
+def _group() -> None:
+    """Discrete-element simulation of granular flow down inclined chutes."""
+
+
+@app.command()
+def run(
+    config: Annotated[Path | None, typer.Argument(help="TOML config; the paper's base case if omitted")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override: section.key=value")] = None,
+    out: Annotated[Path, typer.Option(help="output directory")] = Path("out"),
+    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
+) -> None:
+    """Run a chute-flow simulation and write its results to OUT."""
+    from .config import Config
+    from .runner import run_case
+
+    cfg = Config.from_toml(config, set_ or [])
+    run_case(cfg, out, quiet=quiet, console=console)
+
+
+def main() -> None:
+    """Entry point: user mistakes print one line and exit with status 2."""
+    try:
+        app(standalone_mode=False)
+    except ChuteflowError as exc:
+        console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        console.print("interrupted")
+        sys.exit(130)
+    except typer.Exit as exc:
+        sys.exit(exc.exit_code)
+    except Exception as exc:  # click usage errors
+        import click
+
+        if isinstance(exc, click.exceptions.ClickException):
+            exc.show()
+            sys.exit(exc.exit_code)
+        if isinstance(exc, click.exceptions.Abort):
+            sys.exit(1)
+        raise
+
+
+if __name__ == "__main__":
+    main()
