@@ -36,6 +36,37 @@ def run(
     run_case(cfg, out, quiet=quiet, console=console)
 
 
+@app.command()
+def verify(
+    json_file: Annotated[Path | None, typer.Option("--json", help="also write the results to this file")] = None,
+    plots: Annotated[Path | None, typer.Option("--plots", help="write the force-displacement PNGs here")] = None,
+) -> None:
+    """Check every contact law against closed-form results through the real engine.
+
+    Prints a table (check, expected, measured, relative error, tolerance, result) and exits with status 1
+    if any check fails.
+    """
+    from rich.console import Console as _Console
+
+    from .verify import run_all
+    from .verify.report import print_report, write_json, write_plots
+
+    console.print("chuteflow verify: compiling the kernels and running the checks", highlight=False)
+    report = run_all(progress=lambda group: console.print(f"  {group} ...", highlight=False))
+    print_report(report, _Console())
+    try:
+        if json_file is not None:
+            write_json(report, json_file)
+            console.print(f"wrote {json_file}", highlight=False)
+        if plots is not None:
+            for path in write_plots(report, plots):
+                console.print(f"wrote {path}", highlight=False)
+    except OSError as exc:
+        raise ChuteflowError(f"cannot write {exc.filename!r}: {exc.strerror}") from None
+    if not report.passed:
+        raise SystemExit(1)  # not typer.Exit: main() runs the app with standalone_mode=False
+
+
 def main() -> None:
     """Entry point: user mistakes print one line and exit with status 2."""
     try:

@@ -22,8 +22,10 @@ from .errors import ChuteflowError, ConfigError
 #: cases are 10x and 100x this.
 DEFAULT_K_LOAD = 100.0
 
-#: Auto time step as a fraction of the binary contact duration t_c.
-DT_FRACTION = 1.0 / 50.0
+#: Auto time step as a fraction of the binary contact duration t_c.  Leap-frog loses or gains
+#: O((omega dt)^2) of the energy of each oblique impact (the force switches on inside a step); at t_c/100
+#: an elastic gas drifts by ~2e-5 over 1e5 steps (t_c/50: ~2e-4), see tests/test_simulation.py.
+DT_FRACTION = 1.0 / 100.0
 #: Largest time step accepted, as a fraction of t_c.
 DT_SAFE_FRACTION = 1.0 / 10.0
 
@@ -78,9 +80,10 @@ class Contact(_Section):
 
 
 class Base(_Section):
-    """The chute floor: a flat frictional plane at z = 0, or a layer of frozen spheres.
-
-    Unset stiffness, restitution and gamma values are taken from [contact].
+    """The chute floor: a flat frictional plane at z = 0 (``flat``, Walton 1993), or a monolayer of frozen
+    spheres glued onto that plane (``frozen``, the rough base of Silbert et al. 2001; ``layout`` random or
+    ordered hexagonal).  Contacts with the plane and with frozen spheres use these parameters; unset
+    stiffness, restitution and gamma values are taken from [contact].
     """
 
     kind: Literal["flat", "frozen"] = "flat"
@@ -107,7 +110,7 @@ class Init(_Section):
     """Random initial packing (Walton 1993, section 1)."""
 
     solids_fraction: float = Field(0.3, gt=0, le=0.4)
-    mean_velocity: float = Field(0.5, allow_inf_nan=False)
+    mean_velocity: float = Field(1.0, allow_inf_nan=False)
     velocity_spread: float = Field(0.05, ge=0, allow_inf_nan=False)
     seed: int = Field(0, ge=0)
 

@@ -53,7 +53,8 @@ class Simulation:
         p = self.params
         self.dt = p.dt
         self.step = 0
-        self.base_plane = self.config.base.kind == "flat"
+        # a frozen layer is glued onto the plane: spheres that find a hole in it land on the plate
+        self.base_plane = True
         self.rng = np.random.default_rng(self.config.init.seed)
         if _arrays is None:
             _arrays = self._initial_arrays()
@@ -97,12 +98,11 @@ class Simulation:
             raise ChuteflowError(
                 f"positions[{a}] = {pos[a].tolist()}: outside the cell; x must be in [0, {p.length}) and "
                 f"y in [0, {p.width}) m")
-        if config.base.kind == "flat":
-            low = np.nonzero(pos[:, 2] < r)[0]
-            if low.size:
-                a = int(low[0])
-                raise ChuteflowError(
-                    f"positions[{a}] = {pos[a].tolist()}: overlaps the base plane; z must be >= the radius {r} m")
+        low = np.nonzero(pos[:, 2] < r)[0]
+        if low.size:
+            a = int(low[0])
+            raise ChuteflowError(
+                f"positions[{a}] = {pos[a].tolist()}: overlaps the base plane; z must be >= the radius {r} m")
         vel[frz] = 0.0
         omg[frz] = 0.0
         arrays = dict(pos=pos, vel=vel, omg=omg, frozen=frz)

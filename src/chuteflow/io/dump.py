@@ -1,0 +1,259 @@
+"""LAMMPS text dumps of the particle state, the format OVITO (and LAMMPS ``read_dump``) opens.
+
+One frame::
+
+    ITEM: TIME
+    0.25
+    ITEM: TIMESTEP
+    12500
+    ITEM: NUMBER OF ATOMS
+    1250
+    ITEM: BOX BOUNDS pp pp fm
+    0 0.01
+    0 0.01
+    0 0.0123
+    ITEM: ATOMS id type radius x y z vx vy vz omegax omegay omegaz quatw quati quatj quatk
+    ...
+
+``ITEM: TIME`` (simulated time, s) is written first, as LAMMPS does with ``dump_modify time yes``.  x and y
+are periodic (``pp``), z is free (``f`` fixed lower bound at ``min(0, min(z - r))``, ``m`` upper bound
+shrink-wrapped to the top of the highest sphere).  ``type`` is 1 for free spheres and 2 for frozen ones.
+Rows are sorted by id; floats are printed with ``repr`` (shortest exact form) so reading a dump back is
+exact.  SI units.
+
+Layout chosen for runs: one file per snapshot, ``snapshots/dump.<step, 10 digits>.lammpstrj``
+(:func:`dump_path`); OVITO opens the series through the wildcard ``dump.*.lammpstrj``.  A file is written
+to a temporary name and renamed, so a crash never leaves half a frame.  ``append=True`` adds a frame to an
+existing multi-frame file instead (OVITO reads that too); :func:`read_dump` reads both.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+
+COLUMNS = ("id", "type", "radius", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
+           "quatw", "quati", "quatj", "quatk")
+BOUNDARY = ("pp", "pp", "fm")
+FREE, FROZEN = 1, 2
+SNAPSHOT_DIR = "snapshots"
+_NAME = re.compile(r"dump\.(\d+)\.lammpstrj$")
+_INT_COLUMNS = ("id", "type")
+
+
+class ParticleState(Protocol):
+    """What the writers read: :class:`chuteflow.simulation.StateView` has all of it (SI units)."""
+
+    positions: np.ndarray  # (N, 3) m, wrapped into the cell
+    velocities: np.ndarray  # (N, 3) m/s
+    angular_velocities: np.ndarray  # (N, 3) rad/s
+    orientations: np.ndarray  # (N, 4) unit quaternion (w, i, j, k)
+    radii: np.ndarray  # (N,) m
+    frozen: np.ndarray  # (N,) bool
+    ids: np.ndarray  # (N,) int
+
+
+@dataclass
+class DumpFrame:
+    """One frame of a dump: header values and the per-atom columns by name, in the file's row order."""
+
+    timestep: int
+    bounds: np.ndarray  # (3, 2) lo, hi per axis (m)
+    boundary: tuple[str, str, str]
+    columns: dict[str, np.ndarray] = field(default_factory=dict)
+    time: float | None = None
+
+    def _vec(self, *names: str) -> np.ndarray:
+        return np.stack([self.columns[n] for n in names], axis=1)
+
+    @property
+    def n_atoms(self) -> int:
+        return int(self.columns["id"].shape[0]) if "id" in self.columns else 0
+
+    @property
+    def ids(self) -> np.ndarray:
+        return self.columns["id"]
+
+    @property
+    def types(self) -> np.ndarray:
+        return self.columns["type"]
+
+    @property
+    def frozen(self) -> np.ndarray:
+        return self.columns["type"] == FROZEN
+
+    @property
+    def radii(self) -> np.ndarray:
+        return self.columns["radius"]
+
+    @property
+    def positions(self) -> np.ndarray:
+        return self._vec("x", "y", "z")
+
+    @property
+    def velocities(self) -> np.ndarray:
+        return self._vec("vx", "vy", "vz")
+
+    @property
+    def angular_velocities(self) -> np.ndarray:
+        return self._vec("omegax", "omegay", "omegaz")
+
+    @property
+    def orientations(self) -> np.ndarray:
+        return self._vec("quatw", "quati", "quatj", "quatk")
+
+    @property
+    def length(self) -> float:
+        return float(self.bounds[0, 1] - self.bounds[0, 0])
+
+    @property
+    def width(self) -> float:
+        return float(self.bounds[1, 1] - self.bounds[1, 0])
+
+
+def dump_path(run_dir: str | os.PathLike, step: int) -> Path:
+    """``run_dir/snapshots/dump.<step:010d>.lammpstrj``: where a run keeps the snapshot of ``step``."""
+    return Path(run_dir) / SNAPSHOT_DIR / f"dump.{int(step):010d}.lammpstrj"
+
+
+def list_dumps(run_dir: str | os.PathLike) -> list[Path]:
+    """Snapshot dumps of a run (in ``run_dir/snapshots`` or ``run_dir``), in step order."""
+    run_dir = Path(run_dir)
+    found = {}
+    for folder in (run_dir, run_dir / SNAPSHOT_DIR):
+        if folder.is_dir():
+            for p in folder.iterdir():
+                m = _NAME.match(p.name)
+                if m and p.is_file():
+                    found[int(m.group(1))] = p
+    return [found[k] for k in sorted(found)]
+
+
+def latest_dump(run_dir: str | os.PathLike) -> Path | None:
+    """The dump of the highest step in a run directory, or None."""
+    dumps = list_dumps(run_dir)
+    return dumps[-1] if dumps else None
+
+
+def format_frame(state: ParticleState, step: int, length: float, width: float,
+                 time: float | None = None) -> str:
+    """The text of one dump frame of ``state`` in the periodic cell ``[0, length) x [0, width)`` (m)."""
+    pos = np.asarray(state.positions, dtype=float)
+    n = pos.shape[0]
+    rad = np.asarray(state.radii, dtype=float)
+    ids = np.asarray(state.ids, dtype=np.int64)
+    types = np.where(np.asarray(state.frozen, dtype=bool), FROZEN, FREE)
+    floats = np.column_stack([rad, pos, np.asarray(state.velocities, dtype=float),
+                              np.asarray(state.angular_velocities, dtype=float),
+                              np.asarray(state.orientations, dtype=float)])
+    if floats.shape != (n, 14):
+        raise ValueError(f"state arrays do not fit {n} particles: per-atom table has shape {floats.shape}")
+    order = np.argsort(ids, kind="stable")
+    zlo = min(0.0, float(np.min(pos[:, 2] - rad))) if n else 0.0
+    zhi = float(np.max(pos[:, 2] + rad)) if n else 0.0
+    zhi = max(zhi, zlo)
+    head = []
+    if time is not None:
+        head += ["ITEM: TIME", repr(float(time))]
+    head += ["ITEM: TIMESTEP", str(int(step)), "ITEM: NUMBER OF ATOMS", str(n),
+             "ITEM: BOX BOUNDS " + " ".join(BOUNDARY),
+             f"{0.0!r} {float(length)!r}", f"{0.0!r} {float(width)!r}", f"{zlo!r} {zhi!r}",
+             "ITEM: ATOMS " + " ".join(COLUMNS)]
+    rows = zip(ids[order].tolist(), types[order].tolist(), floats[order].tolist(), strict=True)
+    body = [f"{i} {t} " + " ".join(map(repr, row)) for i, t, row in rows]
+    return "\n".join(head + body) + "\n"
+
+
+def write_dump(path: str | os.PathLike, state: ParticleState, step: int, length: float, width: float, *,
+               time: float | None = None, append: bool = False) -> Path:
+    """Write one frame of ``state`` to ``path`` (atomically replaced; or appended with ``append=True``)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = format_frame(state, step, length, width, time)
+    if append:
+        with open(path, "a") as fh:
+            fh.write(text)
+        return path
+    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def read_dump(path: str | os.PathLike) -> list[DumpFrame]:
+    """Parse every frame of a LAMMPS text dump (any columns; ``id`` and ``type`` as int, others float)."""
+    lines = Path(path).read_text().splitlines()
+    frames: list[DumpFrame] = []
+    i, n_lines = 0, len(lines)
+    time: float | None = None
+    cur: dict = {}
+
+    def bad(msg: str) -> ValueError:
+        return ValueError(f"{path}: line {i + 1}: {msg}")
+
+    while i < n_lines:
+        line = lines[i].strip()
+        if not line:
+            i += 1
+            continue
+        if not line.startswith("ITEM:"):
+            raise bad(f"expected an 'ITEM:' line, found {line[:60]!r}")
+        item = line[5:].strip()
+        if item == "TIME":
+            time = float(lines[i + 1])
+            i += 2
+        elif item == "UNITS":
+            i += 2
+        elif item == "TIMESTEP":
+            cur = {"timestep": int(lines[i + 1]), "time": time}
+            time = None
+            i += 2
+        elif item == "NUMBER OF ATOMS":
+            cur["n"] = int(lines[i + 1])
+            i += 2
+        elif item.startswith("BOX BOUNDS"):
+            words = item.split()[2:]
+            flags = tuple(w for w in words if w not in ("xy", "xz", "yz"))
+            if len(flags) != 3:
+                raise bad(f"BOX BOUNDS needs three boundary flags, found {words}")
+            cur["boundary"] = flags
+            cur["bounds"] = np.array([[float(v) for v in lines[i + 1 + a].split()[:2]] for a in range(3)])
+            i += 4
+        elif item.startswith("ATOMS"):
+            if "n" not in cur or "timestep" not in cur:
+                raise bad("ATOMS before TIMESTEP and NUMBER OF ATOMS")
+            names = item.split()[1:]
+            n = cur["n"]
+            rows = lines[i + 1: i + 1 + n]
+            if len(rows) != n:
+                raise bad(f"frame of timestep {cur['timestep']} has {len(rows)} atom lines, expected {n}")
+            table = np.array([r.split() for r in rows], dtype=object).reshape(n, len(names))
+            cols = {}
+            for c, name in enumerate(names):
+                cols[name] = table[:, c].astype(np.int64 if name in _INT_COLUMNS else float)
+            frames.append(DumpFrame(cur["timestep"], cur.get("bounds", np.zeros((3, 2))),
+                                    cur.get("boundary", ("pp", "pp", "pp")), cols, cur["time"]))
+            cur = {}
+            i += 1 + n
+        else:
+            raise bad(f"unknown item {item!r}")
+    return frames
+
+
+def read_dump_frame(path: str | os.PathLike, index: int = -1) -> DumpFrame:
+    """One frame of a dump file (the last by default)."""
+    frames = read_dump(path)
+    if not frames:
+        raise ValueError(f"{path}: no frame in the file")
+    return frames[index]

@@ -1,0 +1,65 @@
+"""The one place that reads a ``Simulation``: a snapshot of plain numpy arrays for the measurements.
+
+Everything else in ``chuteflow.measure`` works on plain arrays; ``Snapshot.from_simulation(sim)`` gathers
+them (copies, synchronous velocities, the base-plane force recovered from ``sim.force``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .contacts import plane_forces
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """State of one step in SI units; the contact table is the engine's (pairs i < j, force on i)."""
+
+    time: float
+    positions: np.ndarray  # (N, 3) m, x and y wrapped into the cell
+    velocities: np.ndarray  # (N, 3) m/s, synchronous with positions
+    angular_velocities: np.ndarray  # (N, 3) rad/s, synchronous
+    radii: np.ndarray  # (N,) m
+    masses: np.ndarray  # (N,) kg
+    inertia: np.ndarray  # (N,) kg m^2
+    frozen: np.ndarray  # (N,) bool
+    box: tuple[float, float]  # (L_x, L_y) m
+    pair_i: np.ndarray  # (P,) int
+    pair_j: np.ndarray  # (P,) int
+    pair_force: np.ndarray  # (P, 3) N, force on i, zero out of contact
+    base_force: np.ndarray | None  # (N, 3) N, force of the base plane (None without a flat base)
+    energy: np.ndarray  # (N, 3) J cumulative: gravity work, normal, tangential dissipation
+    stored_energy: tuple[float, float]  # J, normal and tangential springs
+    base_plane: bool
+
+    @classmethod
+    def from_simulation(cls, sim) -> Snapshot:
+        st = sim.state
+        pl = sim.pairs
+        lx, ly = float(sim.params.length), float(sim.params.width)
+        pf = pl.pair_force.copy()
+        base = None
+        if sim.base_plane:
+            base = plane_forces(sim.force, pl.pair_i, pl.pair_j, pf, sim.pos, sim.radius, sim.frozen)
+        return cls(time=float(sim.time), positions=st.positions, velocities=st.velocities,
+                   angular_velocities=st.angular_velocities, radii=st.radii, masses=st.masses,
+                   inertia=np.asarray(sim.inertia, dtype=float).copy(), frozen=st.frozen, box=(lx, ly),
+                   pair_i=pl.pair_i.copy(), pair_j=pl.pair_j.copy(), pair_force=pf, base_force=base,
+                   energy=np.asarray(sim.energy, dtype=float).copy(), stored_energy=sim.stored_energy(),
+                   base_plane=bool(sim.base_plane))
+
+    def profile_args(self) -> dict:
+        """Keyword arguments of ``Profiles.compute``."""
+        return dict(positions=self.positions, velocities=self.velocities,
+                    angular_velocities=self.angular_velocities, radii=self.radii, masses=self.masses,
+                    frozen=self.frozen, box=self.box, pair_i=self.pair_i, pair_j=self.pair_j,
+                    pair_force=self.pair_force, base_force=self.base_force, inertia=self.inertia)
+
+    def series_args(self) -> dict:
+        """Keyword arguments of ``TimeSeries.record``."""
+        return dict(time=self.time, positions=self.positions, velocities=self.velocities,
+                    angular_velocities=self.angular_velocities, radii=self.radii, masses=self.masses,
+                    frozen=self.frozen, pair_i=self.pair_i, pair_j=self.pair_j, pair_force=self.pair_force,
+                    energy=self.energy, stored_energy=self.stored_energy, inertia=self.inertia)

@@ -1,0 +1,235 @@
+"""Scalar time series of a chute run and its energy balance, recorded at an interval.
+
+Definitions (mobile spheres only, M = sum m_i, A = L_x L_y the bed area, SI units):
+
+- mean down-slope velocity  U = sum m_i v_x,i / M                                   (m/s)
+- mass flux per unit width  Q = int rho u_x dz = sum m_i v_x,i / (L_x L_y) = (M/A) U   (kg/(m s)):
+  the x-momentum of the cell is int_V rho u_x dV = A int rho u_x dz, so the mass crossing a line of unit
+  length across the slope per unit time is the cell's x-momentum over its area.
+- flow height  h = 2 z_G, twice the mass-weighted mean centre height (exact for a uniform layer of
+  spheres, robust to a few saltating ones); also ``height_99``: the height below which 99% of the mobile
+  sphere volume lies (exact spherical-cap volumes, bisection).
+- kinetic energy  K_t = sum m |v|^2 / 2, K_r = sum I |omega|^2 / 2                  (J)
+- contacts per particle  Z = sum over mobile i of its sphere-sphere contacts / N_mobile; base-plane
+  contacts counted apart (``base_contacts``).
+- largest overlap over all sphere pairs and the base plane                         (m)
+- energy balance, from the engine's cumulative per-sphere accumulators (work by gravity W, normal and
+  tangential dissipation D_n, D_t) and the stored elastic energy E_s of the contact springs: over each
+  interval, residual R = dW - dD_n - dD_t - dK - dE_s (J), and the relative residual R / S with the
+  throughput S = max(|dW|, dD_n + dD_t, |dK| + |dE_s|) (NaN for the first record or when S = 0).
+  ``closure_*`` do the same from the first record (cumulative).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import xarray as xr
+
+from .contacts import contact_counts, max_overlap
+
+#: name -> (units, description) of every recorded series
+SERIES: dict[str, tuple[str, str]] = {
+    "mean_velocity": ("m s-1", "mean down-slope velocity of mobile spheres, mass-weighted"),
+    "mean_velocity_y": ("m s-1", "mean cross-slope velocity of mobile spheres, mass-weighted"),
+    "mean_velocity_z": ("m s-1", "mean normal velocity of mobile spheres, mass-weighted"),
+    "mass_flux": ("kg m-1 s-1", "mass flux per unit width Q = sum m v_x / (L_x L_y) = int rho u dz"),
+    "mass_per_area": ("kg m-2", "mobile mass per unit bed area M / (L_x L_y)"),
+    "flow_height": ("m", "twice the mass-weighted mean centre height of mobile spheres"),
+    "height_99": ("m", "height below which 99% of the mobile sphere volume lies"),
+    "kinetic_translational": ("J", "translational kinetic energy sum m |v|^2 / 2 (mobile spheres)"),
+    "kinetic_rotational": ("J", "rotational kinetic energy sum I |omega|^2 / 2 (mobile spheres)"),
+    "kinetic": ("J", "total kinetic energy"),
+    "contacts": ("1", "number of sphere-sphere contacts (non-zero pair force)"),
+    "contacts_per_particle": ("1", "sphere-sphere contacts per mobile sphere"),
+    "base_contacts": ("1", "number of mobile spheres touching the base plane"),
+    "max_overlap": ("m", "largest overlap among sphere pairs and the base plane"),
+    "gravity_work": ("J", "cumulative work done by gravity since the start of the run"),
+    "dissipation_normal": ("J", "cumulative energy dissipated in normal (hysteretic/damped) contacts"),
+    "dissipation_tangential": ("J", "cumulative energy dissipated by tangential friction"),
+    "stored_normal": ("J", "elastic energy in normal contact springs"),
+    "stored_tangential": ("J", "elastic energy in tangential contact springs"),
+    "interval_gravity_work": ("J", "work by gravity over the interval since the previous record"),
+    "interval_dissipation_normal": ("J", "normal dissipation over the interval"),
+    "interval_dissipation_tangential": ("J", "tangential dissipation over the interval"),
+    "interval_kinetic_change": ("J", "change of kinetic energy over the interval"),
+    "interval_stored_change": ("J", "change of stored elastic energy over the interval"),
+    "interval_residual": ("J", "dW - dD_n - dD_t - dK - dE_s over the interval"),
+    "interval_residual_relative": ("1", "interval residual / max(|dW|, dD_n + dD_t, |dK| + |dE_s|)"),
+    "closure_residual": ("J", "residual of the energy balance since the first record"),
+    "closure_residual_relative": ("1", "closure residual / max(|W|, D_n + D_t, |K| + |E_s|) from the first"),
+}
+
+
+def mass_flux(masses, velocities, frozen, box) -> float:
+    """Q = sum m_i v_x,i / (L_x L_y) over mobile spheres (kg/(m s))."""
+    mob = ~np.asarray(frozen, dtype=bool)
+    return float(np.sum(np.asarray(masses)[mob] * np.asarray(velocities)[mob, 0]) / (box[0] * box[1]))
+
+
+def height_fraction(z, radii, fraction: float = 0.99) -> float:
+    """Height h (m) below which ``fraction`` of the total sphere volume lies (exact caps, bisection)."""
+    z = np.asarray(z, dtype=float)
+    r = np.asarray(radii, dtype=float)
+    if z.size == 0:
+        return math.nan
+    total = np.sum(r**3) * 4.0 / 3.0 * np.pi
+
+    def below(h):
+        t = np.clip(h - (z - r), 0.0, 2.0 * r)
+        return np.sum(np.pi * t * t * (3.0 * r - t) / 3.0)
+
+    lo, hi = float(np.min(z - r)), float(np.max(z + r))
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if below(mid) < fraction * total:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def sliding_acceleration(angle_deg: float, friction: float, gravity: float = 9.8) -> float:
+    """g (sin theta - mu cos theta) (m/s^2): a rigid bed sliding on a plane with friction mu (Coulomb)."""
+    th = math.radians(angle_deg)
+    return gravity * (math.sin(th) - friction * math.cos(th))
+
+
+class TimeSeries:
+    """Recorder of the scalar series in ``SERIES`` (freud-style: settings, ``record(...)``, results).
+
+    Parameters
+    ----------
+    box : (L_x, L_y) of the periodic cell (m).
+    interval : intended time between records (s), stored as metadata; ``due(t)`` says whether a record
+        is due (None: every call).
+    base_plane : whether a flat base plane at z = 0 is present (for overlaps and base contacts).
+
+    Results: ``times`` (s), ``data[name]`` / ``self[name]`` numpy arrays, ``latest`` (dict of the last
+    record), ``to_dataset()``.
+    """
+
+    def __init__(self, box: tuple[float, float], interval: float | None = None, base_plane: bool = True):
+        self.box = (float(box[0]), float(box[1]))
+        self.interval = interval
+        self.base_plane = bool(base_plane)
+        self._rows: list[dict] = []
+        self._first: dict | None = None
+        self._prev: dict | None = None
+
+    def due(self, time: float) -> bool:
+        """True when no record yet or at least ``interval`` (less 1e-9 relative) since the last one."""
+        if not self._rows or self.interval is None:
+            return True
+        return time - self._rows[-1]["time"] >= self.interval * (1.0 - 1e-9)
+
+    def record(self, time, positions, velocities, angular_velocities, radii, masses, frozen, pair_i, pair_j,
+               pair_force, energy, stored_energy, inertia=None) -> dict:
+        """Append one record and return it.
+
+        time (s); positions (N, 3) m; velocities (N, 3) m/s and angular_velocities (N, 3) rad/s synchronous
+        with the positions; radii (N,) m; masses (N,) kg; frozen (N,) bool; the contact table pair_i,
+        pair_j (P,) and pair_force (P, 3) N (force on i, zero out of contact); energy (N, 3) J cumulative
+        [gravity work, normal dissipation, tangential dissipation] (``sim.energy``); stored_energy
+        (normal, tangential) J (``sim.stored_energy()``); inertia (N,) kg m^2, default 2/5 m r^2.
+        """
+        pos = np.asarray(positions, dtype=float)
+        vel = np.asarray(velocities, dtype=float)
+        omg = np.asarray(angular_velocities, dtype=float)
+        rad = np.asarray(radii, dtype=float)
+        mass = np.asarray(masses, dtype=float)
+        frz = np.asarray(frozen, dtype=bool)
+        inert = 0.4 * mass * rad**2 if inertia is None else np.asarray(inertia, dtype=float)
+        mob = ~frz
+        m = mass[mob]
+        mtot = float(m.sum())
+        area = self.box[0] * self.box[1]
+        mom = m @ vel[mob] if mob.any() else np.zeros(3)
+        kt = float(0.5 * np.sum(m * np.sum(vel[mob] ** 2, axis=1)))
+        kr = float(0.5 * np.sum(inert[mob] * np.sum(omg[mob] ** 2, axis=1)))
+        counts = contact_counts(pos.shape[0], pair_i, pair_j, pair_force)
+        nmob = int(mob.sum())
+        e = np.asarray(energy, dtype=float).sum(axis=0)
+        en, et = (float(x) for x in stored_energy)
+        row = dict(
+            time=float(time),
+            mean_velocity=mom[0] / mtot if mtot > 0 else math.nan,
+            mean_velocity_y=mom[1] / mtot if mtot > 0 else math.nan,
+            mean_velocity_z=mom[2] / mtot if mtot > 0 else math.nan,
+            mass_flux=mom[0] / area,
+            mass_per_area=mtot / area,
+            flow_height=2.0 * float(m @ pos[mob, 2]) / mtot if mtot > 0 else math.nan,
+            height_99=height_fraction(pos[mob, 2], rad[mob], 0.99),
+            kinetic_translational=kt,
+            kinetic_rotational=kr,
+            kinetic=kt + kr,
+            contacts=float(np.count_nonzero(np.any(np.asarray(pair_force) != 0.0, axis=1))),
+            contacts_per_particle=float(counts[mob].sum()) / nmob if nmob else math.nan,
+            base_contacts=float(np.count_nonzero(mob & (pos[:, 2] < rad))) if self.base_plane else 0.0,
+            max_overlap=max_overlap(pos, rad, frz, pair_i, pair_j, self.box, self.base_plane),
+            gravity_work=float(e[0]),
+            dissipation_normal=float(e[1]),
+            dissipation_tangential=float(e[2]),
+            stored_normal=en,
+            stored_tangential=et,
+        )
+        if self._first is None:
+            self._first = row
+        prev = self._prev
+        for key, ref in (("interval", prev), ("closure", self._first)):
+            if ref is None or ref is row:
+                d = dict(w=math.nan, dn=math.nan, dt=math.nan, k=math.nan, s=math.nan)
+            else:
+                d = dict(w=row["gravity_work"] - ref["gravity_work"],
+                         dn=row["dissipation_normal"] - ref["dissipation_normal"],
+                         dt=row["dissipation_tangential"] - ref["dissipation_tangential"],
+                         k=row["kinetic"] - ref["kinetic"],
+                         s=(en + et) - (ref["stored_normal"] + ref["stored_tangential"]))
+            res = d["w"] - d["dn"] - d["dt"] - d["k"] - d["s"]
+            scale = max(abs(d["w"]), d["dn"] + d["dt"], abs(d["k"]) + abs(d["s"]))
+            rel = res / scale if scale > 0 else math.nan
+            if key == "interval":
+                row.update(interval_gravity_work=d["w"], interval_dissipation_normal=d["dn"],
+                           interval_dissipation_tangential=d["dt"], interval_kinetic_change=d["k"],
+                           interval_stored_change=d["s"], interval_residual=res,
+                           interval_residual_relative=rel)
+            else:
+                row.update(closure_residual=res, closure_residual_relative=rel)
+        self._prev = row
+        self._rows.append(row)
+        return dict(row)
+
+    # ---- results -----------------------------------------------------------------------------------
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    @property
+    def times(self) -> np.ndarray:
+        return np.array([r["time"] for r in self._rows])
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        if name != "time" and name not in SERIES:
+            raise KeyError(f"{name!r}: not a recorded series; known: {', '.join(SERIES)}")
+        return np.array([r[name] for r in self._rows], dtype=float)
+
+    @property
+    def data(self) -> dict[str, np.ndarray]:
+        return {name: self[name] for name in SERIES}
+
+    @property
+    def latest(self) -> dict:
+        if not self._rows:
+            raise RuntimeError("TimeSeries: nothing recorded yet")
+        return dict(self._rows[-1])
+
+    def to_dataset(self) -> xr.Dataset:
+        """All series on coordinate ``time`` (s), with units and descriptions as attributes."""
+        t = xr.DataArray(self.times, dims="time", attrs={"units": "s", "long_name": "simulated time"})
+        data = {name: xr.Variable("time", self[name], {"units": u, "description": desc})
+                for name, (u, desc) in SERIES.items()}
+        ds = xr.Dataset(data, coords={"time": t})
+        ds.attrs.update(box_length_m=self.box[0], box_width_m=self.box[1],
+                        interval_s=math.nan if self.interval is None else float(self.interval),
+                        base_plane=int(self.base_plane))
+        return ds

@@ -1,0 +1,42 @@
+"""Leap-frog and quaternion integration against closed forms (Walton 1993, section 2)."""
+
+import math
+
+import numpy as np
+
+from chuteflow import Simulation
+
+from .conftest import box_config
+
+
+def test_free_fall_follows_leapfrog_closed_form():
+    # leap-frog with v^(-1/2) = v0 - g dt/2 is exact for constant acceleration: x = x0 + v0 t + g t^2 / 2
+    cfg = box_config(chute={"angle": 25.0, "gravity": 9.8})
+    x0 = np.array([[0.004, 0.005, 0.5]])
+    v0 = np.array([[0.1, -0.05, 0.3]])
+    sim = Simulation.from_arrays(cfg, x0, v0)
+    g = np.array(sim.params.gravity)
+    for n in (1, 10, 1000):
+        sim.run(steps=n - sim.step)
+        t = sim.step * sim.dt
+        expect = x0[0] + v0[0] * t + 0.5 * g * t * t
+        unwrapped = sim.state.unwrapped_positions[0]
+        np.testing.assert_allclose(unwrapped, expect, rtol=1e-12, atol=1e-15)
+        np.testing.assert_allclose(sim.state.velocities[0], v0[0] + g * t, rtol=1e-12, atol=1e-15)
+
+
+def test_spinning_sphere_quaternion_turns_by_omega_t():
+    cfg = box_config()
+    w = np.array([3.0, -4.0, 12.0])  # rad/s, |w| = 13
+    sim = Simulation.from_arrays(cfg, [[0.005, 0.005, 0.003]], [[0.0, 0.0, 0.0]], [w])
+    sim.run(steps=5000)
+    t = sim.time
+    wn = np.linalg.norm(w)
+    angle = wn * t
+    expect = np.concatenate([[math.cos(angle / 2)], math.sin(angle / 2) * w / wn])
+    q = sim.state.orientations[0]
+    if q[0] * expect[0] < 0:
+        q = -q
+    np.testing.assert_allclose(q, expect, atol=1e-10)
+    assert abs(np.linalg.norm(q) - 1.0) < 1e-14
+    np.testing.assert_allclose(sim.state.angular_velocities[0], w, rtol=0, atol=0)
