@@ -73,7 +73,9 @@ def test_first_loading_slides_at_three_halves_for_gamma_one_third_and_is_linear_
 
 def test_piecewise_path_is_continuous_at_its_turning_points():
     way = [0.0, 0.6, 0.2, 1.0, -1.2, 3.0]
-    samples = np.array([[k, way[k + 1]] for k in range(len(way) - 1)] + [[k + 1, way[k + 1]] for k in range(3)])
+    ends = [[k, way[k + 1]] for k in range(len(way) - 1)]
+    starts = [[k + 1, way[k + 1]] for k in range(3)]
+    samples = np.array(ends + starts)
     t, turning = cf.piecewise_path(way, samples, 1.0, 1.0, 1.0 / 3.0)
     assert t[: len(way) - 1] == pytest.approx(turning[1:])
     assert t[len(way) - 1:] == pytest.approx(turning[1:4])
@@ -109,7 +111,8 @@ def test_check_error_and_verdict():
     assert Check("g", "n", 0.0, 1e-13, 1e-12, scale=1.0).passed
     assert not Check("g", "n", 1.0, math.nan, 0.1).passed  # a measurement that failed is a failure
     assert Check("g", "n", math.nan, 3.0, math.nan, info=True).status == "info"
-    row = worst_case("g", "n", [{"expected": 1.0, "measured": 1.001}, {"expected": 2.0, "measured": 2.1}], 0.01)
+    cases = [{"expected": 1.0, "measured": 1.001}, {"expected": 2.0, "measured": 2.1}]
+    row = worst_case("g", "n", cases, 0.01)
     assert row.measured == 2.1 and not row.passed and len(row.cases) == 2
 
 
@@ -152,7 +155,8 @@ def test_the_issue_list_is_covered(report):
     assert has("90-degree", "K0")
     assert has("F_N change", "x 1.5") and has("F_N change", "x 0.7")
     assert has("gamma = 0", "1-D") and has("gamma = 0", "2-D")
-    assert has("rolls from rest", "5/7") and has("slides from rest", "mu cos") and has("launched", "then rolls")
+    assert has("rolls from rest", "5/7") and has("slides from rest", "mu cos")
+    assert has("launched", "slides") and has("launched", "then rolls")
     assert has("oblique", "gamma = 1/3", "tangential velocity") and has("oblique", "gamma = 0", "spin")
     assert has("oblique", "rebound angle") and has("oblique", "frictional work")
     assert has("incline", "dissipation") and has("booked normal dissipation")

@@ -54,12 +54,12 @@ def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | Non
     console = console or Console(stderr=True, quiet=quiet)
     p = cfg.resolved()
     steps = cfg.run.steps if cfg.run.steps is not None else int(round(cfg.run.duration / p.dt))
-    out = prepare_out(out)
     console.print(
         f"chuteflow {__version__}: {p.count} spheres, {cfg.contact.normal}/{cfg.contact.tangential}, "
         f"dt = {p.dt:.3g} s = {p.dt / p.contact_time:.3g} t_c (t_c = {p.contact_time:.3g} s), {steps} steps",
         highlight=False)
     sim = Simulation(cfg)
+    out = prepare_out(out)
     interval = max(1, min(steps, int(round(0.01 / p.dt)) if p.dt < 0.01 else 1))
     t0 = time.perf_counter()
     with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),

@@ -55,6 +55,7 @@ class Check:
 
     def to_dict(self) -> dict[str, Any]:
         return {
+            "suite": self.suite,
             "group": self.group,
             "name": self.name,
             "expected": _num(self.expected),

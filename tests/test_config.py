@@ -1,0 +1,112 @@
+"""Bad input gets one clear line naming the field, the value and what is allowed; nothing is written."""
+
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from chuteflow import ChuteflowError, Config, Simulation
+from chuteflow.cli import main
+
+
+def run_cli(monkeypatch, capsys, *args):
+    monkeypatch.setattr("sys.argv", ["chuteflow", *args])
+    with pytest.raises(SystemExit) as exc:
+        main()
+    return exc.value.code, capsys.readouterr().err
+
+
+BAD = [
+    ("particles.diameter=0", "particles.diameter", "greater than 0"),
+    ("particles.mass=-1e-6", "particles.mass", "greater than 0"),
+    ("particles.per_area=0", "particles.per_area", "greater than 0"),
+    ("particles.per_area=0.001", "particles.per_area", "need >= 1"),
+    ("chute.length=0", "chute.length", "greater than 0"),
+    ("contact.restitution=0", "contact.restitution", "greater than 0"),
+    ("contact.restitution=1.2", "contact.restitution", "less than or equal to 1"),
+    ("contact.friction=-0.1", "contact.friction", "greater than or equal to 0"),
+    ("base.friction=-1", "base.friction", "greater than or equal to 0"),
+    ("chute.angle=90", "chute.angle", "less than 90"),
+    ("chute.angle=-5", "chute.angle", "greater than or equal to 0"),
+    ("chute.width=0.0015", "chute.width", "at least 2 diameters"),
+    ("contact.stiffness=5", "contact.stiffness", "unknown key"),
+    ("gravity.g=1", "gravity", "unknown key"),
+    ("contact.friction=abc", "contact.friction", "valid number"),
+    ("init.seed=1.5", "init.seed", "valid integer"),
+    ("contact.normal=hertz", "contact.normal", "walton-braun"),
+    ("contact.k_load=-5", "contact.k_load", "> 0"),
+    ("contact.k_load=12Q", "contact.k_load", "K*"),
+    ("run.dt=1e-3", "run.dt", "safe bound"),
+    ("init.solids_fraction=0.5", "init.solids_fraction", "less than or equal to 0.4"),
+]
+
+
+@pytest.mark.parametrize("override,field,allowed", BAD, ids=[b[0] for b in BAD])
+def test_bad_value_gets_one_clear_line(monkeypatch, capsys, tmp_path, override, field, allowed):
+    out = tmp_path / "out"
+    code, err = run_cli(monkeypatch, capsys, "run", "--set", override, "--out", str(out), "--quiet")
+    assert code != 0
+    lines = [x for x in err.strip().splitlines() if x.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert field in lines[0] and allowed in lines[0], lines[0]
+    if allowed != "unknown key":
+        raw = override.split("=", 1)[1]
+        try:
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw
+        assert repr(value) in lines[0], lines[0]
+    assert not out.exists()
+
+
+def test_missing_config_file(monkeypatch, capsys, tmp_path):
+    code, err = run_cli(monkeypatch, capsys, "run", str(tmp_path / "nope.toml"), "--out", str(tmp_path / "o"))
+    assert code == 2 and "does not exist" in err and "Traceback" not in err
+
+
+def test_toml_file_with_unknown_key(monkeypatch, capsys, tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text("[contact]\nfriction = 0.5\nfrictoin = 0.3\n")
+    code, err = run_cli(monkeypatch, capsys, "run", str(f), "--out", str(tmp_path / "o"))
+    assert code == 2 and "contact.frictoin" in err and "unknown key" in err
+
+
+def test_reduced_stiffness_and_defaults():
+    cfg = Config.from_dict({"contact": {"k_load": "6840 K*"}})
+    p = cfg.resolved()
+    assert math.isclose(p.pair.k_load, 6840 * 1.492e-6 * 9.8 / 1e-3, rel_tol=1e-12)
+    assert math.isclose(p.pair.k_unload, p.pair.k_load / 0.85**2, rel_tol=1e-12)
+    assert math.isclose(p.pair.k_tangential, 2 / 7 * p.pair.k_load, rel_tol=1e-12)
+    d = Config().resolved()
+    assert d.count == 500 and d.length == d.width == 0.01
+    tc = 0.5 * math.pi * (math.sqrt(0.5 * 1.492e-6 / 100) + math.sqrt(0.5 * 1.492e-6 * 0.85**2 / 100))
+    assert math.isclose(d.contact_time, tc, rel_tol=1e-12) and math.isclose(d.dt, tc / 100, rel_tol=1e-12)
+
+
+def test_from_toml_round_trip(tmp_path):
+    cfg = Config.from_dict({"contact": {"friction": 0.5}, "chute": {"angle": 20.0}})
+    f = tmp_path / "c.toml"
+    f.write_text(cfg.to_toml())
+    assert Config.from_toml(f) == cfg
+    assert Config.from_toml(f, ["contact.friction=0.6"]).contact.friction == 0.6
+
+
+def test_hand_made_state_with_overlap_is_refused():
+    cfg = Config()
+    with pytest.raises(ChuteflowError, match=r"positions\[0\] and positions\[1\] overlap"):
+        Simulation.from_arrays(cfg, [[0.003, 0.003, 0.002], [0.0035, 0.003, 0.002]], np.zeros((2, 3)))
+
+
+@pytest.mark.parametrize("pos,what", [([0.011, 0.003, 0.002], "outside the cell"),
+                                      ([0.003, -0.001, 0.002], "outside the cell"),
+                                      ([0.003, 0.003, 0.0001], "overlaps the base plane")])
+def test_hand_made_state_outside_the_cell_is_refused(pos, what):
+    with pytest.raises(ChuteflowError, match=what):
+        Simulation.from_arrays(Config(), [pos], np.zeros((1, 3)))
+
+
+def test_hand_made_state_with_wrong_shape_is_refused():
+    with pytest.raises(ChuteflowError, match=r"velocities: shape \(2, 2\)"):
+        Simulation.from_arrays(Config(), [[0.003, 0.003, 0.002], [0.006, 0.003, 0.002]], np.zeros((2, 2)))
