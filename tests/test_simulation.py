@@ -1,7 +1,7 @@
 """Conservation laws, symmetry of contact forces, seams, history and determinism."""
 
-import numpy as np
 import numba
+import numpy as np
 import pytest
 
 from chuteflow import Config, Simulation

@@ -67,10 +67,36 @@ def verify(
         raise SystemExit(1)  # not typer.Exit: main() runs the app with standalone_mode=False
 
 
+@app.command()
+def resume(
+    directory: Annotated[Path, typer.Argument(help="run directory with a checkpoint.h5")],
+    set_: Annotated[list[str] | None, typer.Option("--set", help="e.g. run.duration=5")] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
+) -> None:
+    """Continue a run from its latest checkpoint (bit-identical to a run that never stopped)."""
+    from .runner import resume_case
+
+    resume_case(directory, set_ or [], quiet=quiet, console=console)
+
+
+@app.command()
+def plot(directory: Annotated[Path, typer.Argument(help="run directory")]) -> None:
+    """Redraw a run's figures from its files."""
+    from .plots import plot_run
+
+    for path in plot_run(directory):
+        console.print(f"wrote {path}", highlight=False)
+
+
 def main() -> None:
     """Entry point: user mistakes print one line and exit with status 2."""
+    from .runner import Interrupted
+
     try:
         app(standalone_mode=False)
+    except Interrupted as exc:
+        console.print(f"[bold yellow]{exc}[/]", highlight=False, soft_wrap=True)
+        sys.exit(128 + exc.signum)
     except ChuteflowError as exc:
         console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
         sys.exit(2)

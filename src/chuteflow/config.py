@@ -116,12 +116,35 @@ class Init(_Section):
 
 
 class Run(_Section):
-    """Run length (``duration`` in s, or ``steps``) and time step (``"auto"`` or seconds)."""
+    """Run control.
 
-    duration: Positive | None = 0.5
+    ``duration`` (s) or ``steps`` is the longest the run may go; it ends earlier once steady state has been
+    found (automatically) and averaged over ``averaging`` (s), or once the regime is clearly accelerating
+    or arrested (``stop_early``).  ``steady_window`` (s) is the trailing window of the steady-state test.
+    ``dt`` is ``"auto"`` (t_c/100) or seconds (at most t_c/10).
+    """
+
+    duration: Positive | None = 3.0
     steps: int | None = Field(None, gt=0)
     dt: Literal["auto"] | Positive = "auto"
     threads: int | None = Field(None, gt=0)
+    averaging: Positive = 1.0
+    steady_window: Positive = 0.5
+    stop_early: bool = True
+
+
+class Output(_Section):
+    """What a run writes, at which simulated-time intervals (s)."""
+
+    timeseries_interval: Positive = 0.01
+    profile_interval: Positive = 0.02
+    snapshot_interval: Positive | None = 0.5
+    checkpoint_interval: Positive | None = 0.5
+    bin_width: Positive | None = None
+    order: bool = True
+    plots: bool = True
+    dump: bool = True
+    vtu: bool = True
 
 
 class Neighbors(_Section):
@@ -140,6 +163,7 @@ class Config(_Section):
     init: Init = Field(default_factory=Init)
     run: Run = Field(default_factory=Run)
     neighbors: Neighbors = Field(default_factory=Neighbors)
+    output: Output = Field(default_factory=Output)
 
     @model_validator(mode="after")
     def _check_cell(self) -> Config:

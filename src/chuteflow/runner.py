@@ -1,29 +1,73 @@
-"""One case from config to output directory: the job behind ``chuteflow run``."""
+"""One case from config to output directory: the job behind ``chuteflow run`` and ``chuteflow resume``.
+
+The run advances in chunks of one time-series interval.  After each chunk it records the time series,
+asks the regime detector for a verdict, and, at their own intervals, adds profiles (to the cumulative
+average once steady state is found), writes snapshots and checkpoints.  It ends when steady state has
+been averaged for ``run.averaging`` seconds, when the regime is clearly accelerating or arrested
+(``run.stop_early``), or at ``run.duration``.  Chunk boundaries are fixed multiples of the interval from
+step 0, so a resumed run sees exactly the steps an uninterrupted one does.
+"""
 
 from __future__ import annotations
 
 import json
 import math
 import os
+import pickle
 import platform
+import signal
 import time
 from pathlib import Path
 
 import numba
+import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from . import __version__
 from .config import Config
 from .errors import ChuteflowError
+from .io import checkpoint
+from .io.netcdf import write_dataset
+from .io.snapshots import SnapshotWriter
+from .measure import ProfileAccumulator, Profiles, RegimeDetector, Snapshot, TimeSeries
 from .simulation import Simulation
-from .units import reduced_velocity
+from .units import reduced_time, reduced_velocity
+
+CHECKPOINT = "checkpoint.h5"
+
+
+class Interrupted(ChuteflowError):
+    """The run was stopped by a signal after writing a checkpoint."""
+
+    def __init__(self, message: str, signum: int):
+        super().__init__(message)
+        self.signum = signum
 
 
 def write_json_atomic(path: Path, data: dict) -> None:
     tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=float))
+    tmp.write_text(json.dumps(data, indent=2, default=_json_default, allow_nan=False))
     os.replace(tmp, path)
+
+
+def _json_default(x):
+    if isinstance(x, np.generic):
+        return x.item()
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    raise TypeError(type(x).__name__)
+
+
+def _clean(x):
+    """Strict JSON: non-finite floats become None."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    return x
 
 
 def prepare_out(out: Path) -> Path:
@@ -38,60 +82,289 @@ def prepare_out(out: Path) -> Path:
 def provenance() -> dict:
     import subprocess
 
-    commit = None
     try:
         here = Path(__file__).resolve().parent
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
                                 timeout=5).stdout.strip() or None
     except Exception:
         commit = None
-    return {"chuteflow": __version__, "numba": numba.__version__, "git_commit": commit,
+    return {"chuteflow": __version__, "numba": numba.__version__, "numpy": np.__version__, "git_commit": commit,
             "threads": numba.get_num_threads(), "host": platform.node(), "python": platform.python_version()}
 
 
-def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | None = None) -> dict:
-    """Run ``cfg`` and write ``out/summary.json``; returns the summary."""
-    console = console or Console(stderr=True, quiet=quiet)
-    p = cfg.resolved()
-    steps = cfg.run.steps if cfg.run.steps is not None else int(round(cfg.run.duration / p.dt))
+class Runner:
+    """Drives a :class:`Simulation` with its observers and writes the run directory."""
+
+    def __init__(self, sim: Simulation, out: Path, state: dict | None = None):
+        self.sim = sim
+        self.out = out
+        cfg, p = sim.config, sim.params
+        o = cfg.output
+        dt = sim.dt
+        self.chunk = max(1, int(round(o.timeseries_interval / dt)))
+        self.profile_every = max(1, int(round(o.profile_interval / (self.chunk * dt))))
+        self.snapshot_every = None if o.snapshot_interval is None else \
+            max(1, int(round(o.snapshot_interval / (self.chunk * dt))))
+        self.checkpoint_every = None if o.checkpoint_interval is None else \
+            max(1, int(round(o.checkpoint_interval / (self.chunk * dt))))
+        self.max_steps = cfg.run.steps if cfg.run.steps is not None else int(round(cfg.run.duration / dt))
+        self.averaging_steps = int(round(cfg.run.averaging / dt))
+        self.writer = SnapshotWriter(out, p.length, p.width, dump=o.dump, vtu=o.vtu)
+        if state is None:
+            mobile = ~sim.frozen
+            top = float((sim.pos[mobile, 2] + sim.radius[mobile]).max()) if mobile.any() else p.diameter
+            self.state = {
+                "chunks": 0,
+                "series": TimeSeries((p.length, p.width), o.timeseries_interval, sim.base_plane),
+                "accumulator": ProfileAccumulator(),
+                "z_top": top + 2 * p.diameter,
+                "steady_from": None,
+                "detected_at": None,
+                "detected_step": None,
+                "regime": "undecided",
+                "evidence": {},
+                "finished": False,
+                "stop_reason": None,
+            }
+        else:
+            self.state = state
+        self.profiles = Profiles(self.state["z_top"], o.bin_width, diameter=p.diameter, order=o.order)
+        self.detector = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass,
+                                       gravity=cfg.chute.gravity, angle=cfg.chute.angle,
+                                       friction=min(cfg.contact.friction, cfg.base.friction))
+        self._signal: int | None = None
+
+    # ---- the loop ----------------------------------------------------------------------------------
+    def run(self, progress: Progress | None = None, task=None) -> dict:
+        sim, st = self.sim, self.state
+        if sim.step == 0 and st["chunks"] == 0:
+            self._observe(initial=True)
+        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            while not st["finished"]:
+                n = min(self.chunk, self.max_steps - sim.step)
+                if n <= 0:
+                    st["finished"] = True
+                    st["stop_reason"] = "duration"
+                    break
+                sim.run(steps=n)
+                st["chunks"] += 1
+                if not np.isfinite(sim.pos).all():
+                    raise ChuteflowError("the simulation became unstable (non-finite positions); reduce run.dt")
+                self._observe()
+                self._decide()
+                if progress is not None:
+                    self._report(progress, task)
+                if self.checkpoint_every and st["chunks"] % self.checkpoint_every == 0 and not st["finished"]:
+                    self.save_checkpoint()
+                if self._signal is not None:
+                    self.save_checkpoint()
+                    name = signal.Signals(self._signal).name
+                    raise Interrupted(f"stopped by {name} at t = {sim.time:.4g} s (step {sim.step}); "
+                                      f"checkpoint written: resume with `chuteflow resume {self.out}`",
+                                      self._signal)
+        finally:
+            for s, h in old.items():
+                signal.signal(s, h)
+        self.save_checkpoint()
+        return self.finish()
+
+    def _on_signal(self, signum, frame) -> None:
+        self._signal = signum
+
+    def _observe(self, initial: bool = False) -> None:
+        sim, st = self.sim, self.state
+        snap = Snapshot.from_simulation(sim)
+        st["series"].record(**snap.series_args())
+        c = st["chunks"]
+        if st["steady_from"] is not None and c % self.profile_every == 0:
+            self.profiles.compute(**snap.profile_args())
+            st["accumulator"].add(self.profiles, sim.time)
+        if self.snapshot_every and (initial or c % self.snapshot_every == 0):
+            self.writer.write(sim.state, sim.step, sim.time)
+
+    def _decide(self) -> None:
+        sim, st, cfg = self.sim, self.state, self.sim.config
+        ts = st["series"]
+        if st["steady_from"] is None:
+            det = self.detector.compute(ts.times, ts["mean_velocity"], ts["kinetic"], sim.n_mobile)
+            st["regime"] = det.regime
+            st["evidence"] = det.evidence
+            if det.regime == "steady":
+                st["steady_from"] = det.steady_from
+                st["detected_at"] = det.detected_at
+                st["detected_step"] = sim.step
+                st["accumulator"].reset()  # cumulative averages start at steady state
+            elif det.stop and cfg.run.stop_early:
+                st["finished"] = True
+                st["stop_reason"] = det.regime
+        elif sim.step - st["detected_step"] >= self.averaging_steps:
+            st["finished"] = True
+            st["stop_reason"] = "averaged"
+
+    def _report(self, progress: Progress, task) -> None:
+        sim, st = self.sim, self.state
+        rate = sim.n_mobile * sim.step / max(sim.wall_time, 1e-9)
+        v = st["series"].latest["mean_velocity"]
+        status = st["regime"] if st["steady_from"] is None else f"steady since {st['steady_from']:.3g} s"
+        total = self.max_steps
+        if st["steady_from"] is not None:
+            total = min(total, st["detected_step"] + self.averaging_steps)
+        progress.update(task, completed=sim.step, total=total,
+                        status=f"t = {sim.time:.3f} s  <v> = {v:.3f} m/s  {rate:.3g} p-steps/s  {status}")
+
+    # ---- outputs -----------------------------------------------------------------------------------
+    def save_checkpoint(self) -> Path:
+        blob = np.frombuffer(pickle.dumps(self.state, protocol=pickle.HIGHEST_PROTOCOL), dtype=np.uint8)
+        return checkpoint.save(self.sim, self.out / CHECKPOINT, observers={"runner": blob})
+
+    def finish(self) -> dict:
+        sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
+        ts = st["series"]
+        tsd = ts.to_dataset()
+        tsd.attrs.update(regime=st["regime"], steady_from_s=_nan(st["steady_from"]))
+        write_dataset(tsd, self.out / "timeseries.nc")
+        acc = st["accumulator"]
+        if acc.samples == 0:
+            snap = Snapshot.from_simulation(sim)
+            self.profiles.compute(**snap.profile_args())
+            acc.add(self.profiles, sim.time)
+        pds = acc.to_dataset()
+        pds.attrs.update(diameter=p.diameter, steady_from=_nan(st["steady_from"]), regime=st["regime"])
+        write_dataset(pds, self.out / "profiles.nc")
+        self.writer.write(sim.state, sim.step, sim.time)
+        summary = self.summary()
+        write_json_atomic(self.out / "summary.json", summary)
+        if cfg.output.plots:
+            from .plots import plot_run
+
+            plot_run(self.out)
+        return summary
+
+    def summary(self) -> dict:
+        sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
+        ts = st["series"]
+        t = ts.times
+        steady = st["steady_from"] is not None
+        sel = t >= st["steady_from"] if steady else np.zeros_like(t, dtype=bool)
+        if not sel.any():
+            sel = t >= t[-1]
+        mean = {name: float(np.mean(ts[name][sel])) for name in
+                ("mean_velocity", "mass_flux", "flow_height", "height_99", "kinetic_translational",
+                 "kinetic_rotational", "contacts_per_particle", "max_overlap")}
+        i0 = int(np.argmax(sel))
+        dw = float(ts["gravity_work"][-1] - ts["gravity_work"][i0])
+        dn = float(ts["dissipation_normal"][-1] - ts["dissipation_normal"][i0])
+        dtn = float(ts["dissipation_tangential"][-1] - ts["dissipation_tangential"][i0])
+        dk = float(ts["kinetic"][-1] - ts["kinetic"][i0])
+        ds = float(ts["stored_normal"][-1] + ts["stored_tangential"][-1]
+                   - ts["stored_normal"][i0] - ts["stored_tangential"][i0])
+        residual = dw - dn - dtn - dk - ds
+        scale = max(abs(dw), dn + dtn, 1e-300)
+        energy = {"interval_s": float(t[-1] - t[i0]), "gravity_work": dw, "dissipation_normal": dn,
+                  "dissipation_tangential": dtn, "kinetic_change": dk, "stored_change": ds,
+                  "residual": residual, "residual_relative": residual / scale if t[-1] > t[i0] else None,
+                  "normal_fraction": dn / (dn + dtn) if dn + dtn > 0 else None,
+                  "tangential_fraction": dtn / (dn + dtn) if dn + dtn > 0 else None}
+        g, d = cfg.chute.gravity, p.diameter
+        vstar = math.sqrt(g * d) if g > 0 else math.nan
+        regime = st["regime"] if st["regime"] != "undecided" or steady else "undecided"
+        summary = {
+            "regime": "steady" if steady else regime,
+            "stop_reason": st["stop_reason"],
+            "steady_from": st["steady_from"],
+            "steady_detected_at": st["detected_at"],
+            "particles": sim.n_mobile,
+            "frozen_particles": int(sim.frozen.sum()),
+            "steps": sim.step,
+            "dt": sim.dt,
+            "dt_over_contact_time": sim.dt / p.contact_time,
+            "simulated_time": sim.time,
+            "wall_time": sim.wall_time,
+            "particle_steps_per_second": sim.n_mobile * sim.step / max(sim.wall_time, 1e-12),
+            "mean_velocity": mean["mean_velocity"],
+            "final_mean_velocity": float(ts["mean_velocity"][-1]),
+            "mass_flux": mean["mass_flux"],
+            "flow_height": mean["flow_height"],
+            "height_99": mean["height_99"],
+            "contacts_per_particle": mean["contacts_per_particle"],
+            "max_overlap": mean["max_overlap"],
+            "kinetic_energy": {"translational": mean["kinetic_translational"],
+                               "rotational": mean["kinetic_rotational"]},
+            "energy": energy,
+            "reduced": {
+                "mean_velocity": mean["mean_velocity"] / vstar,
+                "mass_flux": mean["mass_flux"] * d * d / (p.mass * vstar),
+                "flow_height": mean["flow_height"] / d,
+                "simulated_time": reduced_time(sim.time, d, g) if g > 0 else None,
+                "steady_from": reduced_time(st["steady_from"], d, g) if steady and g > 0 else None,
+                "per_area": cfg.particles.per_area,
+            },
+            "evidence": st["evidence"],
+            "config": cfg.model_dump(mode="json"),
+            "provenance": provenance(),
+        }
+        return _clean(summary)
+
+
+def _nan(x):
+    return math.nan if x is None else float(x)
+
+
+def _progress(console: Console, quiet: bool) -> Progress:
+    return Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
+                    TextColumn("{task.fields[status]}"), TimeRemainingColumn(), console=console,
+                    disable=quiet, transient=True)
+
+
+def _banner(sim: Simulation, console: Console, what: str) -> None:
+    cfg, p = sim.config, sim.params
     console.print(
-        f"chuteflow {__version__}: {p.count} spheres, {cfg.contact.normal}/{cfg.contact.tangential}, "
-        f"dt = {p.dt:.3g} s = {p.dt / p.contact_time:.3g} t_c (t_c = {p.contact_time:.3g} s), {steps} steps",
+        f"chuteflow {__version__} {what}: {sim.n_mobile} spheres ({cfg.particles.per_area:g}/d^2), "
+        f"{cfg.chute.angle:g} deg, {cfg.contact.normal}/{cfg.contact.tangential}, dt = {p.dt:.3g} s = "
+        f"{p.dt / p.contact_time:.3g} t_c (t_c = {p.contact_time:.3g} s), up to {cfg.run.duration or 0:g} s",
         highlight=False)
+
+
+def _drive(runner: Runner, console: Console, quiet: bool) -> dict:
+    t0 = time.perf_counter()
+    with _progress(console, quiet) as progress:
+        task = progress.add_task("simulating", total=runner.max_steps, status="", completed=runner.sim.step)
+        summary = runner.run(progress, task)
+    v = summary["mean_velocity"]
+    console.print(
+        f"done: {summary['regime']} ({summary['stop_reason']}), {runner.sim.step} steps in "
+        f"{time.perf_counter() - t0:.1f} s, mean velocity {v:.4g} m/s -> {runner.out}", highlight=False)
+    return summary
+
+
+def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | None = None) -> dict:
+    """Run ``cfg`` into the directory ``out``; returns the summary."""
+    console = console or Console(stderr=True, quiet=quiet)
+    cfg.resolved()  # refuse bad input before anything is written
     sim = Simulation(cfg)
     out = prepare_out(out)
-    interval = max(1, min(steps, int(round(0.01 / p.dt)) if p.dt < 0.01 else 1))
-    t0 = time.perf_counter()
-    with Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
-                  TextColumn("{task.fields[status]}"), TimeRemainingColumn(), console=console,
-                  disable=quiet, transient=True) as progress:
-        task = progress.add_task("simulating", total=steps, status="")
+    _banner(sim, console, "run")
+    (out / "config.toml").write_text(cfg.to_toml())
+    return _drive(Runner(sim, out), console, quiet)
 
-        def report(s: Simulation) -> None:
-            rate = s.n_mobile * s.step / max(s.wall_time, 1e-9)
-            progress.update(task, completed=s.step,
-                            status=f"t = {s.time:.3f} s  <v> = {s.mean_velocity():.3f} m/s  {rate:.3g} p-steps/s")
 
-        sim.run(steps=steps, callback=report, interval=interval)
-    wall = time.perf_counter() - t0
-    v = sim.mean_velocity()
-    if not math.isfinite(v):
-        raise ChuteflowError("the simulation became unstable (non-finite velocities); reduce run.dt")
-    summary = {
-        "particles": sim.n_mobile,
-        "frozen_particles": int(sim.frozen.sum()),
-        "steps": sim.step,
-        "dt": sim.dt,
-        "simulated_time": sim.time,
-        "wall_time": wall,
-        "particle_steps_per_second": sim.n_mobile * sim.step / max(sim.wall_time, 1e-12),
-        "mean_velocity": v,
-        "reduced": {"mean_velocity": reduced_velocity(v, p.diameter, cfg.chute.gravity),
-                    "simulated_time": sim.time * math.sqrt(cfg.chute.gravity / p.diameter)},
-        "config": cfg.model_dump(mode="json"),
-        "provenance": provenance(),
-    }
-    write_json_atomic(out / "summary.json", summary)
-    console.print(f"done: {sim.step} steps in {wall:.1f} s, mean velocity {v:.4g} m/s -> {out}/summary.json",
-                  highlight=False)
-    return summary
+def resume_case(out: Path, overrides: list[str] | None = None, quiet: bool = False,
+                console: Console | None = None) -> dict:
+    """Continue the run in ``out`` from its checkpoint (optionally with a new run.duration)."""
+    console = console or Console(stderr=True, quiet=quiet)
+    out = Path(out)
+    if not out.is_dir():
+        raise ChuteflowError(f"run directory {str(out)!r} does not exist")
+    sim, observers, _ = checkpoint.load(out / CHECKPOINT, overrides)
+    if "runner" not in observers:
+        raise ChuteflowError(f"checkpoint {str(out / CHECKPOINT)!r} has no run state")
+    try:
+        state = pickle.loads(observers["runner"].tobytes())
+    except Exception as exc:
+        raise ChuteflowError(f"checkpoint {str(out / CHECKPOINT)!r} has a corrupt run state ({exc})") from None
+    runner = Runner(sim, out, state)
+    if state["finished"] and state["stop_reason"] == "duration" and runner.max_steps > sim.step:
+        state["finished"] = False  # a longer duration continues a run that had simply run out of time
+    _banner(sim, console, f"resume at t = {sim.time:.4g} s")
+    return _drive(runner, console, quiet)

@@ -108,6 +108,37 @@ class Simulation:
         arrays = dict(pos=pos, vel=vel, omg=omg, frozen=frz)
         return cls(config, _arrays=arrays)
 
+    @classmethod
+    def restore(cls, config: Config, particles: dict, contacts: dict, state: dict) -> Simulation:
+        """Rebuild a simulation from saved arrays (see :mod:`chuteflow.io.checkpoint`), bit for bit."""
+        sim = cls.__new__(cls)
+        sim.config = config
+        sim.params = config.resolved()
+        c = config.contact
+        sim.model = get_model(c.normal, c.tangential)
+        sim._eng = engine(sim.model)
+        sim._threads(config.run.threads)
+        sim.dt = state["dt"]
+        sim.step = state["step"]
+        sim.rebuilds = state["rebuilds"]
+        sim.wall_time = state["wall_time"]
+        sim.base_plane = True
+        sim.rng = np.random.default_rng()
+        sim.rng.bit_generator.state = state["rng"]
+        for name, value in particles.items():
+            setattr(sim, name, np.ascontiguousarray(value))
+        sim.frozen = sim.frozen.astype(np.bool_)
+        p = sim.params
+        sim.pn = np.stack([sim.model.normal.parameters(p.pair), sim.model.normal.parameters(p.base)])
+        sim.pt = np.stack([sim.model.tangential.parameters(p.pair), sim.model.tangential.parameters(p.base)])
+        n = sim.pos.shape[0]
+        pl = neighbors.from_table(n, contacts["pair_i"], contacts["pair_j"], contacts["history"])
+        pl.pair_force[:] = contacts["pair_force"]
+        pl.pair_couple[:] = contacts["pair_couple"]
+        pl.pair_dissipation[:] = contacts["pair_dissipation"]
+        sim.pairs = pl
+        return sim
+
     def _initial_arrays(self) -> dict:
         p, cfg = self.params, self.config
         parts = []

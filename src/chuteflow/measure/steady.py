@@ -23,8 +23,10 @@ Verdicts (``RegimeDetector``), checked in this order on the latest samples:
   mu < tan(theta) the evidence includes the rigid sliding bed's acceleration g (sin theta - mu cos theta)
   and the measured ratio to it (rolling and internal dissipation make it differ; not a criterion).
 - ``steady``: over the trailing full ``window`` (the series must span it), neither U nor the kinetic
-  energy K has a significant slope (two-sided p >= alpha) and the fitted change across the window is
-  below ``rel_tol`` of the window mean, for both; K must be above the arrest level.  ``steady_from`` is
+  energy K has a significant slope (two-sided p >= alpha), and the fitted change across the window is
+  below ``rel_tol`` of the window mean for U and below ``rel_tol_energy`` (default 2 rel_tol, as
+  K ~ U^2) for K; each needs at least ``min_eff`` effective samples (so the window should span several
+  correlation times, reported in the evidence); K must be above the arrest level.  ``steady_from`` is
   the window's start, ``detected_at`` its end.
 - otherwise ``undecided``.
 
@@ -94,14 +96,16 @@ def t_sf(t: float, dof: float) -> float:
 def trend(t, y) -> dict:
     """OLS slope of y(t) with its autocorrelation-corrected significance (see module docstring).
 
-    Returns slope, intercept, mean, se, n, rho1, n_eff, t_stat, p_two (two-sided), p_pos (one-sided,
-    slope > 0), p_neg (one-sided, slope < 0); p values are 1 (no evidence) when n_eff <= 2.
+    Returns slope, intercept, mean, se, n, rho1, n_eff, correlation_time (-dt / ln rho1 for the mean
+    sample spacing dt, the AR(1) e-folding time), t_stat, p_two (two-sided), p_pos (one-sided, slope > 0),
+    p_neg (one-sided, slope < 0); p values are 1 (no evidence) when n_eff <= 2.
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     n = t.size
     out = dict(n=int(n), slope=math.nan, intercept=math.nan, mean=float(np.mean(y)) if n else math.nan,
-               se=math.nan, rho1=math.nan, n_eff=0.0, t_stat=math.nan, p_two=1.0, p_pos=1.0, p_neg=1.0)
+               se=math.nan, rho1=math.nan, n_eff=0.0, correlation_time=math.nan, t_stat=math.nan, p_two=1.0,
+               p_pos=1.0, p_neg=1.0)
     if n < 3:
         return out
     tm = t.mean()
@@ -116,7 +120,9 @@ def trend(t, y) -> dict:
     rho1 = float(np.sum(e0[1:] * e0[:-1]) / den) if den > 0 else 0.0
     rho1 = min(max(rho1, 0.0), 0.999999)
     n_eff = n * (1.0 - rho1) / (1.0 + rho1)
-    out.update(slope=b, intercept=a, rho1=rho1, n_eff=float(n_eff))
+    spacing = float(t[-1] - t[0]) / (n - 1)
+    tau = -spacing / math.log(rho1) if rho1 > 0 else 0.0
+    out.update(slope=b, intercept=a, rho1=rho1, n_eff=float(n_eff), correlation_time=tau)
     if n_eff <= 2.0:
         return out
     dof = n_eff - 2.0
@@ -143,7 +149,8 @@ class RegimeDetector:
         expectation in the evidence (optional).
     early_window : trailing window (s) for the accelerating/arrested tests; default window / 4.
     alpha : significance level of the trend tests.
-    rel_tol : largest fitted relative change across the window that still counts as steady.
+    rel_tol, rel_tol_energy : largest fitted relative change of U, and of K (default 2 rel_tol), across
+        the window that still counts as steady.
     arrest_energy : kinetic energy per sphere, in units of m g d, below which motion counts as dying out.
     speed_factor, persistence : accelerating criteria (module docstring).
     min_samples, min_eff : fewest samples, and effective samples, a window needs for any verdict.
@@ -156,6 +163,7 @@ class RegimeDetector:
     def __init__(self, window: float, *, diameter: float, mass: float, gravity: float,
                  angle: float | None = None, friction: float | None = None,
                  early_window: float | None = None, alpha: float = 0.01, rel_tol: float = 0.05,
+                 rel_tol_energy: float | None = None,
                  arrest_energy: float = 1e-3, speed_factor: float = 2.0, persistence: float = 0.5,
                  min_samples: int = 10, min_eff: float = 5.0):
         if not (window > 0 and math.isfinite(window)):
@@ -165,6 +173,7 @@ class RegimeDetector:
         self.diameter, self.mass, self.gravity = float(diameter), float(mass), float(gravity)
         self.angle, self.friction = angle, friction
         self.alpha, self.rel_tol = float(alpha), float(rel_tol)
+        self.rel_tol_energy = 2.0 * self.rel_tol if rel_tol_energy is None else float(rel_tol_energy)
         self.arrest_energy = float(arrest_energy)
         self.speed_factor, self.persistence = float(speed_factor), float(persistence)
         self.min_samples, self.min_eff = int(min_samples), float(min_eff)
@@ -254,14 +263,16 @@ class RegimeDetector:
         ok = st["covered"] and st["n"] >= self.min_samples
         floors = {"velocity": 1e-2 * self.velocity_scale,
                   "kinetic_energy": self.arrest_energy * max(int(n_particles), 1) * self.energy_scale}
+        tols = {"velocity": self.rel_tol, "kinetic_energy": self.rel_tol_energy}
         for name, y in (("velocity", u), ("kinetic_energy", k)):
             tr = trend(t[full], y[full])
             mean = abs(tr["mean"])
             rel = abs(tr["slope"]) * self.window / max(mean, floors[name]) if np.isfinite(tr["slope"]) \
                 else math.inf
             st[name] = {"slope": _f(tr["slope"]), "p_two": _f(tr["p_two"]), "n_eff": _f(tr["n_eff"]),
-                        "mean": _f(tr["mean"]), "relative_change": _f(rel)}
-            ok = ok and tr["n_eff"] >= self.min_eff and tr["p_two"] >= self.alpha and rel <= self.rel_tol
+                        "mean": _f(tr["mean"]), "relative_change": _f(rel), "tolerance": tols[name],
+                        "correlation_time": _f(tr["correlation_time"])}
+            ok = ok and tr["n_eff"] >= self.min_eff and tr["p_two"] >= self.alpha and rel <= tols[name]
         moving = bool(kstar[full].min() >= self.arrest_energy) if st["n"] else False
         st["moving"] = moving
         st["verdict"] = bool(ok and moving)

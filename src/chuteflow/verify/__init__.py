@@ -26,9 +26,7 @@ GROUPS = ("normal", "tangential", "rigid")
 __all__ = ["GROUPS", "Check", "Report", "run_all"]
 
 
-def run_all(
-    groups: tuple[str, ...] | list[str] | None = None, progress: Callable[[str], None] | None = None
-) -> Report:
+def run_all(groups: tuple[str, ...] | list[str] | None = None, progress: Callable[[str], None] | None = None) -> Report:
     """Run the checks of ``groups`` (all by default) and return the report."""
     groups = tuple(GROUPS if groups is None else groups)
     unknown = [g for g in groups if g not in GROUPS]

@@ -123,9 +123,7 @@ def eq1_branch(
     return d * (limit - big_d * eq1_u(k0 * np.asarray(x, dtype=float) / big_d, gamma))
 
 
-def eq1_branch_distance(
-    t: float, t_star: float, direction: int, limit: float, k0: float, gamma: float
-) -> float:
+def eq1_branch_distance(t: float, t_star: float, direction: int, limit: float, k0: float, gamma: float) -> float:
     """Displacement (m) along the branch from T* at which the force is ``t`` (inverse of eq1_branch)."""
     d = float(direction)
     big_d = limit - d * t_star
@@ -215,9 +213,7 @@ def oblique_sliding(
     j = (1.0 + e) * mass * vn
     vt1 = vt - mu * j / mass
     spin = 2.5 * mu * j / (mass * radius)
-    return ObliqueSliding(
-        vt1, spin, math.degrees(math.atan2(vt1, e * vn)), mu * j * (vt - 1.75 * mu * j / mass)
-    )
+    return ObliqueSliding(vt1, spin, math.degrees(math.atan2(vt1, e * vn)), mu * j * (vt - 1.75 * mu * j / mass))
 
 
 def oblique_gross_sliding(incidence_deg: float, e: float, mu: float) -> bool:

@@ -204,9 +204,7 @@ def walton_braun_checks() -> list[Check]:
             base = {"speed": speed, "dt": imp.dt, "rebuilds": imp.rebuilds}
             rows["e"].append(base | {"expected": pred.restitution, "measured": imp.restitution})
             rows["tc"].append(base | {"expected": pred.duration, "measured": tc})
-            rows["peak"].append(
-                base | {"expected": pred.peak_overlap, "measured": float(np.nanmax(imp.alpha_max))}
-            )
+            rows["peak"].append(base | {"expected": pred.peak_overlap, "measured": float(np.nanmax(imp.alpha_max))})
             rows["zero"].append(base | {"expected": pred.zero_force_overlap, "measured": a0})
             if speed == ENERGY_SPEED:
                 loop = imp.loop_area()
@@ -226,9 +224,7 @@ def walton_braun_checks() -> list[Check]:
                 REF_WB,
             ),
             worst_case(g, f"peak overlap v sqrt(m*/K1), {span}", rows["peak"], TOL_OVERLAP, "m", REF_WB),
-            worst_case(
-                g, f"zero-force overlap alpha_max (1-K1/K2), {span}", rows["zero"], TOL_OVERLAP, "m", REF_WB
-            ),
+            worst_case(g, f"zero-force overlap alpha_max (1-K1/K2), {span}", rows["zero"], TOL_OVERLAP, "m", REF_WB),
             worst_case(
                 g,
                 f"energy lost = area of F-alpha loop, v = {ENERGY_SPEED:g} m/s",
@@ -276,9 +272,7 @@ def linear_checks() -> list[Check]:
         g = f"normal: linear {_label(geometry)}"
         span = f"v = 1e-3..1 m/s, dt = {fine}"
         checks += [
-            worst_case(
-                g, f"restitution exp(-gamma_n t_c/2), {span}", rows["e"], TOL_RESTITUTION, "", REF_LIN
-            ),
+            worst_case(g, f"restitution exp(-gamma_n t_c/2), {span}", rows["e"], TOL_RESTITUTION, "", REF_LIN),
             worst_case(
                 g,
                 f"contact duration pi/sqrt(k/m* - gamma_n^2/4), {span}",

@@ -69,8 +69,7 @@ def print_report(report: Report, console: Console) -> None:
     failed = report.failed
     if failed:
         console.print(
-            f"[bold red]{len(failed)} of {n} checks failed[/]: "
-            + "; ".join(f"{c.group}: {c.name}" for c in failed),
+            f"[bold red]{len(failed)} of {n} checks failed[/]: " + "; ".join(f"{c.group}: {c.name}" for c in failed),
             highlight=False,
         )
     else:
@@ -212,9 +211,7 @@ def write_plots(report: Report, out: Path) -> list[Path]:
             d = cv["cycle"]["0"]
             axes[0].plot(d["y"], d["closed"], color="C0", lw=1.5, label="linear spring + Coulomb cap")
             sub = slice(None, None, max(1, len(d["y"]) // 60))
-            axes[0].plot(
-                d["y"][sub], d["t"][sub], "o", color="C1", ms=3, mfc="none", label="walton, $\\gamma$ = 0"
-            )
+            axes[0].plot(d["y"][sub], d["t"][sub], "o", color="C1", ms=3, mfc="none", label="walton, $\\gamma$ = 0")
             axes[0].set(xlabel=xl, ylabel=yl, title="1-D cycle")
             axes[0].legend(fontsize=7)
         if "gamma0_2d" in cv:
@@ -227,14 +224,10 @@ def write_plots(report: Report, out: Path) -> list[Path]:
                 alpha=0.5,
                 label="linear-history law",
             )
-            axes[1].plot(
-                d["walton"][:, 0], d["walton"][:, 1], color="C1", lw=1, label="walton, $\\gamma$ = 0"
-            )
+            axes[1].plot(d["walton"][:, 0], d["walton"][:, 1], color="C1", lw=1, label="walton, $\\gamma$ = 0")
             th = [2 * math.pi * i / 200 for i in range(201)]
             axes[1].plot([math.cos(a) for a in th], [math.sin(a) for a in th], ":", color="0.5", lw=0.8)
-            axes[1].set(
-                xlabel="$T_x / \\mu F_N$", ylabel="$T_y / \\mu F_N$", title="2-D path", aspect="equal"
-            )
+            axes[1].set(xlabel="$T_x / \\mu F_N$", ylabel="$T_y / \\mu F_N$", title="2-D path", aspect="equal")
             axes[1].legend(fontsize=7)
         fig.suptitle("$\\gamma$ = 0 is the linear spring with a Coulomb cap", y=1.02)
         save(fig, PLOTS[4])
@@ -271,9 +264,7 @@ def write_plots(report: Report, out: Path) -> list[Path]:
                     lw=1,
                     label="rigid-body sliding",
                 )
-                axes[1].plot(
-                    psi, [p.spin * d["radius"] / v for p, v in zip(pred, vt0, strict=True)], "k-", lw=1
-                )
+                axes[1].plot(psi, [p.spin * d["radius"] / v for p, v in zip(pred, vt0, strict=True)], "k-", lw=1)
                 axes[2].plot(psi, [p.rebound_angle for p in pred], "k-", lw=1)
         axes[0].set(xlabel="incidence angle (deg)", ylabel="$v_t' / v_t$", ylim=(-1, 1.1))
         axes[1].set(xlabel="incidence angle (deg)", ylabel="$\\omega' r / v_t$", ylim=(0, 3))

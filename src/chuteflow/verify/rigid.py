@@ -63,9 +63,7 @@ def resting_sphere(cfg: Config, v0: float = 0.0, w0: float = 0.0) -> Simulation:
     with spin w0 (rad/s, about +y: rolling down-slope is w0 = v0 / r)."""
     p = cfg.resolved()
     r = p.radius
-    sim = Simulation.from_arrays(
-        cfg, [[0.5 * p.length, 0.5 * p.width, r]], [[v0, 0.0, 0.0]], [[0.0, w0, 0.0]]
-    )
+    sim = Simulation.from_arrays(cfg, [[0.5 * p.length, 0.5 * p.width, r]], [[v0, 0.0, 0.0]], [[0.0, w0, 0.0]])
     delta = -p.gravity[2] * p.mass / p.base.k_load
     sim.pos[0, 2] = r - delta
     sim.base_hist[0, :] = 0.0
@@ -418,5 +416,140 @@ def _angles(a: list[float]) -> str:
     return f"{a[0]:g}..{a[-1]:g}" if len(a) > 1 else f"{a[0]:g}"
 
 
+#: m/s.  The rigid-body solution takes k fixed; in a real (soft) grazing contact k turns by
+#: delta = v sin(psi) t_c / d, which changes v_n by ~ v delta: a relative error ~ tan(psi) delta, proportional to v
+#: (1.4 % at 1e-2 m/s, 0.14 % at 1e-3, 0.013 % at 1e-4 for psi = 85 deg, measured)
+PAIR_SPEED = 1e-4
+PAIR_INCIDENCE = 85.0  # degrees between the relative velocity and the line of centres at contact
+
+
+@dataclass
+class PairImpact:
+    dv1: np.ndarray  # velocity change of sphere 1 (m/s)
+    dv0: np.ndarray  # velocity change of sphere 0 (m/s)
+    w0: np.ndarray  # spin of sphere 0 after (rad/s)
+    w1: np.ndarray  # spin of sphere 1 after (rad/s)
+    slid_throughout: bool
+    sliding_steps: int
+    contact_steps: int
+
+
+def run_oblique_pair(cfg: Config, incidence_deg: float, speed: float = PAIR_SPEED) -> PairImpact:
+    """Sphere 0 moving along +x hits sphere 1 (at rest) with the line of centres at contact
+    k = (cos psi, 0, sin psi); both high above the base, no gravity."""
+    p = cfg.resolved()
+    r, d = p.radius, p.diameter
+    mu = p.pair.friction
+    psi = math.radians(incidence_deg)
+    k = np.array([math.cos(psi), 0.0, math.sin(psi)])
+    gap = (APPROACH_STEPS_PAIR + 0.41) * speed * p.dt
+    x0 = 0.5 * p.length - r
+    z0 = 4 * d
+    pos = [[x0, 0.5 * p.width, z0], [x0 + 2 * r * k[0] + gap, 0.5 * p.width, z0 + 2 * r * k[2]]]
+    sim = Simulation.from_arrays(cfg, pos, [[speed, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    v_start = sim.state.velocities.copy()
+    loaded = sliding = quiet = 0
+    for _ in range(100000):
+        sim.run(steps=1)
+        f = sim.force[1]  # force on sphere 1 = F_N k' - T, k' the current line of centres
+        dx = sim.pos[1] - sim.pos[0]
+        kc = dx / np.linalg.norm(dx)
+        fn = float(f @ kc)
+        if fn > 0.0:
+            loaded += 1
+            quiet = 0
+            if np.linalg.norm(f - fn * kc) >= mu * fn * (1.0 - SLIDING_RTOL):
+                sliding += 1
+        elif loaded:
+            quiet += 1
+            if quiet >= 3 and np.linalg.norm(dx) >= 2 * r:
+                break
+    else:
+        raise RuntimeError("oblique pair impact did not end")
+    st = sim.state
+    dv = st.velocities - v_start
+    return PairImpact(
+        dv[1], dv[0], st.angular_velocities[0], st.angular_velocities[1], sliding == loaded, sliding, loaded
+    )
+
+
+APPROACH_STEPS_PAIR = 100
+
+
+def oblique_pair_checks() -> list[Check]:
+    """Oblique sphere-sphere impact, sliding throughout: impulses J (1+e) m* v_n along k and mu J against
+    the slip, spin 5 mu J / (2 m r) of each sphere about k x t (the pair kernel, its torques and gather)."""
+    checks = []
+    for gamma in (1.0 / 3.0,):
+        cfg = Config(chute={"angle": 0.0, "gravity": 0.0}, contact={"gamma": gamma, "friction": MU}, run={"threads": 1})
+        p = cfg.resolved()
+        r, e = p.radius, p.pair.restitution
+        psi = math.radians(PAIR_INCIDENCE)
+        k = np.array([math.cos(psi), 0.0, math.sin(psi)])
+        t_hat = np.array([-math.sin(psi), 0.0, math.cos(psi)])  # slip direction of 1's surface relative to 0's
+        j_m = (1.0 + e) * 0.5 * PAIR_SPEED * math.cos(psi)  # J / m (m/s)
+        spin = 2.5 * MU * j_m / r  # rad/s, about k x t = -y
+        ob = run_oblique_pair(cfg, PAIR_INCIDENCE, PAIR_SPEED)
+        lab = "1/3" if gamma else "0"
+        group = f"rigid body: oblique sphere-sphere impact, gamma = {lab}"
+        tag = f"psi = {PAIR_INCIDENCE:g} deg, v = {PAIR_SPEED:g} m/s"
+        note = f"slides at {ob.sliding_steps} of {ob.contact_steps} loaded steps"
+        rows = [
+            Check(
+                group,
+                f"normal impulse on sphere 1: dv.k = (1+e) v_n / 2, {tag}",
+                j_m,
+                float(ob.dv1 @ k),
+                TOL_OBLIQUE,
+                "m/s",
+                reference=REF_OBL,
+                note=note,
+            ),
+            Check(
+                group,
+                f"tangential impulse on sphere 1: dv.t = -mu (1+e) v_n / 2, {tag}",
+                -MU * j_m,
+                float(ob.dv1 @ t_hat),
+                TOL_OBLIQUE,
+                "m/s",
+                reference=REF_OBL,
+            ),
+            Check(
+                group,
+                f"momentum: dv0 = -dv1, worst component / |dv1|, {tag}",
+                0.0,
+                float(np.abs(ob.dv0 + ob.dv1).max() / np.linalg.norm(ob.dv1)),
+                1e-12,
+                "",
+                scale=1.0,
+                reference="Newton's third law",
+            ),
+            Check(
+                group,
+                f"spin of sphere 0: 5 mu J/(2 m r) about k x t, {tag}",
+                spin,
+                float(-ob.w0[1]),
+                TOL_OBLIQUE,
+                "rad/s",
+                reference=REF_OBL,
+            ),
+            Check(
+                group,
+                f"spin of sphere 1: 5 mu J/(2 m r) about k x t, {tag}",
+                spin,
+                float(-ob.w1[1]),
+                TOL_OBLIQUE,
+                "rad/s",
+                reference=REF_OBL,
+            ),
+        ]
+        if not ob.slid_throughout:
+            for c in rows:
+                c.info = True
+                c.note = f"not sliding throughout ({note}): no closed form"
+        checks += rows
+    return checks
+
+
 def checks(curves: dict) -> list[Check]:
-    return incline_checks() + oblique_checks(curves)
+    return incline_checks() + oblique_checks(curves) + oblique_pair_checks()
