@@ -38,6 +38,7 @@ BAD = [
     ("contact.k_load=-5", "contact.k_load", "> 0"),
     ("contact.k_load=12Q", "contact.k_load", "K*"),
     ("run.dt=1e-3", "run.dt", "safe bound"),
+    ("run.steady_window=0.1", "run.steady_window", "at least 40 time-series samples"),
     ("init.solids_fraction=0.5", "init.solids_fraction", "less than or equal to 0.4"),
 ]
 

@@ -43,8 +43,7 @@ def verify(
 ) -> None:
     """Check every contact law against closed-form results through the real engine.
 
-    Prints a table (check, expected, measured, relative error, tolerance, result) and exits with status 1
-    if any check fails.
+    Prints a table (check, expected, measured, relative error, tolerance, result); exit status 1 if any fails.
     """
     from rich.console import Console as _Console
 
@@ -93,7 +92,7 @@ def main() -> None:
     from .runner import Interrupted
 
     try:
-        app(standalone_mode=False)
+        code = app(standalone_mode=False)
     except Interrupted as exc:
         console.print(f"[bold yellow]{exc}[/]", highlight=False, soft_wrap=True)
         sys.exit(128 + exc.signum)
@@ -114,6 +113,7 @@ def main() -> None:
         if isinstance(exc, click.exceptions.Abort):
             sys.exit(1)
         raise
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 if __name__ == "__main__":

@@ -166,6 +166,15 @@ class Config(_Section):
     output: Output = Field(default_factory=Output)
 
     @model_validator(mode="after")
+    def _check_window(self) -> Config:
+        need = 40 * self.output.timeseries_interval
+        if self.run.steady_window < need * (1 - 1e-9):
+            raise ValueError(
+                f"run.steady_window = {self.run.steady_window!r}: must hold at least 40 time-series samples, "
+                f"i.e. be >= {need:.4g} s with output.timeseries_interval = {self.output.timeseries_interval!r} s")
+        return self
+
+    @model_validator(mode="after")
     def _check_cell(self) -> Config:
         d = self.particles.diameter
         for name in ("length", "width"):

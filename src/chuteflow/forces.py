@@ -19,208 +19,186 @@ pairs in a fixed order (CSR rows), so the result does not depend on the number o
 from __future__ import annotations
 
 import math
-from types import SimpleNamespace
 
 import numpy as np
 from numba import njit, prange
 
-from .contact.registry import ContactModel
-
-_CACHE: dict[tuple[str, str], SimpleNamespace] = {}
+from .contact.dispatch import normal_energy, normal_force, tangential_energy, tangential_force
 
 
-def kernels(model: ContactModel) -> SimpleNamespace:
-    """Compiled kernels for this contact model (built once per process, cached on disk by numba)."""
-    key = model.key
-    if key not in _CACHE:
-        _CACHE[key] = _build(model)
-    return _CACHE[key]
+@njit(cache=True)
+def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff, dt, dt_disp, hist, row):
+    """One contact: returns force on i (3), k x T (3), normal and tangential dissipation (J)."""
+    vn = vrx * kx + vry * ky + vrz * kz
+    fn, dn = normal_force(nlaw, pn, overlap, -vn, dt, m_eff, hist, row, 0)
+    vtx = vrx - vn * kx
+    vty = vry - vn * ky
+    vtz = vrz - vn * kz
+    tx, ty, tz, dtan = tangential_force(tlaw, pt, kx, ky, kz, vtx * dt_disp, vty * dt_disp, vtz * dt_disp,
+                                        vtx, vty, vtz, fn, m_eff, hist, row, tcol)
+    cx = ky * tz - kz * ty
+    cy = kz * tx - kx * tz
+    cz = kx * ty - ky * tx
+    return (tx - fn * kx, ty - fn * ky, tz - fn * kz, cx, cy, cz, dn, dtan)
 
+@njit(cache=True, parallel=True)
+def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, hist, pn, pt, lx, ly,
+                dt, dt_disp, pf, pc, pd):
+    """Evaluate every listed pair; pairs out of contact get zero force and a cleared history."""
+    npairs = pair_i.shape[0]
+    for p in prange(npairs):
+        i = pair_i[p]
+        j = pair_j[p]
+        dx = pos[j, 0] - pos[i, 0]
+        dx -= lx * np.rint(dx / lx)
+        dy = pos[j, 1] - pos[i, 1]
+        dy -= ly * np.rint(dy / ly)
+        dz = pos[j, 2] - pos[i, 2]
+        rs = rad[i] + rad[j]
+        r2 = dx * dx + dy * dy + dz * dz
+        if r2 >= rs * rs:
+            for c in range(nhist):
+                hist[p, c] = 0.0
+            for c in range(3):
+                pf[p, c] = 0.0
+                pc[p, c] = 0.0
+            pd[p, 0] = 0.0
+            pd[p, 1] = 0.0
+            continue
+        r = math.sqrt(r2)
+        kx = dx / r
+        ky = dy / r
+        kz = dz / r
+        ri = rad[i]
+        rj = rad[j]
+        wx = ri * omg[i, 0] + rj * omg[j, 0]
+        wy = ri * omg[i, 1] + rj * omg[j, 1]
+        wz = ri * omg[i, 2] + rj * omg[j, 2]
+        vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
+        vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
+        vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
+        if frozen[i]:
+            m_eff = mass[j]
+            s = 1
+        elif frozen[j]:
+            m_eff = mass[i]
+            s = 1
+        else:
+            m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+            s = 0
+        fx, fy, fz, cx, cy, cz, dn, dtan = contact(nlaw, tlaw, tcol, pn[s], pt[s], rs - r, kx, ky, kz, vrx, vry, vrz,
+                                                   m_eff, dt, dt_disp, hist, p)
+        pf[p, 0] = fx
+        pf[p, 1] = fy
+        pf[p, 2] = fz
+        pc[p, 0] = cx
+        pc[p, 1] = cy
+        pc[p, 2] = cz
+        pd[p, 0] = dn
+        pd[p, 1] = dtan
 
-def _build(model: ContactModel) -> SimpleNamespace:
-    normal_force = model.normal.force
-    tangential_force = model.tangential.force
-    normal_energy = model.normal.energy
-    tangential_energy = model.tangential.energy
-    tcol = model.normal.history
-    nhist = model.history
+@njit(cache=True, parallel=True)
+def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, col_start, col_pairs, pf, pc, pd,
+           base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy):
+    """Sum each particle's pair forces in a fixed order and add its contact with the base plane.
 
-    @njit(cache=True)
-    def contact(pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff, dt, dt_disp, hist, row):
-        """One contact: returns force on i (3), k x T (3), normal and tangential dissipation (J)."""
-        vn = vrx * kx + vry * ky + vrz * kz
-        fn, dn = normal_force(pn, overlap, -vn, dt, m_eff, hist, row, 0)
-        vtx = vrx - vn * kx
-        vty = vry - vn * ky
-        vtz = vrz - vn * kz
-        tx, ty, tz, dtan = tangential_force(pt, kx, ky, kz, vtx * dt_disp, vty * dt_disp, vtz * dt_disp,
-                                            vtx, vty, vtz, fn, m_eff, hist, row, tcol)
-        cx = ky * tz - kz * ty
-        cy = kz * tx - kx * tz
-        cz = kx * ty - ky * tx
-        return (tx - fn * kx, ty - fn * ky, tz - fn * kz, cx, cy, cz, dn, dtan)
-
-    @njit(cache=True, parallel=True)
-    def pair_forces(pos, vel, omg, rad, mass, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, dt, dt_disp,
-                    pf, pc, pd):
-        """Evaluate every listed pair; pairs out of contact get zero force and a cleared history."""
-        npairs = pair_i.shape[0]
-        for p in prange(npairs):
-            i = pair_i[p]
-            j = pair_j[p]
-            dx = pos[j, 0] - pos[i, 0]
-            dx -= lx * np.rint(dx / lx)
-            dy = pos[j, 1] - pos[i, 1]
-            dy -= ly * np.rint(dy / ly)
-            dz = pos[j, 2] - pos[i, 2]
-            rs = rad[i] + rad[j]
-            r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= rs * rs:
-                for c in range(nhist):
-                    hist[p, c] = 0.0
-                for c in range(3):
-                    pf[p, c] = 0.0
-                    pc[p, c] = 0.0
-                pd[p, 0] = 0.0
-                pd[p, 1] = 0.0
-                continue
-            r = math.sqrt(r2)
-            kx = dx / r
-            ky = dy / r
-            kz = dz / r
-            ri = rad[i]
-            rj = rad[j]
-            wx = ri * omg[i, 0] + rj * omg[j, 0]
-            wy = ri * omg[i, 1] + rj * omg[j, 1]
-            wz = ri * omg[i, 2] + rj * omg[j, 2]
-            vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
-            vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
-            vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
-            if frozen[i]:
-                m_eff = mass[j]
-                s = 1
-            elif frozen[j]:
-                m_eff = mass[i]
-                s = 1
-            else:
-                m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-                s = 0
-            fx, fy, fz, cx, cy, cz, dn, dtan = contact(pn[s], pt[s], rs - r, kx, ky, kz, vrx, vry, vrz,
-                                                       m_eff, dt, dt_disp, hist, p)
-            pf[p, 0] = fx
-            pf[p, 1] = fy
-            pf[p, 2] = fz
-            pc[p, 0] = cx
-            pc[p, 1] = cy
-            pc[p, 2] = cz
-            pd[p, 0] = dn
-            pd[p, 1] = dtan
-
-    @njit(cache=True, parallel=True)
-    def gather(pos, vel, omg, rad, mass, frozen, row_start, col_start, col_pairs, pf, pc, pd,
-               base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy):
-        """Sum each particle's pair forces in a fixed order and add its contact with the base plane.
-
-        ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J),
-        each pair's share split equally between its spheres.
-        """
-        n = pos.shape[0]
-        for a in prange(n):
-            fx = 0.0
-            fy = 0.0
-            fz = 0.0
-            tx = 0.0
-            ty = 0.0
-            tz = 0.0
-            dn = 0.0
-            dtan = 0.0
-            if frozen[a]:
-                for c in range(3):
-                    force[a, c] = 0.0
-                    torque[a, c] = 0.0
-                continue
-            for p in range(row_start[a], row_start[a + 1]):
-                fx += pf[p, 0]
-                fy += pf[p, 1]
-                fz += pf[p, 2]
-                tx += pc[p, 0]
-                ty += pc[p, 1]
-                tz += pc[p, 2]
-                dn += pd[p, 0]
-                dtan += pd[p, 1]
-            for q in range(col_start[a], col_start[a + 1]):
-                p = col_pairs[q]
-                fx -= pf[p, 0]
-                fy -= pf[p, 1]
-                fz -= pf[p, 2]
-                tx += pc[p, 0]
-                ty += pc[p, 1]
-                tz += pc[p, 2]
-                dn += pd[p, 0]
-                dtan += pd[p, 1]
-            ra = rad[a]
-            tx *= ra
-            ty *= ra
-            tz *= ra
-            dn *= 0.5
-            dtan *= 0.5
-            if base_plane:
-                overlap = ra - pos[a, 2]
-                if overlap > 0.0:
-                    # partner: the plane, at rest; k points from the sphere's centre down to the plane
-                    # v_rel = -v_a - r_a omega_a x k with k = -z
-                    vrx = -vel[a, 0] + ra * omg[a, 1]
-                    vry = -vel[a, 1] - ra * omg[a, 0]
-                    vrz = -vel[a, 2]
-                    bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(pn[1], pt[1], overlap, 0.0, 0.0, -1.0,
-                                                                  vrx, vry, vrz, mass[a], dt, dt_disp,
-                                                                  base_hist, a)
-                    fx += bfx
-                    fy += bfy
-                    fz += bfz
-                    tx += ra * cx
-                    ty += ra * cy
-                    tz += ra * cz
-                    dn += bdn
-                    dtan += bdt
-                else:
-                    for c in range(nhist):
-                        base_hist[a, c] = 0.0
-            force[a, 0] = fx
-            force[a, 1] = fy
-            force[a, 2] = fz
-            torque[a, 0] = tx
-            torque[a, 1] = ty
-            torque[a, 2] = tz
-            energy[a, 1] += dn
-            energy[a, 2] += dtan
-
-    @njit(cache=True)
-    def stored_energy(pos, rad, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, base_plane, base_hist):
-        """Elastic energy held in all contacts (J): normal and tangential parts."""
-        en = 0.0
-        et = 0.0
-        for p in range(pair_i.shape[0]):
-            i = pair_i[p]
-            j = pair_j[p]
-            dx = pos[j, 0] - pos[i, 0]
-            dx -= lx * np.rint(dx / lx)
-            dy = pos[j, 1] - pos[i, 1]
-            dy -= ly * np.rint(dy / ly)
-            dz = pos[j, 2] - pos[i, 2]
-            rs = rad[i] + rad[j]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if r < rs:
-                s = 1 if (frozen[i] or frozen[j]) else 0
-                en += normal_energy(pn[s], rs - r, hist, p, 0)
-                et += tangential_energy(pt[s], hist, p, tcol)
+    ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J),
+    each pair's share split equally between its spheres.
+    """
+    n = pos.shape[0]
+    for a in prange(n):
+        fx = 0.0
+        fy = 0.0
+        fz = 0.0
+        tx = 0.0
+        ty = 0.0
+        tz = 0.0
+        dn = 0.0
+        dtan = 0.0
+        if frozen[a]:
+            for c in range(3):
+                force[a, c] = 0.0
+                torque[a, c] = 0.0
+            continue
+        for p in range(row_start[a], row_start[a + 1]):
+            fx += pf[p, 0]
+            fy += pf[p, 1]
+            fz += pf[p, 2]
+            tx += pc[p, 0]
+            ty += pc[p, 1]
+            tz += pc[p, 2]
+            dn += pd[p, 0]
+            dtan += pd[p, 1]
+        for q in range(col_start[a], col_start[a + 1]):
+            p = col_pairs[q]
+            fx -= pf[p, 0]
+            fy -= pf[p, 1]
+            fz -= pf[p, 2]
+            tx += pc[p, 0]
+            ty += pc[p, 1]
+            tz += pc[p, 2]
+            dn += pd[p, 0]
+            dtan += pd[p, 1]
+        ra = rad[a]
+        tx *= ra
+        ty *= ra
+        tz *= ra
+        dn *= 0.5
+        dtan *= 0.5
         if base_plane:
-            for a in range(pos.shape[0]):
-                overlap = rad[a] - pos[a, 2]
-                if overlap > 0.0 and not frozen[a]:
-                    en += normal_energy(pn[1], overlap, base_hist, a, 0)
-                    et += tangential_energy(pt[1], base_hist, a, tcol)
-        return en, et
+            overlap = ra - pos[a, 2]
+            if overlap > 0.0:
+                # partner: the plane, at rest; k points from the sphere's centre down to the plane
+                # v_rel = -v_a - r_a omega_a x k with k = -z
+                vrx = -vel[a, 0] + ra * omg[a, 1]
+                vry = -vel[a, 1] - ra * omg[a, 0]
+                vrz = -vel[a, 2]
+                bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn[1], pt[1], overlap, 0.0, 0.0, -1.0,
+                                                              vrx, vry, vrz, mass[a], dt, dt_disp,
+                                                              base_hist, a)
+                fx += bfx
+                fy += bfy
+                fz += bfz
+                tx += ra * cx
+                ty += ra * cy
+                tz += ra * cz
+                dn += bdn
+                dtan += bdt
+            else:
+                for c in range(nhist):
+                    base_hist[a, c] = 0.0
+        force[a, 0] = fx
+        force[a, 1] = fy
+        force[a, 2] = fz
+        torque[a, 0] = tx
+        torque[a, 1] = ty
+        torque[a, 2] = tz
+        energy[a, 1] += dn
+        energy[a, 2] += dtan
 
-    return SimpleNamespace(contact=contact, pair_forces=pair_forces, gather=gather,
-                           stored_energy=stored_energy, history=nhist)
+@njit(cache=True)
+def stored_energy(nlaw, tlaw, tcol, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, base_plane, base_hist):
+    """Elastic energy held in all contacts (J): normal and tangential parts."""
+    en = 0.0
+    et = 0.0
+    for p in range(pair_i.shape[0]):
+        i = pair_i[p]
+        j = pair_j[p]
+        dx = pos[j, 0] - pos[i, 0]
+        dx -= lx * np.rint(dx / lx)
+        dy = pos[j, 1] - pos[i, 1]
+        dy -= ly * np.rint(dy / ly)
+        dz = pos[j, 2] - pos[i, 2]
+        rs = rad[i] + rad[j]
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if r < rs:
+            s = 1 if (frozen[i] or frozen[j]) else 0
+            en += normal_energy(nlaw, pn[s], rs - r, hist, p, 0)
+            et += tangential_energy(tlaw, pt[s], hist, p, tcol)
+    if base_plane:
+        for a in range(pos.shape[0]):
+            overlap = rad[a] - pos[a, 2]
+            if overlap > 0.0 and not frozen[a]:
+                en += normal_energy(nlaw, pn[1], overlap, base_hist, a, 0)
+                et += tangential_energy(tlaw, pt[1], base_hist, a, tcol)
+    return en, et

@@ -32,7 +32,7 @@ from .io.netcdf import write_dataset
 from .io.snapshots import SnapshotWriter
 from .measure import ProfileAccumulator, Profiles, RegimeDetector, Snapshot, TimeSeries
 from .simulation import Simulation
-from .units import reduced_time, reduced_velocity
+from .units import reduced_time
 
 CHECKPOINT = "checkpoint.h5"
 

@@ -94,9 +94,24 @@ def test_constant_acceleration_is_accelerating_early():
     u = 0.5 + a * t + rng.normal(0, 0.01, t.size)
     when, det = _first(det, t, u, _kinetic(u))
     assert det.regime == "accelerating" and det.stop
-    assert when < WINDOW
+    assert when == pytest.approx(2 * det.early_window, abs=2 * DT)  # two early windows: no steady possible
     assert det.evidence["accelerating"]["acceleration_ratio"] == pytest.approx(1.0, rel=0.1)
     assert _detector(friction=0.4).expected_acceleration() is None
+    # base friction not given: the speed must also have doubled, U > 2 U_0 = 4 m/s near t = 2 s
+    u = 2.0 + a * t + rng.normal(0, 0.01, t.size)
+    when, det = _first(_detector(), t, u, _kinetic(u))
+    assert det.regime == "accelerating" and 2.0 - 2 * DT < when < 2.0 + 4 * DT
+
+
+def test_no_steady_state_on_a_flat_base_with_friction_below_tan_theta():
+    """The same plateau is steady with base friction 0.4 and refused with 0.2 < tan 17 deg."""
+    rng = np.random.default_rng(9)
+    t = np.arange(0, 5, DT)
+    u = 0.8 + rng.normal(0, 0.003, t.size)
+    assert _detector(friction=0.4).compute(t, u, _kinetic(u), N).regime == "steady"
+    det = _detector(friction=0.2).compute(t, u, _kinetic(u), N)
+    assert det.regime == "undecided" and det.evidence["steady"]["possible"] is False
+    assert _detector(friction=None).compute(t, u, _kinetic(u), N).regime == "steady"
 
 
 def test_relaxation_from_below_is_not_accelerating():

@@ -12,11 +12,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import linear, walton, walton_braun
+from . import dispatch, linear, walton, walton_braun
 
 
 @dataclass(frozen=True)
 class Law:
+    id: int
     name: str
     force: Callable
     energy: Callable
@@ -26,16 +27,17 @@ class Law:
 
 
 NORMAL: dict[str, Law] = {
-    walton_braun.NAME: Law(walton_braun.NAME, walton_braun.force, walton_braun.energy, walton_braun.HISTORY,
-                           walton_braun.VECTOR_COLUMNS, walton_braun.parameters),
-    linear.NORMAL_NAME: Law(linear.NORMAL_NAME, linear.normal_force, linear.normal_energy,
+    walton_braun.NAME: Law(dispatch.WALTON_BRAUN, walton_braun.NAME, walton_braun.force, walton_braun.energy,
+                           walton_braun.HISTORY, walton_braun.VECTOR_COLUMNS, walton_braun.parameters),
+    linear.NORMAL_NAME: Law(dispatch.LINEAR, linear.NORMAL_NAME, linear.normal_force, linear.normal_energy,
                             linear.NORMAL_HISTORY, (), linear.normal_parameters),
 }
 
 TANGENTIAL: dict[str, Law] = {
-    walton.NAME: Law(walton.NAME, walton.force, walton.energy, walton.HISTORY, walton.VECTOR_COLUMNS,
+    walton.NAME: Law(dispatch.WALTON, walton.NAME, walton.force, walton.energy, walton.HISTORY, walton.VECTOR_COLUMNS,
                      walton.parameters),
-    linear.TANGENTIAL_NAME: Law(linear.TANGENTIAL_NAME, linear.tangential_force, linear.tangential_energy,
+    linear.TANGENTIAL_NAME: Law(dispatch.LINEAR_HISTORY, linear.TANGENTIAL_NAME, linear.tangential_force,
+                                linear.tangential_energy,
                                 linear.TANGENTIAL_HISTORY, linear.TANGENTIAL_VECTOR_COLUMNS,
                                 linear.tangential_parameters),
 }

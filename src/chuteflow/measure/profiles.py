@@ -65,7 +65,7 @@ FIELDS: dict[str, tuple[str, str]] = {
                      "normal to j"),
     "stress_kinetic": ("Pa", "kinetic (streaming) stress sum f m dv dv / V_slab"),
     "stress_contact": ("Pa", "contact stress sum f (x) l over branch vectors spread across slabs / V_slab"),
-    "mass_outside": ("kg", "sphere mass outside [0, z_top] (not in any slab)"),
+    "mass_outside": ("kg", "sphere mass outside [0, z_top], e.g. overlap into the base, spheres flung high"),
 }
 
 

@@ -19,15 +19,20 @@ Verdicts (``RegimeDetector``), checked in this order on the latest samples:
   significantly positive slope (one-sided p < alpha), the later slope is at least ``persistence`` times
   the earlier one (the growth does not die away: a relaxation U_inf - A exp(-t/tau) gives the ratio
   exp(-early_window/tau), a constant acceleration 1), and U > ``speed_factor`` * max(|U_0|, sqrt(g d))
-  (far above the initial speed).  For friction
-  mu < tan(theta) the evidence includes the rigid sliding bed's acceleration g (sin theta - mu cos theta)
-  and the measured ratio to it (rolling and internal dissipation make it differ; not a criterion).
+  (far above the initial speed; waived on a flat base with friction mu < tan(theta), where no steady
+  state exists).  With a flat base of friction mu < tan(theta) the evidence includes
+  g (sin theta - mu cos theta), the acceleration of a sliding bed and a lower bound of the time-averaged
+  acceleration of any bed on that base (``timeseries.sliding_acceleration``), and the measured ratio
+  to it (>= 1 on average).
 - ``steady``: over the trailing full ``window`` (the series must span it), neither U nor the kinetic
-  energy K has a significant slope (two-sided p >= alpha), and the fitted change across the window is
-  below ``rel_tol`` of the window mean for U and below ``rel_tol_energy`` (default 2 rel_tol, as
-  K ~ U^2) for K; each needs at least ``min_eff`` effective samples (so the window should span several
-  correlation times, reported in the evidence); K must be above the arrest level.  ``steady_from`` is
-  the window's start, ``detected_at`` its end.
+  energy K has a significant slope (two-sided p >= alpha), and both the fitted change across the window
+  and the largest deviation of the means of its ``blocks`` (4) equal parts from the window mean (this
+  catches a dip or a bump, to which a straight-line fit is blind) are below ``rel_tol`` of the window
+  mean for U and below ``rel_tol_energy`` (default 2 rel_tol, as K ~ U^2) for K; each needs at least
+  ``min_eff`` effective samples (so the window should span several correlation times, reported in the
+  evidence); K must be above the arrest level; and with a flat base of friction mu < tan(theta) (when
+  given) steady is refused, as no steady state exists there.  ``steady_from`` is the window's start,
+  ``detected_at`` its end.
 - otherwise ``undecided``.
 
 Arrested needs one early window (default window / 4), accelerating two, so a run can stop early; steady
@@ -145,13 +150,15 @@ class RegimeDetector:
     ----------
     window : trailing window (s) over which steady state is tested (e.g. 100-300 t*, t* = sqrt(d/g)).
     diameter (m), mass (kg per sphere), gravity (|g|, m/s^2): scales sqrt(g d) and m g d.
-    angle (degrees), friction : the chute's inclination and the base friction, for the sliding-bed
-        expectation in the evidence (optional).
+    angle (degrees), friction : the chute's inclination and the friction of a flat base plane
+        (``base.friction``; leave None for a base of frozen spheres, where the bound does not hold): with
+        friction < tan(angle) steady is refused and the sliding-bed bound is reported (optional).
     early_window : trailing window (s) for the accelerating/arrested tests; default window / 4.
     alpha : significance level of the trend tests.
     rel_tol, rel_tol_energy : largest fitted relative change of U, and of K (default 2 rel_tol), across
         the window that still counts as steady.
     arrest_energy : kinetic energy per sphere, in units of m g d, below which motion counts as dying out.
+    blocks : number of equal parts of the window whose means are compared (steady criterion).
     speed_factor, persistence : accelerating criteria (module docstring).
     min_samples, min_eff : fewest samples, and effective samples, a window needs for any verdict.
 
@@ -163,9 +170,9 @@ class RegimeDetector:
     def __init__(self, window: float, *, diameter: float, mass: float, gravity: float,
                  angle: float | None = None, friction: float | None = None,
                  early_window: float | None = None, alpha: float = 0.01, rel_tol: float = 0.05,
-                 rel_tol_energy: float | None = None,
+                 rel_tol_energy: float | None = None, blocks: int = 4,
                  arrest_energy: float = 1e-3, speed_factor: float = 2.0, persistence: float = 0.5,
-                 min_samples: int = 10, min_eff: float = 5.0):
+                 min_samples: int = 10, min_eff: float = 4.0):
         if not (window > 0 and math.isfinite(window)):
             raise ValueError(f"window = {window!r}: must be a finite time > 0 (s)")
         self.window = float(window)
@@ -177,6 +184,7 @@ class RegimeDetector:
         self.arrest_energy = float(arrest_energy)
         self.speed_factor, self.persistence = float(speed_factor), float(persistence)
         self.min_samples, self.min_eff = int(min_samples), float(min_eff)
+        self.blocks = int(blocks)
         self.regime = "undecided"
         self.steady_from = None
         self.detected_at = None
@@ -251,10 +259,11 @@ class RegimeDetector:
         persists = bool(np.isfinite(ta["slope"]) and np.isfinite(tb["slope"]) and ta["slope"] > 0
                         and tb["slope"] >= self.persistence * ta["slope"])
         acc["persists"] = persists
+        fast = bool(float(u[-1]) > need or a_exp is not None)
+        acc["fast_enough"] = fast
         acc["verdict"] = bool(acc["covered"] and min(in_a.sum(), in_b.sum()) >= self.min_samples
                               and min(ta["n_eff"], tb["n_eff"]) >= self.min_eff
-                              and max(ta["p_pos"], tb["p_pos"]) < self.alpha and persists
-                              and float(u[-1]) > need)
+                              and max(ta["p_pos"], tb["p_pos"]) < self.alpha and persists and fast)
         ev["accelerating"] = acc
 
         # steady
@@ -267,15 +276,24 @@ class RegimeDetector:
         for name, y in (("velocity", u), ("kinetic_energy", k)):
             tr = trend(t[full], y[full])
             mean = abs(tr["mean"])
-            rel = abs(tr["slope"]) * self.window / max(mean, floors[name]) if np.isfinite(tr["slope"]) \
-                else math.inf
+            scale = max(mean, floors[name])
+            rel = abs(tr["slope"]) * self.window / scale if np.isfinite(tr["slope"]) else math.inf
+            tw, yw = t[full], y[full]
+            part = np.minimum(((tw - tw[0]) / max(tw[-1] - tw[0], 1e-300) * self.blocks).astype(int),
+                              self.blocks - 1)
+            means = [yw[part == b].mean() for b in range(self.blocks) if np.any(part == b)]
+            dev = max(abs(m - tr["mean"]) for m in means) / scale if len(means) == self.blocks else math.inf
             st[name] = {"slope": _f(tr["slope"]), "p_two": _f(tr["p_two"]), "n_eff": _f(tr["n_eff"]),
-                        "mean": _f(tr["mean"]), "relative_change": _f(rel), "tolerance": tols[name],
+                        "mean": _f(tr["mean"]), "relative_change": _f(rel), "block_deviation": _f(dev),
+                        "tolerance": tols[name],
                         "correlation_time": _f(tr["correlation_time"])}
-            ok = ok and tr["n_eff"] >= self.min_eff and tr["p_two"] >= self.alpha and rel <= tols[name]
+            ok = (ok and tr["n_eff"] >= self.min_eff and tr["p_two"] >= self.alpha and rel <= tols[name]
+                  and dev <= tols[name])
         moving = bool(kstar[full].min() >= self.arrest_energy) if st["n"] else False
         st["moving"] = moving
-        st["verdict"] = bool(ok and moving)
+        possible = self.expected_acceleration() is None
+        st["possible"] = possible
+        st["verdict"] = bool(ok and moving and possible)
         ev["steady"] = st
 
         if arr["verdict"]:

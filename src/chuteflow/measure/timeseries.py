@@ -91,7 +91,13 @@ def height_fraction(z, radii, fraction: float = 0.99) -> float:
 
 
 def sliding_acceleration(angle_deg: float, friction: float, gravity: float = 9.8) -> float:
-    """g (sin theta - mu cos theta) (m/s^2): a rigid bed sliding on a plane with friction mu (Coulomb)."""
+    """g (sin theta - mu cos theta) (m/s^2): acceleration of a rigid bed sliding on a flat plane (Coulomb).
+
+    For any bed on a flat base of friction mu it is a lower bound of the time-averaged acceleration of the
+    mean velocity: the down-slope momentum grows at M g sin theta - F_x with |F_x| <= mu sum F_N, and the
+    base's normal forces average to M g cos theta; so for mu < tan theta no steady state exists, and a
+    bed that rolls rather than slides accelerates faster (up to g sin theta).
+    """
     th = math.radians(angle_deg)
     return gravity * (math.sin(th) - friction * math.cos(th))
 

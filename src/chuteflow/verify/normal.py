@@ -39,6 +39,7 @@ APPROACH_STEPS = 200
 LINEAR_DT_DIVISOR = 200
 ENERGY_SPEED = 1e-1
 
+# tolerances of issue 3; it names none for the energy rows, which use the overlaps' 0.5 %
 TOL_RESTITUTION = 0.002
 TOL_DURATION = 0.01
 TOL_OVERLAP = 0.005

@@ -169,15 +169,9 @@ def write_plots(report: Report, out: Path) -> list[Path]:
             ax.plot(d["y_perp"], d["tx"], label="$T_x$ (old direction)")
             ax.plot(d["y_perp"], d["ty"], label="$T_y$ (new direction)")
             ax.plot(d["y_perp"], (d["tx"] ** 2 + d["ty"] ** 2) ** 0.5, "k--", lw=1, label="$|T|$")
-            n = min(len(d["y_perp"]), 400)
-            ax.plot(
-                d["y_perp"][:n],
-                d["ty"][0] / d["y_perp"][0] * d["y_perp"][:n],
-                ":",
-                color="C1",
-                lw=1,
-                label="slope $K_0$",
-            )
+            n = min(len(d["y_perp"]), 800)
+            k0_line = d["ty"][0] / d["y_perp"][0] * d["y_perp"][:n]
+            ax.plot(d["y_perp"][:n], k0_line, "k:", lw=1.2, label="initial slope $K_0$")
             ax.set(xlabel="displacement after the turn $K_0 s_\\perp / \\mu F_N$", title=f"$\\gamma$ = {lab}")
         axes[0].set_ylabel(yl)
         axes[0].legend(fontsize=7)

@@ -18,7 +18,13 @@ tangential spring's start-up transient.
 Oblique impacts.  A sphere hits the plane at 0.1 m/s at incidence angles 5..85 degrees (from the normal), no
 gravity, for gamma = 1/3 and 0.  A contact "slides throughout" when |T| = mu F_N at every step it carries
 load (read from ``sim.force``); for those the rebound must equal the rigid-body sliding solution
-(Chung & Ooi 2011, tests 6-7).  The others are reported for information.
+(Chung & Ooi 2011, tests 6-7).  The others are reported for information.  Which angles slide throughout
+depends on gamma and, for gamma > 0, on dt: Eq. (1) softens the contact as |T| nears mu F_N, so while F_N
+grows the force can lag just below the cap.
+
+Oblique sphere-sphere impact.  Sphere 0 hits sphere 1 (at rest) at 85 degrees incidence, sliding throughout:
+the normal and tangential impulses and the equal spins of both spheres about k x t (pair kernel, torques on
+both spheres, gather), and momentum conservation to rounding.
 """
 
 from __future__ import annotations
@@ -35,16 +41,16 @@ from .core import Check, worst_case
 
 MU = 0.4
 G = 9.8
-TOL_ACCEL = 0.005
-TOL_OBLIQUE = 0.005
+TOL_ACCEL = 0.005  # issue 3: accelerations within 0.5 %
+TOL_OBLIQUE = 0.005  # the issue names none for the rebound and energy rows: 0.5 % as well
 TOL_ENERGY = 0.005
 OBLIQUE_SPEED = 0.1  # m/s
 OBLIQUE_ANGLES = tuple(range(5, 90, 5))  # degrees from the normal
-SLIDING_RTOL = 1e-9
+SLIDING_RTOL = 1e-9  # |T| >= mu F_N (1 - SLIDING_RTOL) counts as sliding
 #: run lengths and fit windows (s); the tangential spring's start-up and stick-in transients last ~1 ms
 ROLL_DURATION, ROLL_FIT_FROM = 0.02, 0.005
 SLIDE_DURATION, SLIDE_FIT_FROM = 0.015, 0.0025
-LAUNCH_DURATION, LAUNCH_ROLL_SETTLE = 0.03, 0.005  # |T| >= mu F_N (1 - SLIDING_RTOL) counts as sliding
+LAUNCH_DURATION, LAUNCH_ROLL_SETTLE = 0.03, 0.005
 REF_RB = "rigid sphere, I = 2/5 m r^2"
 REF_OBL = "Chung & Ooi 2011 tests 6-7 (sliding solution)"
 

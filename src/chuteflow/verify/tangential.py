@@ -37,9 +37,10 @@ from .core import Check, worst_case
 GAMMAS = (1.0 / 3.0, 1.0, 2.0)
 STEP = 5e-4  # displacement increment, in L / K0
 OVERLAP_FRACTION = 1e-3  # held overlap, in diameters
-TOL_PATH = 0.005
-TOL_EXACT = 1e-12
+TOL_PATH = 0.005  # issue 3: first loading within 0.5 %; used for every Eq. (1) path comparison
+TOL_EXACT = 1e-12  # "exactly": agreement to rounding, relative to mu F_N
 REF = "Walton 1993 sec. 2.2, Eq. (1)"
+GROUP_GAMMA0 = "tangential: walton gamma = 0"
 
 #: unload-reload path, waypoints in L/K0: partial unload, reload, unload through T = 0, reload to sliding
 CYCLE = [0.0, 0.6, 0.2, 1.0, -1.2, 3.0]
@@ -212,7 +213,7 @@ def cycle_checks(curves: dict) -> list[Check]:
         if gamma == 0.0:
             checks.append(
                 Check(
-                    "tangential: walton gamma = 0",
+                    GROUP_GAMMA0,
                     "1-D cycle = linear spring + Coulomb cap (closed form), worst |dT|/(mu F_N)",
                     float(expected[k]) * c.limit,
                     float(path.t[k]) * c.limit,
@@ -441,7 +442,7 @@ def gamma0_2d_check(curves: dict) -> list[Check]:
     curves["gamma0_2d"] = {"walton": a, "linear": b, "path": PATH_2D}
     return [
         Check(
-            "tangential: walton gamma = 0",
+            GROUP_GAMMA0,
             "2-D path: |T_walton(gamma=0) - T_linear-history| / (mu F_N), worst point",
             0.0,
             float(err[k]),
@@ -455,10 +456,12 @@ def gamma0_2d_check(curves: dict) -> list[Check]:
 
 
 def checks(curves: dict) -> list[Check]:
-    return (
+    rows = (
         first_loading_checks(curves)
         + cycle_checks(curves)
         + turn_checks(curves)
         + normal_change_checks(curves)
         + gamma0_2d_check(curves)
     )
+    # list the gamma = 0 rows (from the cycle and the 2-D path) together, last
+    return [c for c in rows if c.group != GROUP_GAMMA0] + [c for c in rows if c.group == GROUP_GAMMA0]

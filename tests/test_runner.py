@@ -1,0 +1,114 @@
+"""The run loop: regimes, resume, signals, checkpoints and the files users open."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from chuteflow import ChuteflowError, Config
+from chuteflow.io import checkpoint
+from chuteflow.io.dump import read_dump_frame
+from chuteflow.runner import resume_case, run_case
+
+SMALL = {"particles": {"per_area": 2.0}, "chute": {"length": 0.005, "width": 0.005},
+         "output": {"timeseries_interval": 0.005, "snapshot_interval": 0.05, "checkpoint_interval": 0.02, "plots": False, "order": False}}
+
+
+def small(**extra) -> Config:
+    data = json.loads(json.dumps(SMALL))
+    for section, values in extra.items():
+        data.setdefault(section, {}).update(values)
+    return Config.from_dict(data)
+
+
+def test_low_friction_accelerates_and_stops_early(tmp_path):
+    cfg = small(contact={"friction": 0.2}, base={"friction": 0.2}, init={"mean_velocity": 0.2},
+                run={"duration": 2.0, "steady_window": 0.4})
+    s = run_case(cfg, tmp_path / "acc", quiet=True)
+    assert s["regime"] == "accelerating"
+    assert s["stop_reason"] == "accelerating" and s["simulated_time"] < 2.0
+    a = s["evidence"]["accelerating"]
+    assert a["slope"] > 0
+
+
+def test_high_friction_arrests(tmp_path):
+    cfg = small(contact={"friction": 1.0}, base={"friction": 1.0}, init={"mean_velocity": 0.2},
+                run={"duration": 2.0, "steady_window": 0.4})
+    s = run_case(cfg, tmp_path / "arr", quiet=True)
+    assert s["regime"] == "arrested" and s["simulated_time"] < 2.0
+
+
+def test_resume_is_bit_identical(tmp_path):
+    cfg = small(run={"duration": 0.06})
+    run_case(cfg, tmp_path / "full", quiet=True)
+    # the same run stopped at 0.03 s, then resumed to 0.06 s
+    run_case(small(run={"duration": 0.03}), tmp_path / "part", quiet=True)
+    resume_case(tmp_path / "part", ["run.duration=0.06"], quiet=True)
+    a, _, _ = checkpoint.load(tmp_path / "full" / "checkpoint.h5")
+    b, _, _ = checkpoint.load(tmp_path / "part" / "checkpoint.h5")
+    assert a.step == b.step > 0
+    for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert np.array_equal(a.pairs.history, b.pairs.history)
+    fa = json.loads((tmp_path / "full" / "summary.json").read_text())
+    fb = json.loads((tmp_path / "part" / "summary.json").read_text())
+    assert fa["mean_velocity"] == fb["mean_velocity"] and fa["energy"] == fb["energy"]
+
+
+def test_missing_and_corrupt_checkpoints_get_clear_errors(tmp_path):
+    with pytest.raises(ChuteflowError, match="does not exist"):
+        resume_case(tmp_path / "nothing")
+    (tmp_path / "bad").mkdir()
+    with pytest.raises(ChuteflowError, match="does not exist"):
+        resume_case(tmp_path / "bad")
+    (tmp_path / "bad" / "checkpoint.h5").write_bytes(b"\x89HDF\r\n\x1a\n" + os.urandom(200))
+    with pytest.raises(ChuteflowError, match="unreadable or corrupt"):
+        resume_case(tmp_path / "bad")
+
+
+def test_resume_refuses_physics_changes(tmp_path):
+    run_case(small(run={"duration": 0.01}), tmp_path / "r", quiet=True)
+    with pytest.raises(ChuteflowError, match="contact.friction.*cannot be changed on resume"):
+        resume_case(tmp_path / "r", ["contact.friction=0.9"], quiet=True)
+
+
+def test_sigterm_leaves_a_checkpoint_that_resumes(tmp_path):
+    out = tmp_path / "sig"
+    cmd = [sys.executable, "-m", "chuteflow.cli", "run", "--out", str(out), "--quiet",
+           "--set", "particles.per_area=2", "--set", "chute.length=0.005", "--set", "chute.width=0.005",
+           "--set", "run.duration=5", "--set", "output.checkpoint_interval=100", "--set", "output.plots=false"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    t0 = time.time()
+    while not (out / "timeseries.nc").exists() and not (out / "snapshots").exists() and time.time() - t0 < 120:
+        time.sleep(0.2)
+    time.sleep(2.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 128 + signal.SIGTERM, err
+    assert "checkpoint written" in err and "Traceback" not in err
+    sim, _, _ = checkpoint.load(out / "checkpoint.h5")
+    assert 0 < sim.step
+    s = resume_case(out, ["run.duration=" + repr(sim.time + 0.01)], quiet=True)
+    assert s["steps"] > sim.step
+
+
+def test_run_directory_holds_the_files_users_open(tmp_path):
+    cfg = small(run={"duration": 0.02}, output={"plots": True, "order": True})
+    s = run_case(cfg, tmp_path / "files", quiet=True)
+    d = tmp_path / "files"
+    for name in ("summary.json", "profiles.nc", "timeseries.nc", "checkpoint.h5", "particles.pvd",
+                 "fig1.png", "timeseries.png", "config.toml"):
+        assert (d / name).exists(), name
+    frame = read_dump_frame(sorted((d / "snapshots").glob("dump.*"))[-1])
+    sim, _, _ = checkpoint.load(d / "checkpoint.h5")
+    order = np.argsort(sim.ids)
+    np.testing.assert_array_equal(frame.positions, sim.state.positions[order])
+    for key in ("regime", "steady_from", "mean_velocity", "mass_flux", "flow_height", "energy", "reduced",
+                "provenance", "config"):
+        assert key in s
+    assert Config.from_toml(d / "config.toml") == cfg
