@@ -1,4 +1,4 @@
-"""The main job: ``chuteflow run`` on the built-in default."""
+"""The main job: ``chuteflow run`` on the built-in default (the paper's base case), run once per session."""
 
 import json
 import math
@@ -6,19 +6,47 @@ import subprocess
 import sys
 import time
 
+import pytest
 
-def test_default_run_finishes_with_positive_mean_velocity(tmp_path):
-    out = tmp_path / "default"
+
+@pytest.fixture(scope="session")
+def default_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("default") / "run"
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "run", "--out", str(out), "--quiet"],
                           capture_output=True, text=True, timeout=300)
     wall = time.perf_counter() - t0
     assert proc.returncode == 0, proc.stderr
+    return out, json.loads((out / "summary.json").read_text()), wall
+
+
+def test_default_run_finishes_in_time_with_positive_mean_velocity(default_run):
+    out, summary, wall = default_run
     assert wall < 300
-    summary = json.loads((out / "summary.json").read_text())
     for key in ("particles", "steps", "simulated_time", "wall_time", "particle_steps_per_second",
                 "mean_velocity", "config"):
         assert key in summary
     assert summary["particles"] == 500
     assert math.isfinite(summary["mean_velocity"]) and summary["mean_velocity"] > 0
     assert summary["config"]["contact"]["normal"] == "walton-braun"
+
+
+def test_default_case_is_steady(default_run):
+    _, summary, _ = default_run
+    assert summary["regime"] == "steady", summary["evidence"]
+    assert summary["stop_reason"] == "averaged"
+    assert 0 < summary["steady_from"] < summary["simulated_time"]
+
+
+def test_energy_balance_closes_in_steady_run(default_run):
+    """Work by gravity = normal + tangential dissipation + change of kinetic and elastic energy, to 1 %."""
+    _, summary, _ = default_run
+    e = summary["energy"]
+    assert e["gravity_work"] > 0 and e["dissipation_normal"] > 0 and e["dissipation_tangential"] > 0
+    assert abs(e["residual_relative"]) < 0.01
+
+
+def test_default_run_writes_figures_and_data(default_run):
+    out, _, _ = default_run
+    for name in ("fig1.png", "timeseries.png", "profiles.nc", "timeseries.nc", "checkpoint.h5", "particles.pvd"):
+        assert (out / name).stat().st_size > 0, name

@@ -16,7 +16,8 @@ from chuteflow.io.dump import read_dump_frame
 from chuteflow.runner import resume_case, run_case
 
 SMALL = {"particles": {"per_area": 2.0}, "chute": {"length": 0.005, "width": 0.005},
-         "output": {"timeseries_interval": 0.005, "snapshot_interval": 0.05, "checkpoint_interval": 0.02, "plots": False, "order": False}}
+         "output": {"timeseries_interval": 0.005, "snapshot_interval": 0.05, "checkpoint_interval": 0.02,
+                    "plots": False, "order": False}}
 
 
 def small(**extra) -> Config:

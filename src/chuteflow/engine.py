@@ -30,8 +30,8 @@ def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pa
                    force, torque, energy):
     pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, hist, pn, pt, lx, ly,
                 dt, dt_disp, pf, pc, pd)
-    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, col_start, col_pairs, pf, pc, pd,
-           base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy)
+    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, row_start, col_start,
+           col_pairs, pf, pc, pd, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy)
 
 
 @njit(cache=True)

@@ -98,12 +98,12 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_
         pd[p, 1] = dtan
 
 @njit(cache=True, parallel=True)
-def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, col_start, col_pairs, pf, pc, pd,
-           base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy):
+def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, row_start, col_start,
+           col_pairs, pf, pc, pd, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy):
     """Sum each particle's pair forces in a fixed order and add its contact with the base plane.
 
     ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J),
-    each pair's share split equally between its spheres.
+    each pair's share split equally between its spheres (all to a free sphere touching a frozen one).
     """
     n = pos.shape[0]
     for a in prange(n):
@@ -120,6 +120,8 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start,
                 force[a, c] = 0.0
                 torque[a, c] = 0.0
             continue
+        # a contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen
+        # one books all of it (frozen spheres book nothing)
         for p in range(row_start[a], row_start[a + 1]):
             fx += pf[p, 0]
             fy += pf[p, 1]
@@ -127,8 +129,9 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start,
             tx += pc[p, 0]
             ty += pc[p, 1]
             tz += pc[p, 2]
-            dn += pd[p, 0]
-            dtan += pd[p, 1]
+            share = 1.0 if frozen[pair_j[p]] else 0.5
+            dn += share * pd[p, 0]
+            dtan += share * pd[p, 1]
         for q in range(col_start[a], col_start[a + 1]):
             p = col_pairs[q]
             fx -= pf[p, 0]
@@ -137,14 +140,13 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start,
             tx += pc[p, 0]
             ty += pc[p, 1]
             tz += pc[p, 2]
-            dn += pd[p, 0]
-            dtan += pd[p, 1]
+            share = 1.0 if frozen[pair_i[p]] else 0.5
+            dn += share * pd[p, 0]
+            dtan += share * pd[p, 1]
         ra = rad[a]
         tx *= ra
         ty *= ra
         tz *= ra
-        dn *= 0.5
-        dtan *= 0.5
         if base_plane:
             overlap = ra - pos[a, 2]
             if overlap > 0.0:

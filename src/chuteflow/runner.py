@@ -131,7 +131,7 @@ class Runner:
         self.profiles = Profiles(self.state["z_top"], o.bin_width, diameter=p.diameter, order=o.order)
         self.detector = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass,
                                        gravity=cfg.chute.gravity, angle=cfg.chute.angle,
-                                       friction=min(cfg.contact.friction, cfg.base.friction))
+                                       friction=cfg.base.friction if cfg.base.kind == "flat" else None)
         self._signal: int | None = None
 
     # ---- the loop ----------------------------------------------------------------------------------
