@@ -164,3 +164,25 @@ def test_bit_identical_with_1_and_2_threads_and_same_seed():
     assert np.array_equal(a.pairs.history, b.pairs.history)
     d = _chute_run(2, seed=4)
     assert not np.array_equal(d.pos, c.pos)
+
+
+def test_spatial_sorting_keeps_contacts_and_history(monkeypatch):
+    """Re-ordering particles cell by cell changes only the summation order, not the physics."""
+    cfg = Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": 5}})
+
+    def run(sort_min):
+        monkeypatch.setattr(Simulation, "SORT_MIN", sort_min)
+        monkeypatch.setattr(Simulation, "SORT_EVERY", 3)
+        sim = Simulation(cfg)
+        sim.run(steps=3000)
+        return sim
+
+    a = run(10**9)
+    b = run(0)
+    assert not np.array_equal(b.ids, np.arange(b.ids.size))  # b was re-ordered
+    sa, sb = a.state, b.state
+    assert np.array_equal(sa.ids, sb.ids)
+    scale = np.abs(sa.velocities).max()
+    np.testing.assert_allclose(sb.positions, sa.positions, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sb.velocities, sa.velocities, rtol=0, atol=1e-6 * scale)
+    assert a.contact_count() == b.contact_count() > 0

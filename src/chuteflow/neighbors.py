@@ -173,9 +173,20 @@ def _transpose(n, pair_j):
     return col_start, col_pairs
 
 
+def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...]) -> PairList:
+    """``old`` with particle indices mapped through ``inverse`` (for a spatial re-ordering)."""
+    rs, pj, h = _remap(old.row_start, inverse, old.pair_i, old.pair_j, old.history,
+                       np.array(vector_columns, dtype=np.int64))
+    return PairList(rs, np.empty(0, np.int32), pj, rs, np.empty(0, np.int64), h, old.pair_force[:0],
+                    old.pair_couple[:0], old.pair_dissipation[:0])
+
+
 def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx: float, ly: float,
           nhist: int, old: PairList | None = None) -> PairList:
-    """Build the Verlet half list for the (already wrapped) positions, carrying ``old``'s history."""
+    """Build the Verlet half list for the (already wrapped) positions, carrying ``old``'s history.
+
+    ``old`` needs only ``row_start``, ``pair_j`` and ``history`` (CSR rows by i in the current indexing).
+    """
     n = pos.shape[0]
     cell_size = 2.0 * float(rad.max()) + skin
     cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
@@ -228,3 +239,48 @@ def first_overlap(pos, rad, pair_i, pair_j, lx, ly, tol):
         if dx * dx + dy * dy + dz * dz < rs * rs:
             return p
     return -1
+
+
+def spatial_order(pos: np.ndarray, rad: np.ndarray, skin: float, lx: float, ly: float) -> np.ndarray:
+    """A permutation that lists particles cell by cell (z-major), so neighbours sit close in memory."""
+    cell_size = 2.0 * float(rad.max()) + skin
+    _, _, members, _, _, _ = _cell_list(pos, cell_size, lx, ly)
+    return members
+
+
+@njit(cache=True)
+def _remap(old: np.ndarray, inverse, pair_i, pair_j, hist, vector_columns):
+    """Old contact table re-indexed by ``inverse`` (old -> new), as CSR rows by the new first index.
+
+    Pairs whose order flips (new i > new j) swap roles: vector history columns change sign.
+    """
+    n = inverse.shape[0]
+    npairs = pair_i.shape[0]
+    a = np.empty(npairs, dtype=np.int64)
+    b = np.empty(npairs, dtype=np.int32)
+    flip = np.zeros(npairs, dtype=np.bool_)
+    counts = np.zeros(n + 1, dtype=np.int64)
+    for p in range(npairs):
+        i = inverse[pair_i[p]]
+        j = inverse[pair_j[p]]
+        if i > j:
+            i, j = j, i
+            flip[p] = True
+        a[p] = i
+        b[p] = j
+        counts[i + 1] += 1
+    for k in range(n):
+        counts[k + 1] += counts[k]
+    fill = counts[:-1].copy()
+    new_j = np.empty(npairs, dtype=np.int32)
+    new_h = np.empty_like(hist)
+    for p in range(npairs):
+        q = fill[a[p]]
+        fill[a[p]] += 1
+        new_j[q] = b[p]
+        for c in range(hist.shape[1]):
+            new_h[q, c] = hist[p, c]
+        if flip[p]:
+            for c in vector_columns:
+                new_h[q, c] = -new_h[q, c]
+    return counts, new_j, new_h

@@ -19,7 +19,7 @@ from .errors import ChuteflowError
 
 @dataclass(frozen=True)
 class StateView:
-    """Read-only copies of the particle state at the current step (SI units).
+    """Read-only copies of the particle state at the current step (SI units), in particle-id order.
 
     ``velocities`` and ``angular_velocities`` are synchronous with ``positions`` (leap-frog half-step
     values advanced by half a step); ``positions`` are wrapped into the periodic cell.
@@ -191,9 +191,28 @@ class Simulation:
             numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
 
     # ---- the loop ----------------------------------------------------------------------------------
+    #: particles are re-ordered cell by cell every SORT_EVERY rebuilds once there are SORT_MIN of them
+    SORT_EVERY = 20
+    SORT_MIN = 4096
+    _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "frozen", "ids",
+                        "image", "energy", "base_hist", "x_ref")
+
+    def _sort(self) -> None:
+        """Spatial re-ordering for memory locality; the contact table follows, history intact."""
+        p = self.params
+        perm = neighbors.spatial_order(self.pos, self.radius, p.skin, p.length, p.width)
+        inverse = np.empty_like(perm)
+        inverse[perm] = np.arange(perm.shape[0])
+        for name in self._PARTICLE_ARRAYS:
+            setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
+        if self.pairs is not None:
+            self.pairs = neighbors.reindexed(self.pairs, inverse, self.model.vector_columns)
+
     def _rebuild(self) -> None:
         p = self.params
         neighbors.wrap_positions(self.pos, self.image, p.length, p.width)
+        if self.pos.shape[0] >= self.SORT_MIN and self.rebuilds % self.SORT_EVERY == 0:
+            self._sort()
         self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
                                      self.model.history, self.pairs)
         self.x_ref[:] = self.pos
@@ -291,14 +310,15 @@ class Simulation:
     def state(self) -> StateView:
         v, w = self.synchronous_velocities()
         p = self.params
-        pos = self.pos.copy()
+        order = np.argsort(self.ids, kind="stable")
+        pos = self.pos[order]
         pos[:, 0] %= p.length
         pos[:, 1] %= p.width
-        unwrapped = self.pos.copy()
-        unwrapped[:, 0] += self.image[:, 0] * p.length
-        unwrapped[:, 1] += self.image[:, 1] * p.width
-        return StateView(pos, v, w, self.quat.copy(), self.radius.copy(), self.mass.copy(), self.frozen.copy(),
-                         self.ids.copy(), unwrapped)
+        unwrapped = self.pos[order]
+        unwrapped[:, 0] += self.image[order, 0] * p.length
+        unwrapped[:, 1] += self.image[order, 1] * p.width
+        return StateView(pos, v[order], w[order], self.quat[order], self.radius[order], self.mass[order],
+                         self.frozen[order], self.ids[order], unwrapped)
 
     def mean_velocity(self) -> float:
         """Mean down-slope velocity of the free spheres (m/s)."""

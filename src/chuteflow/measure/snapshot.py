@@ -36,16 +36,20 @@ class Snapshot:
 
     @classmethod
     def from_simulation(cls, sim) -> Snapshot:
-        st = sim.state
+        """Arrays in the simulation's internal particle order, consistent with its contact table."""
         pl = sim.pairs
         lx, ly = float(sim.params.length), float(sim.params.width)
+        pos = sim.pos.copy()
+        pos[:, 0] %= lx
+        pos[:, 1] %= ly
+        vel, omg = sim.synchronous_velocities()
         pf = pl.pair_force.copy()
         base = None
         if sim.base_plane:
             base = plane_forces(sim.force, pl.pair_i, pl.pair_j, pf, sim.pos, sim.radius, sim.frozen)
-        return cls(time=float(sim.time), positions=st.positions, velocities=st.velocities,
-                   angular_velocities=st.angular_velocities, radii=st.radii, masses=st.masses,
-                   inertia=np.asarray(sim.inertia, dtype=float).copy(), frozen=st.frozen, box=(lx, ly),
+        return cls(time=float(sim.time), positions=pos, velocities=vel, angular_velocities=omg,
+                   radii=sim.radius.copy(), masses=sim.mass.copy(),
+                   inertia=np.asarray(sim.inertia, dtype=float).copy(), frozen=sim.frozen.copy(), box=(lx, ly),
                    pair_i=pl.pair_i.copy(), pair_j=pl.pair_j.copy(), pair_force=pf, base_force=base,
                    energy=np.asarray(sim.energy, dtype=float).copy(), stored_energy=sim.stored_energy(),
                    base_plane=bool(sim.base_plane))
