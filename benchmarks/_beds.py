@@ -69,7 +69,7 @@ def config(lx: float, ly: float, count: int, *, model: str = "linear", base: str
 class BenchSimulation(Simulation):
     """A :class:`chuteflow.Simulation` that accepts a start with (small) overlaps: a settled bed."""
 
-    def _check_overlaps(self) -> None:  # noqa: D401 - the only change
+    def _check_overlaps(self) -> None:
         return None
 
 

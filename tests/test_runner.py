@@ -38,10 +38,16 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
 
 
 def test_high_friction_arrests(tmp_path):
-    cfg = small(contact={"friction": 1.0}, base={"friction": 1.0}, init={"mean_velocity": 0.2},
-                run={"duration": 2.0, "steady_window": 0.4})
+    """mu = 1.0 at 17 degrees on the rough (frozen-sphere) base comes to rest.
+
+    On the flat frictional plane the same bed keeps rolling on its bottom layer (about 0.2 m/s at 5 and 10
+    spheres per d^2 over 3 s): rolling meets no resistance there, see README "What we found".
+    """
+    cfg = small(particles={"per_area": 5.0}, base={"kind": "frozen", "friction": 1.0},
+                contact={"friction": 1.0}, init={"mean_velocity": 0.3}, run={"duration": 2.0, "steady_window": 0.4})
     s = run_case(cfg, tmp_path / "arr", quiet=True)
-    assert s["regime"] == "arrested" and s["simulated_time"] < 2.0
+    assert s["regime"] == "arrested" and s["stop_reason"] == "arrested" and s["simulated_time"] < 1.0
+    assert s["final_mean_velocity"] < 1e-3
 
 
 def test_resume_is_bit_identical(tmp_path):
