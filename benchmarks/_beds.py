@@ -12,8 +12,8 @@ above the base, settled and run down the slope for a few time units (``develop``
 images, so the tiled state is as settled as the tile (same overlaps, same contacts across the tile edges as
 across the tile's own seams); round-off makes the copies drift apart within a few hundred steps.
 
-``Simulation`` refuses a start with overlapping spheres (a settled bed has tiny overlaps), so the benchmarks
-start from such states through :class:`BenchSimulation`, which skips that check and nothing else.
+``Simulation.from_arrays`` refuses a start with overlapping spheres (a settled bed has tiny overlaps), so the
+benchmarks start from such states through :class:`BenchSimulation`, which skips those checks and nothing else.
 """
 
 from __future__ import annotations
@@ -67,15 +67,30 @@ def config(lx: float, ly: float, count: int, *, model: str = "linear", base: str
 
 
 class BenchSimulation(Simulation):
-    """A :class:`chuteflow.Simulation` that accepts a start with (small) overlaps: a settled bed."""
+    """A :class:`chuteflow.Simulation` that starts from a settled bed, overlaps and all.
+
+    ``Simulation.from_arrays`` refuses overlapping spheres and spheres below z = r (a settled bed has small
+    overlaps, and a sphere that found a hole in the frozen layer rests on the plane with a small overlap), so
+    this class builds the simulation the way ``from_arrays`` does after its checks.
+    """
 
     def _check_overlaps(self) -> None:
         return None
 
+    @classmethod
+    def from_bed(cls, config: Config, bed: dict) -> BenchSimulation:
+        frozen = np.asarray(bed["frozen"], dtype=np.bool_).copy()
+        vel = np.array(bed["vel"], dtype=float, copy=True)
+        omg = np.array(bed["omg"], dtype=float, copy=True)
+        vel[frozen] = 0.0
+        omg[frozen] = 0.0
+        arrays = dict(pos=np.array(bed["pos"], dtype=float, copy=True), vel=vel, omg=omg, frozen=frozen)
+        return cls(config, _arrays=arrays)
+
 
 def start(cfg: Config, bed: dict) -> BenchSimulation:
     """A simulation of ``cfg`` from a bed dict (pos, vel, omg, frozen), history-free, like a fresh run."""
-    return BenchSimulation.from_arrays(cfg, bed["pos"], bed["vel"], bed["omg"], frozen=bed["frozen"])
+    return BenchSimulation.from_bed(cfg, bed)
 
 
 def _lattice_fill(n: int, lx: float, ly: float, z0: float, rng: np.random.Generator, gap: float = 0.04) -> np.ndarray:
@@ -129,7 +144,7 @@ def developed_tile(lx: float = 10.0, ly: float = 5.0, per_area: float = 20.0, *,
     log(f"  building tile {key}: {count} mobile + {frozen_pos.shape[0]} frozen spheres on {lx:g} x {ly:g} d, "
         f"settling {develop:g} + 1 time units ...")
     cfg = config(lx, ly, count, base=base, dt=4e-4, threads=threads, seed=seed)
-    sim = BenchSimulation.from_arrays(cfg, pos, vel, omg, frozen=frozen)
+    sim = start(cfg, dict(pos=pos, vel=vel, omg=omg, frozen=frozen))
     sim.run(steps=int(round(develop / 4e-4)))
     st = sim.state
     cfg = config(lx, ly, count, base=base, dt=DT, threads=threads, seed=seed)

@@ -4,9 +4,14 @@ The input follows LAMMPS's ``bench/in.chute`` (units lj, atom_style sphere, boun
 ``pair_style gran/hooke/history``, neighbor 0.1 bin, neigh_modify every 1 delay 0, fix gravity ... chute,
 fix freeze on the base, nve/sphere on the rest) with two changes that make it chuteflow's model:
 
-* ``fix wall/gran hooke/history ... zplane 0.0 NULL``: chuteflow's frozen monolayer is glued on a flat
-  plane at z = 0 (a sphere that finds a hole in the layer lands on the plane), and chuteflow's flat-wall bed
-  is that plane alone;
+* a granular wall at z = 0: chuteflow's frozen monolayer is glued on a flat plane at z = 0 (a sphere that
+  finds a hole in the layer lands on the plane), and chuteflow's flat-wall bed is that plane alone.  The wall
+  is written ``fix wall/gran granular hooke kn gamma_n tangential linear_history kt 0.5 mu damping
+  mass_velocity``, which is gran/hooke/history's model for a flat wall (on a plane the normal never turns, so
+  linear_history's rotate-and-rescale of the history is the classic projection).  The classic spelling
+  ``fix wall/gran hooke/history ...`` is NOT used: in the PyPI LAMMPS (22 Jul 2025, update 4) it scales the
+  tangential spring by the contact radius sqrt(R delta) (a single sphere sliding on the wall feels
+  kt sqrt(R delta) s instead of kt s; see benchmarks/README.md), unlike pair gran/hooke/history;
 * dampflag = 1 (``in.chute`` has 0): tangential damping gamma_t = gamma_n / 2 = 25, as chuteflow's
   ``damping_tangential = 25`` in the benchmark config (gran/hooke/history's default for gamma_t NULL).
 """
@@ -39,8 +44,9 @@ neigh_modify    every 1 delay 0 check yes
 timestep        {dt!r}
 {groups}
 fix             1 all gravity 1.0 chute {angle!r}
-fix             3 active nve/sphere
-fix             4 active wall/gran hooke/history {kn!r} NULL {gn!r} NULL {mu!r} 1 zplane 0.0 NULL
+{freeze}fix             3 active nve/sphere
+fix             4 active wall/gran granular hooke {kn!r} {gn!r} tangential linear_history {kt!r} 0.5 {mu!r} &
+                damping mass_velocity zplane 0.0 NULL
 compute         ket all ke
 compute         erot all erotate/sphere
 compute         cpa all contact/atom
@@ -58,8 +64,7 @@ run             {steps}
 FROZEN_GROUPS = """\
 group           bottom type 2
 group           active subtract all bottom
-neigh_modify    exclude group bottom bottom
-fix             2 bottom freeze"""
+neigh_modify    exclude group bottom bottom"""
 
 FLAT_GROUPS = "group           active type 1"
 
@@ -114,8 +119,10 @@ def write_data(path: Path, bed: dict, mass: float = 1.0, diameter: float = 1.0) 
 def write_input(path: Path, data: Path, *, frozen_base: bool, warm: int, steps: int, kn: float, gn: float,
                 mu: float, skin: float, dt: float, angle: float, what: str) -> None:
     groups = FROZEN_GROUPS if frozen_base else FLAT_GROUPS
-    path.write_text(INPUT.format(data=data.name, kn=float(kn), gn=float(gn), mu=float(mu), skin=float(skin),
-                                 dt=float(dt), angle=float(angle), groups=groups, warm=int(warm),
+    freeze = "fix             2 bottom freeze\n" if frozen_base else ""
+    path.write_text(INPUT.format(data=data.name, kn=float(kn), kt=float(kn) * 2.0 / 7.0, gn=float(gn), mu=float(mu),
+                                 skin=float(skin),
+                                 dt=float(dt), angle=float(angle), groups=groups, freeze=freeze, warm=int(warm),
                                  steps=int(steps), what=what))
 
 

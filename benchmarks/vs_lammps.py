@@ -37,7 +37,6 @@ import json
 import math
 import statistics
 import sys
-import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -60,9 +59,8 @@ OBSERVABLES = ("mean_vx", "ke_trans", "ke_rot", "contacts")
 
 
 def build_bed(name: str, spec: dict, order: str, log=print):
-    import numpy as np
-
     import _beds
+    import numpy as np
 
     unit = _beds.developed_tile(spec["lx"], spec["ly"], spec["per_area"], base=spec["base"], threads=1, log=log)
     tx, ty = spec["tiles"]
@@ -118,9 +116,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="also write the results to this file")
     args = ap.parse_args(argv)
 
-    import numpy as np
-
     import _beds
+    import numpy as np
 
     lmp = _lammps.find_lmp(args.lmp)
     if lmp is None:

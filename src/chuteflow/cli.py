@@ -87,6 +87,40 @@ def plot(directory: Annotated[Path, typer.Argument(help="run directory")]) -> No
         console.print(f"wrote {path}", highlight=False)
 
 
+@app.command()
+def sweep(
+    spec: Annotated[Path, typer.Argument(help="sweep file: base config, [grid], [[cases]], seeds")],
+    scheduler: Annotated[str | None, typer.Option(help="a running Dask scheduler, e.g. tcp://host:8786")] = None,
+    workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
+    out: Annotated[Path | None, typer.Option(help="output directory (default: out/<sweep name>)")] = None,
+) -> None:
+    """Run a parameter sweep on Dask, one directory per case; gather sweep.nc, sweep.csv and figures.
+
+    Finished cases are skipped, so running it again after a stop continues; exit status 1 if a case failed.
+    """
+    from .sweep import SweepSpec, run_sweep
+
+    s = SweepSpec.from_toml(spec)
+    result = run_sweep(s, out if out is not None else Path("out") / s.name, scheduler=scheduler, workers=workers,
+                       console=console)
+    if len(result.failed):
+        raise SystemExit(1)
+
+
+@app.command()
+def reproduce(
+    study: Annotated[str, typer.Argument(help="the study: walton1993")],
+    quick: Annotated[bool, typer.Option("--quick", help="a reduced study (about 10 min on 2 cores)")] = False,
+    out: Annotated[Path | None, typer.Option(help="output directory (default: out/<study>[-quick])")] = None,
+    scheduler: Annotated[str | None, typer.Option(help="a running Dask scheduler, e.g. tcp://host:8786")] = None,
+    workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
+) -> None:
+    """Reproduce a paper's study as a sweep and write report.md and report.html (claims, figures, cases)."""
+    from .reproduce import reproduce as run_study
+
+    run_study(study, out, quick=quick, scheduler=scheduler, workers=workers, console=console)
+
+
 def main() -> None:
     """Entry point: user mistakes print one line and exit with status 2."""
     from .runner import Interrupted

@@ -1,0 +1,980 @@
+"""Walton (1993), section 3, as a sweep: ``chuteflow reproduce walton1993 [--quick]``.
+
+O. R. Walton, *Numerical simulation of inclined chute flows of monodisperse, inelastic, frictional
+spheres*, Mech. Mater. 16 (1993) 239-247.  The study (:func:`study_spec`):
+
+- the depth series N/d^2 = 1.24, 2.5, 5, 10, 20, 40 at e = 0.85, mu = 0.4 (spheres and plane), 17 deg
+  (Fig. 1.1-1.6 and Fig. 2);
+- Fig. 2's variations of e (0.75, 0.85, 0.95) and mu (0.4, 0.5);
+- the regime cases: mu < tan(theta), 0.5 spheres per d^2, 1-2 per d^2, mu > 2 tan(theta), a range of angles
+  at mu = 0.4;
+- the stiffness cases: K1 x 1, x 10, x 100 at a deep (20) and a shallow (2.5) depth.
+
+Every claim of section 3 (:data:`CLAIMS`) is evaluated by code from the measured outputs (the summaries
+and the time-averaged profiles, :func:`profile_metrics`), and ``report.md`` / ``report.html`` give each
+claim, the measured outcome and whether it holds, with the figures.  ``--quick`` (:data:`QUICK`) is a
+reduced study: a 5 d x 5 d cell, depths up to 10, fewer variations, K1 x 100 only at the shallow depth,
+shorter runs and dt = t_c/25; it finishes in about 10 minutes on 2 cores.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import shutil
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+from rich.console import Console
+
+from .. import __version__
+from ..config import DEFAULT_K_LOAD, Config
+from ..sweep import (
+    Profile,
+    SweepSpec,
+    available_cores,
+    estimate_seconds,
+    plot_depth_profiles,
+    plot_regime_map,
+    plot_velocity_vs_depth,
+    read_profile,
+    run_sweep,
+    save,
+)
+
+PAPER = ("O. R. Walton, Numerical simulation of inclined chute flows of monodisperse, inelastic, frictional "
+         "spheres, Mech. Mater. 16 (1993) 239-247")
+HOLDS, FAILS, UNTESTED = "holds", "does not hold", "not tested"
+
+
+# ---- the study -------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Settings:
+    """Size of the study: cell (diameters), cases, run lengths (s) and time step."""
+
+    name: str
+    cell: float
+    depths: tuple[float, ...]
+    fig2_materials: tuple[tuple[float, float], ...]
+    fig2_depths: tuple[float, ...]
+    low_friction: tuple[float, ...]
+    high_friction: tuple[float, ...]
+    extra_depths: tuple[float, ...]
+    regime_depth: float
+    angles: tuple[float, ...]
+    stiffness: dict[float, tuple[float, ...]]
+    duration: float
+    steady_window: float
+    averaging: float
+    timeseries_interval: float
+    profile_interval: float
+    dt_fraction: float | None
+    order: bool
+    notes: tuple[str, ...] = field(default=())
+
+
+FULL = Settings(
+    name="full", cell=10.0, depths=(1.24, 2.5, 5.0, 10.0, 20.0, 40.0),
+    fig2_materials=((0.75, 0.4), (0.95, 0.4), (0.75, 0.5), (0.85, 0.5), (0.95, 0.5)),
+    fig2_depths=(1.24, 2.5, 5.0, 10.0, 20.0), low_friction=(0.2, 0.3), high_friction=(0.7, 1.0),
+    extra_depths=(0.5, 2.0), regime_depth=5.0, angles=(10.0, 12.5, 15.0, 20.0, 22.5, 25.0),
+    stiffness={20.0: (10.0, 100.0), 2.5: (10.0, 100.0)}, duration=5.0, steady_window=0.5, averaging=1.0,
+    timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
+    notes=("cell 10 d x 10 d (the paper's cells were 5 or 10 spheres across); dt = t_c/100 (the default)",))
+
+QUICK = Settings(
+    name="quick", cell=5.0, depths=(1.24, 2.5, 5.0, 10.0),
+    fig2_materials=((0.75, 0.4), (0.95, 0.4), (0.85, 0.5)), fig2_depths=(1.24, 2.5, 5.0),
+    low_friction=(0.2,), high_friction=(1.0,), extra_depths=(0.5,), regime_depth=2.5,
+    angles=(12.0, 15.0, 20.0, 23.0), stiffness={10.0: (10.0,), 2.5: (10.0, 100.0)}, duration=1.2,
+    steady_window=0.2, averaging=0.2, timeseries_interval=0.005, profile_interval=0.01, dt_fraction=1 / 25,
+    order=False,
+    notes=("quick: cell 5 d x 5 d, depths up to 10 per d^2 (no 20 and 40), Fig. 2 variations at 1.24-5 per d^2 "
+           "only, stiffness x 10 at 10 per d^2 and x 10, x 100 at 2.5 per d^2, runs of at most 1.2 s with a "
+           "0.2 s steady-state window and 0.2 s of averaging, dt = t_c/25 (the default is t_c/100)",))
+
+
+def _case(s: Settings, n: float, e: float = 0.85, mu: float = 0.4, angle: float = 17.0,
+          k: float = 1.0) -> tuple[str, dict[str, Any]]:
+    label = f"N={n:g} e={e:g} mu={mu:g} theta={angle:g} K1x{k:g}"
+    o: dict[str, Any] = {"particles.per_area": n, "contact.restitution": e, "contact.friction": mu,
+                         "base.friction": mu, "chute.angle": angle, "contact.k_load": DEFAULT_K_LOAD * k}
+    return label, o
+
+
+def study_spec(s: Settings) -> SweepSpec:
+    """The study as a sweep (one [[cases]] entry per case; shared cases appear once)."""
+    d = 1e-3
+    base = {
+        "chute": {"length": s.cell * d, "width": s.cell * d},
+        "run": {"duration": s.duration, "steady_window": s.steady_window, "averaging": s.averaging},
+        "output": {"timeseries_interval": s.timeseries_interval, "profile_interval": s.profile_interval,
+                   "snapshot_interval": None, "vtu": False, "plots": False, "order": s.order},
+    }
+    entries = [_case(s, n) for n in s.depths]
+    entries += [_case(s, n, e, mu) for e, mu in s.fig2_materials for n in s.fig2_depths]
+    entries += [_case(s, s.regime_depth, mu=mu) for mu in s.low_friction + s.high_friction]
+    entries += [_case(s, n) for n in s.extra_depths]
+    entries += [_case(s, s.regime_depth, angle=a) for a in s.angles]
+    entries += [_case(s, n, k=k) for n, ks in s.stiffness.items() for k in ks]
+    cases = []
+    for label, o in entries:
+        if s.dt_fraction is not None:
+            data = {sec: dict(v) for sec, v in base.items()}
+            for key, value in o.items():
+                sec, name = key.split(".")
+                data.setdefault(sec, {})[name] = value
+            o = {**o, "run.dt": s.dt_fraction * Config.from_dict(data).resolved().contact_time}
+        cases.append({"label": label, **o})
+    return SweepSpec(base=base, cases=cases, name=f"walton1993-{s.name}")
+
+
+def estimate(spec: SweepSpec, out: Path | None = None) -> tuple[int, float]:
+    """(cases left to run, their run time on one core in s, an upper bound: every case to run.duration)."""
+    left, total = 0, 0.0
+    for c in spec.expand():
+        if not c.ok or (out is not None and (out / "cases" / c.key / "summary.json").is_file()):
+            continue
+        left += 1
+        total += estimate_seconds(c.config)
+    return left, total
+
+
+# ---- profile measures --------------------------------------------------------------------------------------
+def flow_top(z: np.ndarray, phi: np.ndarray, fraction: float = 0.99) -> float:
+    """Height (m) below which ``fraction`` of the solids lie (bins of equal width)."""
+    phi = np.nan_to_num(np.asarray(phi, dtype=float))
+    c = np.cumsum(phi)
+    if c[-1] <= 0:
+        return float(z[-1])
+    k = int(np.searchsorted(c, fraction * c[-1]))
+    w = float(z[1] - z[0]) if len(z) > 1 else 0.0
+    return float(z[min(k, len(z) - 1)] + 0.5 * w)
+
+
+def slabs(z: np.ndarray, vx: np.ndarray, phi: np.ndarray, width: float, top: float):
+    """Slabs [k w, (k+1) w) from the base up to ``top``: (lower edges, mean solids fraction, solids-weighted
+    mean velocity)."""
+    n = max(1, int(math.ceil(top / width - 1e-9)))
+    lo = np.arange(n) * width
+    ph, v = np.full(n, np.nan), np.full(n, np.nan)
+    phi = np.nan_to_num(phi)
+    for k in range(n):
+        m = (z >= lo[k]) & (z < lo[k] + width)
+        if m.any():
+            ph[k] = float(np.mean(phi[m]))
+            w = phi[m]
+            good = np.isfinite(vx[m])
+            if w[good].sum() > 0:
+                v[k] = float(np.sum(w[good] * vx[m][good]) / w[good].sum())
+    return lo, ph, v
+
+
+def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: float = 0.02,
+                    plug_level: float = 0.95, plug_spread: float = 0.1) -> dict[str, Any]:
+    """Shape measures of a (time-averaged) profile, heights in diameters.
+
+    - ``top_d``: height below which 99 % of the solids lie;
+    - ``velocity_monotonic``: the solids-weighted v_x in slabs of d/2 (solids fraction > 0.02) never
+      drops by more than ``tol_velocity`` x max v_x going up;
+    - ``shear_thickness_d`` (delta): the lowest height where v_x reaches ``plug_level`` x v_top (v_top:
+      mean v_x of the top 20 % of the solids), interpolated between slab centres; ``shear_fraction`` =
+      delta / top; ``plug``: a non-shearing region over a thin shear layer, i.e. delta / top <= 0.5, at
+      least 2 d above delta, and v_x varying by at most ``plug_spread`` x v_top above delta;
+    - ``density_shape`` from the solids fraction in 1 d slabs from the base: "decreasing" (never rises by
+      more than ``tol_density``, falls overall), "interior maximum" (largest in a slab neither the lowest
+      nor the highest, by more than ``tol_density`` above the lowest), else "other";
+    - ``plug_phi``, ``plug_phi_cv``: mean and coefficient of variation of the solids fraction of the whole
+      1 d slabs between delta and top - d; ``shear_phi``: mean of the slabs below max(delta, d);
+      ``crystalline_plug``: mean crystal-like fraction there (when recorded).
+    """
+    d = p.diameter
+    z, vx, phi = p.z, p.vx, np.nan_to_num(p.phi)
+    top = flow_top(z, phi)
+    out: dict[str, Any] = {"top_d": top / d}
+    # velocity shape
+    lo, ph, v = slabs(z, vx, phi, 0.5 * d, top)
+    ok = np.isfinite(v) & (ph > 0.02)
+    vv, zc = v[ok], lo[ok] + 0.25 * d
+    if len(vv) >= 2:
+        out["velocity_monotonic"] = bool(np.all(np.diff(vv) >= -tol_velocity * np.max(np.abs(vv))))
+    else:
+        out["velocity_monotonic"] = None
+    # shear layer
+    c = np.cumsum(phi)
+    sel = (c >= 0.8 * c[-1]) & np.isfinite(vx) & (phi > 0) if c[-1] > 0 else np.zeros_like(phi, dtype=bool)
+    if len(vv) and sel.any():
+        v_top = float(np.sum(phi[sel] * vx[sel]) / np.sum(phi[sel]))
+        thr = plug_level * v_top
+        above = np.nonzero(vv >= thr)[0]
+        if not len(above):
+            delta = top
+        elif above[0] == 0:
+            delta = 0.0
+        else:
+            k = above[0]
+            z0, z1, v0, v1 = zc[k - 1], zc[k], vv[k - 1], vv[k]
+            delta = float(z0 + (thr - v0) * (z1 - z0) / (v1 - v0)) if v1 != v0 else float(z1)
+        upper = vv[zc >= delta]
+        spread = float((upper.max() - upper.min()) / abs(v_top)) if len(upper) and v_top else math.nan
+        out.update(v_top=v_top, shear_thickness_d=delta / d, shear_fraction=delta / top if top > 0 else math.nan,
+                   plug_spread=spread,
+                   plug=bool(delta / top <= 0.5 and top - delta >= 2 * d and spread <= plug_spread))
+    else:
+        out.update(v_top=math.nan, shear_thickness_d=math.nan, shear_fraction=math.nan, plug_spread=math.nan,
+                   plug=None)
+    # density shape
+    lo1, ph1, _ = slabs(z, vx, phi, d, top)
+    ph1 = ph1[np.isfinite(ph1)]
+    if len(ph1) >= 2:
+        k = int(np.argmax(ph1))
+        if np.all(np.diff(ph1) <= tol_density) and ph1[0] - ph1[-1] > tol_density:
+            shape = "decreasing"
+        elif 0 < k < len(ph1) - 1 and ph1[k] - ph1[0] > tol_density:
+            shape = "interior maximum"
+        else:
+            shape = "other"
+    else:
+        shape = "other"
+    out["density_shape"] = shape
+    delta = out["shear_thickness_d"] * d if math.isfinite(out["shear_thickness_d"]) else math.nan
+    if math.isfinite(delta):
+        lo1 = lo1[: len(ph1)]
+        plug = ph1[(lo1 >= delta) & (lo1 + d <= top - d)]
+        shear = ph1[lo1 < max(delta, d) - 1e-12]
+        out["plug_phi"] = float(np.mean(plug)) if len(plug) else math.nan
+        out["plug_phi_cv"] = float(np.std(plug) / np.mean(plug)) if len(plug) >= 2 and np.mean(plug) > 0 \
+            else math.nan
+        out["shear_phi"] = float(np.mean(shear)) if len(shear) else math.nan
+        if p.crystalline is not None:
+            m = (z >= delta) & (z <= top - d)
+            out["crystalline_plug"] = float(np.nanmean(p.crystalline[m])) if m.any() else math.nan
+    return out
+
+
+# ---- the study table -----------------------------------------------------------------------------------
+COLUMNS = ("case", "dir", "label", "status", "regime", "error", "N", "e", "mu", "mu_base", "angle", "k_factor",
+           "v", "steady_from", "simulated_time", "wall_time", "particles", "overlap_d", "normal_fraction",
+           "tangential_fraction")
+
+
+def study_table(sweep: pd.DataFrame, out: Path) -> pd.DataFrame:
+    """One row per case with the study's variables (N, e, mu, theta, K1 factor), the summary numbers and the
+    profile measures (:func:`profile_metrics`)."""
+    import json
+
+    rows = []
+    for _, r in sweep.iterrows():
+        row: dict[str, Any] = {k: r.get(k) for k in ("case", "dir", "label", "status", "regime", "error",
+                                                     "steady_from", "simulated_time", "wall_time", "particles")}
+        try:
+            info = json.loads((out / r["dir"] / "case.json").read_text())
+            cfg = Config.from_dict(info["config"])
+        except (OSError, KeyError, ValueError):
+            rows.append(row)
+            continue
+        res = cfg.resolved()
+        row.update(N=cfg.particles.per_area, e=cfg.contact.restitution, mu=cfg.contact.friction,
+                   mu_base=cfg.base.friction, angle=cfg.chute.angle, k_factor=res.pair.k_load / DEFAULT_K_LOAD,
+                   v=r.get("mean_velocity"), overlap_d=_num(r.get("max_overlap")) / res.diameter,
+                   normal_fraction=r.get("energy.normal_fraction"),
+                   tangential_fraction=r.get("energy.tangential_fraction"))
+        if r["status"] == "done":
+            prof = read_profile(out / r["dir"])
+            if prof is not None:
+                row.update(profile_metrics(prof))
+        rows.append(row)
+    t = pd.DataFrame(rows)
+    for c in COLUMNS:
+        if c not in t.columns:
+            t[c] = np.nan
+    return t
+
+
+def _num(x: Any) -> float:
+    try:
+        return float(x) if x is not None else math.nan
+    except (TypeError, ValueError):
+        return math.nan
+
+
+# ---- claims ----------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Outcome:
+    verdict: str
+    measured: str
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A statement of section 3, how it is tested, the test, and a possible reason when it fails."""
+
+    id: str
+    paper: str
+    test: str
+    evaluate: Callable[[pd.DataFrame], Outcome]
+    if_fails: str = ""
+
+
+def _close(a: pd.Series, b: float) -> pd.Series:
+    return pd.Series(np.isclose(a.astype(float), b, rtol=1e-6, atol=1e-9), index=a.index)
+
+
+def _std(t: pd.DataFrame) -> pd.DataFrame:
+    """Cases at 17 deg with the default stiffness and friction above tan(theta)."""
+    return t[_close(t["angle"], 17.0) & _close(t["k_factor"], 1.0) & (t["mu"] > math.tan(math.radians(17.0)))]
+
+
+def _base(t: pd.DataFrame) -> pd.DataFrame:
+    """The depth series: e = 0.85, mu = 0.4 (spheres and plane), 17 deg, default stiffness."""
+    s = _std(t)
+    return s[_close(s["e"], 0.85) & _close(s["mu"], 0.4) & _close(s["mu_base"], 0.4)]
+
+
+def _steady(t: pd.DataFrame) -> pd.DataFrame:
+    return t[t["regime"] == "steady"]
+
+
+def _g(x: float) -> str:
+    return f"{x:.3g}" if isinstance(x, float | int | np.floating) and math.isfinite(x) else "n/a"
+
+
+def spearman(x: Sequence[float], y: Sequence[float]) -> float:
+    """Spearman's rank correlation (nan with fewer than 3 points or a constant series)."""
+    x, y = pd.Series(list(x), dtype=float), pd.Series(list(y), dtype=float)
+    if len(x) < 3 or x.nunique() < 2 or y.nunique() < 2:
+        return math.nan
+    return float(np.corrcoef(x.rank(), y.rank())[0, 1])
+
+
+def _unsteady_note(rows: pd.DataFrame) -> str:
+    n = int((rows["regime"] == "undecided").sum()) if len(rows) else 0
+    failed = int((rows["status"] != "done").sum()) if len(rows) else 0
+    parts = []
+    if n:
+        parts.append(f"{n} of the {len(rows)} cases concerned did not reach a steady state within run.duration "
+                     "(undecided); longer runs may change this")
+    if failed:
+        parts.append(f"{failed} failed or did not finish")
+    return "; ".join(parts)
+
+
+def _all_regime(rows: pd.DataFrame, regime: str, what: str) -> Outcome:
+    if not len(rows):
+        return Outcome(UNTESTED, f"no {what} case in this study")
+    got = ", ".join(f"N={r.N:g} mu={r.mu:g} theta={r.angle:g}: {r.regime}" for r in rows.itertuples())
+    ok = bool((rows["regime"] == regime).all())
+    return Outcome(HOLDS if ok else FAILS, got, "" if ok else _unsteady_note(rows))
+
+
+def c_low_friction(t: pd.DataFrame) -> Outcome:
+    tan = np.tan(np.radians(t["angle"].astype(float)))
+    return _all_regime(t[(t["mu"] < tan) & (t["mu_base"] < tan)], "accelerating", "mu < tan(theta)")
+
+
+def c_sparse(t: pd.DataFrame) -> Outcome:
+    return _all_regime(t[(t["N"] <= 0.5 + 1e-9) & (t["mu"] > np.tan(np.radians(t["angle"].astype(float))))],
+                       "accelerating", "N/d^2 <= 0.5")
+
+
+def c_high_friction(t: pd.DataFrame) -> Outcome:
+    tan = np.tan(np.radians(t["angle"].astype(float)))
+    return _all_regime(t[(t["mu"] > 2 * tan) & (t["mu_base"] > 2 * tan)], "arrested", "mu > 2 tan(theta)")
+
+
+def c_one_two(t: pd.DataFrame) -> Outcome:
+    s = _std(t)
+    rows = s[(s["N"] >= 1.0) & (s["N"] <= 2.0)]
+    if not len(rows):
+        return Outcome(UNTESTED, "no case with 1-2 spheres per d^2")
+    parts, ok, compared = [], True, 0
+    for r in rows.itertuples():
+        deeper = _steady(s[_close(s["e"], r.e) & _close(s["mu"], r.mu) & (s["N"] >= 2.5)])
+        if r.regime != "steady":
+            ok = False
+            parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {r.regime}")
+            continue
+        if not len(deeper):
+            parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_g(r.v)} (no deeper steady case)")
+            continue
+        compared += 1
+        slower = bool(r.v < deeper["v"].min())
+        ok &= slower
+        parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_g(r.v)} m/s vs deeper "
+                     f"{_g(deeper['v'].min())}-{_g(deeper['v'].max())} m/s")
+    if ok and not compared:
+        return Outcome(UNTESTED, "; ".join(parts))
+    return Outcome(HOLDS if ok else FAILS, "; ".join(parts), "" if ok else _unsteady_note(rows))
+
+
+def c_depth_speed(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    s = s[s["N"] >= 1.0]
+    rhos, parts = [], []
+    for (e, mu), g in s.groupby(["e", "mu"]):
+        if g["N"].nunique() < 3:
+            continue
+        g = g.sort_values("N")
+        rho = spearman(g["N"], g["v"])
+        rhos.append(rho)
+        parts.append(f"e={e:g} mu={mu:g}: rho={_g(rho)} (v = " +
+                     ", ".join(f"{v:.3g}" for v in g["v"]) + f" m/s at N = {', '.join(f'{n:g}' for n in g['N'])})")
+    if not rhos:
+        return Outcome(UNTESTED, "no series with 3 or more steady depths")
+    ok = all(r > 0 for r in rhos) and float(np.mean(rhos)) >= 0.7
+    return Outcome(HOLDS if ok else FAILS, "; ".join(parts))
+
+
+def _fraction(rows: pd.DataFrame, column: str, accept: Callable[[Any], bool], need: float,
+              what: str, show: Callable[[Any], str] | None = None) -> Outcome:
+    rows = rows[rows[column].notna()] if column in rows.columns else rows.iloc[0:0]
+    if not len(rows):
+        return Outcome(UNTESTED, f"no steady {what} case with a profile")
+    good = rows[column].map(accept).astype(bool)
+    show = show or str
+    parts = [f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {show(getattr(r, column))}" for r in rows.itertuples()]
+    frac = float(good.mean())
+    ok = frac >= need - 1e-12
+    return Outcome(HOLDS if ok else FAILS, f"{int(good.sum())} of {len(rows)} ({'; '.join(parts)})")
+
+
+def c_shallow_monotonic(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    return _fraction(s[s["N"] < 5], "velocity_monotonic", bool, 0.75, "N < 5",
+                     lambda v: "monotonic" if v else "not monotonic")
+
+
+def c_deep_plug(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    rows = s[s["N"] >= 10]
+    out = _fraction(rows, "plug", bool, 0.5, "N >= 10", lambda v: "plug" if v else "no plug")
+    if len(rows) and "shear_fraction" in rows:
+        detail = "; ".join(f"N={r.N:g} e={r.e:g}: delta={_g(r.shear_thickness_d)} d of {_g(r.top_d)} d, "
+                           f"spread above {_g(r.plug_spread)}" for r in rows.itertuples())
+        out = Outcome(out.verdict, out.measured + " -- " + detail, out.note)
+    return out
+
+
+def c_shallow_density(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    return _fraction(s[s["N"] < 2.5], "density_shape", lambda v: v == "decreasing", 0.75, "N < 2.5")
+
+
+def c_intermediate_density(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    return _fraction(s[(s["N"] >= 2.5) & (s["N"] < 10)], "density_shape", lambda v: v == "interior maximum", 0.75,
+                     "2.5 <= N < 10")
+
+
+def c_deepest_density(t: pd.DataFrame) -> Outcome:
+    b = _base(t)
+    b = b[b["N"] >= 10]
+    if not len(b):
+        return Outcome(UNTESTED, "no case with N >= 10 in the depth series")
+    r = b.loc[b["N"].idxmax()]
+    if r["regime"] != "steady" or "plug_phi" not in b.columns or not np.isfinite(r.get("plug_phi", np.nan)):
+        return Outcome(FAILS if r["regime"] != "steady" else UNTESTED,
+                       f"N={r['N']:g}: {r['regime']}" + ("" if r["regime"] != "steady" else ", no plug region"),
+                       _unsteady_note(b.loc[[r.name]]))
+    ok = bool(r.get("plug") and r["plug_phi_cv"] <= 0.1 and r["plug_phi"] > r["shear_phi"])
+    cr = r.get("crystalline_plug", math.nan)
+    return Outcome(HOLDS if ok else FAILS,
+                   f"N={r['N']:g}: plug {'yes' if r.get('plug') else 'no'}, solids fraction {_g(r['plug_phi'])} "
+                   f"(variation {_g(100 * r['plug_phi_cv'])} %) above delta = {_g(r['shear_thickness_d'])} d, "
+                   f"{_g(r['shear_phi'])} below" + (f"; crystal-like fraction in the plug {_g(cr)}"
+                                                      if isinstance(cr, float) and math.isfinite(cr) else ""))
+
+
+def _pairs(t: pd.DataFrame, column: str, better: Callable[[float, float], bool]) -> Outcome:
+    s = _steady(_std(t))
+    s = s[s["N"] >= 1.0]
+    total, good, parts = 0, 0, []
+    for (n, mu), g in s.groupby(["N", "mu"]):
+        g = g.sort_values("e")
+        if len(g) < 2 or column not in g:
+            continue
+        vals = list(zip(g["e"], g[column], strict=True))
+        for (_, a), (_, b) in zip(vals[:-1], vals[1:], strict=True):
+            if not (np.isfinite(a) and np.isfinite(b)):
+                continue
+            total += 1
+            good += bool(better(a, b))
+        parts.append(f"N={n:g} mu={mu:g}: " + ", ".join(f"e={e:g}: {_g(x)}" for e, x in vals))
+    if not total:
+        return Outcome(UNTESTED, "no depth with steady cases of two or more restitutions")
+    ok = good / total >= 0.75
+    return Outcome(HOLDS if ok else FAILS, f"{good} of {total} neighbouring pairs ({'; '.join(parts)})")
+
+
+def c_elastic_slower(t: pd.DataFrame) -> Outcome:
+    return _pairs(t, "v", lambda a, b: b < a)
+
+
+def c_elastic_shear(t: pd.DataFrame) -> Outcome:
+    return _pairs(t, "shear_thickness_d", lambda a, b: b > a)
+
+
+def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
+    s = _steady(_base(t))
+    s = s[s["shear_fraction"].notna()] if "shear_fraction" in s else s.iloc[0:0]
+    if not len(s):
+        return Outcome(UNTESTED, "no steady case in the depth series")
+    r = s.loc[s["v"].idxmin()]
+    ok = bool(r["shear_fraction"] >= 0.7)
+    return Outcome(HOLDS if ok else FAILS, f"slowest: N={r['N']:g}, v={_g(r['v'])} m/s, shear layer "
+                   f"{_g(r['shear_thickness_d'])} d of {_g(r['top_d'])} d ({_g(100 * r['shear_fraction'])} %)")
+
+
+def c_shear_thinner(t: pd.DataFrame) -> Outcome:
+    s = _steady(_base(t))
+    s = s[(s["N"] >= 1.0) & s["shear_fraction"].notna()] if "shear_fraction" in s else s.iloc[0:0]
+    if len(s) < 3:
+        return Outcome(UNTESTED, f"{len(s)} steady depths in the depth series (need 3)")
+    s = s.sort_values("N")
+    rho = spearman(s["N"], s["shear_fraction"])
+    ok = bool(rho <= -0.7)
+    return Outcome(HOLDS if ok else FAILS, f"rho = {_g(rho)}; delta/top = " +
+                   ", ".join(f"{f:.2f}" for f in s["shear_fraction"]) + " at N = " +
+                   ", ".join(f"{n:g}" for n in s["N"]) + " (delta = " +
+                   ", ".join(f"{x:.2g}" for x in s["shear_thickness_d"]) + " d)")
+
+
+def c_angle_range(t: pd.DataFrame) -> Outcome:
+    b = t[_close(t["e"], 0.85) & _close(t["mu"], 0.4) & _close(t["mu_base"], 0.4) & _close(t["k_factor"], 1.0)]
+    if not len(b):
+        return Outcome(UNTESTED, "no mu = 0.4 case")
+    counts = b.groupby("N")["angle"].nunique()
+    n = counts.idxmax()
+    rows = b[_close(b["N"], n)].sort_values("angle")
+    if rows["angle"].nunique() < 2:
+        return Outcome(UNTESTED, "no angle series")
+    steady = rows[rows["regime"] == "steady"]["angle"]
+    got = ", ".join(f"{a:g} deg: {r}" for a, r in zip(rows["angle"], rows["regime"], strict=True))
+    ok = steady.nunique() >= 2 and float(steady.max() - steady.min()) >= 3.0
+    span = f"steady from {steady.min():g} to {steady.max():g} deg" if len(steady) else "no steady angle"
+    return Outcome(HOLDS if ok else FAILS, f"N={n:g}: {got} ({span})", "" if ok else _unsteady_note(rows))
+
+
+def c_energy_split(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    s = s[s["normal_fraction"].notna() & s["tangential_fraction"].notna()]
+    if not len(s):
+        return Outcome(UNTESTED, "no steady case with an energy balance")
+    lo_n, hi_n = s["normal_fraction"].min(), s["normal_fraction"].max()
+    ok = bool(lo_n >= 0.1 and s["tangential_fraction"].min() >= 0.1)
+    return Outcome(HOLDS if ok else FAILS, f"collisional (normal) share of the dissipation {_g(100 * lo_n)}-"
+                   f"{_g(100 * hi_n)} %, frictional (tangential) the rest, over {len(s)} steady cases")
+
+
+def _stiffness(t: pd.DataFrame, deep: bool) -> tuple[float | None, pd.DataFrame]:
+    b = t[_close(t["e"], 0.85) & _close(t["mu"], 0.4) & _close(t["mu_base"], 0.4) & _close(t["angle"], 17.0)]
+    depths = sorted(set(b.loc[b["k_factor"] > 1.0 + 1e-9, "N"]))
+    depths = [n for n in depths if (n >= 10 if deep else n < 5)]
+    if not depths:
+        return None, b.iloc[0:0]
+    n = depths[-1] if deep else depths[0]
+    return n, b[_close(b["N"], n)].sort_values("k_factor")
+
+
+def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[float, float], bool],
+                   unit: str) -> Outcome:
+    n, rows = _stiffness(t, deep)
+    if n is None:
+        return Outcome(UNTESTED, f"no stiffness series at a {'deep (>= 10)' if deep else 'shallow (< 5)'} depth")
+    ref = rows[_close(rows["k_factor"], 1.0)]
+    got = ", ".join(f"K1x{r.k_factor:g}: {r.regime}, {_g(getattr(r, column, math.nan))}{unit}"
+                    for r in rows.itertuples())
+    if not len(ref) or not (rows["regime"] == "steady").all():
+        return Outcome(UNTESTED, f"N={n:g}: {got}" + ("" if len(ref) else ", no K1 x 1 case"),
+                       "needs every case of the series steady: " + (_unsteady_note(rows) or "they are not"))
+    a = float(ref.iloc[0][column])
+    others = rows[rows["k_factor"] > 1.0 + 1e-9][column].astype(float)
+    ok = bool(len(others)) and all(test(a, b) for b in others)
+    return Outcome(HOLDS if ok else FAILS, f"N={n:g}: {got}")
+
+
+def c_stiff_deep_slower(t: pd.DataFrame) -> Outcome:
+    return _stiff_compare(t, True, "v", lambda a, b: b < 0.95 * a, " m/s")
+
+
+def c_stiff_deep_shear(t: pd.DataFrame) -> Outcome:
+    return _stiff_compare(t, True, "shear_thickness_d", lambda a, b: b > a, " d")
+
+
+def c_stiff_shallow(t: pd.DataFrame) -> Outcome:
+    return _stiff_compare(t, False, "v", lambda a, b: abs(b / a - 1.0) <= 0.1, " m/s")
+
+
+def c_overlap_deep(t: pd.DataFrame) -> Outcome:
+    b = _base(t)
+    rows = b[b["N"] >= 40]
+    if not len(rows):
+        return Outcome(UNTESTED, "no case with 40 spheres per d^2 in this study")
+    r = rows.iloc[0]
+    ok = bool(r["regime"] == "steady" and 0.02 <= r["overlap_d"] <= 0.1)
+    return Outcome(HOLDS if ok else FAILS, f"N={r['N']:g} ({r['regime']}): {_g(100 * r['overlap_d'])} % of d")
+
+
+def c_overlap_shallow(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    s = s[(s["N"] < 5) & s["overlap_d"].notna()]
+    if not len(s):
+        return Outcome(UNTESTED, "no steady case with N < 5")
+    ok = bool(s["overlap_d"].max() <= 0.01)
+    return Outcome(HOLDS if ok else FAILS, f"largest overlap {_g(100 * s['overlap_d'].min())}-"
+                   f"{_g(100 * s['overlap_d'].max())} % of d over {len(s)} steady cases with N < 5")
+
+
+_FLAT = ("the simulated plane is flat and frictional, as in the paper; if the failing cases are undecided, "
+         "the runs were too short for the steady-state test")
+CLAIMS: tuple[Claim, ...] = (
+    Claim("low-friction", "when mu is less than the tangent of the angle of inclination, the entire assembly "
+          "simply accelerates unboundedly", "every case with mu (spheres and plane) < tan(theta) is "
+          "'accelerating'", c_low_friction),
+    Claim("sparse", "very sparse flows (0.5 particles per d^2) also accelerated unboundedly",
+          "every case with N/d^2 <= 0.5 (mu > tan theta) is 'accelerating'", c_sparse,
+          "a lone sphere on a flat frictional plane rolls without slipping with the constant acceleration "
+          "5/7 g sin(theta) only if nothing dissipates; the regime detector needs that growth to persist"),
+    Claim("one-two", "flows with between one and two particles per unit area arrive at steady-state "
+          "velocities that are slower than other flow depths", "each case with 1 <= N/d^2 <= 2 (17 deg, "
+          "default K1) is steady and slower than every steady deeper case (N/d^2 >= 2.5) of its (e, mu)",
+          c_one_two, _FLAT),
+    Claim("depth-speed", "the mean velocities of the simulated flows tended to increase as the number of "
+          "particles per unit area increases (deep assemblies flow faster than shallow ones)",
+          "Spearman rank correlation of mean velocity with N/d^2 over the steady cases of each (e, mu) with "
+          ">= 3 depths: all > 0 and their mean >= 0.7", c_depth_speed, _FLAT),
+    Claim("shallow-velocity", "shallow flows (fewer than 5 particles per d^2) usually exhibit monotonically "
+          "increasing velocity profiles", "in >= 75 % of the steady cases with N/d^2 < 5 the time-averaged "
+          "v_x in d/2 slabs never drops by more than 5 % of its maximum going up", c_shallow_monotonic),
+    Claim("deep-plug", "deeper flows often exhibit a non-shearing region riding over the top of a relatively "
+          "thin shearing layer", "in >= 50 % of the steady cases with N/d^2 >= 10: shear layer delta (height "
+          "where v_x reaches 95 % of the top speed) <= half the flow height, >= 2 d of bed above it, v_x above "
+          "it within 10 %", c_deep_plug,
+          "a thicker shear layer than Walton's would follow from stiffer effective contacts or a shorter "
+          "averaging time"),
+    Claim("shallow-density", "the shallowest flows (fewer than 2.5 per d^2) exhibit monotonically decreasing "
+          "density profiles with height above the incline", "in >= 75 % of the steady cases with N/d^2 < 2.5 "
+          "the solids fraction in 1 d slabs from the plane never rises by more than 0.02 going up",
+          c_shallow_density),
+    Claim("intermediate-density", "intermediate depth flows exhibit a maximum solids fraction somewhere "
+          "inside the flow region", "in >= 75 % of the steady cases with 2.5 <= N/d^2 < 10 the largest solids "
+          "fraction of the 1 d slabs is in neither the lowest nor the highest slab", c_intermediate_density),
+    Claim("deepest-density", "the deepest flows exhibit an essentially uniform (random close packed or "
+          "crystal) non-shearing region above a lower density shearing region", "deepest case of the depth "
+          "series: a plug (as above) whose 1 d slabs vary by <= 10 % in solids fraction and are denser than "
+          "the slabs of the shear layer", c_deepest_density),
+    Claim("elastic-slower", "more elastic particles flow slower", "for neighbouring restitutions at the same "
+          "(N/d^2, mu), steady cases: the more elastic is slower in >= 75 % of the pairs", c_elastic_slower,
+          _FLAT),
+    Claim("elastic-shear", "more elastic particles have a deeper shearing layer at the bottom",
+          "same pairs: the more elastic has the thicker shear layer delta in >= 75 % of them", c_elastic_shear),
+    Claim("slowest-shear", "the slowest flows exhibit shearing throughout their height", "slowest steady case "
+          "of the depth series: delta >= 70 % of the flow height", c_slowest_shear_throughout),
+    Claim("shear-thinner", "as the flows get deeper, the thickness of the shearing layer tends to decrease "
+          "(a smaller fraction of the bed is shearing)", "Spearman correlation of delta / flow height with "
+          "N/d^2 over the steady depth series <= -0.7", c_shear_thinner),
+    Claim("high-friction", "arrested flow for coefficients of friction greatly exceeding the inclination angle "
+          "tangent (e.g., by more than a factor of 2)", "every case with mu (spheres and plane) > 2 tan(theta) "
+          "is 'arrested'", c_high_friction,
+          "on a flat frictional plane the bottom layer can roll: rolling spheres are not stopped by sliding "
+          "friction, so a frictional bed may keep flowing slowly (the runner's own arrest test, "
+          "tests/test_runner.py, notes that mu = 1 flows slowly)"),
+    Claim("angle-range", "a significant range of inclination angles that will result in steady flows for a "
+          "given set of assembly properties is expected to exist (mu = 0.4)", "mu = 0.4 angle series: steady "
+          "at >= 2 angles spanning >= 3 deg", c_angle_range, _FLAT),
+    Claim("energy-split", "the total energy loss is a result of a combination of both frictional sliding and "
+          "collisional losses", "every steady case (17 deg, default K1): normal (collisional) and tangential "
+          "(frictional) dissipation each >= 10 % of the total", c_energy_split),
+    Claim("stiff-deep-slower", "increasing the stiffness by 1 or 2 orders of magnitude produced lower mean flow "
+          "velocities for the flows deeper than 10 per unit area", "deep stiffness series: every steady "
+          "K1 x 10 / x 100 case at least 5 % slower than K1 x 1", c_stiff_deep_slower),
+    Claim("stiff-deep-shear", "increasing the stiffness significantly increased the depth of the shearing "
+          "layer (deep flows)", "deep stiffness series: delta of every stiffer case > delta at K1 x 1",
+          c_stiff_deep_shear),
+    Claim("stiff-shallow", "the shallow flows (less than 5 per d^2) were relatively insensitive to the stiffness",
+          "shallow stiffness series: mean velocity within 10 % of K1 x 1", c_stiff_shallow),
+    Claim("overlap-deep", "relatively soft particles produce dynamic loads in the rapid shearing lower layer "
+          "with up to 5 % of a diameter overlap (40 per d^2)", "N/d^2 = 40, K1 x 1: mean over the steady "
+          "samples of the largest overlap between 2 % and 10 % of d", c_overlap_deep),
+    Claim("overlap-shallow", "even the softest particles (shallow flows, < 5 per d^2) only experienced dynamic "
+          "overlaps of one half of one percent of a particle diameter", "steady cases with N/d^2 < 5 at K1 x 1: "
+          "the largest overlap (mean over samples) <= 1 % of d", c_overlap_shallow),
+)
+
+
+def evaluate_claims(table: pd.DataFrame, claims: Sequence[Claim] = CLAIMS) -> list[tuple[Claim, Outcome]]:
+    """Each claim with its outcome on the study table (a claim whose test raises is reported, not fatal)."""
+    out = []
+    for c in claims:
+        try:
+            o = c.evaluate(table)
+        except Exception as exc:  # a broken test must not hide the others
+            o = Outcome(UNTESTED, f"the test failed: {type(exc).__name__}: {exc}")
+        if o.verdict == FAILS and c.if_fails:
+            o = Outcome(o.verdict, o.measured, "; ".join(x for x in (o.note, "possible reason: " + c.if_fails) if x))
+        out.append((c, o))
+    return out
+
+
+# ---- figures -----------------------------------------------------------------------------------------------
+def plot_stiffness(t: pd.DataFrame) -> Figure:
+    """Mean velocity (relative to K1 x 1) and shear-layer thickness against the stiffness factor."""
+    import matplotlib
+
+    from ..sweep import STYLE
+
+    with matplotlib.rc_context(STYLE):
+        fig = Figure(figsize=(7.0, 3.0), layout="constrained")
+        ax_v, ax_d = fig.subplots(1, 2)
+        for i, deep in enumerate((True, False)):
+            n, rows = _stiffness(t, deep)
+            if n is None:
+                continue
+            ref = rows[_close(rows["k_factor"], 1.0)]
+            v0 = float(ref.iloc[0]["v"]) if len(ref) else math.nan
+            st = rows["regime"] == "steady"
+            for ax, y in ((ax_v, rows["v"] / v0), (ax_d, rows.get("shear_thickness_d", rows["v"] * np.nan))):
+                ax.plot(rows["k_factor"], y, "-", color=f"C{i}", lw=1.0)
+                ax.plot(rows["k_factor"][st], y[st], "o", color=f"C{i}", label=f"$N/d^2$ = {n:g}")
+                ax.plot(rows["k_factor"][~st], y[~st], "o", mfc="none", color=f"C{i}")
+        for ax in (ax_v, ax_d):
+            ax.set_xscale("log")
+            ax.set_xlabel(r"stiffness $K_1$ / 100 N m$^{-1}$")
+        ax_v.set_ylabel(r"mean velocity / value at $K_1 \times 1$")
+        ax_d.set_ylabel(r"shear layer thickness $\delta/d$")
+        ax_v.legend(loc="best")
+        ax_v.set_title("open symbols: not steady", fontsize=8)
+    return fig
+
+
+def plot_shear_layer(t: pd.DataFrame) -> Figure:
+    """Shear-layer thickness (d) and its fraction of the flow height against N/d^2, one line per (e, mu)."""
+    import matplotlib
+
+    from ..sweep import STYLE
+
+    s = _steady(_std(t))
+    with matplotlib.rc_context(STYLE):
+        fig = Figure(figsize=(7.0, 3.0), layout="constrained")
+        ax_a, ax_b = fig.subplots(1, 2)
+        if "shear_thickness_d" in s:
+            for i, ((e, mu), g) in enumerate(s.groupby(["e", "mu"])):
+                g = g.sort_values("N")
+                ax_a.plot(g["N"], g["shear_thickness_d"], "o-", color=f"C{i}", ms=4,
+                          label=f"e = {e:g}, $\\mu$ = {mu:g}")
+                ax_b.plot(g["N"], g["shear_fraction"], "o-", color=f"C{i}", ms=4)
+        for ax in (ax_a, ax_b):
+            ax.set_xscale("log")
+            ax.set_xlabel(r"spheres per unit area $N/d^2$")
+        ax_a.set_ylabel(r"shear layer thickness $\delta/d$")
+        ax_b.set_ylabel(r"$\delta$ / flow height")
+        ax_b.set_ylim(0, 1.05)
+        ax_a.legend(loc="best")
+    return fig
+
+
+def figures(t: pd.DataFrame, out: Path) -> list[tuple[str, Path]]:
+    """Write the report's figures to OUT/figures; returns (caption, path) pairs."""
+    from ..plots import plot_run
+
+    figdir = out / "figures"
+    figs: list[tuple[str, Path]] = []
+    done = t[t["status"] == "done"]
+    b = _base(done).sort_values("N")
+    b = b[b["N"] >= 1.0]
+    if len(b):
+        f = plot_depth_profiles([out / d for d in b["dir"]], [f"$N/d^2$ = {n:g}\n({r})" for n, r in
+                                                              zip(b["N"], b["regime"], strict=True)],
+                                title="e = 0.85, $\\mu$ = 0.4, 17°: velocity and solids fraction")
+        figs.append(("Fig. 1.1-1.6 (a, b): time-averaged velocity and solids-fraction profiles of the depth series "
+                     "(dashed: final instant of a run that never became steady)",
+                     save(f, figdir / "fig1_profiles.png")))
+        for r in b.itertuples():
+            try:
+                written = plot_run(out / r.dir, dpi=110)
+            except Exception:
+                continue
+            src = next((p for p in written if p.name == "fig1.png"), None)
+            if src is not None:
+                dst = figdir / f"fig1_N{r.N:g}.png"
+                shutil.copyfile(src, dst)
+                figs.append((f"Fig. 1 row for N/d^2 = {r.N:g} ({r.regime}): (a) velocity, (b) solids fraction, "
+                             "(c) final snapshot, spheres coloured by down-slope speed", dst))
+    s = _std(done)
+    s = s[s["N"] >= 0.5]
+    if len(s):
+        f = plot_velocity_vs_depth(s, ("e", "mu"), depth="N", velocity="v",
+                                   title="mean velocity vs depth, 17°")
+        figs.append(("Fig. 2: mean velocity against spheres per unit area, one series per (e, mu); triangles: "
+                     "accelerating (speed when stopped) or arrested", save(f, figdir / "fig2_velocity.png")))
+        figs.append(("Shear-layer thickness delta (height where v_x reaches 95 % of the top speed) of the steady "
+                     "cases", save(plot_shear_layer(done), figdir / "shear_layer.png")))
+    reg = done[_close(done["e"], 0.85) & _close(done["k_factor"], 1.0)]
+    if reg["angle"].nunique() > 1 or reg["mu"].nunique() > 1:
+        counts = reg.groupby("N")["angle"].nunique()
+        n = counts.idxmax()
+        m = reg[_close(reg["N"], n)]
+        f = plot_regime_map(m, "angle", "mu", title=f"regimes at $N/d^2$ = {n:g}", tan_lines=True)
+        figs.append((f"Regime map at N/d^2 = {n:g}: friction against inclination",
+                     save(f, figdir / "regime_angle.png")))
+        m = reg[_close(reg["angle"], 17.0)]
+        f = plot_regime_map(m, "N", "mu", title="regimes at 17°", tan_angle=17.0, logx=True)
+        figs.append(("Regime map at 17 deg: friction against spheres per unit area",
+                     save(f, figdir / "regime_depth.png")))
+    n, rows = _stiffness(done, True)
+    if n is not None or _stiffness(done, False)[0] is not None:
+        figs.append(("Stiffness sensitivity: mean velocity relative to K1 x 1, and shear-layer thickness",
+                     save(plot_stiffness(done), figdir / "stiffness.png")))
+    if n is not None and len(rows):
+        f = plot_depth_profiles([out / d for d in rows["dir"]], [f"$K_1 \\times$ {k:g}" for k in rows["k_factor"]],
+                                title=f"$N/d^2$ = {n:g}: profiles against stiffness")
+        figs.append((f"Profiles at N/d^2 = {n:g} for K1 x 1, 10, 100", save(f, figdir / "stiffness_profiles.png")))
+    return figs
+
+
+# ---- the report ----------------------------------------------------------------------------------------------
+def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    def cell(x: str) -> str:
+        return str(x).replace("|", "\\|").replace("\n", " ")
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(cell(x) for x in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _html_table(header: Sequence[str], rows: Sequence[Sequence[str]], verdict_col: int | None = None) -> str:
+    h = "<tr>" + "".join(f"<th>{html.escape(x)}</th>" for x in header) + "</tr>"
+    body = []
+    for r in rows:
+        cells = []
+        for i, x in enumerate(r):
+            cls = ""
+            if i == verdict_col:
+                cls = {HOLDS: "holds", FAILS: "fails"}.get(x, "untested")
+            cells.append(f'<td class="{cls}">{html.escape(str(x))}</td>' if cls else f"<td>{html.escape(str(x))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return "<table>" + h + "".join(body) + "</table>"
+
+
+def claims_rows(results: Sequence[tuple[Claim, Outcome]]) -> list[list[str]]:
+    return [[str(i + 1), c.paper, c.test, o.measured, o.verdict, o.note] for i, (c, o) in enumerate(results)]
+
+
+CLAIM_HEADER = ("#", "claim (Walton 1993, section 3)", "test", "measured", "verdict", "note")
+CASE_HEADER = ("case", "N/d^2", "e", "mu", "theta", "K1 x", "regime", "v (m/s)", "steady from (s)", "t end (s)",
+               "delta (d)", "delta/top", "v profile", "density", "wall (s)")
+
+
+def case_rows(t: pd.DataFrame) -> list[list[str]]:
+    rows = []
+    for r in t.sort_values(["angle", "k_factor", "mu", "e", "N"]).itertuples():
+        mono = getattr(r, "velocity_monotonic", None)
+        rows.append([r.case, _g(r.N), _g(r.e), _g(r.mu), _g(r.angle), _g(r.k_factor),
+                     r.regime if r.status == "done" else f"{r.status}: {r.error}", _g(r.v), _g(r.steady_from),
+                     _g(r.simulated_time), _g(getattr(r, "shear_thickness_d", math.nan)),
+                     _g(getattr(r, "shear_fraction", math.nan)),
+                     "" if mono is None or (isinstance(mono, float) and math.isnan(mono)) else
+                     ("monotonic" if mono else "not monotonic"),
+                     str(getattr(r, "density_shape", "") or "") if isinstance(getattr(r, "density_shape", ""), str)
+                     else "", _g(r.wall_time)])
+    return rows
+
+
+def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequence[tuple[Claim, Outcome]],
+                 figs: Sequence[tuple[str, Path]], wall: float | None = None) -> tuple[Path, Path]:
+    """``report.md`` and ``report.html`` (figures embedded) in ``out``."""
+    counts = {v: sum(o.verdict == v for _, o in results) for v in (HOLDS, FAILS, UNTESTED)}
+    done = t[t["status"] == "done"]
+    intro = [
+        f"Reproduction of {PAPER}, section 3, with chuteflow {__version__} "
+        f"({time.strftime('%Y-%m-%d %H:%M')}), study '{settings.name}'.",
+        f"{len(t)} cases ({len(done)} finished; regimes: " +
+        ", ".join(f"{k} {v}" for k, v in done["regime"].value_counts().items()) + "); "
+        f"case run time {_g(float(np.nansum(done['wall_time'])))} s in total" +
+        (f", this invocation {wall:.0f} s wall" if wall is not None else "") + ".",
+        f"Claims: {counts[HOLDS]} hold, {counts[FAILS]} do not hold, {counts[UNTESTED]} not tested.",
+        "Spheres of d = 1 mm, m = 1.492e-6 kg, Walton-Braun normal force, Walton's tangential force, "
+        "a flat frictional plane with the spheres' friction, g = 9.8 m/s^2, initial mean velocity 1 m/s. "
+        "Every verdict below is computed from the measured summaries and time-averaged profiles "
+        "(chuteflow.reproduce.walton1993); thresholds are given with each test.",
+        *settings.notes,
+    ]
+    claims = claims_rows(results)
+    cases = case_rows(t)
+    md = ["# Walton (1993), section 3, reproduced", "", *[p + "\n" for p in intro], "## Claims", "",
+          _md_table(CLAIM_HEADER, claims), "", "## Figures", ""]
+    for cap, p in figs:
+        md += [f"![{cap}]({p.relative_to(out).as_posix()})", "", f"*{cap}*", ""]
+    md += ["## Cases", "", _md_table(CASE_HEADER, cases), "",
+           "Per-case data: `cases/<case>/` (summary.json, profiles.nc, timeseries.nc); all cases: sweep.csv, "
+           "sweep.nc.", ""]
+    md_path = out / "report.md"
+    md_path.write_text("\n".join(md))
+    style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;font-size:14px}"
+             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;"
+             "vertical-align:top}th{background:#eee}td.holds{background:#d4f4d4}td.fails{background:#f8d0d0}"
+             "td.untested{background:#eee}img{max-width:100%}figure{margin:1.5em 0}")
+    body = ["<h1>Walton (1993), section 3, reproduced</h1>", *[f"<p>{html.escape(p)}</p>" for p in intro],
+            "<h2>Claims</h2>", _html_table(CLAIM_HEADER, claims, verdict_col=4), "<h2>Figures</h2>"]
+    for cap, p in figs:
+        data = base64.b64encode(p.read_bytes()).decode()
+        body.append(f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(cap)}">'
+                    f"<figcaption>{html.escape(cap)}</figcaption></figure>")
+    body += ["<h2>Cases</h2>", _html_table(CASE_HEADER, cases)]
+    html_path = out / "report.html"
+    html_path.write_text(f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Walton 1993 reproduced"
+                         f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>")
+    return md_path, html_path
+
+
+def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float | None = None,
+           console: Console | None = None) -> Path:
+    """Evaluate the claims on a finished sweep in ``out`` and write the report; returns report.md."""
+    t = study_table(sweep_table, out)
+    results = evaluate_claims(t)
+    figs = figures(t, out)
+    md, _ = write_report(out, settings, t, results, figs, wall)
+    if console is not None:
+        from rich.table import Table
+
+        table = Table(title="Walton (1993) section 3: claims", show_lines=True)
+        for col, kw in (("#", {}), ("claim", {"max_width": 50}), ("measured", {"max_width": 60}), ("verdict", {})):
+            table.add_column(col, overflow="fold", **kw)
+        for i, (c, o) in enumerate(results):
+            color = {HOLDS: "green", FAILS: "red"}.get(o.verdict, "yellow")
+            table.add_row(str(i + 1), c.paper, o.measured, f"[{color}]{o.verdict}[/]")
+        console.print(table)
+        console.print(f"report: {md} and {md.with_suffix('.html')}", highlight=False)
+    return md
+
+
+def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = None, workers: int | None = None,
+              console: Console | None = None, quiet: bool = False) -> Path:
+    """Run the study (resuming what is there) into ``out``, then write report.md and report.html."""
+    console = console or Console(stderr=True, quiet=quiet)
+    settings = QUICK if quick else FULL
+    out = Path(out)
+    spec = study_spec(settings)
+    left, seconds = estimate(spec, out)
+    cores = available_cores()
+    where = f"; about {_hours(seconds / cores)} on this machine's {cores} cores" if scheduler is None else ""
+    console.print(f"Walton (1993) {settings.name} study: {len(spec.expand())} cases, {left} to run, expected at most "
+                  f"{_hours(seconds)} of one core{where} (upper bound: every case to run.duration at "
+                  f"~6e5 particle-steps/s per core; steady, accelerating and arrested cases stop earlier)",
+                  highlight=False)
+    t0 = time.time()
+    result = run_sweep(spec, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
+                       figures=False)
+    return report(out, settings, result.table, time.time() - t0, console)
+
+
+def _hours(s: float) -> str:
+    return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min"

@@ -1,0 +1,21 @@
+"""The shipped example configs stay valid."""
+
+from pathlib import Path
+
+import pytest
+
+from chuteflow import Config
+
+EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=[p.name for p in EXAMPLES])
+def test_example_config_is_valid(path):
+    cfg = Config.from_toml(path)
+    p = cfg.resolved()
+    assert p.count > 0 and 0 < p.dt <= p.contact_time / 10
+
+
+def test_base_case_example_is_the_default():
+    base = Config.from_toml(Path(__file__).parent.parent / "examples" / "base_case.toml")
+    assert base.resolved() == Config().resolved()
