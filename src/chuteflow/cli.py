@@ -89,7 +89,7 @@ def plot(directory: Annotated[Path, typer.Argument(help="run directory")]) -> No
 
 @app.command()
 def sweep(
-    spec: Annotated[Path, typer.Argument(help="sweep file: base config, [grid], [[cases]], seeds")],
+    spec: Annotated[Path, typer.Argument(help="sweep file (TOML): a base config, a grid, a list of cases, seeds")],
     scheduler: Annotated[str | None, typer.Option(help="a running Dask scheduler, e.g. tcp://host:8786")] = None,
     workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
     out: Annotated[Path | None, typer.Option(help="output directory (default: out/<sweep name>)")] = None,
