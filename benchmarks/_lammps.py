@@ -55,8 +55,6 @@ compute         vxa active reduce ave vx
 variable        contacts equal c_ncon/2
 thermo_style    custom step atoms c_ket c_erot c_vxa v_contacts
 thermo_modify   norm no format float %.15g
-thermo          {warm}
-run             {warm}
 thermo          {steps}
 run             {steps}
 """
@@ -116,13 +114,13 @@ def write_data(path: Path, bed: dict, mass: float = 1.0, diameter: float = 1.0) 
             f.write(f"{i + 1} {v[0]!r} {v[1]!r} {v[2]!r} {w[0]!r} {w[1]!r} {w[2]!r}\n")
 
 
-def write_input(path: Path, data: Path, *, frozen_base: bool, warm: int, steps: int, kn: float, gn: float,
+def write_input(path: Path, data: Path, *, frozen_base: bool, steps: int, kn: float, gn: float,
                 mu: float, skin: float, dt: float, angle: float, what: str) -> None:
     groups = FROZEN_GROUPS if frozen_base else FLAT_GROUPS
     freeze = "fix             2 bottom freeze\n" if frozen_base else ""
     path.write_text(INPUT.format(data=data.name, kn=float(kn), kt=float(kn) * 2.0 / 7.0, gn=float(gn), mu=float(mu),
                                  skin=float(skin),
-                                 dt=float(dt), angle=float(angle), groups=groups, freeze=freeze, warm=int(warm),
+                                 dt=float(dt), angle=float(angle), groups=groups, freeze=freeze,
                                  steps=int(steps), what=what))
 
 
@@ -171,7 +169,7 @@ def parse_log(text: str) -> dict:
 def run(workdir: Path, input_file: Path, *, lmp: str, ranks: int = 1, omp_threads: int = 0,
         mpiexec: str | None = None, timeout: float | None = None) -> dict:
     """Run LAMMPS on ``input_file`` in ``workdir``; returns :func:`parse_log` of its log."""
-    tag = f"{input_file.stem}.np{ranks}" + (f".omp{omp_threads}" if omp_threads else "")
+    tag = f"{input_file.name}.np{ranks}" + (f".omp{omp_threads}" if omp_threads else "")
     log = workdir / f"log.{tag}"
     cmd = [lmp, "-in", input_file.name, "-log", log.name, "-screen", "none", "-nocite"]
     env = dict(os.environ)

@@ -16,9 +16,13 @@ Two beds, both in reduced units (d = 1, m = 1, g = 1) with LAMMPS ``bench/in.chu
 Each bed is settled and set flowing with chuteflow (``_beds.py``: a 10 d x 10 d tile, settled, run for
 5 time units, tiled), then written as a LAMMPS data file with the same positions, velocities and angular
 velocities (17 significant digits: the same doubles).  Both codes start from it without contact history and
-run ``--warm`` + ``--steps`` steps; the ``--steps`` are timed (LAMMPS: its "Loop time"; chuteflow: wall time
-of ``Simulation.run``).  LAMMPS runs on 1 MPI rank and on 2 (``mpiexec -n 2``; ``--omp`` adds 1 rank x 2
-OpenMP threads), chuteflow on 1 and 2 numba threads, each in a fresh process.  particle-steps/s counts all
+run ``--steps`` steps in one go, all timed (LAMMPS: its "Loop time", which excludes its set-up; chuteflow: the
+wall time of ``Simulation.run``, after the kernels were loaded on a small bed and the Simulation was built).
+One LAMMPS ``run`` and not two: a second ``run`` re-computes the forces at its set-up with the synchronous
+velocities v^n instead of v^(n-1/2) (and may rescale the shear history), a perturbation of ~1e-5 in the
+velocities that is larger than the seeds' and biased by gravity.  LAMMPS runs on 1 MPI rank and on 2
+(``mpiexec -n 2``; ``--omp`` adds 1 rank x 2 OpenMP threads), chuteflow on 1 and 2 numba threads, each in a
+fresh process.  particle-steps/s counts all
 spheres, frozen ones included, as LAMMPS counts atoms.
 
 Physics cross-check: ``--seeds`` K copies of the start (seed 0 as built; seed s > 0 with eps * N(0, 1) added
@@ -100,7 +104,6 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--beds", type=lambda s: s.split(","), default=["chute", "flat"], help="chute,flat")
     ap.add_argument("--steps", type=int, default=None, help="timed steps (default 1000; --quick 200)")
-    ap.add_argument("--warm", type=int, default=100, help="steps before the timed ones (default 100)")
     ap.add_argument("--seeds", type=int, default=None, help="copies of the start for the cross-check (default 3)")
     ap.add_argument("--eps", type=float, default=1e-6, help="velocity perturbation of seeds > 0 (sqrt(g d))")
     ap.add_argument("--threads", type=lambda s: [int(x) for x in s.split(",")], default=[1, 2],
@@ -141,7 +144,7 @@ def main(argv: list[str] | None = None) -> int:
         bed, unit_path = build_bed(name, spec, args.order)
         n = bed["pos"].shape[0]
         print(f"\n{name}: {n} spheres ({int(bed['frozen'].sum())} frozen), {float(bed['lx']):g} d x "
-              f"{float(bed['ly']):g} d, {args.warm} + {steps} steps, {seeds} seeds", flush=True)
+              f"{float(bed['ly']):g} d, {steps} steps, {seeds} seeds", flush=True)
         runs = []
         for seed in range(seeds):
             b = perturbed(bed, seed, args.eps)
@@ -151,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
             data = workdir / f"data.{stem}"
             _lammps.write_data(data, b)
             inp = workdir / f"in.{stem}"
-            _lammps.write_input(inp, data, frozen_base=spec["base"] == "frozen", warm=args.warm, steps=steps,
+            _lammps.write_input(inp, data, frozen_base=spec["base"] == "frozen", steps=steps,
                                 kn=_beds.KN, gn=_beds.GAMMA_N, mu=_beds.MU, skin=_beds.SKIN, dt=_beds.DT,
                                 angle=_beds.ANGLE, what=f"{name}, seed {seed}")
             # back to back: each configuration of one code, then the same of the other
@@ -160,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
                 lr.update(code="LAMMPS", seed=seed, procs=p, label=f"LAMMPS {p} rank{'s' if p > 1 else ''}")
                 runs.append(lr)
                 cr = _child.launch(dict(bed=str(npz), unit=str(unit_path), model="linear", threads=p, steps=steps,
-                                        warm=args.warm, base=spec["base"]))
+                                        warm=0, base=spec["base"]))
                 cr.update(code="chuteflow", seed=seed, procs=p, label=f"chuteflow {p} thread{'s' if p > 1 else ''}")
                 runs.append(cr)
                 print(f"  seed {seed}, {p} proc: LAMMPS {lr['rate']:.3g}, chuteflow {cr['rate']:.3g} particle-steps/s"
@@ -169,7 +172,7 @@ def main(argv: list[str] | None = None) -> int:
                 lr = _lammps.run(workdir, inp, lmp=lmp, ranks=1, omp_threads=2)
                 lr.update(code="LAMMPS", seed=seed, procs=2, label="LAMMPS 1 rank x 2 OpenMP")
                 runs.append(lr)
-        results[name] = dict(particles=n, frozen=int(bed["frozen"].sum()), steps=steps, warm=args.warm, runs=runs)
+        results[name] = dict(particles=n, frozen=int(bed["frozen"].sum()), steps=steps, runs=runs)
 
     print("\nThroughput (particle-steps/s; best and median over seeds)")
     head = f"{'bed':<6} {'N':>7} {'code':<26} {'best':>10} {'median':>10} {'ratio cf/LAMMPS':>16}"
@@ -191,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
                     ratio = f"{best[lab][0] / best[ref][0]:.2f} (median {best[lab][1] / best[ref][1]:.2f})"
             print(f"{name:<6} {res['particles']:>7} {lab:<26} {best[lab][0]:>10.3g} {best[lab][1]:>10.3g} {ratio:>16}")
 
-    print(f"\nPhysics after {args.warm + steps} steps ({(args.warm + steps) * _beds.DT:g} time units sqrt(d/g)), "
+    print(f"\nPhysics after {steps} steps ({steps * _beds.DT:g} time units sqrt(d/g)), "
           f"1-proc runs, seeds 0..{seeds - 1} (eps = {args.eps:g} sqrt(g d)):")
     head = (f"{'bed':<6} {'observable':<9} {'chuteflow mean':>15} {'sd':>9} {'LAMMPS mean':>15} {'sd':>9} "
             f"{'diff':>10} {'3-sigma tol':>11} {'paired diffs':>24}  result")

@@ -143,8 +143,7 @@ def test_history_survives_rebuilds_and_wraps():
 
 
 def _chute_run(threads, seed=3, steps=1500):
-    numba.set_num_threads(threads)
-    cfg = Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": seed}})
+    cfg = Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": seed}, "run": {"threads": threads}})
     sim = Simulation(cfg)
     sim.run(steps=steps)
     return sim

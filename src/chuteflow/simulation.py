@@ -49,7 +49,6 @@ class Simulation:
         c = self.config.contact
         self.model: ContactModel = get_model(c.normal, c.tangential)
         self._eng = engine(self.model)
-        self._threads(self.config.run.threads)
         p = self.params
         self.dt = p.dt
         self.step = 0
@@ -59,6 +58,7 @@ class Simulation:
         if _arrays is None:
             _arrays = self._initial_arrays()
         self._set_arrays(**_arrays)
+        self._threads(self.config.run.threads, self.pos.shape[0])
         self.pn = np.stack([self.model.normal.parameters(p.pair), self.model.normal.parameters(p.base)])
         self.pt = np.stack([self.model.tangential.parameters(p.pair), self.model.tangential.parameters(p.base)])
         self.pairs: neighbors.PairList | None = None
@@ -117,7 +117,7 @@ class Simulation:
         c = config.contact
         sim.model = get_model(c.normal, c.tangential)
         sim._eng = engine(sim.model)
-        sim._threads(config.run.threads)
+        sim._threads(config.run.threads, particles["pos"].shape[0])
         sim.dt = state["dt"]
         sim.step = state["step"]
         sim.rebuilds = state["rebuilds"]
@@ -185,10 +185,15 @@ class Simulation:
         self.drift = np.zeros(3)
         self.since = np.zeros(1, dtype=np.int64)
 
-    @staticmethod
-    def _threads(threads: int | None) -> None:
-        if threads is not None:
-            numba.set_num_threads(min(int(threads), numba.config.NUMBA_NUM_THREADS))
+    #: without run.threads, one numba thread per this many spheres (small cells lose more to fork-join
+    #: overhead than they gain: measured 1.2e6 vs 4e4 particle-steps/s for 50 spheres on 1 vs 2 threads)
+    SPHERES_PER_THREAD = 250
+
+    @classmethod
+    def _threads(cls, threads: int | None, n: int) -> None:
+        if threads is None:
+            threads = max(1, n // cls.SPHERES_PER_THREAD)
+        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
 
     # ---- the loop ----------------------------------------------------------------------------------
     #: particles are re-ordered cell by cell every SORT_EVERY rebuilds once there are SORT_MIN of them

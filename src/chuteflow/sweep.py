@@ -24,10 +24,12 @@ validated config, so equal configs are one case).  A case with a ``summary.json`
 one with a checkpoint but no summary is resumed; a sweep killed half-way and started again redoes nothing
 that finished.  A case whose overrides are invalid, or whose run fails, gets ``error.txt`` (one line) and is
 reported; the others go on.  Each case runs in its own Python process (``python -m chuteflow.sweep DIR``,
-output in ``log.txt``) started by a Dask task, with ``NUMBA_NUM_THREADS`` set so that workers x threads =
-cores.  Results: ``sweep.csv`` and ``sweep.nc`` (every summary metric, each case's status and regime; over
-the swept parameters as dimensions when they form a full product, else over a ``case`` dimension with the
-parameters as coordinates) and figures in ``OUT/figures/``.
+output in ``log.txt``, where and how in ``run.json``) started by a Dask task, with ``NUMBA_NUM_THREADS`` set
+so that workers x threads = cores (a small case, under 250 spheres per thread, gets fewer).
+
+Results: ``sweep.csv`` and ``sweep.nc`` (every summary metric, each case's status and regime; over the swept
+parameters as dimensions when they form a full product, else over a ``case`` dimension with the parameters
+as coordinates) and figures in ``OUT/figures/``.
 """
 
 from __future__ import annotations
@@ -66,12 +68,17 @@ SUMMARY = "summary.json"
 ERROR = "error.txt"
 CASE = "case.json"
 LOG = "log.txt"
+RUN = "run.json"
 CHECKPOINT = "checkpoint.h5"
 #: summary entries that are not metrics (kept out of the table)
 NOT_METRICS = ("config", "provenance", "evidence")
 #: regimes and their colours in the figures
 REGIME_COLORS = {"steady": "tab:green", "accelerating": "tab:red", "arrested": "tab:blue",
                  "undecided": "tab:orange", "failed": "0.5", "pending": "0.8"}
+#: a case gets at most one numba thread per this many spheres: the parallel loops of a small cell cost more
+#: in synchronisation than they gain (50 spheres: 1.2e6 particle-steps/s on 1 thread, 4e4 on 2 of a busy
+#: 2-core machine)
+SPHERES_PER_THREAD = 250
 #: particle-steps per second of one core, for the run-time estimate (dense flows on a 2024 x86 core)
 RATE_PER_CORE = 6e5
 
@@ -234,7 +241,7 @@ class SweepSpec:
 
 
 # ---- one case, in a worker ----------------------------------------------------------------------------
-_RUNNING: dict[int, subprocess.Popen] = {}
+_RUNNING: dict[int, tuple[subprocess.Popen, str]] = {}
 _RUNNING_LOCK = threading.Lock()
 
 
@@ -266,20 +273,21 @@ def worker_facts() -> dict[str, Any]:
     return {"host": host, "cpus": cpus, "nthreads": nthreads, "numba": os.environ.get("NUMBA_NUM_THREADS")}
 
 
-def terminate_running() -> int:
-    """SIGTERM every case process this worker started (they checkpoint and stop); returns how many."""
+def terminate_running(under: str = "") -> int:
+    """SIGTERM the case processes this worker started for case directories under ``under`` (they write a
+    checkpoint and stop); returns how many."""
     with _RUNNING_LOCK:
-        procs = list(_RUNNING.values())
+        procs = [p for p, d in _RUNNING.values() if d.startswith(under)]
     for p in procs:
         with contextlib.suppress(OSError):
             p.send_signal(signal.SIGTERM)
     return len(procs)
 
 
-def running_count() -> int:
-    """Case processes this worker is running."""
+def running_count(under: str = "") -> int:
+    """Case processes this worker is running for case directories under ``under``."""
     with _RUNNING_LOCK:
-        return sum(p.poll() is None for p in _RUNNING.values())
+        return sum(p.poll() is None for p, d in _RUNNING.values() if d.startswith(under))
 
 
 @contextlib.contextmanager
@@ -298,10 +306,11 @@ def _locked(directory: Path) -> Iterator[None]:
             fcntl.flock(fh, fcntl.LOCK_UN)
 
 
-def run_case_task(case_dir: str, threads: dict[str, int] | None = None) -> dict[str, Any]:
+def run_case_task(case_dir: str, threads: dict[str, int] | None = None, max_threads: int | None = None
+                  ) -> dict[str, Any]:
     """Run (or resume, or skip) the case in ``case_dir`` in a child process; the Dask task of a sweep.
 
-    ``threads`` maps worker addresses (or ``"*"``) to the numba threads of the case.
+    ``threads`` maps worker addresses (or ``"*"``) to the numba threads of the case, at most ``max_threads``.
     Returns ``{"key", "status": done | failed | interrupted, "error", "skipped", "worker", "wall"}``.
     """
     d = Path(case_dir)
@@ -312,6 +321,8 @@ def run_case_task(case_dir: str, threads: dict[str, int] | None = None) -> dict[
         return {**result, "status": "done", "skipped": True, "wall": 0.0}
     env = os.environ.copy()
     n = None if threads is None else threads.get(worker, threads.get("*"))
+    if n and max_threads:
+        n = min(n, max_threads)
     if n:
         env["NUMBA_NUM_THREADS"] = str(int(n))
     env["CHUTEFLOW_PARENT_PID"] = str(os.getpid())
@@ -319,7 +330,7 @@ def run_case_task(case_dir: str, threads: dict[str, int] | None = None) -> dict[
         proc = subprocess.Popen([sys.executable, "-m", "chuteflow.sweep", str(d)], stdout=log,
                                 stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
         with _RUNNING_LOCK:
-            _RUNNING[proc.pid] = proc
+            _RUNNING[proc.pid] = (proc, str(d))
         try:
             rc = proc.wait()
         finally:
@@ -327,13 +338,17 @@ def run_case_task(case_dir: str, threads: dict[str, int] | None = None) -> dict[
                 _RUNNING.pop(proc.pid, None)
     result["wall"] = time.time() - t0
     if rc == 0 and (d / SUMMARY).is_file():
-        return {**result, "status": "done"}
-    if rc in (128 + signal.SIGTERM, 128 + signal.SIGINT, -signal.SIGTERM, -signal.SIGINT):
-        return {**result, "status": "interrupted", "error": "interrupted (checkpoint kept; resumed next time)"}
-    error = _read_error(d) or f"the case process exited with status {rc} (see {d / LOG})"
-    if not (d / ERROR).is_file():
-        (d / ERROR).write_text(error + "\n")
-    return {**result, "status": "failed", "error": error}
+        result["status"] = "done"
+    elif rc in (128 + signal.SIGTERM, 128 + signal.SIGINT, -signal.SIGTERM, -signal.SIGINT):
+        result.update(status="interrupted", error="interrupted (checkpoint kept; resumed next time)")
+    else:
+        result.update(status="failed", error=_read_error(d) or f"the case process exited with status {rc} "
+                      f"(see {d / LOG})")
+        if not (d / ERROR).is_file():
+            (d / ERROR).write_text(result["error"] + "\n")
+    (d / RUN).write_text(json.dumps({**result, "exit_status": rc, "numba_threads": n, "host": worker_facts()["host"]},
+                                    indent=2))
+    return result
 
 
 def _read_error(d: Path) -> str | None:
@@ -477,6 +492,8 @@ def dask_client(scheduler: str | None, workers: int | None, n_cases: int,
     from distributed import Client, LocalCluster
 
     if scheduler:
+        if workers is not None:
+            console.print(f"--workers {workers} ignored: the cases run on the workers of {scheduler}", highlight=False)
         try:
             client = Client(scheduler, timeout="30s")
         except (OSError, TimeoutError, ValueError) as exc:
@@ -516,8 +533,9 @@ def dask_client(scheduler: str | None, workers: int | None, n_cases: int,
 
 def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, scheduler: str | None = None,
               workers: int | None = None, console: Console | None = None, quiet: bool = False,
-              figures: bool = True) -> SweepResult:
-    """Run every unfinished case of ``spec`` into ``out``; gather the table, dataset and figures.
+              figures: bool = True, show_table: bool = True) -> SweepResult:
+    """Run every unfinished case of ``spec`` into ``out``; gather the table, dataset and figures
+    (``figures``), print the table of cases (``show_table``; else the counts).
 
     SIGINT/SIGTERM stop the running cases (they keep a checkpoint) and raise
     :class:`chuteflow.runner.Interrupted`; running the sweep again continues.
@@ -565,7 +583,7 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, scheduler: str | None 
     write_dataset(ds, out / "sweep.nc")
     figs = write_figures(table, out, spec.parameters) if figures else []
     result = SweepResult(out, cases, table, ds, figs, len(todo), skipped)
-    print_table(result, console)
+    print_table(result, console, limit=60 if show_table else 0)
     return result
 
 
@@ -576,7 +594,8 @@ def _run_all(todo: list[Case], out: Path, scheduler: str | None, workers: int | 
     with dask_client(scheduler, workers, len(todo), console) as (client, threads):
         futures = {}
         for c in todo:
-            f = client.submit(run_case_task, str(out / "cases" / c.key), threads, pure=False,
+            cap = max(1, c.config.resolved().count // SPHERES_PER_THREAD)
+            f = client.submit(run_case_task, str(out / "cases" / c.key), threads, cap, pure=False,
                               key=f"chuteflow-case-{c.key}-{hashlib.sha1(str(out).encode()).hexdigest()[:6]}",
                               priority=int(estimate_seconds(c.config)))
             futures[f] = c
@@ -603,11 +622,12 @@ def _run_all(todo: list[Case], out: Path, scheduler: str | None, workers: int | 
                                     s=f"{counts['done']} done, {counts['failed']} failed")
         except BaseException:
             client.cancel(list(futures))
+            under = str(out / "cases") + os.sep  # only this sweep's cases: the cluster may be shared
             with contextlib.suppress(Exception):
-                client.run(terminate_running)
+                client.run(terminate_running, under)
                 # give the case processes time to write their checkpoints
                 deadline = time.time() + 60
-                while time.time() < deadline and sum(client.run(running_count).values()):
+                while time.time() < deadline and sum(client.run(running_count, under).values()):
                     time.sleep(0.2)
             raise
 
@@ -644,6 +664,8 @@ def case_row(c: Case, out: Path, parameters: Sequence[str]) -> dict[str, Any]:
         row["status"] = "failed" if err else "pending"
         row["error"] = err or ""
         row["regime"] = "failed" if err else "pending"
+    with contextlib.suppress(OSError, ValueError):
+        row["worker"] = json.loads((d / RUN).read_text()).get("worker", "")
     row["dir"] = str(Path("cases") / c.key)
     return row
 
@@ -689,7 +711,8 @@ def to_dataset(table: pd.DataFrame, parameters: Sequence[str]) -> xr.Dataset:
 def print_table(result: SweepResult, console: Console, limit: int = 60) -> None:
     """Cases with their regime and mean velocity (all when few, else the failed ones), then counts."""
     t = result.table
-    params = [c for c in json.loads(result.dataset.attrs.get("parameters", "[]")) if c in t.columns]
+    params = [c for c in json.loads(result.dataset.attrs.get("parameters", "[]"))
+              if c in t.columns and t[c].nunique(dropna=False) > 1]
     rows = t if len(t) <= limit else t[t["status"] != "done"]
     if len(rows):
         table = Table(title=f"sweep {result.dataset.attrs.get('name', '')}", header_style="bold")
@@ -753,7 +776,7 @@ def plot_velocity_vs_depth(table: pd.DataFrame, series: Sequence[str] = ("contac
                     ax.plot(r[depth], r[velocity], marker, ls="none", color=color, mfc=fill, ms=5)
         handles = [Line2D([], [], marker=m, color="0.3", mfc=f, ls="none")
                    for m, f in (("^", "0.3"), ("v", "0.3"), ("o", "none"))]
-        leg = ax.legend(loc="upper left")
+        leg = ax.legend(loc="best")
         ax.add_artist(leg)
         ax.legend(handles, ["accelerating (final speed)", "arrested", "undecided"], loc="lower right")
         ax.set_xlabel(r"spheres per unit area $N/d^2$")

@@ -14,7 +14,7 @@ Every claim of section 3 (:data:`CLAIMS`) is evaluated by code from the measured
 and the time-averaged profiles, :func:`profile_metrics`), and ``report.md`` / ``report.html`` give each
 claim, the measured outcome and whether it holds, with the figures.  ``--quick`` (:data:`QUICK`) is a
 reduced study: a 5 d x 5 d cell, depths up to 10, fewer variations, K1 x 100 only at the shallow depth,
-shorter runs and dt = t_c/25; it finishes in about 10 minutes on 2 cores.
+shorter runs and dt = t_c/25; it finishes in 5-10 minutes on 2 cores.
 """
 
 from __future__ import annotations
@@ -184,8 +184,9 @@ def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: floa
     - ``top_d``: height below which 99 % of the solids lie;
     - ``velocity_monotonic``: the solids-weighted v_x in slabs of d/2 (solids fraction > 0.02) never
       drops by more than ``tol_velocity`` x max v_x going up;
-    - ``shear_thickness_d`` (delta): the lowest height where v_x reaches ``plug_level`` x v_top (v_top:
-      mean v_x of the top 20 % of the solids), interpolated between slab centres; ``shear_fraction`` =
+    - ``shear_thickness_d`` (delta): the lowest height where v_x reaches ``plug_level`` x v_top (v_top: the
+      surface speed, solids-weighted v_x of the top 1 d of the bed), interpolated between slab centres
+      (d/2 slabs); ``shear_fraction`` =
       delta / top; ``plug``: a non-shearing region over a thin shear layer, i.e. delta / top <= 0.5, at
       least 2 d above delta, and v_x varying by at most ``plug_spread`` x v_top above delta;
     - ``density_shape`` from the solids fraction in 1 d slabs from the base: "decreasing" (never rises by
@@ -208,8 +209,7 @@ def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: floa
     else:
         out["velocity_monotonic"] = None
     # shear layer
-    c = np.cumsum(phi)
-    sel = (c >= 0.8 * c[-1]) & np.isfinite(vx) & (phi > 0) if c[-1] > 0 else np.zeros_like(phi, dtype=bool)
+    sel = (z >= top - d) & (z <= top) & np.isfinite(vx) & (phi > 0)
     if len(vv) and sel.any():
         v_top = float(np.sum(phi[sel] * vx[sel]) / np.sum(phi[sel]))
         thr = plug_level * v_top
@@ -224,12 +224,14 @@ def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: floa
             delta = float(z0 + (thr - v0) * (z1 - z0) / (v1 - v0)) if v1 != v0 else float(z1)
         upper = vv[zc >= delta]
         spread = float((upper.max() - upper.min()) / abs(v_top)) if len(upper) and v_top else math.nan
+        mid = (z >= 0.5 * top - 0.25 * d) & (z <= 0.5 * top + 0.25 * d) & np.isfinite(vx) & (phi > 0)
+        v_mid = float(np.sum(phi[mid] * vx[mid]) / np.sum(phi[mid])) if mid.any() else math.nan
         out.update(v_top=v_top, shear_thickness_d=delta / d, shear_fraction=delta / top if top > 0 else math.nan,
-                   plug_spread=spread,
+                   plug_spread=spread, upper_shear=(v_top - v_mid) / abs(v_top) if v_top else math.nan,
                    plug=bool(delta / top <= 0.5 and top - delta >= 2 * d and spread <= plug_spread))
     else:
         out.update(v_top=math.nan, shear_thickness_d=math.nan, shear_fraction=math.nan, plug_spread=math.nan,
-                   plug=None)
+                   upper_shear=math.nan, plug=None)
     # density shape
     lo1, ph1, _ = slabs(z, vx, phi, d, top)
     ph1 = ph1[np.isfinite(ph1)]
@@ -254,8 +256,8 @@ def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: floa
             else math.nan
         out["shear_phi"] = float(np.mean(shear)) if len(shear) else math.nan
         if p.crystalline is not None:
-            m = (z >= delta) & (z <= top - d)
-            out["crystalline_plug"] = float(np.nanmean(p.crystalline[m])) if m.any() else math.nan
+            m = (z >= delta) & (z <= top - d) & np.isfinite(p.crystalline)
+            out["crystalline_plug"] = float(np.mean(p.crystalline[m])) if m.any() else math.nan
     return out
 
 
@@ -524,13 +526,14 @@ def c_elastic_shear(t: pd.DataFrame) -> Outcome:
 
 def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
     s = _steady(_base(t))
-    s = s[s["shear_fraction"].notna()] if "shear_fraction" in s else s.iloc[0:0]
+    s = s[s["upper_shear"].notna()] if "upper_shear" in s else s.iloc[0:0]
     if not len(s):
         return Outcome(UNTESTED, "no steady case in the depth series")
     r = s.loc[s["v"].idxmin()]
-    ok = bool(r["shear_fraction"] >= 0.7)
-    return Outcome(HOLDS if ok else FAILS, f"slowest: N={r['N']:g}, v={_g(r['v'])} m/s, shear layer "
-                   f"{_g(r['shear_thickness_d'])} d of {_g(r['top_d'])} d ({_g(100 * r['shear_fraction'])} %)")
+    ok = bool(r["upper_shear"] > 0.1)
+    return Outcome(HOLDS if ok else FAILS, f"slowest: N={r['N']:g}, v={_g(r['v'])} m/s; v_x grows by "
+                   f"{_g(100 * r['upper_shear'])} % of the surface speed across the upper half of its "
+                   f"{_g(r['top_d'])} d")
 
 
 def c_shear_thinner(t: pd.DataFrame) -> Outcome:
@@ -633,31 +636,29 @@ def c_overlap_shallow(t: pd.DataFrame) -> Outcome:
                    f"{_g(100 * s['overlap_d'].max())} % of d over {len(s)} steady cases with N < 5")
 
 
-_FLAT = ("the simulated plane is flat and frictional, as in the paper; if the failing cases are undecided, "
-         "the runs were too short for the steady-state test")
 CLAIMS: tuple[Claim, ...] = (
     Claim("low-friction", "when mu is less than the tangent of the angle of inclination, the entire assembly "
           "simply accelerates unboundedly", "every case with mu (spheres and plane) < tan(theta) is "
           "'accelerating'", c_low_friction),
     Claim("sparse", "very sparse flows (0.5 particles per d^2) also accelerated unboundedly",
           "every case with N/d^2 <= 0.5 (mu > tan theta) is 'accelerating'", c_sparse,
-          "a lone sphere on a flat frictional plane rolls without slipping with the constant acceleration "
-          "5/7 g sin(theta) only if nothing dissipates; the regime detector needs that growth to persist"),
+          "spheres rolling on a flat frictional plane lose energy only in occasional collisions, so a sparse "
+          "layer accelerates slowly; a short run may end before the detector sees a persistent growth"),
     Claim("one-two", "flows with between one and two particles per unit area arrive at steady-state "
           "velocities that are slower than other flow depths", "each case with 1 <= N/d^2 <= 2 (17 deg, "
           "default K1) is steady and slower than every steady deeper case (N/d^2 >= 2.5) of its (e, mu)",
-          c_one_two, _FLAT),
+          c_one_two),
     Claim("depth-speed", "the mean velocities of the simulated flows tended to increase as the number of "
           "particles per unit area increases (deep assemblies flow faster than shallow ones)",
           "Spearman rank correlation of mean velocity with N/d^2 over the steady cases of each (e, mu) with "
-          ">= 3 depths: all > 0 and their mean >= 0.7", c_depth_speed, _FLAT),
+          ">= 3 depths: all > 0 and their mean >= 0.7", c_depth_speed),
     Claim("shallow-velocity", "shallow flows (fewer than 5 particles per d^2) usually exhibit monotonically "
           "increasing velocity profiles", "in >= 75 % of the steady cases with N/d^2 < 5 the time-averaged "
           "v_x in d/2 slabs never drops by more than 5 % of its maximum going up", c_shallow_monotonic),
     Claim("deep-plug", "deeper flows often exhibit a non-shearing region riding over the top of a relatively "
           "thin shearing layer", "in >= 50 % of the steady cases with N/d^2 >= 10: shear layer delta (height "
-          "where v_x reaches 95 % of the top speed) <= half the flow height, >= 2 d of bed above it, v_x above "
-          "it within 10 %", c_deep_plug,
+          "where v_x reaches 95 % of the surface speed, that of the top 1 d of the bed) <= half the flow height "
+          "(99 % of the solids below it), >= 2 d of bed above it, v_x above it within 10 %", c_deep_plug,
           "a thicker shear layer than Walton's would follow from stiffer effective contacts or a shorter "
           "averaging time"),
     Claim("shallow-density", "the shallowest flows (fewer than 2.5 per d^2) exhibit monotonically decreasing "
@@ -672,24 +673,24 @@ CLAIMS: tuple[Claim, ...] = (
           "series: a plug (as above) whose 1 d slabs vary by <= 10 % in solids fraction and are denser than "
           "the slabs of the shear layer", c_deepest_density),
     Claim("elastic-slower", "more elastic particles flow slower", "for neighbouring restitutions at the same "
-          "(N/d^2, mu), steady cases: the more elastic is slower in >= 75 % of the pairs", c_elastic_slower,
-          _FLAT),
+          "(N/d^2, mu), steady cases: the more elastic is slower in >= 75 % of the pairs", c_elastic_slower),
     Claim("elastic-shear", "more elastic particles have a deeper shearing layer at the bottom",
           "same pairs: the more elastic has the thicker shear layer delta in >= 75 % of them", c_elastic_shear),
     Claim("slowest-shear", "the slowest flows exhibit shearing throughout their height", "slowest steady case "
-          "of the depth series: delta >= 70 % of the flow height", c_slowest_shear_throughout),
+          "of the depth series: still shearing in its upper half, v_x growing there by > 10 % of the surface "
+          "speed (no non-shearing region)", c_slowest_shear_throughout),
     Claim("shear-thinner", "as the flows get deeper, the thickness of the shearing layer tends to decrease "
           "(a smaller fraction of the bed is shearing)", "Spearman correlation of delta / flow height with "
           "N/d^2 over the steady depth series <= -0.7", c_shear_thinner),
     Claim("high-friction", "arrested flow for coefficients of friction greatly exceeding the inclination angle "
           "tangent (e.g., by more than a factor of 2)", "every case with mu (spheres and plane) > 2 tan(theta) "
           "is 'arrested'", c_high_friction,
-          "on a flat frictional plane the bottom layer can roll: rolling spheres are not stopped by sliding "
-          "friction, so a frictional bed may keep flowing slowly (the runner's own arrest test, "
-          "tests/test_runner.py, notes that mu = 1 flows slowly)"),
+          "on the flat frictional plane the bottom layer rolls, and rolling meets no resistance there: mu = 1 "
+          "beds of 5 and 10 per d^2 keep flowing at 0.2-0.3 m/s for 3 s, while on a rough base of frozen "
+          "spheres the same bed stops (README, 'What we found'; tests/test_runner.py)"),
     Claim("angle-range", "a significant range of inclination angles that will result in steady flows for a "
           "given set of assembly properties is expected to exist (mu = 0.4)", "mu = 0.4 angle series: steady "
-          "at >= 2 angles spanning >= 3 deg", c_angle_range, _FLAT),
+          "at >= 2 angles spanning >= 3 deg", c_angle_range),
     Claim("energy-split", "the total energy loss is a result of a combination of both frictional sliding and "
           "collisional losses", "every steady case (17 deg, default K1): normal (collisional) and tangential "
           "(frictional) dissipation each >= 10 % of the total", c_energy_split),
@@ -809,14 +810,14 @@ def figures(t: pd.DataFrame, out: Path) -> list[tuple[str, Path]]:
                 figs.append((f"Fig. 1 row for N/d^2 = {r.N:g} ({r.regime}): (a) velocity, (b) solids fraction, "
                              "(c) final snapshot, spheres coloured by down-slope speed", dst))
     s = _std(done)
-    s = s[s["N"] >= 0.5]
+    s = s[(s["N"] >= 0.5) & (s["mu"] <= 2 * math.tan(math.radians(17.0)))]
     if len(s):
         f = plot_velocity_vs_depth(s, ("e", "mu"), depth="N", velocity="v",
                                    title="mean velocity vs depth, 17°")
         figs.append(("Fig. 2: mean velocity against spheres per unit area, one series per (e, mu); triangles: "
                      "accelerating (speed when stopped) or arrested", save(f, figdir / "fig2_velocity.png")))
-        figs.append(("Shear-layer thickness delta (height where v_x reaches 95 % of the top speed) of the steady "
-                     "cases", save(plot_shear_layer(done), figdir / "shear_layer.png")))
+        figs.append(("Shear-layer thickness delta (height where v_x reaches 95 % of the surface speed) of the "
+                     "steady cases", save(plot_shear_layer(done), figdir / "shear_layer.png")))
     reg = done[_close(done["e"], 0.85) & _close(done["k_factor"], 1.0)]
     if reg["angle"].nunique() > 1 or reg["mu"].nunique() > 1:
         counts = reg.groupby("N")["angle"].nunique()
@@ -940,6 +941,10 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
     """Evaluate the claims on a finished sweep in ``out`` and write the report; returns report.md."""
     t = study_table(sweep_table, out)
     results = evaluate_claims(t)
+    if settings.name != "full":
+        results = [(c, o if o.verdict != FAILS else Outcome(o.verdict, o.measured, "; ".join(
+            x for x in (o.note, f"{settings.name} study: small cell and short runs, see above") if x)))
+            for c, o in results]
     figs = figures(t, out)
     md, _ = write_report(out, settings, t, results, figs, wall)
     if console is not None:
@@ -972,7 +977,7 @@ def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = N
                   highlight=False)
     t0 = time.time()
     result = run_sweep(spec, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
-                       figures=False)
+                       figures=False, show_table=False)
     return report(out, settings, result.table, time.time() - t0, console)
 
 

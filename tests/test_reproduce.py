@@ -1,0 +1,219 @@
+"""chuteflow reproduce walton1993: the study's cases, the profile measures and the claim tests, on synthetic data."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from chuteflow.reproduce import walton1993 as w
+from chuteflow.sweep import Profile, estimate_seconds
+
+D = 1e-3
+
+
+def row(N, regime="steady", v=None, e=0.85, mu=0.4, angle=17.0, k=1.0, **extra):
+    """A study-table row; v defaults to a speed growing with depth, profile measures to plain values."""
+    r = {"case": f"c{N}-{e}-{mu}-{angle}-{k}", "dir": "", "label": "", "status": "done", "regime": regime,
+         "error": "", "N": N, "e": e, "mu": mu, "mu_base": mu, "angle": angle, "k_factor": k,
+         "v": 0.4 + 0.3 * math.sqrt(N) if v is None else v, "steady_from": 0.5, "simulated_time": 1.0,
+         "wall_time": 1.0, "particles": 25 * N, "overlap_d": 0.004, "normal_fraction": 0.2,
+         "tangential_fraction": 0.8, "velocity_monotonic": True, "shear_thickness_d": 1.0 + 0.1 * N,
+         "top_d": 1.5 + N / 1.6, "density_shape": "other", "plug": N >= 10, "plug_spread": 0.05,
+         "upper_shear": 0.3 if N < 10 else 0.02}
+    r.update(extra)
+    r.setdefault("shear_fraction", r["shear_thickness_d"] / r["top_d"])
+    return r
+
+
+def table(*rows):
+    return pd.DataFrame(list(rows))
+
+
+def verdict(claim_fn, t):
+    return claim_fn(t).verdict
+
+
+# ---- claims -------------------------------------------------------------------------------------------
+def test_regime_claims():
+    t = table(row(2.5, "accelerating", mu=0.2), row(0.5, "accelerating"), row(2.5, "arrested", mu=1.0))
+    assert verdict(w.c_low_friction, t) == w.HOLDS
+    assert verdict(w.c_sparse, t) == w.HOLDS
+    assert verdict(w.c_high_friction, t) == w.HOLDS
+    t = table(row(2.5, "steady", mu=0.2), row(0.5, "steady"), row(2.5, "undecided", mu=1.0))
+    assert verdict(w.c_low_friction, t) == w.FAILS
+    assert verdict(w.c_sparse, t) == w.FAILS
+    out = w.c_high_friction(t)
+    assert out.verdict == w.FAILS and "undecided" in out.note
+    assert verdict(w.c_high_friction, table(row(5))) == w.UNTESTED
+    # mu < tan(theta) at another angle counts too (tan 25 deg = 0.47 > 0.4)
+    assert verdict(w.c_low_friction, table(row(5, "steady", angle=25.0))) == w.FAILS
+
+
+def test_depth_series_speed_claims():
+    series = [row(n) for n in (1.24, 2.5, 5.0, 10.0)]
+    assert verdict(w.c_depth_speed, table(*series)) == w.HOLDS
+    assert verdict(w.c_one_two, table(*series)) == w.HOLDS
+    slower_deep = [row(n, v=2.0 - 0.1 * n) for n in (1.24, 2.5, 5.0, 10.0)]
+    assert verdict(w.c_depth_speed, table(*slower_deep)) == w.FAILS
+    assert verdict(w.c_one_two, table(*slower_deep)) == w.FAILS
+    assert verdict(w.c_one_two, table(row(1.24, "undecided"), *series[1:])) == w.FAILS
+    assert verdict(w.c_depth_speed, table(*series[:2])) == w.UNTESTED
+
+
+def test_profile_shape_claims():
+    t = table(row(1.24, density_shape="decreasing"), row(2.5, density_shape="interior maximum"),
+              row(5.0, density_shape="interior maximum"), row(10.0, plug=True), row(20.0, plug=True))
+    for fn in (w.c_shallow_monotonic, w.c_shallow_density, w.c_intermediate_density, w.c_deep_plug):
+        assert verdict(fn, t) == w.HOLDS, fn.__name__
+    t = table(row(1.24, density_shape="other", velocity_monotonic=False), row(2.0, velocity_monotonic=False),
+              row(2.5, density_shape="decreasing"), row(10.0, plug=False), row(20.0, plug=False))
+    for fn in (w.c_shallow_monotonic, w.c_shallow_density, w.c_intermediate_density, w.c_deep_plug):
+        assert verdict(fn, t) == w.FAILS, fn.__name__
+    # non-steady cases are not judged on their profiles
+    assert verdict(w.c_deep_plug, table(row(20.0, "undecided", plug=False))) == w.UNTESTED
+
+
+def test_shear_layer_claims():
+    thin = [row(n, shear_thickness_d=1.0, top_d=1.0 + n, upper_shear=0.01) for n in (1.24, 2.5, 5.0, 10.0)]
+    assert verdict(w.c_shear_thinner, table(*thin)) == w.HOLDS
+    thick = [row(n, shear_thickness_d=(0.7 + 0.02 * n) * (1.0 + n), top_d=1.0 + n) for n in (1.24, 2.5, 5.0, 10.0)]
+    assert verdict(w.c_shear_thinner, table(*thick)) == w.FAILS
+    assert verdict(w.c_slowest_shear_throughout, table(*thick)) == w.HOLDS
+    assert verdict(w.c_slowest_shear_throughout, table(*thin)) == w.FAILS
+
+
+def test_restitution_claims():
+    rows = [row(n, e=e, v=1.0 + 0.1 * n - e, shear_thickness_d=e * n) for n in (2.5, 5.0) for e in (0.75, 0.85, 0.95)]
+    assert verdict(w.c_elastic_slower, table(*rows)) == w.HOLDS
+    assert verdict(w.c_elastic_shear, table(*rows)) == w.HOLDS
+    rows = [row(n, e=e, v=1.0 + e, shear_thickness_d=2.0 - e) for n in (2.5, 5.0) for e in (0.75, 0.95)]
+    assert verdict(w.c_elastic_slower, table(*rows)) == w.FAILS
+    assert verdict(w.c_elastic_shear, table(*rows)) == w.FAILS
+    assert verdict(w.c_elastic_slower, table(row(5.0))) == w.UNTESTED
+
+
+def test_angle_range_and_energy_and_overlap_claims():
+    angles = [row(5.0, r, angle=a) for a, r in ((12.0, "arrested"), (15.0, "steady"), (17.0, "steady"),
+                                                (20.0, "steady"), (23.0, "accelerating"))]
+    out = w.c_angle_range(table(*angles))
+    assert out.verdict == w.HOLDS and "from 15 to 20 deg" in out.measured
+    assert verdict(w.c_angle_range, table(row(5.0, angle=17.0), row(5.0, "arrested", angle=15.0))) == w.FAILS
+    assert verdict(w.c_energy_split, table(row(5.0))) == w.HOLDS
+    assert verdict(w.c_energy_split, table(row(5.0, normal_fraction=0.02, tangential_fraction=0.98))) == w.FAILS
+    assert verdict(w.c_overlap_shallow, table(row(2.5))) == w.HOLDS
+    assert verdict(w.c_overlap_shallow, table(row(2.5, overlap_d=0.02))) == w.FAILS
+    assert verdict(w.c_overlap_deep, table(row(40.0, overlap_d=0.05))) == w.HOLDS
+    assert verdict(w.c_overlap_deep, table(row(40.0, overlap_d=0.005))) == w.FAILS
+    assert verdict(w.c_overlap_deep, table(row(20.0))) == w.UNTESTED
+
+
+def test_stiffness_claims():
+    deep = [row(20.0, k=k, v=2.0 / (1 + 0.2 * math.log10(k)), shear_thickness_d=2 + math.log10(k))
+            for k in (1.0, 10.0, 100.0)]
+    shallow = [row(2.5, k=k, v=0.9 + 0.01 * math.log10(k)) for k in (1.0, 10.0, 100.0)]
+    t = table(*deep, *shallow)
+    assert verdict(w.c_stiff_deep_slower, t) == w.HOLDS
+    assert verdict(w.c_stiff_deep_shear, t) == w.HOLDS
+    assert verdict(w.c_stiff_shallow, t) == w.HOLDS
+    flat = [row(20.0, k=k, v=2.0, shear_thickness_d=2.0) for k in (1.0, 10.0)]
+    sensitive = [row(2.5, k=k, v=0.9 * k ** 0.2) for k in (1.0, 10.0)]
+    t = table(*flat, *sensitive)
+    for fn in (w.c_stiff_deep_slower, w.c_stiff_deep_shear, w.c_stiff_shallow):
+        assert verdict(fn, t) == w.FAILS, fn.__name__
+    assert verdict(w.c_stiff_deep_slower, table(row(20.0, k=1.0), row(20.0, "undecided", k=10.0))) == w.UNTESTED
+    assert verdict(w.c_stiff_deep_slower, table(*shallow)) == w.UNTESTED
+
+
+def test_every_claim_gives_a_verdict_and_a_broken_test_is_reported():
+    full = table(*[row(n) for n in (0.5, 1.24, 2.5, 5.0, 10.0, 20.0, 40.0)])
+    for t in (full, full.iloc[0:0]):
+        results = w.evaluate_claims(t)
+        assert len(results) == len(w.CLAIMS) >= 20
+        assert all(o.verdict in (w.HOLDS, w.FAILS, w.UNTESTED) and o.measured for _, o in results)
+    broken = w.Claim("broken", "text", "test", lambda t: 1 / 0)
+    (_, o), = w.evaluate_claims(full, [broken])
+    assert o.verdict == w.UNTESTED and "ZeroDivisionError" in o.measured
+
+
+# ---- profile measures ----------------------------------------------------------------------------------
+def profile(vx, phi, top=20.0):
+    z = (np.arange(int(top * 10) + 20) + 0.5) * 0.1 * D
+    zd = z / D
+    return Profile(z, np.asarray(vx(zd), dtype=float), np.where(zd < top, phi(zd), 0.0), D, True)
+
+
+def test_plug_over_a_thin_shear_layer():
+    p = profile(lambda z: 1.0 + 0.9 * np.minimum(z / 3.0, 1.0), lambda z: 0.6 + 0 * z)
+    m = w.profile_metrics(p)
+    assert m["plug"] and m["velocity_monotonic"] and m["upper_shear"] < 0.01
+    assert 2.0 < m["shear_thickness_d"] < 3.0 and m["shear_fraction"] < 0.2
+    assert abs(m["top_d"] - 20) < 0.5 and m["plug_phi_cv"] < 0.01
+
+
+def test_shear_throughout_and_non_monotonic_profiles():
+    m = w.profile_metrics(profile(lambda z: 0.3 + 0.05 * z, lambda z: 0.5 + 0 * z, top=6.0))
+    assert not m["plug"] and m["shear_fraction"] > 0.7 and m["velocity_monotonic"] and m["upper_shear"] > 0.2
+    m = w.profile_metrics(profile(lambda z: 1.0 - 0.5 * ((z > 2) & (z < 3)) + 0.01 * z, lambda z: 0.5 + 0 * z,
+                                  top=6.0))
+    assert m["velocity_monotonic"] is False
+
+
+def test_density_shapes():
+    dec = w.profile_metrics(profile(lambda z: 0.5 + 0.1 * z, lambda z: 0.5 - 0.12 * z, top=3.5))
+    assert dec["density_shape"] == "decreasing"
+    bump = w.profile_metrics(profile(lambda z: 0.5 + 0.1 * z, lambda z: 0.3 + 0.25 * np.exp(-((z - 2.5) ** 2)),
+                                     top=5.0))
+    assert bump["density_shape"] == "interior maximum"
+    uniform = w.profile_metrics(profile(lambda z: 1 + 0 * z, lambda z: 0.55 + 0 * z, top=5.0))
+    assert uniform["density_shape"] == "other"
+
+
+# ---- the study and the report ---------------------------------------------------------------------------
+def test_study_cases_cover_the_paper():
+    for s in (w.QUICK, w.FULL):
+        cases = w.study_spec(s).expand()
+        assert all(c.ok for c in cases) and len({c.key for c in cases}) == len(cases)
+        got = {(c.config.particles.per_area, c.config.contact.restitution, c.config.contact.friction,
+                c.config.chute.angle, round(c.config.resolved().pair.k_load / 100.0)) for c in cases}
+        for n in s.depths:
+            assert (n, 0.85, 0.4, 17.0, 1) in got
+        for e, mu in s.fig2_materials:
+            assert all((n, e, mu, 17.0, 1) in got for n in s.fig2_depths)
+        assert all((n, 0.85, 0.4, 17.0, k) in got for n, ks in s.stiffness.items() for k in ks)
+        assert (0.5, 0.85, 0.4, 17.0, 1) in got
+        assert any(mu < math.tan(math.radians(17)) for _, _, mu, _, _ in got)
+        assert any(mu > 2 * math.tan(math.radians(17)) for _, _, mu, _, _ in got)
+        assert all(c.config.base.friction == c.config.contact.friction for c in cases)
+    assert w.FULL.depths == (1.24, 2.5, 5.0, 10.0, 20.0, 40.0)
+    assert set(w.FULL.stiffness) == {20.0, 2.5} and w.FULL.stiffness[20.0] == (10.0, 100.0)
+    quick = w.study_spec(w.QUICK).expand()
+    assert all(abs(c.config.run.dt / c.config.resolved().contact_time - 1 / 25) < 1e-9 for c in quick)
+    # the upper bound of the quick study fits 15 minutes of 2 cores
+    assert sum(estimate_seconds(c.config) for c in quick) < 2 * 15 * 60
+
+
+def test_report_on_a_synthetic_study(tmp_path):
+    t = table(*[row(n) for n in (0.5, 1.24, 2.5, 5.0, 10.0)], row(2.5, "accelerating", mu=0.2))
+    results = w.evaluate_claims(t)
+    md, html = w.write_report(tmp_path, w.QUICK, t, results, [], wall=12.0)
+    text = md.read_text()
+    for c, o in results:
+        assert c.paper in text and o.verdict in text
+    assert "| 1 |" in text and "## Cases" in text
+    h = html.read_text()
+    assert h.startswith("<!DOCTYPE html>") and 'class="holds"' in h and "<table>" in h
+
+
+def test_unknown_study_is_refused_in_one_line():
+    proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "reproduce", "walton1992"],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2 and "unknown study 'walton1992'" in proc.stderr
+
+
+@pytest.mark.parametrize("n", [1.24, 40.0])
+def test_study_labels_name_the_case(n):
+    label, o = w._case(w.FULL, n, k=10.0)
+    assert f"N={n:g}" in label and o["contact.k_load"] == 1000.0 and o["base.friction"] == 0.4
