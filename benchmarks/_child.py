@@ -64,6 +64,8 @@ def main(spec: dict) -> dict:
         unit = {k: z[k] for k in z.files}
         small = _beds.start(_beds.bed_config(unit, model=model, threads=threads, base=base), unit)
         small.run(steps=3)
+        if hasattr(small, "_sort"):  # the spatial re-ordering runs only for big beds: load its kernels too
+            small._sort()
         small._rebuild()
         small._compute_forces(small.dt)
         small.run(steps=2)

@@ -20,10 +20,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit, prange
 
 from .contact.dispatch import normal_energy, normal_force, tangential_energy, tangential_force
+from .geometry import separation
 
 
 @njit(cache=True)
@@ -49,11 +49,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_
     for p in prange(npairs):
         i = pair_i[p]
         j = pair_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        dx -= lx * np.rint(dx / lx)
-        dy = pos[j, 1] - pos[i, 1]
-        dy -= ly * np.rint(dy / ly)
-        dz = pos[j, 2] - pos[i, 2]
+        dx, dy, dz = separation(pos, i, j, lx, ly)
         rs = rad[i] + rad[j]
         r2 = dx * dx + dy * dy + dz * dz
         if r2 >= rs * rs:
@@ -186,11 +182,7 @@ def stored_energy(nlaw, tlaw, tcol, pos, rad, frozen, pair_i, pair_j, hist, pn, 
     for p in range(pair_i.shape[0]):
         i = pair_i[p]
         j = pair_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        dx -= lx * np.rint(dx / lx)
-        dy = pos[j, 1] - pos[i, 1]
-        dy -= ly * np.rint(dy / ly)
-        dz = pos[j, 2] - pos[i, 2]
+        dx, dy, dz = separation(pos, i, j, lx, ly)
         rs = rad[i] + rad[j]
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
         if r < rs:

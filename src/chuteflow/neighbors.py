@@ -16,6 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from .geometry import separation
+
 
 @dataclass
 class PairList:
@@ -129,11 +131,7 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
                         j = members[m]
                         if j <= i or (frozen[i] and frozen[j]):
                             continue
-                        dx = pos[j, 0] - pos[i, 0]
-                        dx -= lx * np.rint(dx / lx)
-                        dy = pos[j, 1] - pos[i, 1]
-                        dy -= ly * np.rint(dy / ly)
-                        dz = pos[j, 2] - pos[i, 2]
+                        dx, dy, dz = separation(pos, i, j, lx, ly)
                         cut = rad[i] + rad[j] + skin
                         if dx * dx + dy * dy + dz * dz < cut * cut:
                             if fill:
@@ -230,11 +228,7 @@ def first_overlap(pos, rad, pair_i, pair_j, lx, ly, tol):
     for p in range(pair_i.shape[0]):
         i = pair_i[p]
         j = pair_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        dx -= lx * np.rint(dx / lx)
-        dy = pos[j, 1] - pos[i, 1]
-        dy -= ly * np.rint(dy / ly)
-        dz = pos[j, 2] - pos[i, 2]
+        dx, dy, dz = separation(pos, i, j, lx, ly)
         rs = rad[i] + rad[j] - tol
         if dx * dx + dy * dy + dz * dz < rs * rs:
             return p

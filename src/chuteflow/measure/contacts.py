@@ -12,6 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
+from ..geometry import separation
+
 
 @njit(cache=True)
 def _counts(n, pair_i, pair_j, pf, out):
@@ -67,11 +69,7 @@ def _max_overlap(pos, rad, frozen, pair_i, pair_j, lx, ly, base_plane):
     for p in range(pair_i.shape[0]):
         i = pair_i[p]
         j = pair_j[p]
-        dx = pos[j, 0] - pos[i, 0]
-        dx -= lx * np.rint(dx / lx)
-        dy = pos[j, 1] - pos[i, 1]
-        dy -= ly * np.rint(dy / ly)
-        dz = pos[j, 2] - pos[i, 2]
+        dx, dy, dz = separation(pos, i, j, lx, ly)
         ov = rad[i] + rad[j] - math.sqrt(dx * dx + dy * dy + dz * dz)
         if ov > best:
             best = ov

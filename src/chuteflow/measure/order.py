@@ -29,57 +29,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-
-@njit(cache=True)
-def _stencil(n):
-    """Distinct cell offsets along a periodic direction with n cells (no cell visited twice)."""
-    if n >= 3:
-        return np.array([-1, 0, 1])
-    if n == 2:
-        return np.array([0, 1])
-    return np.array([0])
-
-
-@njit(cache=True)
-def _cell_list(pos, lx, ly, rc):
-    """Counting-sort cell list: cells of side >= rc, periodic in x, y; returns per-cell members."""
-    n = pos.shape[0]
-    ncx = max(1, int(lx / rc))
-    ncy = max(1, int(ly / rc))
-    zmin = pos[0, 2]
-    zmax = pos[0, 2]
-    for a in range(n):
-        zmin = min(zmin, pos[a, 2])
-        zmax = max(zmax, pos[a, 2])
-    ncz = int((zmax - zmin) / rc) + 1
-    cz = rc
-    cap = 4 * n + 8
-    if ncz > cap:  # a few spheres flung far up: coarser z cells keep the grid small
-        ncz = cap
-        cz = (zmax - zmin) / (ncz - 1) * (1.0 + 1e-12)
-    wx = lx / ncx
-    wy = ly / ncy
-    cell = np.empty((n, 3), dtype=np.int64)
-    counts = np.zeros(ncx * ncy * ncz + 1, dtype=np.int64)
-    for a in range(n):
-        x = pos[a, 0] - lx * math.floor(pos[a, 0] / lx)
-        y = pos[a, 1] - ly * math.floor(pos[a, 1] / ly)
-        ix = max(0, min(int(x / wx), ncx - 1))
-        iy = max(0, min(int(y / wy), ncy - 1))
-        iz = max(0, min(int((pos[a, 2] - zmin) / cz), ncz - 1))
-        cell[a, 0] = ix
-        cell[a, 1] = iy
-        cell[a, 2] = iz
-        counts[(iz * ncy + iy) * ncx + ix + 1] += 1
-    for c in range(counts.shape[0] - 1):
-        counts[c + 1] += counts[c]
-    fill = counts[:-1].copy()
-    members = np.empty(n, dtype=np.int64)
-    for a in range(n):
-        c = (cell[a, 2] * ncy + cell[a, 1]) * ncx + cell[a, 0]
-        members[fill[c]] = a
-        fill[c] += 1
-    return cell, counts, members, ncx, ncy, ncz
+from ..neighbors import _cell_list, _stencil
 
 
 @njit(cache=True, parallel=True)
@@ -245,7 +195,10 @@ class Steinhardt:
         nnb = np.zeros(n, dtype=np.int64)
         nbond = np.zeros(n, dtype=np.int64)
         if n:
-            cells = _cell_list(pos, lx, ly, self.r_max)
+            wrapped = pos.copy()
+            wrapped[:, 0] %= lx
+            wrapped[:, 1] %= ly
+            cells = _cell_list(wrapped, self.r_max, lx, ly)
             _qlm(pos, lx, ly, self.r_max, self.l, self._norm, *cells, qre, qim, nnb)
             mag2 = qre[:, 0] ** 2 + qim[:, 0] ** 2 + 2.0 * np.sum(qre[:, 1:] ** 2 + qim[:, 1:] ** 2, axis=1)
             qlmag = np.sqrt(mag2)  # |q_l| in the normalisation of s_ij
