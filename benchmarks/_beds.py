@@ -191,18 +191,21 @@ def tile(unit: dict, tx: int, ty: int, order: str = "random", seed: int = 0) -> 
 
 
 def grid_for(n_target: int, unit: dict) -> tuple[int, int]:
-    """Tile counts (tx, ty) giving about n_target spheres in a roughly square cell."""
+    """Tile counts (tx, ty) for about n_target spheres: the nearest count whose cell has an aspect ratio <= 2
+    (searching within 5% of n_target), then the squarest."""
     per = unit["pos"].shape[0]
-    k = max(1, int(round(n_target / per)))
+    k0 = max(1, int(round(n_target / per)))
     lx, ly = float(unit["lx"]), float(unit["ly"])
     best = None
-    for tx in range(1, k + 1):
-        if k % tx:
-            continue
-        ty = k // tx
-        aspect = max(tx * lx, ty * ly) / min(tx * lx, ty * ly)
-        if best is None or aspect < best[0]:
-            best = (aspect, tx, ty)
+    for k in range(max(1, int(k0 * 0.95)), int(k0 * 1.05) + 2):
+        for tx in range(1, k + 1):
+            if k % tx:
+                continue
+            ty = k // tx
+            aspect = max(tx * lx, ty * ly) / min(tx * lx, ty * ly)
+            key = (aspect > 2.0 + 1e-9, abs(k - k0), aspect)
+            if best is None or key < best[0]:
+                best = (key, tx, ty)
     return best[1], best[2]
 
 

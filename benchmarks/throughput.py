@@ -1,7 +1,7 @@
 """Throughput of chuteflow on dense chute beds: particle-steps per second and peak memory per particle.
 
     python benchmarks/throughput.py                      # 10^3, 10^4, 10^5 spheres; both models; 1 and 2 threads
-    python benchmarks/throughput.py --huge               # also 10^6 (long: ~20 min on 2 cores)
+    python benchmarks/throughput.py --huge               # also 10^6 (~1.3 GB, ~15 min more on 2 cores)
     python benchmarks/throughput.py --quick              # smoke test: 10^3 and 10^4, 50 steps
     python benchmarks/throughput.py --sizes 1e4 --threads 1 --models linear --steps 1000 --json out.json
 
@@ -12,7 +12,9 @@ settled 10 d x 5 d tile of 1,033 spheres.  Each (size, model, threads) runs in a
 loaded from numba's cache on a small bed, then the bed is built, ``--warm`` steps run, and ``--steps`` steps
 are timed.  particle-steps/s counts every sphere (mobile and frozen), as LAMMPS counts atoms.  Memory is
 the growth of the process's peak RSS (ru_maxrss) over its RSS just before the Simulation is built, divided by
-the number of spheres: the Simulation's arrays, the contact table and every temporary of the run.
+the number of spheres: the Simulation's arrays, the contact table and every temporary of the run (it
+resolves only beds much larger than the 1,033-sphere warm-up bed: the 10^3 row is not a measurement).
+``--repeat R`` runs each configuration in R fresh processes and keeps the fastest (for a busy machine).
 """
 
 from __future__ import annotations
@@ -151,6 +153,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--base", choices=["frozen", "flat"], default="frozen")
     ap.add_argument("--order", choices=["random", "tiled", "sorted"], default="random",
                     help="particle order in memory: random (as chuteflow's own initial state), tiled, sorted")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="fresh processes per configuration; the fastest is reported (default 1)")
     ap.add_argument("--quick", action="store_true", help="smoke test: sizes 1e3,1e4 and 50 steps")
     ap.add_argument("--json", type=Path, default=None, help="also write the results to this file")
     args = ap.parse_args(argv)
@@ -172,7 +176,9 @@ def main(argv: list[str] | None = None) -> int:
             for t in args.threads:
                 spec = dict(bed=str(beds[n]), unit=str(unit_path), model=model, threads=t, steps=steps,
                             warm=args.warm, base=args.base, size=n)
-                r = _child.launch(spec)
+                tries = [_child.launch(spec) for _ in range(max(1, args.repeat))]
+                r = max(tries, key=lambda x: x["rate"])
+                r["rates_all"] = [x["rate"] for x in tries]
                 rows.append(r)
                 print(f"  N={r['particles']:>8} {model:<7} {t} thr: {r['rate']:.3g} particle-steps/s, "
                       f"{r['bytes_per_particle']:.0f} B/particle, {r['rebuilds']} rebuilds", flush=True)

@@ -218,6 +218,9 @@ class Simulation:
         neighbors.wrap_positions(self.pos, self.image, p.length, p.width)
         if self.pos.shape[0] >= self.SORT_MIN and self.rebuilds % self.SORT_EVERY == 0:
             self._sort()
+        if self.pairs is not None:  # the old table's outputs are recomputed: free them before the new one
+            pl = self.pairs
+            pl.pair_force = pl.pair_couple = pl.pair_dissipation = pl.pair_i = pl.col_pairs = None
         self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
                                      self.model.history, self.pairs)
         self.x_ref[:] = self.pos
