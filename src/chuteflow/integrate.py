@@ -19,12 +19,19 @@ from numba import njit, prange
 @njit(cache=True)
 def rotate_quaternion(q, a, wx, wy, wz, dt):
     """q[a] <- exp(omega dt / 2) q[a], renormalised (omega in the space frame, rad/s)."""
-    w = math.sqrt(wx * wx + wy * wy + wz * wz)
-    if w == 0.0:
+    w2 = wx * wx + wy * wy + wz * wz
+    if w2 == 0.0:
         return
-    half = 0.5 * w * dt
-    c = math.cos(half)
-    s = math.sin(half) / w
+    h2 = 0.25 * w2 * dt * dt  # (|w| dt / 2)^2
+    if h2 < 1e-4:
+        # cos(h) and sin(h)/|w| by their series, exact to ~h^8/8! (< 1e-20 here): spares the trig calls
+        c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0 - h2 / 720.0))
+        s = 0.5 * dt * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 / 5040.0)))
+    else:
+        w = math.sqrt(w2)
+        half = 0.5 * w * dt
+        c = math.cos(half)
+        s = math.sin(half) / w
     rw = c
     rx = s * wx
     ry = s * wy
