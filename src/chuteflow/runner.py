@@ -268,9 +268,8 @@ class Runner:
                   "tangential_fraction": dtn / (dn + dtn) if dn + dtn > 0 else None}
         g, d = cfg.chute.gravity, p.diameter
         vstar = math.sqrt(g * d) if g > 0 else math.nan
-        regime = st["regime"] if st["regime"] != "undecided" or steady else "undecided"
         summary = {
-            "regime": "steady" if steady else regime,
+            "regime": "steady" if steady else st["regime"],
             "stop_reason": st["stop_reason"],
             "steady_from": st["steady_from"],
             "steady_detected_at": st["detected_at"],

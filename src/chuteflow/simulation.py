@@ -141,7 +141,6 @@ class Simulation:
 
     def _initial_arrays(self) -> dict:
         p, cfg = self.params, self.config
-        parts = []
         if cfg.base.kind == "frozen":
             base = initial.frozen_base(p.base_diameter, p.length, p.width, cfg.base.layout, self.rng)
             floor = p.base_diameter
@@ -150,8 +149,7 @@ class Simulation:
             floor = 0.0
         mobile = initial.random_packing(p.count, p.diameter, p.length, p.width, floor,
                                         cfg.init.solids_fraction, self.rng)
-        parts = [base, mobile]
-        pos = np.concatenate(parts)
+        pos = np.concatenate([base, mobile])
         n = pos.shape[0]
         frozen = np.zeros(n, dtype=np.bool_)
         frozen[: base.shape[0]] = True
