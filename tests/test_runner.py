@@ -10,7 +10,7 @@ import time
 import numpy as np
 import pytest
 
-from chuteflow import ChuteflowError, Config
+from chuteflow import ChuteflowError, Config, Simulation, neighbors
 from chuteflow.io import checkpoint
 from chuteflow.io.dump import read_dump_frame
 from chuteflow.runner import resume_case, run_case
@@ -50,7 +50,12 @@ def test_high_friction_arrests(tmp_path):
     assert s["final_mean_velocity"] < 1e-3
 
 
-def test_resume_is_bit_identical(tmp_path):
+@pytest.mark.parametrize("blocks", [False, True])
+def test_resume_is_bit_identical(tmp_path, monkeypatch, blocks):
+    if blocks:  # many particle blocks, so the saved blocks and cross slots matter
+        monkeypatch.setattr(neighbors, "BLOCK_MIN", 8)
+        monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
+        monkeypatch.setattr(Simulation, "SORT_MIN", 0)
     cfg = small(run={"duration": 0.06})
     run_case(cfg, tmp_path / "full", quiet=True)
     # the same run stopped at 0.03 s, then resumed to 0.06 s
@@ -62,6 +67,8 @@ def test_resume_is_bit_identical(tmp_path):
     for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert np.array_equal(a.pairs.history, b.pairs.history)
+    assert np.array_equal(a.pairs.block_start, b.pairs.block_start)
+    assert (a.pairs.block_start.size > 3) == blocks
     fa = json.loads((tmp_path / "full" / "summary.json").read_text())
     fb = json.loads((tmp_path / "part" / "summary.json").read_text())
     assert fa["mean_velocity"] == fb["mean_velocity"] and fa["energy"] == fb["energy"]

@@ -3,6 +3,7 @@
 ``run_steps`` runs up to ``nsteps`` steps and returns early, with the forces of the last step still to
 compute, when the Verlet list needs rebuilding (the caller rebuilds, then calls ``compute_forces``).
 The kernels take the contact laws' registry ids as their first arguments; ``engine(model)`` binds them.
+A step costs two parallel regions: pair forces (by blocks), then gather + the next kick-drift (by particles).
 """
 
 from __future__ import annotations
@@ -25,28 +26,44 @@ def engine(model: ContactModel) -> SimpleNamespace:
 
 
 @njit(cache=True)
-def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, row_start,
-                   col_start, col_pairs, hist, pf, pc, pd, base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp,
-                   force, torque, energy):
-    pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, hist, pn, pt, lx, ly,
-                dt, dt_disp, pf, pc, pd)
-    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, row_start, col_start,
-           col_pairs, pf, pc, pd, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy)
+def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
+                   block_start, cross_start, cross_target_start, cross_target_slots, cross_buffer, cross_touch,
+                   acc, base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp, force, torque, energy, record, pf):
+    """F^n at the current positions into ``force`` and ``torque`` (no kick)."""
+    pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
+                block_start, cross_start, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf)
+    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, pos, rad, mass, mass, frozen, acc, cross_buffer, cross_touch,
+           cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
+           energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
-def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, inertia, frozen, pair_i, pair_j,
-              row_start, col_start, col_pairs, hist, pf, pc, pd, base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz,
-              dt, x_ref, drift, since, half_skin2, force, torque, energy):
-    """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces)."""
+def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, inertia, frozen, row_start, pair_j,
+              hist, touch, block_start, cross_start, cross_target_start, cross_target_slots, cross_buffer,
+              cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz, dt, x_ref, drift, since,
+              half_skin2, force, torque, energy, record, pf):
+    """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
+
+    Each step is kick-drift, then the pair forces; the gather of one step's forces and the next step's
+    kick-drift are one pass.  With ``record``, the last step's pair forces go to ``pf``.
+    """
+    if nsteps <= 0:
+        return 0, False
+    since[0] += 1
+    t = since[0] * dt
+    d2 = kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
+                    drift[0] * t, drift[1] * t, drift[2] * t, energy)
     for s in range(nsteps):
-        since[0] += 1
-        t = since[0] * dt
-        d2 = kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
-                        drift[0] * t, drift[1] * t, drift[2] * t, energy)
         if d2 > half_skin2:
             return s + 1, True
-        compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, row_start,
-                       col_start, col_pairs, hist, pf, pc, pd, base_plane, base_hist, pn, pt, lx, ly, dt, dt,
-                       force, torque, energy)
+        last = s == nsteps - 1
+        pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
+                    block_start, cross_start, pn, pt, lx, ly, dt, dt, acc, cross_buffer, cross_touch, record and last,
+                    pf)
+        if not last:
+            since[0] += 1
+        t = since[0] * dt
+        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer,
+                    cross_touch, cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt, force,
+                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
     return nsteps, False

@@ -12,8 +12,8 @@ fed to the tangential law.  The force on i is F = -F_N k + T, on j it is -F; the
 r_i k x T on i and r_j k x T on j.  The base plane is a contact partner of infinite mass and radius at
 rest (k = -z), using the same laws with the base's own parameters.
 
-Determinism: each pair is evaluated once into per-pair arrays (a half list), and each particle sums its
-pairs in a fixed order (CSR rows), so the result does not depend on the number of threads.
+Determinism: each pair is evaluated once (a half list) and each particle's force is summed in one fixed
+order, block by block (see :mod:`chuteflow.neighbors`), so the result does not depend on the number of threads.
 """
 
 from __future__ import annotations
@@ -22,157 +22,220 @@ import math
 
 from numba import njit, prange
 
-from .contact.dispatch import normal_energy, normal_force, tangential_energy, tangential_force
+from .contact.dispatch import contact, normal_energy, tangential_energy
 from .geometry import separation
+from .integrate import advance, store_advanced
 
-
-@njit(cache=True)
-def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff, dt, dt_disp, hist, row):
-    """One contact: returns force on i (3), k x T (3), normal and tangential dissipation (J)."""
-    vn = vrx * kx + vry * ky + vrz * kz
-    fn, dn = normal_force(nlaw, pn, overlap, -vn, dt, m_eff, hist, row, 0)
-    vtx = vrx - vn * kx
-    vty = vry - vn * ky
-    vtz = vrz - vn * kz
-    tx, ty, tz, dtan = tangential_force(tlaw, pt, kx, ky, kz, vtx * dt_disp, vty * dt_disp, vtz * dt_disp,
-                                        vtx, vty, vtz, fn, m_eff, hist, row, tcol)
-    cx = ky * tz - kz * ty
-    cy = kz * tx - kx * tz
-    cz = kx * ty - ky * tx
-    return (tx - fn * kx, ty - fn * ky, tz - fn * kz, cx, cy, cz, dn, dtan)
 
 @njit(cache=True, parallel=True)
-def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, hist, pn, pt, lx, ly,
-                dt, dt_disp, pf, pc, pd):
-    """Evaluate every listed pair; pairs out of contact get zero force and a cleared history."""
-    npairs = pair_i.shape[0]
-    for p in prange(npairs):
-        i = pair_i[p]
-        j = pair_j[p]
-        dx, dy, dz = separation(pos, i, j, lx, ly)
-        rs = rad[i] + rad[j]
-        r2 = dx * dx + dy * dy + dz * dz
-        if r2 >= rs * rs:
-            for c in range(nhist):
-                hist[p, c] = 0.0
-            for c in range(3):
-                pf[p, c] = 0.0
-                pc[p, c] = 0.0
-            pd[p, 0] = 0.0
-            pd[p, 1] = 0.0
-            continue
-        r = math.sqrt(r2)
-        kx = dx / r
-        ky = dy / r
-        kz = dz / r
-        ri = rad[i]
-        rj = rad[j]
-        wx = ri * omg[i, 0] + rj * omg[j, 0]
-        wy = ri * omg[i, 1] + rj * omg[j, 1]
-        wz = ri * omg[i, 2] + rj * omg[j, 2]
-        vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
-        vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
-        vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
-        if frozen[i]:
-            m_eff = mass[j]
-            s = 1
-        elif frozen[j]:
-            m_eff = mass[i]
-            s = 1
-        else:
-            m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-            s = 0
-        fx, fy, fz, cx, cy, cz, dn, dtan = contact(nlaw, tlaw, tcol, pn[s], pt[s], rs - r, kx, ky, kz, vrx, vry, vrz,
-                                                   m_eff, dt, dt_disp, hist, p)
-        pf[p, 0] = fx
-        pf[p, 1] = fy
-        pf[p, 2] = fz
-        pc[p, 0] = cx
-        pc[p, 1] = cy
-        pc[p, 2] = cz
-        pd[p, 0] = dn
-        pd[p, 1] = dtan
+def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
+                block_start, cross_start, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf):
+    """Evaluate every listed pair, block by block, and add its force into ``acc`` (or the cross buffer).
+
+    ``acc[a]`` (zero on entry) receives [force (3), sum of k x T (3), normal and tangential dissipation (2)]
+    from the pairs of a's block, in pair order; a pair whose j lies in a later block writes j's part into
+    its cross slot.  Pairs out of contact clear their history.  With ``record``, ``pf[p]`` gets the force
+    on i of every pair (zero out of contact).
+
+    A contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen one
+    books all of it (frozen spheres book nothing).
+    """
+    hx = 0.5 * lx
+    hy = 0.5 * ly
+    for b in prange(block_start.shape[0] - 1):
+        hi = block_start[b + 1]
+        slot = cross_start[b]
+        for i in range(block_start[b], hi):
+            xi = pos[i, 0]
+            yi = pos[i, 1]
+            zi = pos[i, 2]
+            ri = rad[i]
+            fi = frozen[i]
+            for p in range(row_start[i], row_start[i + 1]):
+                j = pair_j[p]
+                cross = j >= hi
+                dx = pos[j, 0] - xi
+                if dx > hx:
+                    dx -= lx
+                elif dx < -hx:
+                    dx += lx
+                dy = pos[j, 1] - yi
+                if dy > hy:
+                    dy -= ly
+                elif dy < -hy:
+                    dy += ly
+                dz = pos[j, 2] - zi
+                rj = rad[j]
+                rs = ri + rj
+                r2 = dx * dx + dy * dy + dz * dz
+                if r2 >= rs * rs:
+                    if touch[p]:
+                        touch[p] = 0
+                        for c in range(nhist):
+                            hist[p, c] = 0.0
+                        if cross:
+                            cross_touch[slot] = 0
+                    if record:
+                        pf[p, 0] = 0.0
+                        pf[p, 1] = 0.0
+                        pf[p, 2] = 0.0
+                    if cross:
+                        slot += 1
+                    continue
+                r = math.sqrt(r2)
+                inv = 1.0 / r
+                kx = dx * inv
+                ky = dy * inv
+                kz = dz * inv
+                wx = ri * omg[i, 0] + rj * omg[j, 0]
+                wy = ri * omg[i, 1] + rj * omg[j, 1]
+                wz = ri * omg[i, 2] + rj * omg[j, 2]
+                vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
+                vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
+                vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
+                fj = frozen[j]
+                if fi:
+                    m_eff = mass[j]
+                    s = 1
+                    share_i = 0.0
+                    share_j = 1.0
+                elif fj:
+                    m_eff = mass[i]
+                    s = 1
+                    share_i = 1.0
+                    share_j = 0.0
+                else:
+                    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
+                    s = 0
+                    share_i = 0.5
+                    share_j = 0.5
+                touch[p] = 1
+                fx, fy, fz, cx, cy, cz, dn, dtan = contact(
+                    nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
+                    (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, dt,
+                    dt_disp, hist, p)
+                acc[i, 0] += fx
+                acc[i, 1] += fy
+                acc[i, 2] += fz
+                acc[i, 3] += cx
+                acc[i, 4] += cy
+                acc[i, 5] += cz
+                acc[i, 6] += share_i * dn
+                acc[i, 7] += share_i * dtan
+                if cross:
+                    cross_buffer[slot, 0] = fx
+                    cross_buffer[slot, 1] = fy
+                    cross_buffer[slot, 2] = fz
+                    cross_buffer[slot, 3] = cx
+                    cross_buffer[slot, 4] = cy
+                    cross_buffer[slot, 5] = cz
+                    cross_buffer[slot, 6] = share_j * dn
+                    cross_buffer[slot, 7] = share_j * dtan
+                    cross_touch[slot] = 1
+                    slot += 1
+                else:
+                    acc[j, 0] -= fx
+                    acc[j, 1] -= fy
+                    acc[j, 2] -= fz
+                    acc[j, 3] += cx
+                    acc[j, 4] += cy
+                    acc[j, 5] += cz
+                    acc[j, 6] += share_j * dn
+                    acc[j, 7] += share_j * dtan
+                if record:
+                    pf[p, 0] = fx
+                    pf[p, 1] = fy
+                    pf[p, 2] = fz
+
 
 @njit(cache=True, parallel=True)
-def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, pair_i, pair_j, row_start, col_start,
-           col_pairs, pf, pc, pd, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy):
-    """Sum each particle's pair forces in a fixed order and add its contact with the base plane.
+def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer, cross_touch,
+           cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
+           energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
+    """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
+    plane.  Clears the accumulator for the next step.
 
-    ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J),
-    each pair's share split equally between its spheres (all to a free sphere touching a frozen one).
+    ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J).  With
+    ``kick``, each free sphere then takes its next leap-frog step at once (as ``integrate.kick_drift``,
+    whose arguments follow), and the result is max |x - x_ref - u|^2 (m^2) for the skin check.
     """
     n = pos.shape[0]
+    pn1 = (pn[1, 0], pn[1, 1], pn[1, 2], pn[1, 3])
+    pt1 = (pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3])
+    dmax = 0.0
     for a in prange(n):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
-        dn = 0.0
-        dtan = 0.0
+        fx = acc[a, 0]
+        fy = acc[a, 1]
+        fz = acc[a, 2]
+        tx = acc[a, 3]
+        ty = acc[a, 4]
+        tz = acc[a, 5]
+        dn = acc[a, 6]
+        dtan = acc[a, 7]
+        for c in range(8):
+            acc[a, c] = 0.0
         if frozen[a]:
             for c in range(3):
                 force[a, c] = 0.0
                 torque[a, c] = 0.0
-            continue
-        # a contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen
-        # one books all of it (frozen spheres book nothing)
-        for p in range(row_start[a], row_start[a + 1]):
-            fx += pf[p, 0]
-            fy += pf[p, 1]
-            fz += pf[p, 2]
-            tx += pc[p, 0]
-            ty += pc[p, 1]
-            tz += pc[p, 2]
-            share = 1.0 if frozen[pair_j[p]] else 0.5
-            dn += share * pd[p, 0]
-            dtan += share * pd[p, 1]
-        for q in range(col_start[a], col_start[a + 1]):
-            p = col_pairs[q]
-            fx -= pf[p, 0]
-            fy -= pf[p, 1]
-            fz -= pf[p, 2]
-            tx += pc[p, 0]
-            ty += pc[p, 1]
-            tz += pc[p, 2]
-            share = 1.0 if frozen[pair_i[p]] else 0.5
-            dn += share * pd[p, 0]
-            dtan += share * pd[p, 1]
-        ra = rad[a]
-        tx *= ra
-        ty *= ra
-        tz *= ra
-        if base_plane:
-            overlap = ra - pos[a, 2]
-            if overlap > 0.0:
-                # partner: the plane, at rest; k points from the sphere's centre down to the plane
-                # v_rel = -v_a - r_a omega_a x k with k = -z
-                vrx = -vel[a, 0] + ra * omg[a, 1]
-                vry = -vel[a, 1] - ra * omg[a, 0]
-                vrz = -vel[a, 2]
-                bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn[1], pt[1], overlap, 0.0, 0.0, -1.0,
-                                                              vrx, vry, vrz, mass[a], dt, dt_disp,
-                                                              base_hist, a)
-                fx += bfx
-                fy += bfy
-                fz += bfz
-                tx += ra * cx
-                ty += ra * cy
-                tz += ra * cz
-                dn += bdn
-                dtan += bdt
+            d2 = ux * ux + uy * uy + uz * uz
+        else:
+            for q in range(cross_target_start[a], cross_target_start[a + 1]):
+                s = cross_target_slots[q]
+                if cross_touch[s]:
+                    fx -= cross_buffer[s, 0]
+                    fy -= cross_buffer[s, 1]
+                    fz -= cross_buffer[s, 2]
+                    tx += cross_buffer[s, 3]
+                    ty += cross_buffer[s, 4]
+                    tz += cross_buffer[s, 5]
+                    dn += cross_buffer[s, 6]
+                    dtan += cross_buffer[s, 7]
+            ra = rad[a]
+            tx *= ra
+            ty *= ra
+            tz *= ra
+            if base_plane:
+                overlap = ra - pos[a, 2]
+                if overlap > 0.0:
+                    # partner: the plane, at rest; k points from the sphere's centre down to the plane
+                    # v_rel = -v_a - r_a omega_a x k with k = -z
+                    vrx = -vel[a, 0] + ra * omg[a, 1]
+                    vry = -vel[a, 1] - ra * omg[a, 0]
+                    vrz = -vel[a, 2]
+                    bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn1, pt1, overlap, 0.0, 0.0,
+                                                                  -1.0, vrx, vry, vrz, mass[a], dt, dt_disp,
+                                                                  base_hist, a)
+                    fx += bfx
+                    fy += bfy
+                    fz += bfz
+                    tx += ra * cx
+                    ty += ra * cy
+                    tz += ra * cz
+                    dn += bdn
+                    dtan += bdt
+                else:
+                    for c in range(nhist):
+                        base_hist[a, c] = 0.0
+            force[a, 0] = fx
+            force[a, 1] = fy
+            force[a, 2] = fz
+            torque[a, 0] = tx
+            torque[a, 1] = ty
+            torque[a, 2] = tz
+            energy[a, 1] += dn
+            energy[a, 2] += dtan
+            if kick:
+                vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1],
+                                                       omg[a, 2], fx, fy, fz, tx, ty, tz, mass[a], inertia[a], gx,
+                                                       gy, gz, dt)
+                d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz,
+                                    energy)
             else:
-                for c in range(nhist):
-                    base_hist[a, c] = 0.0
-        force[a, 0] = fx
-        force[a, 1] = fy
-        force[a, 2] = fz
-        torque[a, 0] = tx
-        torque[a, 1] = ty
-        torque[a, 2] = tz
-        energy[a, 1] += dn
-        energy[a, 2] += dtan
+                d2 = 0.0
+        dmax = max(dmax, d2)
+    return dmax
+
 
 @njit(cache=True)
 def stored_energy(nlaw, tlaw, tcol, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, base_plane, base_hist):
@@ -187,12 +250,12 @@ def stored_energy(nlaw, tlaw, tcol, pos, rad, frozen, pair_i, pair_j, hist, pn, 
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
         if r < rs:
             s = 1 if (frozen[i] or frozen[j]) else 0
-            en += normal_energy(nlaw, pn[s], rs - r, hist, p, 0)
+            en += normal_energy(nlaw, pn[s], rs - r, hist, p)
             et += tangential_energy(tlaw, pt[s], hist, p, tcol)
     if base_plane:
         for a in range(pos.shape[0]):
             overlap = rad[a] - pos[a, 2]
             if overlap > 0.0 and not frozen[a]:
-                en += normal_energy(nlaw, pn[1], overlap, base_hist, a, 0)
+                en += normal_energy(nlaw, pn[1], overlap, base_hist, a)
                 et += tangential_energy(tlaw, pt[1], base_hist, a, tcol)
     return en, et

@@ -7,6 +7,9 @@
 The orientation quaternion q (scalar first, body -> space) turns by the exact rotation of the half-step
 angular velocity over dt, q <- exp(w dt / 2) q (the quaternion form of Evans 1977), and is renormalised.
 The synchronous velocity at step n, for output, is v^n = v^(n-1/2) + (F^n/m + g) dt / 2.
+
+``advance`` is the update of one sphere as a pure function of scalars; ``kick_drift`` applies it to every
+sphere, and ``forces.gather`` applies it right after summing a sphere's force (one pass instead of two).
 """
 
 from __future__ import annotations
@@ -17,11 +20,11 @@ from numba import njit, prange
 
 
 @njit(cache=True)
-def rotate_quaternion(q, a, wx, wy, wz, dt):
-    """q[a] <- exp(omega dt / 2) q[a], renormalised (omega in the space frame, rad/s)."""
+def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
+    """exp(omega dt / 2) q, renormalised (omega in the space frame, rad/s; dt in s)."""
     w2 = wx * wx + wy * wy + wz * wz
     if w2 == 0.0:
-        return
+        return qw, qx, qy, qz
     h2 = 0.25 * w2 * dt * dt  # (|w| dt / 2)^2
     if h2 < 1e-4:
         # cos(h) and sin(h)/|w| by their series, exact to ~h^8/8! (< 1e-20 here): spares the trig calls
@@ -32,23 +35,30 @@ def rotate_quaternion(q, a, wx, wy, wz, dt):
         half = 0.5 * w * dt
         c = math.cos(half)
         s = math.sin(half) / w
-    rw = c
     rx = s * wx
     ry = s * wy
     rz = s * wz
-    qw = q[a, 0]
-    qx = q[a, 1]
-    qy = q[a, 2]
-    qz = q[a, 3]
-    nw = rw * qw - rx * qx - ry * qy - rz * qz
-    nx = rw * qx + rx * qw + ry * qz - rz * qy
-    ny = rw * qy - rx * qz + ry * qw + rz * qx
-    nz = rw * qz + rx * qy - ry * qx + rz * qw
+    nw = c * qw - rx * qx - ry * qy - rz * qz
+    nx = c * qx + rx * qw + ry * qz - rz * qy
+    ny = c * qy - rx * qz + ry * qw + rz * qx
+    nz = c * qz + rx * qy - ry * qx + rz * qw
     inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-    q[a, 0] = nw * inv
-    q[a, 1] = nx * inv
-    q[a, 2] = ny * inv
-    q[a, 3] = nz * inv
+    return nw * inv, nx * inv, ny * inv, nz * inv
+
+
+@njit(cache=True)
+def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, inertia, gx, gy, gz, dt):
+    """Half-step velocities v, w (m/s, rad/s) kicked by force F (N) and torque N (N m) over dt (s);
+    also returns the work done by gravity over the step, m g . v dt (J)."""
+    im = 1.0 / mass
+    vx = vx + (fx * im + gx) * dt
+    vy = vy + (fy * im + gy) * dt
+    vz = vz + (fz * im + gz) * dt
+    ii = 1.0 / inertia
+    wx = wx + tx * ii * dt
+    wy = wy + ty * ii * dt
+    wz = wz + tz * ii * dt
+    return vx, vy, vz, wx, wy, wz, mass * (gx * vx + gy * vy + gz * vz) * dt
 
 
 @njit(cache=True, parallel=True)
@@ -64,28 +74,36 @@ def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy
         if frozen[a]:
             d2 = ux * ux + uy * uy + uz * uz
         else:
-            im = 1.0 / mass[a]
-            vx = vel[a, 0] + (force[a, 0] * im + gx) * dt
-            vy = vel[a, 1] + (force[a, 1] * im + gy) * dt
-            vz = vel[a, 2] + (force[a, 2] * im + gz) * dt
-            vel[a, 0] = vx
-            vel[a, 1] = vy
-            vel[a, 2] = vz
-            energy[a, 0] += mass[a] * (gx * vx + gy * vy + gz * vz) * dt
-            pos[a, 0] += vx * dt
-            pos[a, 1] += vy * dt
-            pos[a, 2] += vz * dt
-            ii = 1.0 / inertia[a]
-            wx = omg[a, 0] + torque[a, 0] * ii * dt
-            wy = omg[a, 1] + torque[a, 1] * ii * dt
-            wz = omg[a, 2] + torque[a, 2] * ii * dt
-            omg[a, 0] = wx
-            omg[a, 1] = wy
-            omg[a, 2] = wz
-            rotate_quaternion(quat, a, wx, wy, wz, dt)
-            ex = pos[a, 0] - x_ref[a, 0] - ux
-            ey = pos[a, 1] - x_ref[a, 1] - uy
-            ez = pos[a, 2] - x_ref[a, 2] - uz
-            d2 = ex * ex + ey * ey + ez * ez
+            vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2],
+                                                   force[a, 0], force[a, 1], force[a, 2], torque[a, 0],
+                                                   torque[a, 1], torque[a, 2], mass[a], inertia[a], gx, gy, gz, dt)
+            d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy)
         dmax = max(dmax, d2)
     return dmax
+
+
+@njit(cache=True, inline="always")
+def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy):
+    """Store sphere a's new velocities, move and turn it; returns |x - x_ref - u|^2 (m^2)."""
+    vel[a, 0] = vx
+    vel[a, 1] = vy
+    vel[a, 2] = vz
+    energy[a, 0] += work
+    x = pos[a, 0] + vx * dt
+    y = pos[a, 1] + vy * dt
+    z = pos[a, 2] + vz * dt
+    pos[a, 0] = x
+    pos[a, 1] = y
+    pos[a, 2] = z
+    omg[a, 0] = wx
+    omg[a, 1] = wy
+    omg[a, 2] = wz
+    qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], wx, wy, wz, dt)
+    quat[a, 0] = qw
+    quat[a, 1] = qx
+    quat[a, 2] = qy
+    quat[a, 3] = qz
+    ex = x - x_ref[a, 0] - ux
+    ey = y - x_ref[a, 1] - uy
+    ez = z - x_ref[a, 2] - uz
+    return ex * ex + ey * ey + ez * ez

@@ -2,10 +2,17 @@
 
 The pair list holds each pair (i < j) whose minimum-image distance is below r_i + r_j + skin when it is
 built; it stays valid while no two spheres have moved by more than ``skin`` relative to each other, which
-``needs_rebuild`` checks as max |dx - u| > skin / 2 for a common drift u of the whole bed.  Pairs are
-stored as CSR rows by i (in a deterministic order) with a transposed index by j, so that each particle
-gathers its forces in a fixed order.  Contact history moves with the pair at every rebuild, including
+the step loop checks as max |dx - u| > skin / 2 for a common drift u of the whole bed.  Pairs are stored as
+CSR rows by i in a deterministic order.  Contact history moves with the pair at every rebuild, including
 across the periodic seams (the image is recomputed each step, the pair keeps its identity).
+
+Blocks (for deterministic parallel force sums).  Particles are split into ``block_count(N)`` fixed ranges of
+indices, a number that depends on N only, never on the thread count.  The force kernel runs the blocks in
+parallel; within a block it walks the rows in order and adds each pair's force straight into both spheres'
+accumulators when j lies in the same block.  A pair whose j lies in a later block ("cross pair") writes its
+share for j into its own slot of a cross buffer instead; the slots are numbered in pair order, and
+``cross_target_start`` / ``cross_target_slots`` list, for every sphere, the slots it receives, in order.  Every
+sphere's force is therefore summed in one fixed order, whatever the number of threads.
 """
 
 from __future__ import annotations
@@ -18,24 +25,52 @@ from numba import njit, prange
 
 from .geometry import separation
 
+#: particles per block, at least; cell layers per block along the block axis, at least; the most blocks
+BLOCK_MIN = 512
+BLOCK_LAYERS = 3
+BLOCK_MAX_COUNT = 64
+
+
+def block_count(n: int, layers: int) -> int:
+    """Number of particle blocks for N particles spread over ``layers`` cell layers along the block axis.
+
+    A function of the state alone (never of the thread count), so the force sums are the same on any number
+    of threads.  Thin blocks would make most pairs cross pairs, hence the minimum thickness.
+    """
+    return int(max(1, min(BLOCK_MAX_COUNT, n // BLOCK_MIN, layers // BLOCK_LAYERS)))
+
+
+def block_axis(lx: float, ly: float, n_mobile: int, diameter: float) -> int:
+    """The longest extent of the bed (0 = x, 1 = y, 2 = z, the height estimated at a solids fraction of
+    0.58): particles are ordered and blocked along it, so blocks are slabs with few pairs between them."""
+    height = n_mobile * (math.pi / 6.0) * diameter**3 / (0.58 * lx * ly) + diameter
+    return int(np.argmax([lx, ly, height]))
+
 
 @dataclass
 class PairList:
-    """The contact table: pairs (CSR by i), their history, per-pair outputs and the index by j."""
+    """The contact table: pairs (CSR rows by i), their history and touch flags, blocks and the cross buffer."""
 
     row_start: np.ndarray  # (N+1,) int64
     pair_i: np.ndarray  # (P,) int32
     pair_j: np.ndarray  # (P,) int32
-    col_start: np.ndarray  # (N+1,) int64
-    col_pairs: np.ndarray  # (P,) int64: pair indices sorted by j
     history: np.ndarray  # (P, H) float64
-    pair_force: np.ndarray  # (P, 3) force on i
-    pair_couple: np.ndarray  # (P, 3) k x T
-    pair_dissipation: np.ndarray  # (P, 2)
+    touch: np.ndarray  # (P,) uint8: 1 if the history may be non-zero (in contact at the last evaluation)
+    block_start: np.ndarray  # (B+1,) int64 particle ranges
+    cross_start: np.ndarray  # (B+1,) int64 first cross slot of each block
+    cross_target_start: np.ndarray  # (N+1,) int64 CSR by target j
+    cross_target_slots: np.ndarray  # (S,) int32 slots, in slot order
+    cross_buffer: np.ndarray  # (S, 8) float64: force on i (3), k x T (3), j's share of the dissipation (2)
+    cross_touch: np.ndarray  # (S,) uint8
+    pair_force: np.ndarray  # (P, 3) force on i at the last recorded step (zero out of contact)
 
     @property
     def size(self) -> int:
-        return int(self.pair_i.shape[0])
+        return int(self.pair_j.shape[0])
+
+    @property
+    def cross_size(self) -> int:
+        return int(self.cross_target_slots.shape[0])
 
 
 @njit(cache=True)
@@ -74,7 +109,7 @@ def _cell_list(pos, cell_size, lx, ly):
         cz = (zmax - zmin) / (ncz - 1) * (1.0 + 1e-12)
     wx = lx / ncx
     wy = ly / ncy
-    cell = np.empty((n, 3), dtype=np.int64)
+    cell = np.empty((n, 3), dtype=np.int32)
     ncell = ncx * ncy * ncz
     counts = np.zeros(ncell + 1, dtype=np.int64)
     for a in range(n):
@@ -110,116 +145,200 @@ def _stencil(n):
 
 
 @njit(cache=True, parallel=True)
-def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, row_start, out_j, fill):
-    """Count (fill=False) or write (fill=True) the neighbours j > i of every i."""
+def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found):
+    """Neighbours j > i of every i, sorted, into ``out[i, :found[i]]`` (``found`` may exceed the capacity)."""
     n = pos.shape[0]
+    cap = out.shape[1]
     sx = _stencil(ncx)
     sy = _stencil(ncy)
+    hx = 0.5 * lx
+    hy = 0.5 * ly
     for i in prange(n):
         k = 0
-        base = row_start[i]
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        ri = rad[i] + skin
+        fi = frozen[i]
+        cx = cell[i, 0]
+        cy = cell[i, 1]
+        cz = cell[i, 2]
         for oz in range(-1, 2):
-            iz = cell[i, 2] + oz
+            iz = cz + oz
             if iz < 0 or iz >= ncz:
                 continue
             for oy in sy:
-                iy = (cell[i, 1] + oy) % ncy
+                iy = cy + oy
+                if iy < 0:
+                    iy += ncy
+                elif iy >= ncy:
+                    iy -= ncy
                 for ox in sx:
-                    ix = (cell[i, 0] + ox) % ncx
+                    ix = cx + ox
+                    if ix < 0:
+                        ix += ncx
+                    elif ix >= ncx:
+                        ix -= ncx
                     c = (iz * ncy + iy) * ncx + ix
                     for m in range(counts[c], counts[c + 1]):
                         j = members[m]
-                        if j <= i or (frozen[i] and frozen[j]):
+                        if j <= i or (fi and frozen[j]):
                             continue
-                        dx, dy, dz = separation(pos, i, j, lx, ly)
-                        cut = rad[i] + rad[j] + skin
+                        dx = pos[j, 0] - xi
+                        if dx > hx:
+                            dx -= lx
+                        elif dx < -hx:
+                            dx += lx
+                        dy = pos[j, 1] - yi
+                        if dy > hy:
+                            dy -= ly
+                        elif dy < -hy:
+                            dy += ly
+                        dz = pos[j, 2] - zi
+                        cut = ri + rad[j]
                         if dx * dx + dy * dy + dz * dz < cut * cut:
-                            if fill:
-                                out_j[base + k] = j
+                            if k < cap:
+                                # insertion keeps the row sorted by j: a canonical order, and pos[j] is read forwards
+                                q = k
+                                while q > 0 and out[i, q - 1] > j:
+                                    out[i, q] = out[i, q - 1]
+                                    q -= 1
+                                out[i, q] = j
                             k += 1
-        if not fill:
-            row_start[i + 1] = k
+        found[i] = k
 
 
 @njit(cache=True, parallel=True)
-def _transfer(row_start, pair_j, old_row_start, old_pair_j, old_hist, hist, pair_i):
+def _compact(out, row_start, pair_j, pair_i):
+    for i in prange(out.shape[0]):
+        base = row_start[i]
+        for k in range(row_start[i + 1] - base):
+            pair_j[base + k] = out[i, k]
+            pair_i[base + k] = i
+
+
+@njit(cache=True, parallel=True)
+def _transfer(row_start, pair_j, old_row_start, old_pair_j, old_hist, old_touch, hist, touch):
+    """Carry the history of pairs present in both lists (rows sorted by j: one merge walk per row)."""
     n = row_start.shape[0] - 1
     for i in prange(n):
+        q = old_row_start[i]
+        q_end = old_row_start[i + 1]
         for p in range(row_start[i], row_start[i + 1]):
-            pair_i[p] = i
             j = pair_j[p]
-            for q in range(old_row_start[i], old_row_start[i + 1]):
-                if old_pair_j[q] == j:
-                    for c in range(hist.shape[1]):
-                        hist[p, c] = old_hist[q, c]
-                    break
+            while q < q_end and old_pair_j[q] < j:
+                q += 1
+            if q < q_end and old_pair_j[q] == j and old_touch[q]:
+                touch[p] = 1
+                for c in range(hist.shape[1]):
+                    hist[p, c] = old_hist[q, c]
 
 
 @njit(cache=True)
-def _transpose(n, pair_j):
-    col_start = np.zeros(n + 1, dtype=np.int64)
-    for p in range(pair_j.shape[0]):
-        col_start[pair_j[p] + 1] += 1
+def _cross(n, nb, row_start, pair_j):
+    """Blocks of particles, the cross slots of each block and, for every particle, the slots it receives.
+
+    Block boundaries split the pairs evenly (the work of a block is its pairs), at particle boundaries.
+    """
+    block_start = np.empty(nb + 1, dtype=np.int64)
+    npairs = row_start[n]
+    i = 0
+    for b in range(nb):
+        target = (b * npairs) // nb
+        while i < n and row_start[i] < target:
+            i += 1
+        block_start[b] = i
+    block_start[nb] = n
+    cross_start = np.zeros(nb + 1, dtype=np.int64)
+    target_start = np.zeros(n + 1, dtype=np.int64)
+    for b in range(nb):
+        hi = block_start[b + 1]
+        c = 0
+        for p in range(row_start[block_start[b]], row_start[hi]):
+            j = pair_j[p]
+            if j >= hi:
+                c += 1
+                target_start[j + 1] += 1
+        cross_start[b + 1] = cross_start[b] + c
     for a in range(n):
-        col_start[a + 1] += col_start[a]
-    fill = col_start[:-1].copy()
-    col_pairs = np.empty(pair_j.shape[0], dtype=np.int64)
-    for p in range(pair_j.shape[0]):
-        j = pair_j[p]
-        col_pairs[fill[j]] = p
-        fill[j] += 1
-    return col_start, col_pairs
+        target_start[a + 1] += target_start[a]
+    fill = target_start[:-1].copy()
+    slots = np.empty(cross_start[nb], dtype=np.int32)
+    s = 0
+    for b in range(nb):
+        hi = block_start[b + 1]
+        for p in range(row_start[block_start[b]], row_start[hi]):
+            j = pair_j[p]
+            if j >= hi:
+                slots[fill[j]] = s
+                fill[j] += 1
+                s += 1
+    return block_start, cross_start, target_start, slots
 
 
-def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...]) -> PairList:
-    """``old`` with particle indices mapped through ``inverse`` (for a spatial re-ordering)."""
-    rs, pj, h = _remap(old.row_start, inverse, old.pair_i, old.pair_j, old.history,
-                       np.array(vector_columns, dtype=np.int64))
-    return PairList(rs, np.empty(0, np.int32), pj, rs, np.empty(0, np.int64), h, old.pair_force[:0],
-                    old.pair_couple[:0], old.pair_dissipation[:0])
+def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch) -> PairList:
+    block_start, cross_start, target_start, slots = _cross(n, nb, row_start, pair_j)
+    s = slots.shape[0]
+    return PairList(row_start, pair_i, pair_j, history, touch, block_start, cross_start, target_start, slots,
+                    np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)))
 
 
 def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx: float, ly: float,
-          nhist: int, old: PairList | None = None) -> PairList:
+          nhist: int, old: PairList | None = None, axis: int = 2) -> PairList:
     """Build the Verlet half list for the (already wrapped) positions, carrying ``old``'s history.
 
-    ``old`` needs only ``row_start``, ``pair_j`` and ``history`` (CSR rows by i in the current indexing).
+    ``old`` needs only ``row_start``, ``pair_j``, ``history`` and ``touch`` (rows by i in the current indexing);
+    ``axis`` is the block axis (see :func:`block_axis`).
     """
     n = pos.shape[0]
     cell_size = 2.0 * float(rad.max()) + skin
     cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
+    found = np.zeros(n, dtype=np.int64)
+    cap = 16
+    if old is not None and old.size:
+        cap = max(cap, int(np.diff(old.row_start).max()) + 4)
+    while True:
+        out = np.empty((n, cap), dtype=np.int32)
+        _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found)
+        most = int(found.max()) if n else 0
+        if most <= cap:
+            break
+        cap = most
+    nb = block_count(n, (ncx, ncy, ncz)[axis])
+    del cell, counts, members
     row_start = np.zeros(n + 1, dtype=np.int64)
-    dummy = np.empty(0, dtype=np.int32)
-    _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, row_start, dummy, False)
-    np.cumsum(row_start, out=row_start)
+    np.cumsum(found, out=row_start[1:])
     npairs = int(row_start[-1])
     pair_j = np.empty(npairs, dtype=np.int32)
-    _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, row_start, pair_j, True)
     pair_i = np.empty(npairs, dtype=np.int32)
+    _compact(out, row_start, pair_j, pair_i)
+    del out
     hist = np.zeros((npairs, nhist))
-    if old is None:
-        old_rs = np.zeros(n + 1, dtype=np.int64)
-        old_j = np.empty(0, dtype=np.int32)
-        old_h = np.zeros((0, nhist))
-    else:
-        old_rs, old_j, old_h = old.row_start, old.pair_j, old.history
-    _transfer(row_start, pair_j, old_rs, old_j, old_h, hist, pair_i)
-    col_start, col_pairs = _transpose(n, pair_j)
-    return PairList(row_start, pair_i, pair_j, col_start, col_pairs, hist,
-                    np.zeros((npairs, 3)), np.zeros((npairs, 3)), np.zeros((npairs, 2)))
+    touch = np.zeros(npairs, dtype=np.uint8)
+    if old is not None:
+        _transfer(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch)
+    return _table(n, nb, row_start, pair_i, pair_j, hist, touch)
 
 
-def from_table(n: int, pair_i: np.ndarray, pair_j: np.ndarray, history: np.ndarray) -> PairList:
-    """Rebuild the index arrays of a saved contact table (pairs must be sorted by i, as built)."""
+def from_table(n: int, pair_i: np.ndarray, pair_j: np.ndarray, history: np.ndarray,
+               block_start: np.ndarray | None = None) -> PairList:
+    """Rebuild the index arrays of a saved contact table (pairs sorted by i, then j, as built).
+
+    ``block_start`` restores the saved blocks (the force sums' order); without it one block is used.
+    """
     pair_i = np.ascontiguousarray(pair_i, dtype=np.int32)
     pair_j = np.ascontiguousarray(pair_j, dtype=np.int32)
+    history = np.ascontiguousarray(history, dtype=float)
     row_start = np.zeros(n + 1, dtype=np.int64)
     np.add.at(row_start, pair_i.astype(np.int64) + 1, 1)
     np.cumsum(row_start, out=row_start)
-    col_start, col_pairs = _transpose(n, pair_j)
-    npairs = pair_i.shape[0]
-    return PairList(row_start, pair_i, pair_j, col_start, col_pairs, np.ascontiguousarray(history),
-                    np.zeros((npairs, 3)), np.zeros((npairs, 3)), np.zeros((npairs, 2)))
+    # a pair whose history is all zero behaves the same whether it touched or not
+    touch = np.any(history != 0.0, axis=1).astype(np.uint8) if history.shape[1] else \
+        np.zeros(pair_j.shape[0], dtype=np.uint8)
+    table = _table(n, 1 if block_start is None else len(block_start) - 1, row_start, pair_i, pair_j, history, touch)
+    if block_start is not None and not np.array_equal(table.block_start, block_start):
+        raise ValueError("saved blocks do not match the contact table")
+    return table
 
 
 @njit(cache=True)
@@ -235,15 +354,30 @@ def first_overlap(pos, rad, pair_i, pair_j, lx, ly, tol):
     return -1
 
 
-def spatial_order(pos: np.ndarray, rad: np.ndarray, skin: float, lx: float, ly: float) -> np.ndarray:
-    """A permutation that lists particles cell by cell (z-major), so neighbours sit close in memory."""
+def spatial_order(pos: np.ndarray, rad: np.ndarray, skin: float, lx: float, ly: float, axis: int = 2) -> np.ndarray:
+    """A permutation that lists particles cell by cell, ``axis`` the slowest-varying cell index, so that
+    neighbours sit close in memory and the particle blocks are slabs across ``axis`` (few cross pairs)."""
     cell_size = 2.0 * float(rad.max()) + skin
-    _, _, members, _, _, _ = _cell_list(pos, cell_size, lx, ly)
-    return members
+    cell, _, _, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
+    dims = (ncx, ncy, ncz)
+    minor = [c for c in (0, 1, 2) if c != axis]
+    c = cell.astype(np.int64)
+    key = (c[:, axis] * dims[minor[1]] + c[:, minor[1]]) * dims[minor[0]] + c[:, minor[0]]
+    return np.argsort(key, kind="stable")
+
+
+def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...]) -> PairList:
+    """``old``'s pairs and history with particle indices mapped through ``inverse`` (old -> new), as rows by
+    the new first index, sorted by j: enough for :func:`build` to carry the history over."""
+    rs, pj, h, t = _remap(old.row_start, inverse, old.pair_i, old.pair_j, old.history, old.touch,
+                          np.array(vector_columns, dtype=np.int64))
+    empty = np.empty(0, dtype=np.int64)
+    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, empty, np.empty(0, np.int32),
+                    np.empty((0, 8)), np.empty(0, np.uint8), np.empty((0, 3)))
 
 
 @njit(cache=True)
-def _remap(old: np.ndarray, inverse, pair_i, pair_j, hist, vector_columns):
+def _remap(old: np.ndarray, inverse, pair_i, pair_j, hist, touch, vector_columns):
     """Old contact table re-indexed by ``inverse`` (old -> new), as CSR rows by the new first index.
 
     Pairs whose order flips (new i > new j) swap roles: vector history columns change sign.
@@ -268,13 +402,31 @@ def _remap(old: np.ndarray, inverse, pair_i, pair_j, hist, vector_columns):
     fill = counts[:-1].copy()
     new_j = np.empty(npairs, dtype=np.int32)
     new_h = np.empty_like(hist)
+    new_t = np.empty_like(touch)
     for p in range(npairs):
         q = fill[a[p]]
         fill[a[p]] += 1
         new_j[q] = b[p]
+        new_t[q] = touch[p]
         for c in range(hist.shape[1]):
             new_h[q, c] = hist[p, c]
         if flip[p]:
             for c in vector_columns:
                 new_h[q, c] = -new_h[q, c]
-    return counts, new_j, new_h
+    # rows sorted by j (insertion sort: rows are short)
+    for i in range(n):
+        for q in range(counts[i] + 1, counts[i + 1]):
+            r = q
+            while r > counts[i] and new_j[r - 1] > new_j[r]:
+                jj = new_j[r]
+                new_j[r] = new_j[r - 1]
+                new_j[r - 1] = jj
+                tt = new_t[r]
+                new_t[r] = new_t[r - 1]
+                new_t[r - 1] = tt
+                for c in range(hist.shape[1]):
+                    hh = new_h[r, c]
+                    new_h[r, c] = new_h[r - 1, c]
+                    new_h[r - 1, c] = hh
+                r -= 1
+    return counts, new_j, new_h, new_t

@@ -59,6 +59,7 @@ class Simulation:
             _arrays = self._initial_arrays()
         self._set_arrays(**_arrays)
         self._threads(self.config.run.threads, self.pos.shape[0])
+        self.block_axis = neighbors.block_axis(p.length, p.width, self.n_mobile, p.diameter)
         self.pn = np.stack([self.model.normal.parameters(p.pair), self.model.normal.parameters(p.base)])
         self.pt = np.stack([self.model.tangential.parameters(p.pair), self.model.tangential.parameters(p.base)])
         self.pairs: neighbors.PairList | None = None
@@ -132,11 +133,12 @@ class Simulation:
         sim.pn = np.stack([sim.model.normal.parameters(p.pair), sim.model.normal.parameters(p.base)])
         sim.pt = np.stack([sim.model.tangential.parameters(p.pair), sim.model.tangential.parameters(p.base)])
         n = sim.pos.shape[0]
-        pl = neighbors.from_table(n, contacts["pair_i"], contacts["pair_j"], contacts["history"])
+        sim.block_axis = neighbors.block_axis(p.length, p.width, sim.n_mobile, p.diameter)
+        pl = neighbors.from_table(n, contacts["pair_i"], contacts["pair_j"], contacts["history"],
+                                  contacts.get("block_start"))
         pl.pair_force[:] = contacts["pair_force"]
-        pl.pair_couple[:] = contacts["pair_couple"]
-        pl.pair_dissipation[:] = contacts["pair_dissipation"]
         sim.pairs = pl
+        sim.acc = np.zeros((n, 8))
         return sim
 
     def _initial_arrays(self) -> dict:
@@ -177,6 +179,7 @@ class Simulation:
         self.image = np.zeros((n, 2), dtype=np.int64)
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
+        self.acc = np.zeros((n, 8))  # per-step force accumulators, zero between steps (see forces.pair_forces)
         self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
         self.base_hist = np.zeros((n, self.model.history))
         self.x_ref = self.pos.copy()
@@ -196,14 +199,14 @@ class Simulation:
     # ---- the loop ----------------------------------------------------------------------------------
     #: particles are re-ordered cell by cell every SORT_EVERY rebuilds once there are SORT_MIN of them
     SORT_EVERY = 20
-    SORT_MIN = 4096
+    SORT_MIN = 2 * neighbors.BLOCK_MIN
     _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "frozen", "ids",
                         "image", "energy", "base_hist", "x_ref")
 
     def _sort(self) -> None:
         """Spatial re-ordering for memory locality; the contact table follows, history intact."""
         p = self.params
-        perm = neighbors.spatial_order(self.pos, self.radius, p.skin, p.length, p.width)
+        perm = neighbors.spatial_order(self.pos, self.radius, p.skin, p.length, p.width, self.block_axis)
         inverse = np.empty_like(perm)
         inverse[perm] = np.arange(perm.shape[0])
         for name in self._PARTICLE_ARRAYS:
@@ -216,11 +219,11 @@ class Simulation:
         neighbors.wrap_positions(self.pos, self.image, p.length, p.width)
         if self.pos.shape[0] >= self.SORT_MIN and self.rebuilds % self.SORT_EVERY == 0:
             self._sort()
-        if self.pairs is not None:  # the old table's outputs are recomputed: free them before the new one
+        if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
             pl = self.pairs
-            pl.pair_force = pl.pair_couple = pl.pair_dissipation = pl.pair_i = pl.col_pairs = None
+            pl.pair_force = pl.pair_i = pl.cross_buffer = pl.cross_target_slots = None
         self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
-                                     self.model.history, self.pairs)
+                                     self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
         mobile = ~self.frozen
         if mobile.all():
@@ -238,13 +241,13 @@ class Simulation:
             i, j = int(pl.pair_i[p]), int(pl.pair_j[p])
             raise ChuteflowError(f"positions[{i}] and positions[{j}] overlap: spheres must not overlap at the start")
 
-    def _compute_forces(self, dt_disp: float) -> None:
+    def _compute_forces(self, dt_disp: float, record: bool = True) -> None:
         p, pl = self.params, self.pairs
-        self._eng.compute_forces(self.pos, self.vel, self.omg, self.radius, self.mass, self.frozen, pl.pair_i,
-                                 pl.pair_j, pl.row_start, pl.col_start, pl.col_pairs, pl.history,
-                                 pl.pair_force, pl.pair_couple, pl.pair_dissipation, self.base_plane,
-                                 self.base_hist, self.pn, self.pt, p.length, p.width, self.dt, dt_disp,
-                                 self.force, self.torque, self.energy)
+        self._eng.compute_forces(self.pos, self.vel, self.omg, self.radius, self.mass, self.frozen, pl.row_start,
+                                 pl.pair_j, pl.history, pl.touch, pl.block_start, pl.cross_start,
+                                 pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer, pl.cross_touch,
+                                 self.acc, self.base_plane, self.base_hist, self.pn, self.pt, p.length, p.width,
+                                 self.dt, dt_disp, self.force, self.torque, self.energy, record, pl.pair_force)
 
     def _start(self) -> None:
         """F^0 at x^0 (no surface displacement yet), then v^(-1/2) = v^0 - (F^0/m + g) dt/2."""
@@ -282,17 +285,19 @@ class Simulation:
         left = steps
         while left > 0:
             pl = self.pairs
+            # the last step records its pair forces (pairs.pair_force) for measurements
             done, rebuild = self._eng.run_steps(
                 left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.inertia,
-                self.frozen, pl.pair_i, pl.pair_j, pl.row_start, pl.col_start, pl.col_pairs, pl.history,
-                pl.pair_force, pl.pair_couple, pl.pair_dissipation, self.base_plane, self.base_hist, self.pn,
-                self.pt, p.length, p.width, gx, gy, gz, self.dt, self.x_ref, self.drift, self.since,
-                half_skin2, self.force, self.torque, self.energy)
+                self.frozen, pl.row_start, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.cross_start,
+                pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer, pl.cross_touch, self.acc,
+                self.base_plane, self.base_hist, self.pn, self.pt, p.length, p.width, gx, gy, gz, self.dt,
+                self.x_ref, self.drift, self.since, half_skin2, self.force, self.torque, self.energy, True,
+                pl.pair_force)
             left -= done
             self.step += done
             if rebuild:
                 self._rebuild()
-                self._compute_forces(self.dt)
+                self._compute_forces(self.dt, record=left == 0)
         self.wall_time += time.perf_counter() - t0
 
     # ---- observation -------------------------------------------------------------------------------

@@ -1,9 +1,11 @@
-"""Calls a contact law by its registry id.
+"""The per-contact kernel: calls the contact laws by their registry ids and keeps their history.
 
 numba's disk cache cannot key a kernel on the compiled functions it closes over (their pickled form
 changes from process to process), so the kernels take the law ids as arguments instead and branch here.
-The ids are loop-invariant, so the branch costs one well-predicted compare per contact (LLVM can unswitch
-it out of the pair loop).  A new law gets an id in ``registry.py`` and a branch in each function below.
+The laws are pure functions of scalars (parameters, geometry, history in -> force, dissipation, history
+out); this module alone reads and writes the history table, so the pair loop calls one function that takes
+arrays (measured: a law call that takes the history array costs ~25 % of the pair kernel).  A new law gets
+an id in ``registry.py`` and a branch in each function below.
 """
 
 from numba import njit
@@ -17,28 +19,61 @@ LINEAR_HISTORY = 1
 
 
 @njit(cache=True)
-def normal_force(law, params, overlap, approach_speed, dt, m_eff, hist, row, col):
-    if law == WALTON_BRAUN:
-        return walton_braun.force(params, overlap, approach_speed, dt, m_eff, hist, row, col)
-    return linear.normal_force(params, overlap, approach_speed, dt, m_eff, hist, row, col)
+def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff, dt, dt_disp, hist, row):
+    """One contact: returns force on i (3), k x T (3), normal and tangential dissipation (J).
+
+    Geometry (Walton 1993, section 2.2): k the unit vector from i to j, ``overlap`` alpha (m), v_r the
+    velocity of j's surface relative to i's at the contact (m/s); the surface displacement fed to the
+    tangential law is v_t dt_disp (m).  ``pn`` and ``pt`` are the laws' parameters (4 floats each);
+    ``hist[row, :tcol]`` is the normal law's history, ``hist[row, tcol:]`` the tangential law's.
+    """
+    vn = vrx * kx + vry * ky + vrz * kz
+    if nlaw == WALTON_BRAUN:
+        fn, dn, a_max = walton_braun.force(pn[0], pn[1], overlap, hist[row, 0])
+        hist[row, 0] = a_max
+    else:
+        fn, dn = linear.normal_force(pn[0], pn[1], overlap, -vn, dt, m_eff)
+    vtx = vrx - vn * kx
+    vty = vry - vn * ky
+    vtz = vrz - vn * kz
+    dsx = vtx * dt_disp
+    dsy = vty * dt_disp
+    dsz = vtz * dt_disp
+    c = tcol
+    if tlaw == WALTON:
+        tx, ty, tz, dtan, t_star, f_prev, direction = walton.force(
+            pt[0], pt[1], pt[2], kx, ky, kz, dsx, dsy, dsz, fn, hist[row, c], hist[row, c + 1], hist[row, c + 2],
+            hist[row, c + 3], hist[row, c + 4], hist[row, c + 5])
+        hist[row, c + 3] = t_star
+        hist[row, c + 4] = f_prev
+        hist[row, c + 5] = direction
+        sx = tx
+        sy = ty
+        sz = tz
+    else:
+        tx, ty, tz, dtan, sx, sy, sz = linear.tangential_force(
+            pt[0], pt[1], pt[2], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist[row, c],
+            hist[row, c + 1], hist[row, c + 2])
+    hist[row, c] = sx
+    hist[row, c + 1] = sy
+    hist[row, c + 2] = sz
+    cx = ky * tz - kz * ty
+    cy = kz * tx - kx * tz
+    cz = kx * ty - ky * tx
+    return (tx - fn * kx, ty - fn * ky, tz - fn * kz, cx, cy, cz, dn, dtan)
 
 
 @njit(cache=True)
-def normal_energy(law, params, overlap, hist, row, col):
+def normal_energy(law, params, overlap, hist, row):
+    """Elastic energy of the normal spring (J) at ``overlap`` (m)."""
     if law == WALTON_BRAUN:
-        return walton_braun.energy(params, overlap, hist, row, col)
-    return linear.normal_energy(params, overlap, hist, row, col)
-
-
-@njit(cache=True)
-def tangential_force(law, params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist, row, col):
-    if law == WALTON:
-        return walton.force(params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist, row, col)
-    return linear.tangential_force(params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist, row, col)
+        return walton_braun.energy(params[0], params[1], overlap, hist[row, 0])
+    return linear.normal_energy(params[0], overlap)
 
 
 @njit(cache=True)
 def tangential_energy(law, params, hist, row, col):
+    """Elastic energy of the tangential spring (J)."""
     if law == WALTON:
-        return walton.energy(params, hist, row, col)
-    return linear.tangential_energy(params, hist, row, col)
+        return walton.energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
+    return linear.tangential_energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])

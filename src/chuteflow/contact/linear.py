@@ -35,46 +35,48 @@ def tangential_parameters(species) -> np.ndarray:
 
 
 @njit(cache=True)
-def normal_force(params, overlap, approach_speed, dt, m_eff, hist, row, col):
-    """Return (F_N, energy dissipated by the dashpot this step: m* gamma_n (d delta/dt)^2 dt)."""
-    kn = params[0]
-    gn = params[1]
-    damp = m_eff * gn * approach_speed
-    return kn * overlap + damp, damp * approach_speed * dt
+def normal_force(k_n, gamma_n, overlap, approach_speed, dt, m_eff):
+    """Return (F_N (N), energy dissipated by the dashpot this step, m* gamma_n (d delta/dt)^2 dt (J)).
+
+    k_n in N/m, gamma_n in 1/s, overlap in m, approach_speed = d delta/dt in m/s, dt in s, m_eff in kg.
+    """
+    damp = m_eff * gamma_n * approach_speed
+    return k_n * overlap + damp, damp * approach_speed * dt
 
 
 @njit(cache=True)
-def normal_energy(params, overlap, hist, row, col):
+def normal_energy(k_n, overlap):
     """Elastic energy (J): (1/2) k_n delta^2."""
-    return 0.5 * params[0] * overlap * overlap
+    return 0.5 * k_n * overlap * overlap
 
 
 @njit(cache=True)
-def tangential_force(params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist, row, col):
-    """Return (Tx, Ty, Tz, dissipated energy) for the force T on sphere i; update s in ``hist``."""
-    kt = params[0]
-    mu = params[1]
-    gt = params[2]
-    sx = hist[row, col] + dsx
-    sy = hist[row, col + 1] + dsy
-    sz = hist[row, col + 2] + dsz
+def tangential_force(k_t, friction, gamma_t, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, sx, sy, sz):
+    """Return (Tx, Ty, Tz, dissipated energy, sx', sy', sz') for the force T (N) on sphere i.
+
+    k = (kx, ky, kz) the contact normal, ds the surface displacement this step (m), v_t the tangential
+    relative velocity (m/s), fn = F_N (N), s = (sx, sy, sz) the shear displacement (history, m).
+    """
+    sx += dsx
+    sy += dsy
+    sz += dsz
     sn = sx * kx + sy * ky + sz * kz
     sx -= sn * kx
     sy -= sn * ky
     sz -= sn * kz
-    cvisc = m_eff * gt
-    tx = kt * sx + cvisc * vtx
-    ty = kt * sy + cvisc * vty
-    tz = kt * sz + cvisc * vtz
+    cvisc = m_eff * gamma_t
+    tx = k_t * sx + cvisc * vtx
+    ty = k_t * sy + cvisc * vty
+    tz = k_t * sz + cvisc * vtz
     # dissipation: the dashpot's work on this step's slip, plus the spring energy the cap removes
     diss = cvisc * (vtx * dsx + vty * dsy + vtz * dsz)
-    e_before = 0.5 * kt * (sx * sx + sy * sy + sz * sz)
     tmag = math.sqrt(tx * tx + ty * ty + tz * tz)
-    fmax = mu * abs(fn)
+    fmax = friction * abs(fn)
     if tmag > fmax:
+        e_before = 0.5 * k_t * (sx * sx + sy * sy + sz * sz)
         if sx != 0.0 or sy != 0.0 or sz != 0.0:
             scale = fmax / tmag
-            a = cvisc / kt
+            a = cvisc / k_t
             sx = scale * (sx + a * vtx) - a * vtx
             sy = scale * (sy + a * vty) - a * vty
             sz = scale * (sz + a * vtz) - a * vtz
@@ -85,17 +87,11 @@ def tangential_force(params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff
             tx = 0.0
             ty = 0.0
             tz = 0.0
-        diss += e_before - 0.5 * kt * (sx * sx + sy * sy + sz * sz)
-    hist[row, col] = sx
-    hist[row, col + 1] = sy
-    hist[row, col + 2] = sz
-    return tx, ty, tz, diss
+        diss += e_before - 0.5 * k_t * (sx * sx + sy * sy + sz * sz)
+    return tx, ty, tz, diss, sx, sy, sz
 
 
 @njit(cache=True)
-def tangential_energy(params, hist, row, col):
+def tangential_energy(k_t, sx, sy, sz):
     """Elastic energy of the tangential spring (J): (1/2) k_t |s|^2."""
-    sx = hist[row, col]
-    sy = hist[row, col + 1]
-    sz = hist[row, col + 2]
-    return 0.5 * params[0] * (sx * sx + sy * sy + sz * sz)
+    return 0.5 * k_t * (sx * sx + sy * sy + sz * sz)

@@ -1,10 +1,9 @@
 """Contact laws by the names users type (LAMMPS-style registry of granular sub-models).
 
-A normal law is ``force(params, overlap, approach_speed, dt, m_eff, hist, row, col) -> (F_N, dissipated)``
-and ``energy(params, overlap, hist, row, col)``; a tangential law is
-``force(params, k, ds, v_t, F_N, m_eff, hist, row, col) -> (T, dissipated)`` (vectors as 3 scalars) and
-``energy(params, hist, row, col)``.  Each declares its history size and which history columns are vectors
-(they change sign when the roles of spheres i and j swap).
+Each law is a module of pure numba functions of scalars: parameters, geometry and history in; force,
+dissipated energy and new history out (the signatures differ by law and are documented there).  Each
+declares its history size and which history columns are vectors (they change sign when the roles of
+spheres i and j swap); ``dispatch.contact`` reads and writes the history table and calls the laws by id.
 """
 
 from __future__ import annotations

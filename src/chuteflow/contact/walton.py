@@ -59,17 +59,14 @@ def stiffness(k0, gamma, t, t_star, limit, increasing):
 
 
 @njit(cache=True)
-def force(params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist, row, col):
-    """Return (Tx, Ty, Tz, dissipated energy) for the force T on sphere i; update the history."""
-    k0 = params[0]
-    mu = params[1]
-    gamma = params[2]
-    tx = hist[row, col]
-    ty = hist[row, col + 1]
-    tz = hist[row, col + 2]
-    t_star = hist[row, col + 3]
-    f_prev = hist[row, col + 4]
-    direction = hist[row, col + 5]
+def force(k0, friction, gamma, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star, f_prev, direction):
+    """Return (Tx, Ty, Tz, dissipated energy, T*', F_N', direction') for the force T (N) on sphere i.
+
+    k0 = K0 (N/m), friction = mu, gamma (dimensionless); k the contact normal, ds the surface displacement
+    this step (m), fn = F_N (N); the history is T_old (N, vector), T* (N), F_N of the previous step (N) and
+    the loading direction.  The new T is also the new history vector.
+    """
+    mu = friction
     fabs = abs(fn)
     limit = mu * fabs
 
@@ -145,19 +142,10 @@ def force(params, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist, row
     work = 0.5 * ((tx + nx) * dsx + (ty + ny) * dsy + (tz + nz) * dsz)
     diss = work - (n_mag * n_mag - t_mag * t_mag) / (2.0 * k0)
 
-    hist[row, col] = nx
-    hist[row, col + 1] = ny
-    hist[row, col + 2] = nz
-    hist[row, col + 3] = t_star
-    hist[row, col + 4] = fabs
-    hist[row, col + 5] = direction
-    return nx, ny, nz, diss
+    return nx, ny, nz, diss, t_star, fabs, direction
 
 
 @njit(cache=True)
-def energy(params, hist, row, col):
+def energy(k0, tx, ty, tz):
     """Elastic energy of the tangential spring (J), |T|^2 / (2 K0)."""
-    tx = hist[row, col]
-    ty = hist[row, col + 1]
-    tz = hist[row, col + 2]
-    return (tx * tx + ty * ty + tz * tz) / (2.0 * params[0])
+    return (tx * tx + ty * ty + tz * tz) / (2.0 * k0)

@@ -25,32 +25,28 @@ def parameters(species) -> np.ndarray:
     return np.array([species.k_load, species.k_unload, 0.0, 0.0])
 
 
-@njit(cache=True, fastmath=False)
-def force(params, overlap, approach_speed, dt, m_eff, hist, row, col):
-    """Return (F_N, dissipated energy this step) and update alpha_max in ``hist[row, col]``."""
-    k1 = params[0]
-    k2 = params[1]
-    a_max = hist[row, col]
-    if overlap >= a_max:
-        fn = k1 * overlap
-        diss = 0.5 * k1 * (1.0 - k1 / k2) * (overlap * overlap - a_max * a_max)
-        hist[row, col] = overlap
-    else:
-        a0 = a_max * (1.0 - k1 / k2)
-        fn = k2 * (overlap - a0)
-        if fn < 0.0:
-            fn = 0.0
-        diss = 0.0
-    return fn, diss
+@njit(cache=True)
+def force(k_load, k_unload, overlap, alpha_max):
+    """Return (F_N (N), energy dissipated this step (J), the new alpha_max (m)).
+
+    k_load = K1 and k_unload = K2 in N/m, overlap and alpha_max (the history) in m.
+    """
+    if overlap >= alpha_max:
+        fn = k_load * overlap
+        diss = 0.5 * k_load * (1.0 - k_load / k_unload) * (overlap * overlap - alpha_max * alpha_max)
+        return fn, diss, overlap
+    a0 = alpha_max * (1.0 - k_load / k_unload)
+    fn = k_unload * (overlap - a0)
+    if fn < 0.0:
+        fn = 0.0
+    return fn, 0.0, alpha_max
 
 
 @njit(cache=True)
-def energy(params, overlap, hist, row, col):
+def energy(k_load, k_unload, overlap, alpha_max):
     """Elastic energy (J) the contact would return on unloading: (1/2) K2 (alpha - alpha_0)^2."""
-    k1 = params[0]
-    k2 = params[1]
-    a_max = max(hist[row, col], overlap)
-    a0 = a_max * (1.0 - k1 / k2)
+    a_max = max(alpha_max, overlap)
+    a0 = a_max * (1.0 - k_load / k_unload)
     if overlap <= a0:
         return 0.0
-    return 0.5 * k2 * (overlap - a0) ** 2
+    return 0.5 * k_unload * (overlap - a0) ** 2

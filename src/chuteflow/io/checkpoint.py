@@ -24,7 +24,7 @@ VERSION = 1
 
 PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "frozen", "ids",
                    "image", "energy", "base_hist", "x_ref", "drift", "since")
-PAIR_ARRAYS = ("pair_i", "pair_j", "history", "pair_force", "pair_couple", "pair_dissipation")
+PAIR_ARRAYS = ("pair_i", "pair_j", "history", "pair_force", "block_start")
 
 
 def save(sim: Simulation, path: str | Path, observers: dict[str, np.ndarray] | None = None,
@@ -75,7 +75,7 @@ def load(path: str | Path, overrides: list[str] | None = None) -> tuple[Simulati
                 _check_compatible(config, new)
                 config = new
             particles = {name: f["particles"][name][()] for name in PARTICLE_ARRAYS}
-            contacts = {name: f["contacts"][name][()] for name in PAIR_ARRAYS}
+            contacts = {name: f["contacts"][name][()] for name in PAIR_ARRAYS if name in f["contacts"]}
             observers = {name: f["observers"][name][()] for name in f["observers"]}
             state = dict(step=int(f.attrs["step"]), rebuilds=int(f.attrs["rebuilds"]),
                          wall_time=float(f.attrs["wall_time"]), dt=float(f.attrs["dt"]),

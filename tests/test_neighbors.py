@@ -1,0 +1,101 @@
+"""The Verlet half list against brute force, and the blocks that make force sums thread-independent."""
+
+import numba
+import numpy as np
+import pytest
+
+from chuteflow import Config, Simulation, neighbors
+
+
+def _brute(pos, rad, frozen, skin, lx, ly):
+    pairs = set()
+    n = pos.shape[0]
+    for i in range(n):
+        d = pos - pos[i]
+        d[:, 0] -= lx * np.rint(d[:, 0] / lx)
+        d[:, 1] -= ly * np.rint(d[:, 1] / ly)
+        r = np.sqrt((d * d).sum(axis=1))
+        for j in np.nonzero(r < rad[i] + rad + skin)[0]:
+            if j > i and not (frozen[i] and frozen[j]):
+                pairs.add((i, int(j)))
+    return pairs
+
+
+@pytest.mark.parametrize("skin", [0.1, 1.5])  # 1.5 d: rows longer than the scan's first capacity of 16
+def test_half_list_equals_brute_force(rng, skin):
+    n, lx, ly = 400, 6.0, 5.0
+    pos = rng.uniform([0, 0, 0.5], [lx, ly, 8.0], (n, 3))
+    rad = np.full(n, 0.5)
+    frozen = pos[:, 2] < 1.0
+    pl = neighbors.build(pos, rad, frozen, skin, lx, ly, 3)
+    found = set(zip(pl.pair_i.tolist(), pl.pair_j.tolist()))
+    assert found == _brute(pos, rad, frozen, skin, lx, ly)
+    assert len(found) == pl.size  # no duplicates
+    rows = np.split(pl.pair_j, pl.row_start[1:-1])
+    assert all(np.all(np.diff(r) > 0) for r in rows)  # rows sorted by j
+    if skin > 1:
+        assert np.diff(pl.row_start).max() > 16
+
+
+def test_blocks_and_cross_slots_cover_every_pair_once(rng, monkeypatch):
+    monkeypatch.setattr(neighbors, "BLOCK_MIN", 20)
+    monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
+    n, lx, ly = 600, 8.0, 8.0
+    pos = rng.uniform([0, 0, 0.5], [lx, ly, 12.0], (n, 3))
+    order = neighbors.spatial_order(pos, np.full(n, 0.5), 0.1, lx, ly, 2)
+    pos = pos[order]
+    pl = neighbors.build(pos, np.full(n, 0.5), np.zeros(n, bool), 0.1, lx, ly, 3, axis=2)
+    nb = pl.block_start.size - 1
+    assert nb > 4 and pl.block_start[0] == 0 and pl.block_start[-1] == n
+    assert np.all(np.diff(pl.block_start) >= 0)
+    # cross pairs: j beyond the end of i's block; each has one slot, received by j, in slot order
+    block_of = np.searchsorted(pl.block_start, np.arange(n), side="right") - 1
+    cross = block_of[pl.pair_j] != block_of[pl.pair_i]
+    assert 0 < cross.sum() == pl.cross_size < pl.size
+    assert np.all(pl.pair_j[cross] >= pl.block_start[block_of[pl.pair_i[cross]] + 1])
+    slots_of_j = [pl.cross_target_slots[pl.cross_target_start[a]:pl.cross_target_start[a + 1]] for a in range(n)]
+    assert sorted(np.concatenate(slots_of_j).tolist()) == list(range(pl.cross_size))
+    assert all(np.all(np.diff(s) > 0) for s in slots_of_j)
+    targets = pl.pair_j[cross]  # cross pairs in pair order = slot order
+    for a in range(n):
+        assert np.all(targets[slots_of_j[a]] == a)
+
+
+def _blocked_run(threads, monkeypatch, steps=1500):
+    """A 300-sphere chute cut into ~10 blocks (the defaults would give one), sorted every 3 rebuilds."""
+    monkeypatch.setattr(neighbors, "BLOCK_MIN", 24)
+    monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
+    monkeypatch.setattr(Simulation, "SORT_MIN", 0)
+    monkeypatch.setattr(Simulation, "SORT_EVERY", 3)
+    cfg = Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": 3}, "run": {"threads": threads}})
+    sim = Simulation(cfg)
+    sim.run(steps=steps)
+    return sim
+
+
+def test_many_blocks_bit_identical_on_1_2_and_3_threads(monkeypatch):
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 numba threads")
+    runs = [_blocked_run(t, monkeypatch) for t in (1, 2, min(3, numba.config.NUMBA_NUM_THREADS))]
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    a = runs[0]
+    assert a.pairs.block_start.size - 1 >= 4 and a.pairs.cross_size > 0
+    assert a.contact_count() > 0
+    for b in runs[1:]:
+        for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        assert np.array_equal(a.pairs.history, b.pairs.history)
+
+
+def test_blocks_change_only_the_summation_order(monkeypatch):
+    """Many blocks (cross slots in use) against one block: the same physics to round-off."""
+    a = _blocked_run(1, monkeypatch, steps=800)
+    monkeypatch.setattr(neighbors, "BLOCK_MIN", 10**9)
+    b = Simulation(a.config)
+    b.run(steps=800)
+    assert a.pairs.block_start.size - 1 >= 4 and b.pairs.block_start.size == 2
+    sa, sb = a.state, b.state
+    np.testing.assert_allclose(sa.positions, sb.positions, rtol=0, atol=1e-9)
+    scale = np.abs(sb.velocities).max()
+    np.testing.assert_allclose(sa.velocities, sb.velocities, rtol=0, atol=1e-6 * scale)
+    assert a.contact_count() == b.contact_count() > 0
