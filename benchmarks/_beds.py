@@ -46,7 +46,8 @@ def linear_restitution(kn: float = KN, gamma_n: float = GAMMA_N, m_eff: float = 
 
 
 def config(lx: float, ly: float, count: int, *, model: str = "linear", base: str = "frozen", angle: float = ANGLE,
-           dt: float = DT, threads: int | None = None, seed: int = 0, skin: float = SKIN) -> Config:
+           dt: float = DT, threads: int | None = None, seed: int = 0, skin: float = SKIN,
+           orientations: bool = True) -> Config:
     """The benchmark chute: reduced units, in.chute parameters, ``count`` mobile spheres on lx x ly."""
     normal, tangential = MODELS[model]
     contact = dict(normal=normal, tangential=tangential, k_load=KN, k_tangential=KN * 2.0 / 7.0, friction=MU)
@@ -60,7 +61,7 @@ def config(lx: float, ly: float, count: int, *, model: str = "linear", base: str
         base=dict(kind=base, friction=MU),
         chute=dict(angle=angle, length=lx, width=ly, gravity=1.0),
         init=dict(seed=seed),
-        run=dict(dt=dt, threads=threads),
+        run=dict(dt=dt, threads=threads, orientations=orientations),
         neighbors=dict(skin=skin),
     )
     return Config.from_dict(data)
@@ -210,6 +211,7 @@ def grid_for(n_target: int, unit: dict) -> tuple[int, int]:
 
 
 def bed_config(bed: dict, *, model: str = "linear", threads: int | None = None, base: str = "frozen",
-               skin: float = SKIN) -> Config:
+               skin: float = SKIN, orientations: bool = True) -> Config:
     count = int((~bed["frozen"]).sum())
-    return config(float(bed["lx"]), float(bed["ly"]), count, model=model, threads=threads, base=base, skin=skin)
+    return config(float(bed["lx"]), float(bed["ly"]), count, model=model, threads=threads, base=base, skin=skin,
+                  orientations=orientations)

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from chuteflow import Simulation
+from chuteflow import Config, Simulation
 
 from .conftest import box_config
 
@@ -40,3 +40,21 @@ def test_spinning_sphere_quaternion_turns_by_omega_t():
     np.testing.assert_allclose(q, expect, atol=1e-10)
     assert abs(np.linalg.norm(q) - 1.0) < 1e-14
     np.testing.assert_allclose(sim.state.angular_velocities[0], w, rtol=0, atol=0)
+
+
+def test_orientations_off_changes_nothing_but_the_orientations():
+    """A sphere's motion does not depend on its orientation: run.orientations = false gives the same
+    trajectory bit for bit and leaves every quaternion at the identity."""
+    def run(on):
+        sim = Simulation(Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": 2},
+                                           "run": {"orientations": on}}))
+        sim.run(steps=600)
+        return sim
+
+    a, b = run(True), run(False)
+    assert a.contact_count() > 0
+    for name in ("pos", "vel", "omg", "force", "torque", "energy"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert np.all(b.quat == np.array([1.0, 0.0, 0.0, 0.0]))
+    assert np.abs(a.quat[~a.frozen, 1:]).max() > 1e-6  # a's spheres did turn
+    np.testing.assert_allclose(np.linalg.norm(a.quat, axis=1), 1.0, rtol=0, atol=1e-13)

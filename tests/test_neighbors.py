@@ -28,7 +28,7 @@ def test_half_list_equals_brute_force(rng, skin):
     rad = np.full(n, 0.5)
     frozen = pos[:, 2] < 1.0
     pl = neighbors.build(pos, rad, frozen, skin, lx, ly, 3)
-    found = set(zip(pl.pair_i.tolist(), pl.pair_j.tolist()))
+    found = set(zip(pl.pair_i.tolist(), pl.pair_j.tolist(), strict=True))
     assert found == _brute(pos, rad, frozen, skin, lx, ly)
     assert len(found) == pl.size  # no duplicates
     rows = np.split(pl.pair_j, pl.row_start[1:-1])

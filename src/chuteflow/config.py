@@ -121,7 +121,9 @@ class Run(_Section):
     ``duration`` (s) or ``steps`` is the longest the run may go; it ends earlier once steady state has been
     found (automatically) and averaged over ``averaging`` (s), or once the regime is clearly accelerating
     or arrested (``stop_early``).  ``steady_window`` (s) is the trailing window of the steady-state test.
-    ``dt`` is ``"auto"`` (t_c/100) or seconds (at most t_c/10).
+    ``dt`` is ``"auto"`` (t_c/100) or seconds (at most t_c/10).  ``orientations`` integrates every sphere's
+    orientation quaternion (the paper's integrator); a sphere's motion does not depend on it, so ``false``
+    only leaves the orientations at their start (as LAMMPS's ``fix nve/sphere``) and saves ~15 % of a step.
     """
 
     duration: Positive | None = 3.0
@@ -131,6 +133,7 @@ class Run(_Section):
     averaging: Positive = 1.0
     steady_window: Positive = 0.5
     stop_early: bool = True
+    orientations: bool = True
 
 
 class Output(_Section):

@@ -34,25 +34,26 @@ def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, ro
                 block_start, cross_start, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf)
     gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, pos, rad, mass, mass, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
-           energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
+           energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0, False)
 
 
 @njit(cache=True)
 def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, inertia, frozen, row_start, pair_j,
               hist, touch, block_start, cross_start, cross_target_start, cross_target_slots, cross_buffer,
               cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz, dt, x_ref, drift, since,
-              half_skin2, force, torque, energy, record, pf):
+              half_skin2, force, torque, energy, record, pf, turn):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
     Each step is kick-drift, then the pair forces; the gather of one step's forces and the next step's
-    kick-drift are one pass.  With ``record``, the last step's pair forces go to ``pf``.
+    kick-drift are one pass.  With ``record``, the last step's pair forces go to ``pf``; ``turn``: update
+    the orientations.
     """
     if nsteps <= 0:
         return 0, False
     since[0] += 1
     t = since[0] * dt
     d2 = kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
-                    drift[0] * t, drift[1] * t, drift[2] * t, energy)
+                    drift[0] * t, drift[1] * t, drift[2] * t, energy, turn)
     for s in range(nsteps):
         if d2 > half_skin2:
             return s + 1, True
@@ -65,5 +66,5 @@ def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, i
         t = since[0] * dt
         d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer,
                     cross_touch, cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt, force,
-                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
+                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t, turn)
     return nsteps, False

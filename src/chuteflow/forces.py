@@ -151,7 +151,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
 @njit(cache=True, parallel=True)
 def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
-           energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
+           energy, kick, gx, gy, gz, x_ref, ux, uy, uz, turn):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator for the next step.
 
@@ -230,7 +230,7 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, fro
                                                        omg[a, 2], fx, fy, fz, tx, ty, tz, mass[a], inertia[a], gx,
                                                        gy, gz, dt)
                 d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz,
-                                    energy)
+                                    energy, turn)
             else:
                 d2 = 0.0
         dmax = max(dmax, d2)

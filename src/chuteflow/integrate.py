@@ -42,7 +42,10 @@ def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
     nx = c * qx + rx * qw + ry * qz - rz * qy
     ny = c * qy - rx * qz + ry * qw + rz * qx
     nz = c * qz + rx * qy - ry * qx + rz * qw
-    inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+    n2 = nw * nw + nx * nx + ny * ny + nz * nz
+    if abs(n2 - 1.0) < 1e-14:  # already unit to round-off: spares a sqrt and a division
+        return nw, nx, ny, nz
+    inv = 1.0 / math.sqrt(n2)
     return nw * inv, nx * inv, ny * inv, nz * inv
 
 
@@ -63,10 +66,10 @@ def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, inertia, gx, g
 
 @njit(cache=True, parallel=True)
 def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
-               ux, uy, uz, energy):
+               ux, uy, uz, energy, turn):
     """One leap-frog step for every free sphere; returns max |x - x_ref - u|^2 (m^2) for the skin check.
 
-    ``energy[:, 0]`` accumulates the work done by gravity (J).
+    ``energy[:, 0]`` accumulates the work done by gravity (J); ``turn``: update the orientations.
     """
     n = pos.shape[0]
     dmax = 0.0
@@ -77,14 +80,15 @@ def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy
             vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2],
                                                    force[a, 0], force[a, 1], force[a, 2], torque[a, 0],
                                                    torque[a, 1], torque[a, 2], mass[a], inertia[a], gx, gy, gz, dt)
-            d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy)
+            d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy,
+                                turn)
         dmax = max(dmax, d2)
     return dmax
 
 
 @njit(cache=True, inline="always")
-def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy):
-    """Store sphere a's new velocities, move and turn it; returns |x - x_ref - u|^2 (m^2)."""
+def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy, turn):
+    """Store sphere a's new velocities, move it (and turn it, with ``turn``); returns |x - x_ref - u|^2 (m^2)."""
     vel[a, 0] = vx
     vel[a, 1] = vy
     vel[a, 2] = vz
@@ -98,11 +102,12 @@ def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_r
     omg[a, 0] = wx
     omg[a, 1] = wy
     omg[a, 2] = wz
-    qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], wx, wy, wz, dt)
-    quat[a, 0] = qw
-    quat[a, 1] = qx
-    quat[a, 2] = qy
-    quat[a, 3] = qz
+    if turn:
+        qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], wx, wy, wz, dt)
+        quat[a, 0] = qw
+        quat[a, 1] = qx
+        quat[a, 2] = qy
+        quat[a, 3] = qz
     ex = x - x_ref[a, 0] - ux
     ey = y - x_ref[a, 1] - uy
     ez = z - x_ref[a, 2] - uz

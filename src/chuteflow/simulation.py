@@ -292,7 +292,7 @@ class Simulation:
                 pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer, pl.cross_touch, self.acc,
                 self.base_plane, self.base_hist, self.pn, self.pt, p.length, p.width, gx, gy, gz, self.dt,
                 self.x_ref, self.drift, self.since, half_skin2, self.force, self.torque, self.energy, True,
-                pl.pair_force)
+                pl.pair_force, self.config.run.orientations)
             left -= done
             self.step += done
             if rebuild:
