@@ -166,8 +166,15 @@ def main(argv: list[str] | None = None) -> int:
                                         warm=0, base=spec["base"]))
                 cr.update(code="chuteflow", seed=seed, procs=p, label=f"chuteflow {p} thread{'s' if p > 1 else ''}")
                 runs.append(cr)
+                # LAMMPS's fix nve/sphere does not integrate orientations: the same work in chuteflow
+                co = _child.launch(dict(bed=str(npz), unit=str(unit_path), model="linear", threads=p, steps=steps,
+                                        warm=0, base=spec["base"], orientations=False))
+                co.update(code="chuteflow", seed=seed, procs=p, orientations=False,
+                          label=f"chuteflow {p} thread{'s' if p > 1 else ''}, no orient.")
+                runs.append(co)
                 print(f"  seed {seed}, {p} proc: LAMMPS {lr['rate']:.3g}, chuteflow {cr['rate']:.3g} particle-steps/s"
-                      f" (ratio {cr['rate'] / lr['rate']:.2f})", flush=True)
+                      f" (ratio {cr['rate'] / lr['rate']:.2f}); without orientations {co['rate']:.3g}"
+                      f" (ratio {co['rate'] / lr['rate']:.2f})", flush=True)
             if args.omp:
                 lr = _lammps.run(workdir, inp, lmp=lmp, ranks=1, omp_threads=2)
                 lr.update(code="LAMMPS", seed=seed, procs=2, label="LAMMPS 1 rank x 2 OpenMP")
@@ -175,7 +182,7 @@ def main(argv: list[str] | None = None) -> int:
         results[name] = dict(particles=n, frozen=int(bed["frozen"].sum()), steps=steps, runs=runs)
 
     print("\nThroughput (particle-steps/s; best and median over seeds)")
-    head = f"{'bed':<6} {'N':>7} {'code':<26} {'best':>10} {'median':>10} {'ratio cf/LAMMPS':>16}"
+    head = f"{'bed':<6} {'N':>7} {'code':<36} {'best':>10} {'median':>10} {'ratio cf/LAMMPS':>16}"
     print(head)
     print("-" * len(head))
     for name, res in results.items():
@@ -188,11 +195,11 @@ def main(argv: list[str] | None = None) -> int:
         for lab in labels:
             ratio = ""
             if lab.startswith("chuteflow"):
-                p = int(lab.split()[1])
+                p = int(lab.split()[1].rstrip(","))
                 ref = f"LAMMPS {p} rank{'s' if p > 1 else ''}"
                 if ref in best:
                     ratio = f"{best[lab][0] / best[ref][0]:.2f} (median {best[lab][1] / best[ref][1]:.2f})"
-            print(f"{name:<6} {res['particles']:>7} {lab:<26} {best[lab][0]:>10.3g} {best[lab][1]:>10.3g} {ratio:>16}")
+            print(f"{name:<6} {res['particles']:>7} {lab:<36} {best[lab][0]:>10.3g} {best[lab][1]:>10.3g} {ratio:>16}")
 
     print(f"\nPhysics after {steps} steps ({steps * _beds.DT:g} time units sqrt(d/g)), "
           f"1-proc runs, seeds 0..{seeds - 1} (eps = {args.eps:g} sqrt(g d)):")
@@ -204,7 +211,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, res in results.items():
         checks = {}
         for obs in OBSERVABLES:
-            cf = [r[obs] for r in res["runs"] if r["code"] == "chuteflow" and r["procs"] == 1]
+            cf = [r[obs] for r in res["runs"] if r["code"] == "chuteflow" and r["procs"] == 1
+                  and r.get("orientations", True)]
             lm = [r[obs] for r in res["runs"] if r["code"] == "LAMMPS" and r["procs"] == 1 and not r["omp_threads"]]
             c = check(cf, lm, obs == "contacts")
             checks[obs] = c
