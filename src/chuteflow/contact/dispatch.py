@@ -3,9 +3,13 @@
 numba's disk cache cannot key a kernel on the compiled functions it closes over (their pickled form
 changes from process to process), so the kernels take the law ids as arguments instead and branch here.
 The laws are pure functions of scalars (parameters, geometry, history in -> force, dissipation, history
-out); this module alone reads and writes the history table, so the pair loop calls one function that takes
-arrays (measured: a law call that takes the history array costs ~25 % of the pair kernel).  A new law gets
-an id in ``registry.py`` and a branch in each function below.
+out); this module alone reads and writes the history table (measured: a law call that takes the history
+array costs ~25 % of the pair kernel).  ``contact`` and the laws' force functions are inlined into the
+kernels by numba (``inline="always"``: 7 % of the pair kernel for ``linear``, 11 % for ``walton``).  A new
+law gets an id in ``registry.py`` and a branch in each function below.
+
+numba's cache keys a kernel on its own source file only: after editing a law, delete the ``__pycache__``
+folders (or set ``NUMBA_CACHE_DIR`` to a fresh folder) so the kernels are recompiled with it.
 """
 
 from numba import njit
@@ -18,7 +22,7 @@ WALTON = 0
 LINEAR_HISTORY = 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff, dt, dt_disp, hist, row):
     """One contact: returns force on i (3), k x T (3), normal and tangential dissipation (J).
 

@@ -34,7 +34,7 @@ def tangential_parameters(species) -> np.ndarray:
     return np.array([species.k_tangential, species.friction, species.damping_tangential, 0.0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def normal_force(k_n, gamma_n, overlap, approach_speed, dt, m_eff):
     """Return (F_N (N), energy dissipated by the dashpot this step, m* gamma_n (d delta/dt)^2 dt (J)).
 
@@ -50,7 +50,7 @@ def normal_energy(k_n, overlap):
     return 0.5 * k_n * overlap * overlap
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def tangential_force(k_t, friction, gamma_t, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, sx, sy, sz):
     """Return (Tx, Ty, Tz, dissipated energy, sx', sy', sz') for the force T (N) on sphere i.
 

@@ -40,7 +40,7 @@ def parameters(species) -> np.ndarray:
     return np.array([species.k_tangential, species.friction, species.gamma, 0.0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def stiffness(k0, gamma, t, t_star, limit, increasing):
     """Eq. (1): the incremental tangential stiffness K_T (N/m) at force magnitude t (N)."""
     if gamma == 0.0:
@@ -58,7 +58,7 @@ def stiffness(k0, gamma, t, t_star, limit, increasing):
     return k0 * base**gamma
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def force(k0, friction, gamma, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star, f_prev, direction):
     """Return (Tx, Ty, Tz, dissipated energy, T*', F_N', direction') for the force T (N) on sphere i.
 

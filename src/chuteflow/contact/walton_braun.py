@@ -25,7 +25,7 @@ def parameters(species) -> np.ndarray:
     return np.array([species.k_load, species.k_unload, 0.0, 0.0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def force(k_load, k_unload, overlap, alpha_max):
     """Return (F_N (N), energy dissipated this step (J), the new alpha_max (m)).
 
