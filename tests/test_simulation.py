@@ -185,3 +185,19 @@ def test_spatial_sorting_keeps_contacts_and_history(monkeypatch):
     np.testing.assert_allclose(sb.positions, sa.positions, rtol=0, atol=1e-9)
     np.testing.assert_allclose(sb.velocities, sa.velocities, rtol=0, atol=1e-6 * scale)
     assert a.contact_count() == b.contact_count() > 0
+
+
+def test_chunking_of_a_run_does_not_change_it():
+    """run(steps=600) equals run(250) + run(1) + run(349): the first kick of a call and the kick fused into
+    the gather of a step, and the recording of pair forces, compute the same numbers."""
+    cfg = Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": 8}})
+    a = Simulation(cfg)
+    a.run(steps=600)
+    b = Simulation(cfg)
+    for k in (250, 1, 349):
+        b.run(steps=k)
+    assert a.rebuilds > 1 and a.contact_count() > 0
+    for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert np.array_equal(a.pairs.history, b.pairs.history)
+    assert np.array_equal(a.pairs.pair_force, b.pairs.pair_force)

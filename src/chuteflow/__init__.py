@@ -1,8 +1,12 @@
 """chuteflow: discrete-element simulation of granular chute flows (Walton 1993 and beyond)."""
 
-from .config import Config
-from .errors import ChuteflowError, ConfigError
-from .simulation import Simulation
+from . import _kernel_cache
+
+_kernel_cache.configure()  # before any module defines a kernel
+
+from .config import Config  # noqa: E402
+from .errors import ChuteflowError, ConfigError  # noqa: E402
+from .simulation import Simulation  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -28,7 +28,7 @@ from .geometry import separation
 from .integrate import advance, store_advanced
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
                 block_start, cross_start, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf):
     """Evaluate every listed pair, block by block, and add its force into ``acc`` (or the cross buffer).
@@ -40,6 +40,10 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
 
     A contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen one
     books all of it (frozen spheres book nothing).
+
+    Compiled with fused multiply-adds allowed (``fastmath={"contract"}``, no other fast-math licence: 10 %
+    of this kernel): every sphere-sphere contact is evaluated here, so the results stay the same for any
+    thread count and any chunking of a run; they differ from an FMA-free build in the last bits.
     """
     hx = 0.5 * lx
     hy = 0.5 * ly

@@ -6,10 +6,8 @@ The laws are pure functions of scalars (parameters, geometry, history in -> forc
 out); this module alone reads and writes the history table (measured: a law call that takes the history
 array costs ~25 % of the pair kernel).  ``contact`` and the laws' force functions are inlined into the
 kernels by numba (``inline="always"``: 7 % of the pair kernel for ``linear``, 11 % for ``walton``).  A new
-law gets an id in ``registry.py`` and a branch in each function below.
-
-numba's cache keys a kernel on its own source file only: after editing a law, delete the ``__pycache__``
-folders (or set ``NUMBA_CACHE_DIR`` to a fresh folder) so the kernels are recompiled with it.
+law gets an id in ``registry.py`` and a branch in each function below.  Because kernels inline code from
+other files, the compiled kernels are cached by a hash of all sources (:mod:`chuteflow._kernel_cache`).
 """
 
 from numba import njit
