@@ -42,8 +42,9 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
     books all of it (frozen spheres book nothing).
 
     Compiled with fused multiply-adds allowed (``fastmath={"contract"}``, no other fast-math licence: 10 %
-    of this kernel): every sphere-sphere contact is evaluated here, so the results stay the same for any
-    thread count and any chunking of a run; they differ from an FMA-free build in the last bits.
+    of this kernel), as are ``gather`` and the integrator: every sphere-sphere contact is evaluated here and
+    every kick by the same inlined code, so the results stay the same for any thread count and any chunking
+    of a run (tests); they differ from an FMA-free build in the last bits.
     """
     hx = 0.5 * lx
     hy = 0.5 * ly
@@ -158,7 +159,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
                     pf[p, 2] = fz
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
            energy, kick, gx, gy, gz, x_ref, ux, uy, uz, turn):

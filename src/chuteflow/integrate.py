@@ -19,7 +19,7 @@ import math
 from numba import njit, prange
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
     """exp(omega dt / 2) q, renormalised (omega in the space frame, rad/s; dt in s)."""
     w2 = wx * wx + wy * wy + wz * wz
@@ -49,7 +49,7 @@ def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
     return nw * inv, nx * inv, ny * inv, nz * inv
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath={"contract"})
 def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, inertia, gx, gy, gz, dt):
     """Half-step velocities v, w (m/s, rad/s) kicked by force F (N) and torque N (N m) over dt (s);
     also returns the work done by gravity over the step, m g . v dt (J)."""
@@ -64,7 +64,7 @@ def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, inertia, gx, g
     return vx, vy, vz, wx, wy, wz, mass * (gx * vx + gy * vy + gz * vz) * dt
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
                ux, uy, uz, energy, turn):
     """One leap-frog step for every free sphere; returns max |x - x_ref - u|^2 (m^2) for the skin check.
@@ -86,7 +86,7 @@ def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy
     return dmax
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", fastmath={"contract"})
 def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy, turn):
     """Store sphere a's new velocities, move it (and turn it, with ``turn``); returns |x - x_ref - u|^2 (m^2)."""
     vel[a, 0] = vx
