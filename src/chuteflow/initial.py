@@ -86,13 +86,18 @@ def _rsa(candidates, n_target, diameter, lx, ly, z_lo, z_hi, dims):
 
 
 def _lattice(n, diameter, lx, ly, z_lo, z_hi, rng):
-    """Fallback for dense starts: a random choice of sites of a simple lattice, each jittered."""
-    nx = max(1, int(lx / diameter))
-    ny = max(1, int(ly / diameter))
+    """Fallback for dense starts: a random choice of sites of a simple lattice, each jittered.
+
+    Sites are at least ``diameter * (1 + 1e-6)`` apart: a spacing of exactly one diameter (a cell length that
+    is a whole number of diameters) would leave neighbours touching, and round-off would make them overlap.
+    """
+    spacing = diameter * (1.0 + 1e-6)
+    nx = max(1, int(lx / spacing))
+    ny = max(1, int(ly / spacing))
     nz_needed = math.ceil(n / (nx * ny))
-    nz = max(nz_needed, int((z_hi - z_lo) / diameter) + 1)
+    nz = max(nz_needed, int((z_hi - z_lo) / spacing) + 1)
     ax, ay = lx / nx, ly / ny
-    az = max(diameter, (z_hi - z_lo) / max(nz - 1, 1)) if nz > 1 else diameter
+    az = max(spacing, (z_hi - z_lo) / max(nz - 1, 1)) if nz > 1 else spacing
     sites = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij"), -1).reshape(-1, 3)
     pick = rng.choice(sites.shape[0], size=n, replace=False)
     pick.sort()
