@@ -99,3 +99,25 @@ def test_blocks_change_only_the_summation_order(monkeypatch):
     scale = np.abs(sb.velocities).max()
     np.testing.assert_allclose(sa.velocities, sb.velocities, rtol=0, atol=1e-6 * scale)
     assert a.contact_count() == b.contact_count() > 0
+
+
+def test_energy_balance_holds_with_cross_slots(monkeypatch):
+    """Dissipation shares of cross pairs reach the right spheres: work by gravity = change of kinetic and
+    stored energy + normal and tangential dissipation, on a bed cut into many blocks over a frozen base."""
+    monkeypatch.setattr(neighbors, "BLOCK_MIN", 40)
+    monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
+    sim = Simulation(Config.from_dict({"particles": {"per_area": 12.0}, "base": {"kind": "frozen"},
+                                       "init": {"seed": 1}}))
+
+    def total(s):
+        kt, kr = s.kinetic_energy()
+        en, et = s.stored_energy()
+        return kt + kr + en + et
+
+    e0, w0 = total(sim), sim.energy.sum(axis=0).copy()
+    sim.run(duration=0.1)
+    w = sim.energy.sum(axis=0) - w0
+    assert sim.pairs.block_start.size - 1 >= 8 and sim.pairs.cross_size > 0
+    assert w[1] > 0.1 * w[0] and w[2] > 0.1 * w[0]  # both kinds of loss at work
+    residual = (total(sim) - e0) - (w[0] - w[1] - w[2])
+    assert abs(residual) < 1e-4 * w[0]  # leap-frog's O(dt^2) error at t_c/100: measured 2.5e-6
