@@ -35,9 +35,12 @@ def block_count(n: int, layers: int) -> int:
     """Number of particle blocks for N particles spread over ``layers`` cell layers along the block axis.
 
     A function of the state alone (never of the thread count), so the force sums are the same on any number
-    of threads.  Thin blocks would make most pairs cross pairs, hence the minimum thickness.
+    of threads.  Thin blocks would make most pairs cross pairs, hence the minimum thickness.  More than one
+    block is rounded up to an even number, so that 2 (or 4) threads share the blocks evenly (measured on the
+    4,000-sphere flat bed: 7 blocks 1.49e7, 8 blocks 1.62e7 particle-steps/s on 2 threads).
     """
-    return int(max(1, min(BLOCK_MAX_COUNT, n // BLOCK_MIN, layers // BLOCK_LAYERS)))
+    nb = int(max(1, min(BLOCK_MAX_COUNT, n // BLOCK_MIN, layers // BLOCK_LAYERS)))
+    return nb + nb % 2 if nb > 1 else 1
 
 
 def block_axis(lx: float, ly: float, n_mobile: int, diameter: float) -> int:
