@@ -121,3 +121,15 @@ def test_energy_balance_holds_with_cross_slots(monkeypatch):
     assert w[1] > 0.1 * w[0] and w[2] > 0.1 * w[0]  # both kinds of loss at work
     residual = (total(sim) - e0) - (w[0] - w[1] - w[2])
     assert abs(residual) < 1e-4 * w[0]  # leap-frog's O(dt^2) error at t_c/100: measured 2.5e-6
+
+
+def test_full_list_within_cutoff_equals_brute_force(rng):
+    n, lx, ly, cut = 300, 5.0, 4.0, 1.3
+    pos = rng.uniform([0, 0, 0], [lx, ly, 6.0], (n, 3))
+    start, nbr = neighbors.within(pos, cut, lx, ly)
+    half = _brute(pos, np.zeros(n), np.zeros(n, bool), cut, lx, ly)
+    for a in range(n):
+        row = nbr[start[a]:start[a + 1]]
+        assert np.all(np.diff(row) > 0)
+        expected = sorted([j for i, j in half if i == a] + [i for i, j in half if j == a])
+        assert row.tolist() == expected

@@ -286,6 +286,29 @@ def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch) -> PairLi
                     np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)))
 
 
+def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
+    """Pairs j > i closer than r_i + r_j + skin as CSR rows by i, rows sorted by j; also the cell grid."""
+    n = pos.shape[0]
+    cell_size = 2.0 * float(rad.max()) + skin if n else skin
+    cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
+    found = np.zeros(n, dtype=np.int64)
+    while True:
+        out = np.empty((n, cap), dtype=np.int32)
+        _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found)
+        most = int(found.max()) if n else 0
+        if most <= cap:
+            break
+        cap = most
+    del cell, counts, members
+    row_start = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(found, out=row_start[1:])
+    npairs = int(row_start[-1])
+    pair_j = np.empty(npairs, dtype=np.int32)
+    pair_i = np.empty(npairs, dtype=np.int32)
+    _compact(out, row_start, pair_j, pair_i)
+    return row_start, pair_i, pair_j, (ncx, ncy, ncz)
+
+
 def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx: float, ly: float,
           nhist: int, old: PairList | None = None, axis: int = 2) -> PairList:
     """Build the Verlet half list for the (already wrapped) positions, carrying ``old``'s history.
@@ -294,33 +317,45 @@ def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx:
     ``axis`` is the block axis (see :func:`block_axis`).
     """
     n = pos.shape[0]
-    cell_size = 2.0 * float(rad.max()) + skin
-    cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
-    found = np.zeros(n, dtype=np.int64)
     cap = 16
     if old is not None and old.size:
         cap = max(cap, int(np.diff(old.row_start).max()) + 4)
-    while True:
-        out = np.empty((n, cap), dtype=np.int32)
-        _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found)
-        most = int(found.max()) if n else 0
-        if most <= cap:
-            break
-        cap = most
-    nb = block_count(n, (ncx, ncy, ncz)[axis])
-    del cell, counts, members
-    row_start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(found, out=row_start[1:])
-    npairs = int(row_start[-1])
-    pair_j = np.empty(npairs, dtype=np.int32)
-    pair_i = np.empty(npairs, dtype=np.int32)
-    _compact(out, row_start, pair_j, pair_i)
-    del out
+    row_start, pair_i, pair_j, dims = _half_pairs(pos, rad, frozen, skin, lx, ly, cap)
+    npairs = pair_j.shape[0]
     hist = np.zeros((npairs, nhist))
     touch = np.zeros(npairs, dtype=np.uint8)
     if old is not None:
         _transfer(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch)
-    return _table(n, nb, row_start, pair_i, pair_j, hist, touch)
+    return _table(n, block_count(n, dims[axis]), row_start, pair_i, pair_j, hist, touch)
+
+
+def within(pos: np.ndarray, cutoff: float, lx: float, ly: float) -> tuple[np.ndarray, np.ndarray]:
+    """Every particle's neighbours closer than ``cutoff`` (m) between centres: a full CSR list
+    (``start`` (N+1,), ``neighbours``), each row sorted by index.  ``pos`` must be wrapped into the cell."""
+    n = pos.shape[0]
+    row_start, pair_i, pair_j, _ = _half_pairs(pos, np.zeros(n), np.zeros(n, dtype=np.bool_), cutoff, lx, ly)
+    return _symmetrize(n, row_start, pair_i, pair_j)
+
+
+@njit(cache=True)
+def _symmetrize(n, row_start, pair_i, pair_j):
+    start = np.zeros(n + 1, dtype=np.int64)
+    for p in range(pair_j.shape[0]):
+        start[pair_i[p] + 1] += 1
+        start[pair_j[p] + 1] += 1
+    for a in range(n):
+        start[a + 1] += start[a]
+    fill = start[:-1].copy()
+    nbr = np.empty(start[n], dtype=np.int32)
+    for p in range(pair_j.shape[0]):  # partners below a, in increasing order (rows are visited by i)
+        j = pair_j[p]
+        nbr[fill[j]] = pair_i[p]
+        fill[j] += 1
+    for a in range(n):  # then those above a (its own row, sorted)
+        for p in range(row_start[a], row_start[a + 1]):
+            nbr[fill[a]] = pair_j[p]
+            fill[a] += 1
+    return start, nbr
 
 
 def from_table(n: int, pair_i: np.ndarray, pair_j: np.ndarray, history: np.ndarray,

@@ -29,57 +29,39 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..neighbors import _cell_list, _stencil
+from ..geometry import separation
+from ..neighbors import within
 
 
 @njit(cache=True, parallel=True)
-def _qlm(pos, lx, ly, rc, l, norm, cell, counts, members, ncx, ncy, ncz, qre, qim, nnb):
-    """q_lm(i) for m = 0..l (real and imaginary parts) and the neighbour count of every i."""
+def _qlm(pos, lx, ly, l, norm, start, nbr, qre, qim, nnb):
+    """q_lm(i) for m = 0..l (real and imaginary parts) and the neighbour count of every i (full CSR list)."""
     n = pos.shape[0]
-    sx = _stencil(ncx)
-    sy = _stencil(ncy)
-    rc2 = rc * rc
     ptl = np.empty((n, l + 1))  # scratch: P~_l^m per particle (one row each: thread safe)
     for i in prange(n):
         for m in range(l + 1):
             qre[i, m] = 0.0
             qim[i, m] = 0.0
         k = 0
-        for oz in range(-1, 2):
-            iz = cell[i, 2] + oz
-            if iz < 0 or iz >= ncz:
+        for q in range(start[i], start[i + 1]):
+            dx, dy, dz = separation(pos, i, nbr[q], lx, ly)
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 == 0.0:
                 continue
-            for oy in sy:
-                iy = (cell[i, 1] + oy) % ncy
-                for ox in sx:
-                    ix = (cell[i, 0] + ox) % ncx
-                    c = (iz * ncy + iy) * ncx + ix
-                    for q in range(counts[c], counts[c + 1]):
-                        j = members[q]
-                        if j == i:
-                            continue
-                        dx = pos[j, 0] - pos[i, 0]
-                        dx -= lx * np.rint(dx / lx)
-                        dy = pos[j, 1] - pos[i, 1]
-                        dy -= ly * np.rint(dy / ly)
-                        dz = pos[j, 2] - pos[i, 2]
-                        r2 = dx * dx + dy * dy + dz * dz
-                        if r2 >= rc2 or r2 == 0.0:
-                            continue
-                        r = math.sqrt(r2)
-                        ux = dx / r
-                        uy = dy / r
-                        uz = dz / r
-                        _reduced_legendre(l, uz, ptl[i])
-                        # (ux + i uy)^m, built up m by m
-                        pr = 1.0
-                        pi_ = 0.0
-                        for m in range(l + 1):
-                            a = norm[m] * ptl[i, m]
-                            qre[i, m] += a * pr
-                            qim[i, m] += a * pi_
-                            pr, pi_ = pr * ux - pi_ * uy, pr * uy + pi_ * ux
-                        k += 1
+            r = math.sqrt(r2)
+            ux = dx / r
+            uy = dy / r
+            uz = dz / r
+            _reduced_legendre(l, uz, ptl[i])
+            # (ux + i uy)^m, built up m by m
+            pr = 1.0
+            pi_ = 0.0
+            for m in range(l + 1):
+                c = norm[m] * ptl[i, m]
+                qre[i, m] += c * pr
+                qim[i, m] += c * pi_
+                pr, pi_ = pr * ux - pi_ * uy, pr * uy + pi_ * ux
+            k += 1
         nnb[i] = k
         if k > 0:
             for m in range(l + 1):
@@ -111,42 +93,25 @@ def _reduced_legendre(l, x, out):
 
 
 @njit(cache=True, parallel=True)
-def _bonds(pos, lx, ly, rc, qre, qim, ql, threshold, cell, counts, members, ncx, ncy, ncz, nbond):
-    """Number of solid-like bonds (s_ij > threshold) of every particle."""
+def _bonds(pos, lx, ly, qre, qim, ql, threshold, start, nbr, nbond):
+    """Number of solid-like bonds (s_ij > threshold) of every particle (full CSR list)."""
     n = pos.shape[0]
     lmax = qre.shape[1]
-    sx = _stencil(ncx)
-    sy = _stencil(ncy)
-    rc2 = rc * rc
     for i in prange(n):
         k = 0
         if ql[i] > 0.0:
-            for oz in range(-1, 2):
-                iz = cell[i, 2] + oz
-                if iz < 0 or iz >= ncz:
+            for q in range(start[i], start[i + 1]):
+                j = nbr[q]
+                if ql[j] <= 0.0:
                     continue
-                for oy in sy:
-                    iy = (cell[i, 1] + oy) % ncy
-                    for ox in sx:
-                        ix = (cell[i, 0] + ox) % ncx
-                        c = (iz * ncy + iy) * ncx + ix
-                        for q in range(counts[c], counts[c + 1]):
-                            j = members[q]
-                            if j == i or ql[j] <= 0.0:
-                                continue
-                            dx = pos[j, 0] - pos[i, 0]
-                            dx -= lx * np.rint(dx / lx)
-                            dy = pos[j, 1] - pos[i, 1]
-                            dy -= ly * np.rint(dy / ly)
-                            dz = pos[j, 2] - pos[i, 2]
-                            r2 = dx * dx + dy * dy + dz * dz
-                            if r2 >= rc2 or r2 == 0.0:
-                                continue
-                            s = qre[i, 0] * qre[j, 0] + qim[i, 0] * qim[j, 0]
-                            for m in range(1, lmax):
-                                s += 2.0 * (qre[i, m] * qre[j, m] + qim[i, m] * qim[j, m])
-                            if s > threshold * ql[i] * ql[j]:
-                                k += 1
+                dx, dy, dz = separation(pos, i, j, lx, ly)
+                if dx * dx + dy * dy + dz * dz == 0.0:
+                    continue
+                s = qre[i, 0] * qre[j, 0] + qim[i, 0] * qim[j, 0]
+                for m in range(1, lmax):
+                    s += 2.0 * (qre[i, m] * qre[j, m] + qim[i, m] * qim[j, m])
+                if s > threshold * ql[i] * ql[j]:
+                    k += 1
         nbond[i] = k
 
 
@@ -198,11 +163,11 @@ class Steinhardt:
             wrapped = pos.copy()
             wrapped[:, 0] %= lx
             wrapped[:, 1] %= ly
-            cells = _cell_list(wrapped, self.r_max, lx, ly)
-            _qlm(pos, lx, ly, self.r_max, self.l, self._norm, *cells, qre, qim, nnb)
+            start, nbr = within(wrapped, self.r_max, lx, ly)
+            _qlm(wrapped, lx, ly, self.l, self._norm, start, nbr, qre, qim, nnb)
             mag2 = qre[:, 0] ** 2 + qim[:, 0] ** 2 + 2.0 * np.sum(qre[:, 1:] ** 2 + qim[:, 1:] ** 2, axis=1)
             qlmag = np.sqrt(mag2)  # |q_l| in the normalisation of s_ij
-            _bonds(pos, lx, ly, self.r_max, qre, qim, qlmag, self.bond_threshold, *cells, nbond)
+            _bonds(wrapped, lx, ly, qre, qim, qlmag, self.bond_threshold, start, nbr, nbond)
             ql = np.sqrt(4.0 * math.pi / (2 * self.l + 1) * mag2)
         else:
             ql = np.zeros(0)
