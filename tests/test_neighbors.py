@@ -31,8 +31,12 @@ def test_half_list_equals_brute_force(rng, skin):
     found = set(zip(pl.pair_i.tolist(), pl.pair_j.tolist(), strict=True))
     assert found == _brute(pos, rad, frozen, skin, lx, ly)
     assert len(found) == pl.size  # no duplicates
-    rows = np.split(pl.pair_j, pl.row_start[1:-1])
-    assert all(np.all(np.diff(r) > 0) for r in rows)  # rows sorted by j
+    # rows sorted by the gap |x_j - x_i| - r_i - r_j (touching pairs first)
+    d = pos[pl.pair_j] - pos[pl.pair_i]
+    d[:, 0] -= lx * np.rint(d[:, 0] / lx)
+    d[:, 1] -= ly * np.rint(d[:, 1] / ly)
+    gaps = np.sqrt((d * d).sum(axis=1)) - rad[pl.pair_i] - rad[pl.pair_j]
+    assert all(np.all(np.diff(g) >= 0) for g in np.split(gaps, pl.row_start[1:-1]))
     if skin > 1:
         assert np.diff(pl.row_start).max() > 16
 
