@@ -96,7 +96,9 @@ def build_parts(sim, reps: int) -> dict:
     np.cumsum(found, out=row_start[1:])
     pair_j = np.empty(int(row_start[-1]), dtype=np.int32)
     pair_i = np.empty_like(pair_j)
-    out["compact"] = timeit(lambda: nb._compact(out_j, row_start, pair_j, pair_i), reps)
+    gap = np.empty(pair_j.shape[0])
+    out["compact (rows sorted by gap)"] = timeit(lambda: nb._compact(out_j, row_start, pair_j, pair_i, pos, rad, lx, ly,
+                                                                     gap), reps)
     hist = np.zeros((pair_j.shape[0], nhist))
     touch = np.zeros(pair_j.shape[0], dtype=np.uint8)
     out["transfer_history"] = timeit(lambda: nb._transfer(row_start, pair_j, old.row_start, old.pair_j, old.history,
