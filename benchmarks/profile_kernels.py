@@ -57,9 +57,10 @@ def kernel_args(sim):
     turn = sim.config.run.orientations
     kd = (sim.pos, sim.vel, sim.omg, sim.quat, sim.force, sim.torque, sim.mass, sim.inertia, sim.frozen, gx, gy, gz,
           sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy, turn)
+    reach = 2.0 * (0.5 * p.skin) * 0.5 + sim._margin  # a mid-life list: spheres moved by half the half-skin
     pf = ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_j, pl.history,
-                pl.touch, pl.block_start, pl.cross_start, sim.pn, sim.pt, p.length, p.width, sim.dt, sim.dt, sim.acc,
-                pl.cross_buffer, pl.cross_touch, False, pl.pair_force)
+                pl.touch, pl.block_start, pl.row_slot, sim.pn, sim.pt, p.length, p.width, sim.dt, sim.dt, sim.acc,
+                pl.cross_buffer, pl.cross_touch, False, pl.pair_force, pl.gap, reach)
 
     def ga(kick):
         return ids + (sim.pos, sim.vel, sim.omg, sim.quat, sim.radius, sim.mass, sim.inertia, sim.frozen, sim.acc,
@@ -102,7 +103,7 @@ def build_parts(sim, reps: int) -> dict:
     hist = np.zeros((pair_j.shape[0], nhist))
     touch = np.zeros(pair_j.shape[0], dtype=np.uint8)
     out["transfer_history"] = timeit(lambda: nb._transfer(row_start, pair_j, old.row_start, old.pair_j, old.history,
-                                                          old.touch, hist, touch), reps)
+                                                          old.touch, hist, touch, gap), reps)
     nblocks = old.block_start.size - 1
     out["blocks and cross slots"] = timeit(lambda: nb._cross(n, nblocks, row_start, pair_j), reps)
     out["neighbors.build (all)"] = timeit(lambda: nb.build(pos, rad, frozen, skin, lx, ly, nhist, old,
@@ -179,11 +180,11 @@ def main(argv: list[str] | None = None) -> int:
     def steps(k):
         pl = work.pairs
         eng.run_steps(k, work.pos, work.vel, work.omg, work.quat, work.radius, work.mass, work.inertia, work.frozen,
-                      pl.row_start, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.cross_start,
+                      pl.row_start, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.row_slot,
                       pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer, pl.cross_touch, work.acc,
                       work.base_plane, work.base_hist, work.pn, work.pt, p.length, p.width, gx, gy, gz, work.dt,
                       work.x_ref, work.drift, work.since, half_skin2, work.force, work.torque, work.energy, False,
-                      pl.pair_force, work.config.run.orientations)
+                      pl.pair_force, work.config.run.orientations, pl.gap, work.disp2, work._margin)
 
     t_step = timeit(lambda: steps(10), max(5, args.reps // 3)) / 10
     amort = t_rebuild * rebuilds / args.steps

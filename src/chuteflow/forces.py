@@ -30,7 +30,8 @@ from .integrate import advance, store_advanced
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
-                block_start, cross_start, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf):
+                block_start, row_slot, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf, gap,
+                reach):
     """Evaluate every listed pair, block by block, and add its force into ``acc`` (or the cross buffer).
 
     ``acc[a]`` (zero on entry) receives [force (3), sum of k x T (3), normal and tangential dissipation (2)]
@@ -41,6 +42,11 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
     A contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen one
     books all of it (frozen spheres book nothing).
 
+    Rows are sorted by the gap each pair had at the build (``gap``, m).  No sphere has moved by more than
+    ``reach / 2`` (relative to the bed's drift) since then, so a pair whose gap exceeds ``reach`` cannot touch
+    now, nor has it touched since the build: the rest of the row is skipped (no result changes).  With
+    ``record`` every pair is visited (``reach = inf``).
+
     Compiled with fused multiply-adds allowed (``fastmath={"contract"}``, no other fast-math licence: 10 %
     of this kernel), as are ``gather`` and the integrator: every sphere-sphere contact is evaluated here and
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
@@ -50,7 +56,6 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
     hy = 0.5 * ly
     for b in prange(block_start.shape[0] - 1):
         hi = block_start[b + 1]
-        slot = cross_start[b]
         for i_ in range(block_start[b], hi):
             # unsigned copies of the indices: numba then skips its negative-index wrap on every array access
             # (measured 5 % of this kernel)
@@ -60,8 +65,11 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
             zi = pos[i, 2]
             ri = rad[i]
             fi = frozen[i]
+            slot = row_slot[i]
             for p_ in range(row_start[i_], row_start[i_ + 1]):
                 p = np.uint64(p_)
+                if gap[p] > reach:
+                    break
                 j_ = pair_j[p]
                 j = np.uint64(j_)
                 cross = j_ >= hi

@@ -67,6 +67,8 @@ class PairList:
     cross_buffer: np.ndarray  # (S, 8) float64: force on i (3), k x T (3), j's share of the dissipation (2)
     cross_touch: np.ndarray  # (S,) uint8
     pair_force: np.ndarray  # (P, 3) force on i at the last recorded step (zero out of contact)
+    gap: np.ndarray  # (P,) float32 gap |x_j - x_i| - r_i - r_j at the build (m; rows ascending); -inf: unknown
+    row_slot: np.ndarray  # (N,) int64 first cross slot of each row
 
     @property
     def size(self) -> int:
@@ -230,11 +232,14 @@ def _compact(out, row_start, pair_j, pair_i, pos, rad, lx, ly, gap):
 
 
 @njit(cache=True, parallel=True)
-def _transfer(row_start, pair_j, old_row_start, old_pair_j, old_hist, old_touch, hist, touch):
-    """Carry the history of pairs present in both lists (rows are short: a search of the old row)."""
+def _transfer(row_start, pair_j, old_row_start, old_pair_j, old_hist, old_touch, hist, touch, gap):
+    """Carry the history of pairs present in both lists and in contact now (``gap < 0``; a pair out of contact
+    would clear it at its first evaluation anyway).  Rows are short: a search of the old row."""
     n = row_start.shape[0] - 1
     for i in prange(n):
         for p in range(row_start[i], row_start[i + 1]):
+            if gap[p] >= 0.0:
+                continue
             j = pair_j[p]
             for q in range(old_row_start[i], old_row_start[i + 1]):
                 if old_pair_j[q] == j:
@@ -275,23 +280,29 @@ def _cross(n, nb, row_start, pair_j):
         target_start[a + 1] += target_start[a]
     fill = target_start[:-1].copy()
     slots = np.empty(cross_start[nb], dtype=np.int32)
+    row_slot = np.empty(n, dtype=np.int64)
     s = 0
     for b in range(nb):
         hi = block_start[b + 1]
-        for p in range(row_start[block_start[b]], row_start[hi]):
-            j = pair_j[p]
-            if j >= hi:
-                slots[fill[j]] = s
-                fill[j] += 1
-                s += 1
-    return block_start, cross_start, target_start, slots
+        for i in range(block_start[b], hi):
+            row_slot[i] = s
+            for p in range(row_start[i], row_start[i + 1]):
+                j = pair_j[p]
+                if j >= hi:
+                    slots[fill[j]] = s
+                    fill[j] += 1
+                    s += 1
+    return block_start, cross_start, target_start, slots, row_slot
 
 
-def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch) -> PairList:
-    block_start, cross_start, target_start, slots = _cross(n, nb, row_start, pair_j)
+def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch, gap=None) -> PairList:
+    block_start, cross_start, target_start, slots, row_slot = _cross(n, nb, row_start, pair_j)
     s = slots.shape[0]
+    if gap is None:  # unknown (a restored table): never skip a pair
+        gap = np.full(pair_j.shape[0], -np.inf, dtype=np.float32)
     return PairList(row_start, pair_i, pair_j, history, touch, block_start, cross_start, target_start, slots,
-                    np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)))
+                    np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)),
+                    gap.astype(np.float32), row_slot)
 
 
 def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
@@ -315,7 +326,7 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     pair_i = np.empty(npairs, dtype=np.int32)
     gap = np.empty(npairs)
     _compact(out, row_start, pair_j, pair_i, pos, rad, lx, ly, gap)
-    return row_start, pair_i, pair_j, (ncx, ncy, ncz)
+    return row_start, pair_i, pair_j, gap, (ncx, ncy, ncz)
 
 
 def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx: float, ly: float,
@@ -329,20 +340,20 @@ def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx:
     cap = 16
     if old is not None and old.size:
         cap = max(cap, int(np.diff(old.row_start).max()) + 4)
-    row_start, pair_i, pair_j, dims = _half_pairs(pos, rad, frozen, skin, lx, ly, cap)
+    row_start, pair_i, pair_j, gap, dims = _half_pairs(pos, rad, frozen, skin, lx, ly, cap)
     npairs = pair_j.shape[0]
     hist = np.zeros((npairs, nhist))
     touch = np.zeros(npairs, dtype=np.uint8)
     if old is not None:
-        _transfer(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch)
-    return _table(n, block_count(n, dims[axis]), row_start, pair_i, pair_j, hist, touch)
+        _transfer(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch, gap)
+    return _table(n, block_count(n, dims[axis]), row_start, pair_i, pair_j, hist, touch, gap)
 
 
 def within(pos: np.ndarray, cutoff: float, lx: float, ly: float) -> tuple[np.ndarray, np.ndarray]:
     """Every particle's neighbours closer than ``cutoff`` (m) between centres: a full CSR list
     (``start`` (N+1,), ``neighbours``), each row sorted by index.  ``pos`` must be wrapped into the cell."""
     n = pos.shape[0]
-    row_start, pair_i, pair_j, _ = _half_pairs(pos, np.zeros(n), np.zeros(n, dtype=np.bool_), cutoff, lx, ly)
+    row_start, pair_i, pair_j, _, _ = _half_pairs(pos, np.zeros(n), np.zeros(n, dtype=np.bool_), cutoff, lx, ly)
     return _symmetrize(n, row_start, pair_i, pair_j)
 
 
@@ -425,7 +436,7 @@ def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...
                           np.array(vector_columns, dtype=np.int64))
     empty = np.empty(0, dtype=np.int64)
     return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, empty, np.empty(0, np.int32),
-                    np.empty((0, 8)), np.empty(0, np.uint8), np.empty((0, 3)))
+                    np.empty((0, 8)), np.empty(0, np.uint8), np.empty((0, 3)), np.empty(0, np.float32), empty)
 
 
 @njit(cache=True)
