@@ -68,7 +68,7 @@ class PairList:
     cross_touch: np.ndarray  # (S,) uint8
     pair_force: np.ndarray  # (P, 3) force on i at the last recorded step (zero out of contact)
     gap: np.ndarray  # (P,) float32 gap |x_j - x_i| - r_i - r_j at the build (m; rows ascending); -inf: unknown
-    row_slot: np.ndarray  # (N,) int64 first cross slot of each row
+    row_slot: np.ndarray  # (N,) int32 first cross slot of each row
 
     @property
     def size(self) -> int:
@@ -280,7 +280,7 @@ def _cross(n, nb, row_start, pair_j):
         target_start[a + 1] += target_start[a]
     fill = target_start[:-1].copy()
     slots = np.empty(cross_start[nb], dtype=np.int32)
-    row_slot = np.empty(n, dtype=np.int64)
+    row_slot = np.empty(n, dtype=np.int32)
     s = 0
     for b in range(nb):
         hi = block_start[b + 1]
@@ -302,7 +302,7 @@ def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch, gap=None)
         gap = np.full(pair_j.shape[0], -np.inf, dtype=np.float32)
     return PairList(row_start, pair_i, pair_j, history, touch, block_start, cross_start, target_start, slots,
                     np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)),
-                    gap.astype(np.float32), row_slot)
+                    np.asarray(gap, dtype=np.float32), row_slot)
 
 
 def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
@@ -324,7 +324,7 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     npairs = int(row_start[-1])
     pair_j = np.empty(npairs, dtype=np.int32)
     pair_i = np.empty(npairs, dtype=np.int32)
-    gap = np.empty(npairs)
+    gap = np.empty(npairs, dtype=np.float32)  # float32: 4 B per pair (the kernel adds a margin for its rounding)
     _compact(out, row_start, pair_j, pair_i, pos, rad, lx, ly, gap)
     return row_start, pair_i, pair_j, gap, (ncx, ncy, ncz)
 
