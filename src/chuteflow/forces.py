@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit, prange
 
 from .contact.dispatch import contact, normal_energy, tangential_energy
-from .geometry import separation
+from .geometry import minimum_image, separation
 from .integrate import advance, store_advanced
 
 
@@ -52,8 +52,6 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
     of a run (tests); they differ from an FMA-free build in the last bits.
     """
-    hx = 0.5 * lx
-    hy = 0.5 * ly
     for b in prange(block_start.shape[0] - 1):
         hi = block_start[b + 1]
         for i_ in range(block_start[b], hi):
@@ -73,16 +71,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
                 j_ = pair_j[p]
                 j = np.uint64(j_)
                 cross = j_ >= hi
-                dx = pos[j, 0] - xi
-                if dx > hx:
-                    dx -= lx
-                elif dx < -hx:
-                    dx += lx
-                dy = pos[j, 1] - yi
-                if dy > hy:
-                    dy -= ly
-                elif dy < -hy:
-                    dy += ly
+                dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
                 dz = pos[j, 2] - zi
                 rj = rad[j]
                 rs = ri + rj

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .geometry import separation
+from .geometry import minimum_image, separation
 
 #: particles per block, at least; cell layers per block along the block axis, at least; the most blocks
 BLOCK_MIN = 512
@@ -61,7 +61,6 @@ class PairList:
     history: np.ndarray  # (P, H) float64
     touch: np.ndarray  # (P,) uint8: 1 if the history may be non-zero (in contact at the last evaluation)
     block_start: np.ndarray  # (B+1,) int64 particle ranges
-    cross_start: np.ndarray  # (B+1,) int64 first cross slot of each block
     cross_target_start: np.ndarray  # (N+1,) int64 CSR by target j
     cross_target_slots: np.ndarray  # (S,) int32 slots, in slot order
     cross_buffer: np.ndarray  # (S, 8) float64: force on i (3), k x T (3), j's share of the dissipation (2)
@@ -157,8 +156,6 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
     cap = out.shape[1]
     sx = _stencil(ncx)
     sy = _stencil(ncy)
-    hx = 0.5 * lx
-    hy = 0.5 * ly
     for i in prange(n):
         k = 0
         xi = pos[i, 0]
@@ -190,16 +187,7 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
                         j = members[m]
                         if j <= i or (fi and frozen[j]):
                             continue
-                        dx = pos[j, 0] - xi
-                        if dx > hx:
-                            dx -= lx
-                        elif dx < -hx:
-                            dx += lx
-                        dy = pos[j, 1] - yi
-                        if dy > hy:
-                            dy -= ly
-                        elif dy < -hy:
-                            dy += ly
+                        dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
                         dz = pos[j, 2] - zi
                         cut = ri + rad[j]
                         if dx * dx + dy * dy + dz * dz < cut * cut:
@@ -252,7 +240,7 @@ def _transfer(row_start, pair_j, old_row_start, old_pair_j, old_hist, old_touch,
 
 @njit(cache=True)
 def _cross(n, nb, row_start, pair_j):
-    """Blocks of particles, the cross slots of each block and, for every particle, the slots it receives.
+    """Blocks of particles, the first cross slot of every row and, for every particle, the slots it receives.
 
     Block boundaries split the pairs evenly (the work of a block is its pairs), at particle boundaries.
     """
@@ -265,21 +253,17 @@ def _cross(n, nb, row_start, pair_j):
             i += 1
         block_start[b] = i
     block_start[nb] = n
-    cross_start = np.zeros(nb + 1, dtype=np.int64)
     target_start = np.zeros(n + 1, dtype=np.int64)
     for b in range(nb):
         hi = block_start[b + 1]
-        c = 0
         for p in range(row_start[block_start[b]], row_start[hi]):
             j = pair_j[p]
             if j >= hi:
-                c += 1
                 target_start[j + 1] += 1
-        cross_start[b + 1] = cross_start[b] + c
     for a in range(n):
         target_start[a + 1] += target_start[a]
     fill = target_start[:-1].copy()
-    slots = np.empty(cross_start[nb], dtype=np.int32)
+    slots = np.empty(target_start[n], dtype=np.int32)
     row_slot = np.empty(n, dtype=np.int32)
     s = 0
     for b in range(nb):
@@ -292,15 +276,15 @@ def _cross(n, nb, row_start, pair_j):
                     slots[fill[j]] = s
                     fill[j] += 1
                     s += 1
-    return block_start, cross_start, target_start, slots, row_slot
+    return block_start, target_start, slots, row_slot
 
 
 def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch, gap=None) -> PairList:
-    block_start, cross_start, target_start, slots, row_slot = _cross(n, nb, row_start, pair_j)
+    block_start, target_start, slots, row_slot = _cross(n, nb, row_start, pair_j)
     s = slots.shape[0]
     if gap is None:  # unknown (a restored table): never skip a pair
         gap = np.full(pair_j.shape[0], -np.inf, dtype=np.float32)
-    return PairList(row_start, pair_i, pair_j, history, touch, block_start, cross_start, target_start, slots,
+    return PairList(row_start, pair_i, pair_j, history, touch, block_start, target_start, slots,
                     np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)),
                     np.asarray(gap, dtype=np.float32), row_slot)
 
@@ -435,7 +419,7 @@ def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...
     rs, pj, h, t = _remap(old.row_start, inverse, old.pair_i, old.pair_j, old.history, old.touch,
                           np.array(vector_columns, dtype=np.int64))
     empty = np.empty(0, dtype=np.int64)
-    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, empty, np.empty(0, np.int32),
+    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, np.empty(0, np.int32),
                     np.empty((0, 8)), np.empty(0, np.uint8), np.empty((0, 3)), np.empty(0, np.float32), empty)
 
 
