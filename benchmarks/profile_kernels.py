@@ -57,10 +57,9 @@ def kernel_args(sim):
     turn = sim.config.run.orientations
     kd = (sim.pos, sim.vel, sim.omg, sim.quat, sim.force, sim.torque, sim.mass, sim.inertia, sim.frozen, gx, gy, gz,
           sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy, turn)
-    reach = 2.0 * (0.5 * p.skin) * 0.5 + sim._margin  # a mid-life list: spheres moved by half the half-skin
-    pf = ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_j, pl.history,
-                pl.touch, pl.block_start, pl.row_slot, sim.pn, sim.pt, p.length, p.width, sim.dt, sim.dt, sim.acc,
-                pl.cross_buffer, pl.cross_touch, False, pl.pair_force, pl.gap, reach)
+    pf = ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j,
+                pl.history, pl.touch, pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn, sim.pt,
+                p.length, p.width, sim.dt, sim.dt, sim.acc, pl.cross_buffer, pl.cross_touch, False, pl.pair_force)
 
     def ga(kick):
         return ids + (sim.pos, sim.vel, sim.omg, sim.quat, sim.radius, sim.mass, sim.inertia, sim.frozen, sim.acc,
@@ -180,11 +179,11 @@ def main(argv: list[str] | None = None) -> int:
     def steps(k):
         pl = work.pairs
         eng.run_steps(k, work.pos, work.vel, work.omg, work.quat, work.radius, work.mass, work.inertia, work.frozen,
-                      pl.row_start, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.row_slot,
-                      pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer, pl.cross_touch, work.acc,
-                      work.base_plane, work.base_hist, work.pn, work.pt, p.length, p.width, gx, gy, gz, work.dt,
-                      work.x_ref, work.drift, work.since, half_skin2, work.force, work.torque, work.energy, False,
-                      pl.pair_force, work.config.run.orientations, pl.gap, work.disp2, work._margin)
+                      pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.block_slot,
+                      pl.pair_slot, pl.contact_pair, pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer,
+                      pl.cross_touch, work.acc, work.base_plane, work.base_hist, work.pn, work.pt, p.length, p.width,
+                      gx, gy, gz, work.dt, work.x_ref, work.drift, work.since, half_skin2, work.force, work.torque,
+                      work.energy, False, pl.pair_force, work.config.run.orientations, work.step)
 
     t_step = timeit(lambda: steps(10), max(5, args.reps // 3)) / 10
     amort = t_rebuild * rebuilds / args.steps

@@ -139,18 +139,3 @@ def test_full_list_within_cutoff_equals_brute_force(rng):
         assert np.all(np.diff(row) > 0)
         expected = sorted([j for i, j in half if i == a] + [i for i, j in half if j == a])
         assert row.tolist() == expected
-
-
-def test_skipping_the_far_end_of_rows_changes_nothing():
-    """Rows are sorted by gap and the kernel stops where no contact is possible: the same bits as visiting
-    every pair (margin = inf)."""
-    cfg = Config.from_dict({"particles": {"per_area": 5.0}, "base": {"kind": "frozen"}, "init": {"seed": 4}})
-    a = Simulation(cfg)
-    b = Simulation(cfg)
-    b._margin = np.inf
-    a.run(steps=1500)
-    b.run(steps=1500)
-    assert a.rebuilds > 3 and a.contact_count() > 0
-    for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist"):
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
-    assert np.array_equal(a.pairs.history, b.pairs.history)

@@ -8,16 +8,14 @@ A step costs two parallel regions: pair forces (by blocks), then gather + the ne
 
 from __future__ import annotations
 
-import math
 from functools import partial
 from types import SimpleNamespace
 
-import numpy as np
 from numba import njit
 
 from .contact.registry import ContactModel
 from .forces import contact, gather, pair_forces, stored_energy
-from .integrate import kick_drift
+from .integrate import kick_drift, turn_mode
 
 
 def engine(model: ContactModel) -> SimpleNamespace:
@@ -28,52 +26,49 @@ def engine(model: ContactModel) -> SimpleNamespace:
 
 
 @njit(cache=True)
-def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
-                   block_start, row_slot, cross_target_start, cross_target_slots, cross_buffer, cross_touch,
-                   acc, base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp, force, torque, energy, record, pf, gap,
-                   reach):
+def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist, touch,
+                   block_start, block_slot, pair_slot, contact_pair, cross_target_start, cross_target_slots,
+                   cross_buffer, cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp, force, torque,
+                   energy, record, pf):
     """F^n at the current positions into ``force`` and ``torque`` (no kick)."""
-    pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
-                block_start, row_slot, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf, gap,
-                np.inf if record else reach)
+    pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist, touch,
+                block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer,
+                cross_touch, record, pf)
     gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, pos, rad, mass, mass, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
            energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0, False)
 
 
 @njit(cache=True)
-def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, inertia, frozen, row_start, pair_j,
-              hist, touch, block_start, row_slot, cross_target_start, cross_target_slots, cross_buffer,
-              cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz, dt, x_ref, drift, since,
-              half_skin2, force, torque, energy, record, pf, turn, gap, disp2, margin):
+def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, inertia, frozen, row_start, pair_i,
+              pair_j, hist, touch, block_start, block_slot, pair_slot, contact_pair, cross_target_start,
+              cross_target_slots, cross_buffer, cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz,
+              dt, x_ref, drift, since, half_skin2, force, torque, energy, record, pf, orientations, step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
     Each step is kick-drift, then the pair forces; the gather of one step's forces and the next step's
-    kick-drift are one pass.  With ``record``, the last step's pair forces go to ``pf``; ``turn``: update
-    the orientations.  ``disp2[0]`` keeps the largest squared displacement since the list was built, from
-    which the pair kernel knows how far down each row (sorted by gap) a contact can be (``margin``, m, covers
-    the rounding of the stored gaps).
+    kick-drift are one pass.  With ``record``, the last step's pair forces go to ``pf``; ``orientations``:
+    update the quaternions; ``step``: the number of steps done before this call (the quaternions are
+    renormalised on fixed step numbers, so that neither chunking nor restarts change a bit).
     """
     if nsteps <= 0:
         return 0, False
     since[0] += 1
     t = since[0] * dt
     d2 = kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
-                    drift[0] * t, drift[1] * t, drift[2] * t, energy, turn)
+                    drift[0] * t, drift[1] * t, drift[2] * t, energy, turn_mode(orientations, step))
     for s in range(nsteps):
         if d2 > half_skin2:
             return s + 1, True
-        if d2 > disp2[0]:
-            disp2[0] = d2
         last = s == nsteps - 1
-        reach = np.inf if record and last else 2.0 * math.sqrt(disp2[0]) + margin
-        pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
-                    block_start, row_slot, pn, pt, lx, ly, dt, dt, acc, cross_buffer, cross_touch, record and last,
-                    pf, gap, reach)
+        pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist,
+                    touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt, acc,
+                    cross_buffer, cross_touch, record and last, pf)
         if not last:
             since[0] += 1
         t = since[0] * dt
         d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer,
                     cross_touch, cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt, force,
-                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t, turn)
+                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t,
+                    turn_mode(orientations, step + s + 1))
     return nsteps, False

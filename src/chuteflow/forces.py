@@ -29,23 +29,23 @@ from .integrate import advance, store_advanced
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_j, hist, touch,
-                block_start, row_slot, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer, cross_touch, record, pf, gap,
-                reach):
+def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist, touch,
+                block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer,
+                cross_touch, record, pf):
     """Evaluate every listed pair, block by block, and add its force into ``acc`` (or the cross buffer).
 
     ``acc[a]`` (zero on entry) receives [force (3), sum of k x T (3), normal and tangential dissipation (2)]
     from the pairs of a's block, in pair order; a pair whose j lies in a later block writes j's part into
-    its cross slot.  Pairs out of contact clear their history.  With ``record``, ``pf[p]`` gets the force
-    on i of every pair (zero out of contact).
+    its cross slot (``pair_slot``) and flags it in ``cross_touch``.  Pairs out of contact clear their
+    history.  With ``record``, ``pf[p]`` gets the force on i of every pair (zero out of contact).
 
     A contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen one
     books all of it (frozen spheres book nothing).
 
-    Rows are sorted by the gap each pair had at the build (``gap``, m).  No sphere has moved by more than
-    ``reach / 2`` (relative to the bed's drift) since then, so a pair whose gap exceeds ``reach`` cannot touch
-    now, nor has it touched since the build: the rest of the row is skipped (no result changes).  With
-    ``record`` every pair is visited (``reach = inf``).
+    Two passes per block.  The first tests the distance of every pair and lists those in contact
+    (``contact_pair``, scratch) without branching on the outcome; the second evaluates the contacts.  In a
+    dense flow about a third of the listed pairs touch, in an order no branch predictor learns: one loop
+    over rows that branched on contact cost 12 % more (chute, 1 thread), the row ends as much again.
 
     Compiled with fused multiply-adds allowed (``fastmath={"contract"}``, no other fast-math licence: 10 %
     of this kernel), as are ``gather`` and the integrator: every sphere-sphere contact is evaluated here and
@@ -54,106 +54,110 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
     """
     for b in prange(block_start.shape[0] - 1):
         hi = block_start[b + 1]
-        for i_ in range(block_start[b], hi):
-            # unsigned copies of the indices: numba then skips its negative-index wrap on every array access
-            # (measured 5 % of this kernel)
-            i = np.uint64(i_)
-            xi = pos[i, 0]
-            yi = pos[i, 1]
-            zi = pos[i, 2]
+        p0 = row_start[block_start[b]]
+        p1 = row_start[hi]
+        for q in range(block_slot[b], block_slot[b + 1]):
+            cross_touch[q] = 0
+        if record:
+            for p in range(p0, p1):
+                pf[p, 0] = 0.0
+                pf[p, 1] = 0.0
+                pf[p, 2] = 0.0
+        # pass 1.  Unsigned copies of the indices: numba then skips its negative-index wrap on every array
+        # access (measured 5 % of this kernel).
+        k = p0
+        for p_ in range(p0, p1):
+            p = np.uint64(p_)
+            i = np.uint64(pair_i[p])
+            j = np.uint64(pair_j[p])
+            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+            dz = pos[j, 2] - pos[i, 2]
+            rs = rad[i] + rad[j]
+            on = dx * dx + dy * dy + dz * dz < rs * rs
+            contact_pair[k] = p_
+            k += on
+            was = touch[p]
+            touch[p] = on
+            if was > on:  # the contact ended since the last step (rare): its history goes
+                for c in range(nhist):
+                    hist[p, c] = 0.0
+        # pass 2: the contacts, in pair order
+        for q in range(p0, k):
+            p_ = contact_pair[q]
+            p = np.uint64(p_)
+            i = np.uint64(pair_i[p])
+            j_ = pair_j[p]
+            j = np.uint64(j_)
+            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+            dz = pos[j, 2] - pos[i, 2]
             ri = rad[i]
-            fi = frozen[i]
-            slot = row_slot[i]
-            for p_ in range(row_start[i_], row_start[i_ + 1]):
-                p = np.uint64(p_)
-                if gap[p] > reach:
-                    break
-                j_ = pair_j[p]
-                j = np.uint64(j_)
-                cross = j_ >= hi
-                dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
-                dz = pos[j, 2] - zi
-                rj = rad[j]
-                rs = ri + rj
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= rs * rs:
-                    if touch[p]:
-                        touch[p] = 0
-                        for c in range(nhist):
-                            hist[p, c] = 0.0
-                        if cross:
-                            cross_touch[slot] = 0
-                    if record:
-                        pf[p, 0] = 0.0
-                        pf[p, 1] = 0.0
-                        pf[p, 2] = 0.0
-                    if cross:
-                        slot += 1
-                    continue
-                r = math.sqrt(r2)
-                inv = 1.0 / r
-                kx = dx * inv
-                ky = dy * inv
-                kz = dz * inv
-                wx = ri * omg[i, 0] + rj * omg[j, 0]
-                wy = ri * omg[i, 1] + rj * omg[j, 1]
-                wz = ri * omg[i, 2] + rj * omg[j, 2]
-                vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
-                vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
-                vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
-                fj = frozen[j]
-                if fi:
-                    m_eff = mass[j]
-                    s = 1
-                    share_i = 0.0
-                    share_j = 1.0
-                elif fj:
-                    m_eff = mass[i]
-                    s = 1
-                    share_i = 1.0
-                    share_j = 0.0
-                else:
-                    m_eff = mass[i] * mass[j] / (mass[i] + mass[j])
-                    s = 0
-                    share_i = 0.5
-                    share_j = 0.5
-                touch[p] = 1
-                fx, fy, fz, cx, cy, cz, dn, dtan = contact(
-                    nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
-                    (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, dt,
-                    dt_disp, hist, p_)
-                acc[i, 0] += fx
-                acc[i, 1] += fy
-                acc[i, 2] += fz
-                acc[i, 3] += cx
-                acc[i, 4] += cy
-                acc[i, 5] += cz
-                acc[i, 6] += share_i * dn
-                acc[i, 7] += share_i * dtan
-                if cross:
-                    cross_buffer[slot, 0] = fx
-                    cross_buffer[slot, 1] = fy
-                    cross_buffer[slot, 2] = fz
-                    cross_buffer[slot, 3] = cx
-                    cross_buffer[slot, 4] = cy
-                    cross_buffer[slot, 5] = cz
-                    cross_buffer[slot, 6] = share_j * dn
-                    cross_buffer[slot, 7] = share_j * dtan
-                    cross_touch[slot] = 1
-                    slot += 1
-                else:
-                    acc[j, 0] -= fx
-                    acc[j, 1] -= fy
-                    acc[j, 2] -= fz
-                    acc[j, 3] += cx
-                    acc[j, 4] += cy
-                    acc[j, 5] += cz
-                    acc[j, 6] += share_j * dn
-                    acc[j, 7] += share_j * dtan
-                if record:
-                    pf[p, 0] = fx
-                    pf[p, 1] = fy
-                    pf[p, 2] = fz
+            rj = rad[j]
+            rs = ri + rj
+            r = math.sqrt(dx * dx + dy * dy + dz * dz)
+            inv = 1.0 / r
+            kx = dx * inv
+            ky = dy * inv
+            kz = dz * inv
+            wx = ri * omg[i, 0] + rj * omg[j, 0]
+            wy = ri * omg[i, 1] + rj * omg[j, 1]
+            wz = ri * omg[i, 2] + rj * omg[j, 2]
+            vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
+            vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
+            vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
+            if frozen[i]:
+                m_eff = mass[j]
+                s = 1
+                share_i = 0.0
+                share_j = 1.0
+            elif frozen[j]:
+                m_eff = mass[i]
+                s = 1
+                share_i = 1.0
+                share_j = 0.0
+            else:
+                mi = mass[i]
+                mj = mass[j]
+                # equal masses (every monodisperse bed): m/2 exactly, and no division
+                m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+                s = 0
+                share_i = 0.5
+                share_j = 0.5
+            fx, fy, fz, cx, cy, cz, dn, dtan = contact(
+                nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
+                (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, dt,
+                dt_disp, hist, p)
+            acc[i, 0] += fx
+            acc[i, 1] += fy
+            acc[i, 2] += fz
+            acc[i, 3] += cx
+            acc[i, 4] += cy
+            acc[i, 5] += cz
+            acc[i, 6] += share_i * dn
+            acc[i, 7] += share_i * dtan
+            if j_ >= hi:
+                slot = pair_slot[p]
+                cross_touch[slot] = 1
+                cross_buffer[slot, 0] = fx
+                cross_buffer[slot, 1] = fy
+                cross_buffer[slot, 2] = fz
+                cross_buffer[slot, 3] = cx
+                cross_buffer[slot, 4] = cy
+                cross_buffer[slot, 5] = cz
+                cross_buffer[slot, 6] = share_j * dn
+                cross_buffer[slot, 7] = share_j * dtan
+            else:
+                acc[j, 0] -= fx
+                acc[j, 1] -= fy
+                acc[j, 2] -= fz
+                acc[j, 3] += cx
+                acc[j, 4] += cy
+                acc[j, 5] += cz
+                acc[j, 6] += share_j * dn
+                acc[j, 7] += share_j * dtan
+            if record:
+                pf[p, 0] = fx
+                pf[p, 1] = fy
+                pf[p, 2] = fz
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
@@ -163,9 +167,11 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, fro
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator for the next step.
 
-    ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J).  With
-    ``kick``, each free sphere then takes its next leap-frog step at once (as ``integrate.kick_drift``,
-    whose arguments follow), and the result is max |x - x_ref - u|^2 (m^2) for the skin check.
+    ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J).  Without
+    ``kick`` the totals go to ``force`` and ``torque``.  With ``kick``, each free sphere instead takes its
+    next leap-frog step at once (as ``integrate.kick_drift``, whose arguments follow; ``force`` and
+    ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is
+    max |x - x_ref - u|^2 (m^2) for the skin check.
     """
     n = pos.shape[0]
     pn1 = (pn[1, 0], pn[1, 1], pn[1, 2], pn[1, 3])
@@ -183,9 +189,10 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, fro
         for c in range(8):
             acc[a, c] = 0.0
         if frozen[a]:
-            for c in range(3):
-                force[a, c] = 0.0
-                torque[a, c] = 0.0
+            if not kick:
+                for c in range(3):
+                    force[a, c] = 0.0
+                    torque[a, c] = 0.0
             d2 = ux * ux + uy * uy + uz * uz
         else:
             for q in range(cross_target_start[a], cross_target_start[a + 1]):
@@ -225,12 +232,6 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, fro
                 else:
                     for c in range(nhist):
                         base_hist[a, c] = 0.0
-            force[a, 0] = fx
-            force[a, 1] = fy
-            force[a, 2] = fz
-            torque[a, 0] = tx
-            torque[a, 1] = ty
-            torque[a, 2] = tz
             energy[a, 1] += dn
             energy[a, 2] += dtan
             if kick:
@@ -240,6 +241,12 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, fro
                 d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz,
                                     energy, turn)
             else:
+                force[a, 0] = fx
+                force[a, 1] = fy
+                force[a, 2] = fz
+                torque[a, 0] = tx
+                torque[a, 1] = ty
+                torque[a, 2] = tz
                 d2 = 0.0
         dmax = max(dmax, d2)
     return dmax

@@ -5,7 +5,8 @@
     w^(n+1/2) = w^(n-1/2) + (N^n / I) dt               (rad/s)
 
 The orientation quaternion q (scalar first, body -> space) turns by the exact rotation of the half-step
-angular velocity over dt, q <- exp(w dt / 2) q (the quaternion form of Evans 1977), and is renormalised.
+angular velocity over dt, q <- exp(w dt / 2) q (the quaternion form of Evans 1977), renormalised every
+``RENORMALISE_EVERY`` steps.
 The synchronous velocity at step n, for output, is v^n = v^(n-1/2) + (F^n/m + g) dt / 2.
 
 ``advance`` is the update of one sphere as a pure function of scalars; ``kick_drift`` applies it to every
@@ -18,18 +19,27 @@ import math
 
 from numba import njit, prange
 
+_INV_3F, _INV_4F, _INV_5F, _INV_6F, _INV_7F = (1.0 / math.factorial(k) for k in range(3, 8))
+#: the quaternions are renormalised on the steps whose number is a multiple of this (see ``rotate``)
+RENORMALISE_EVERY = 32
 
-@njit(cache=True, fastmath={"contract"})
+
+@njit(cache=True, inline="always", fastmath={"contract"})
 def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
-    """exp(omega dt / 2) q, renormalised (omega in the space frame, rad/s; dt in s)."""
+    """exp(omega dt / 2) q (omega in the space frame, rad/s; dt in s).
+
+    The rotation quaternion (cos h, sin h w/|w|), h = |w| dt / 2, has unit norm to round-off, so the
+    product is not renormalised here (that cost ~1 ns per sphere-step) but every ``RENORMALISE_EVERY``
+    steps (:func:`store_advanced`); the norm drifts by ~1e-16 per step in between.
+    """
     w2 = wx * wx + wy * wy + wz * wz
-    if w2 == 0.0:
-        return qw, qx, qy, qz
-    h2 = 0.25 * w2 * dt * dt  # (|w| dt / 2)^2
+    h2 = 0.25 * w2 * dt * dt  # h^2
     if h2 < 1e-4:
-        # cos(h) and sin(h)/|w| by their series, exact to ~h^8/8! (< 1e-20 here): spares the trig calls
-        c = 1.0 - h2 * (0.5 - h2 * (1.0 / 24.0 - h2 / 720.0))
-        s = 0.5 * dt * (1.0 - h2 * (1.0 / 6.0 - h2 * (1.0 / 120.0 - h2 / 5040.0)))
+        # cos(h) and sin(h)/|w| by their series, exact to ~h^8/8! (< 1e-20 here): spares the trig calls.
+        # The factorials enter as products with their reciprocals (numba folds the constants): a division
+        # here cost ~3 ns per sphere-step.
+        c = 1.0 - h2 * (0.5 - h2 * (_INV_4F - h2 * _INV_6F))
+        s = 0.5 * dt * (1.0 - h2 * (_INV_3F - h2 * (_INV_5F - h2 * _INV_7F)))
     else:
         w = math.sqrt(w2)
         half = 0.5 * w * dt
@@ -38,15 +48,21 @@ def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
     rx = s * wx
     ry = s * wy
     rz = s * wz
-    nw = c * qw - rx * qx - ry * qy - rz * qz
-    nx = c * qx + rx * qw + ry * qz - rz * qy
-    ny = c * qy - rx * qz + ry * qw + rz * qx
-    nz = c * qz + rx * qy - ry * qx + rz * qw
-    n2 = nw * nw + nx * nx + ny * ny + nz * nz
-    if abs(n2 - 1.0) < 1e-14:  # already unit to round-off: spares a sqrt and a division
-        return nw, nx, ny, nz
-    inv = 1.0 / math.sqrt(n2)
-    return nw * inv, nx * inv, ny * inv, nz * inv
+    return (c * qw - rx * qx - ry * qy - rz * qz, c * qx + rx * qw + ry * qz - rz * qy,
+            c * qy - rx * qz + ry * qw + rz * qx, c * qz + rx * qy - ry * qx + rz * qw)
+
+
+@njit(cache=True, inline="always")
+def normalised(qw, qx, qy, qz):
+    """q / |q|."""
+    inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    return qw * inv, qx * inv, qy * inv, qz * inv
+
+
+@njit(cache=True)
+def turn_mode(orientations, step):
+    """The ``turn`` argument of the kick that begins step number ``step`` (counted over the whole run)."""
+    return 0 if not orientations else 2 if step % RENORMALISE_EVERY == 0 else 1
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -69,7 +85,8 @@ def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy
                ux, uy, uz, energy, turn):
     """One leap-frog step for every free sphere; returns max |x - x_ref - u|^2 (m^2) for the skin check.
 
-    ``energy[:, 0]`` accumulates the work done by gravity (J); ``turn``: update the orientations.
+    ``energy[:, 0]`` accumulates the work done by gravity (J); ``turn``: 0 leaves the orientations, 1 turns
+    them, 2 turns and renormalises them.
     """
     n = pos.shape[0]
     dmax = 0.0
@@ -88,7 +105,7 @@ def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy
 
 @njit(cache=True, inline="always", fastmath={"contract"})
 def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy, turn):
-    """Store sphere a's new velocities, move it (and turn it, with ``turn``); returns |x - x_ref - u|^2 (m^2)."""
+    """Store sphere a's new velocities, move it (and turn it, see ``kick_drift``); returns |x - x_ref - u|^2 (m^2)."""
     vel[a, 0] = vx
     vel[a, 1] = vy
     vel[a, 2] = vz
@@ -104,6 +121,8 @@ def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_r
     omg[a, 2] = wz
     if turn:
         qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], wx, wy, wz, dt)
+        if turn == 2:
+            qw, qx, qy, qz = normalised(qw, qx, qy, qz)
         quat[a, 0] = qw
         quat[a, 1] = qx
         quat[a, 2] = qy

@@ -67,7 +67,9 @@ class PairList:
     cross_touch: np.ndarray  # (S,) uint8
     pair_force: np.ndarray  # (P, 3) force on i at the last recorded step (zero out of contact)
     gap: np.ndarray  # (P,) float32 gap |x_j - x_i| - r_i - r_j at the build (m; rows ascending); -inf: unknown
-    row_slot: np.ndarray  # (N,) int32 first cross slot of each row
+    block_slot: np.ndarray  # (B+1,) int64 the cross slots of each block's pairs
+    pair_slot: np.ndarray  # (P,) int32 cross slot of each pair, -1 for a pair within its block
+    contact_pair: np.ndarray  # (P,) int32 scratch of the pair kernel: each block's pairs in contact
 
     @property
     def size(self) -> int:
@@ -240,9 +242,11 @@ def _transfer(row_start, pair_j, old_row_start, old_pair_j, old_hist, old_touch,
 
 @njit(cache=True)
 def _cross(n, nb, row_start, pair_j):
-    """Blocks of particles, the first cross slot of every row and, for every particle, the slots it receives.
+    """Blocks of particles, their cross slots, the slot of every pair and, for every particle, the slots it
+    receives.
 
     Block boundaries split the pairs evenly (the work of a block is its pairs), at particle boundaries.
+    A pair whose j lies beyond its block's end is a cross pair; slots number them in pair order.
     """
     block_start = np.empty(nb + 1, dtype=np.int64)
     npairs = row_start[n]
@@ -264,29 +268,32 @@ def _cross(n, nb, row_start, pair_j):
         target_start[a + 1] += target_start[a]
     fill = target_start[:-1].copy()
     slots = np.empty(target_start[n], dtype=np.int32)
-    row_slot = np.empty(n, dtype=np.int32)
+    block_slot = np.empty(nb + 1, dtype=np.int64)
+    pair_slot = np.full(npairs, -1, dtype=np.int32)
     s = 0
     for b in range(nb):
         hi = block_start[b + 1]
-        for i in range(block_start[b], hi):
-            row_slot[i] = s
-            for p in range(row_start[i], row_start[i + 1]):
-                j = pair_j[p]
-                if j >= hi:
-                    slots[fill[j]] = s
-                    fill[j] += 1
-                    s += 1
-    return block_start, target_start, slots, row_slot
+        block_slot[b] = s
+        for p in range(row_start[block_start[b]], row_start[hi]):
+            j = pair_j[p]
+            if j >= hi:
+                slots[fill[j]] = s
+                fill[j] += 1
+                pair_slot[p] = s
+                s += 1
+    block_slot[nb] = s
+    return block_start, target_start, slots, block_slot, pair_slot
 
 
 def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch, gap=None) -> PairList:
-    block_start, target_start, slots, row_slot = _cross(n, nb, row_start, pair_j)
+    block_start, target_start, slots, block_slot, pair_slot = _cross(n, nb, row_start, pair_j)
     s = slots.shape[0]
-    if gap is None:  # unknown (a restored table): never skip a pair
+    if gap is None:  # unknown (a restored table)
         gap = np.full(pair_j.shape[0], -np.inf, dtype=np.float32)
     return PairList(row_start, pair_i, pair_j, history, touch, block_start, target_start, slots,
                     np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)),
-                    np.asarray(gap, dtype=np.float32), row_slot)
+                    np.asarray(gap, dtype=np.float32), block_slot, pair_slot,
+                    np.empty(pair_j.shape[0], dtype=np.int32))
 
 
 def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
@@ -308,7 +315,7 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     npairs = int(row_start[-1])
     pair_j = np.empty(npairs, dtype=np.int32)
     pair_i = np.empty(npairs, dtype=np.int32)
-    gap = np.empty(npairs, dtype=np.float32)  # float32: 4 B per pair (the kernel adds a margin for its rounding)
+    gap = np.empty(npairs, dtype=np.float32)  # float32: 4 B per pair
     _compact(out, row_start, pair_j, pair_i, pos, rad, lx, ly, gap)
     return row_start, pair_i, pair_j, gap, (ncx, ncy, ncz)
 
@@ -420,7 +427,8 @@ def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...
                           np.array(vector_columns, dtype=np.int64))
     empty = np.empty(0, dtype=np.int64)
     return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, np.empty(0, np.int32),
-                    np.empty((0, 8)), np.empty(0, np.uint8), np.empty((0, 3)), np.empty(0, np.float32), empty)
+                    np.empty((0, 8)), np.empty(0, np.uint8), np.empty((0, 3)), np.empty(0, np.float32), empty,
+                    np.empty(0, np.int32), np.empty(0, np.int32))
 
 
 @njit(cache=True)

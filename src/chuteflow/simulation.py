@@ -140,8 +140,6 @@ class Simulation:
         sim.pairs = pl
         sim.acc = np.zeros((n, 8))
         # not saved: the largest displacement possible before a rebuild, so no pair is skipped wrongly
-        sim.disp2 = np.array([(0.5 * p.skin) ** 2])
-        sim._margin = 1e-6 * 2.0 * float(sim.radius.max())
         return sim
 
     def _initial_arrays(self) -> dict:
@@ -186,8 +184,6 @@ class Simulation:
         self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
         self.base_hist = np.zeros((n, self.model.history))
         self.x_ref = self.pos.copy()
-        self.disp2 = np.zeros(1)  # largest squared displacement since the last rebuild (m^2)
-        self._margin = 1e-6 * 2.0 * float(self.radius.max())  # covers the float32 rounding of the stored gaps
         self.drift = np.zeros(3)
         self.since = np.zeros(1, dtype=np.int64)
 
@@ -227,10 +223,10 @@ class Simulation:
         if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
             pl = self.pairs
             pl.pair_force = pl.pair_i = pl.cross_buffer = pl.cross_target_slots = None
+            pl.pair_slot = pl.contact_pair = pl.gap = None
         self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
                                      self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
-        self.disp2[0] = 0.0
         mobile = ~self.frozen
         if mobile.all():
             self.drift[:] = self.vel.mean(axis=0)
@@ -249,13 +245,12 @@ class Simulation:
 
     def _compute_forces(self, dt_disp: float, record: bool = True) -> None:
         p, pl = self.params, self.pairs
-        reach = 2.0 * math.sqrt(self.disp2[0]) + self._margin
         self._eng.compute_forces(self.pos, self.vel, self.omg, self.radius, self.mass, self.frozen, pl.row_start,
-                                 pl.pair_j, pl.history, pl.touch, pl.block_start, pl.row_slot,
-                                 pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer, pl.cross_touch,
-                                 self.acc, self.base_plane, self.base_hist, self.pn, self.pt, p.length, p.width,
-                                 self.dt, dt_disp, self.force, self.torque, self.energy, record, pl.pair_force,
-                                 pl.gap, reach)
+                                 pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.block_slot,
+                                 pl.pair_slot, pl.contact_pair, pl.cross_target_start, pl.cross_target_slots,
+                                 pl.cross_buffer, pl.cross_touch, self.acc, self.base_plane, self.base_hist, self.pn,
+                                 self.pt, p.length, p.width, self.dt, dt_disp, self.force, self.torque, self.energy,
+                                 record, pl.pair_force)
 
     def _start(self) -> None:
         """F^0 at x^0 (no surface displacement yet), then v^(-1/2) = v^0 - (F^0/m + g) dt/2."""
@@ -296,11 +291,12 @@ class Simulation:
             # the last step records its pair forces (pairs.pair_force) for measurements
             done, rebuild = self._eng.run_steps(
                 left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.inertia,
-                self.frozen, pl.row_start, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.row_slot,
-                pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer, pl.cross_touch, self.acc,
-                self.base_plane, self.base_hist, self.pn, self.pt, p.length, p.width, gx, gy, gz, self.dt,
-                self.x_ref, self.drift, self.since, half_skin2, self.force, self.torque, self.energy, True,
-                pl.pair_force, self.config.run.orientations, pl.gap, self.disp2, self._margin)
+                self.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
+                pl.block_slot, pl.pair_slot, pl.contact_pair, pl.cross_target_start, pl.cross_target_slots,
+                pl.cross_buffer, pl.cross_touch, self.acc, self.base_plane, self.base_hist, self.pn, self.pt,
+                p.length, p.width, gx, gy, gz, self.dt, self.x_ref, self.drift, self.since, half_skin2, self.force,
+                self.torque, self.energy, True, pl.pair_force, self.config.run.orientations,
+                self.step)
             left -= done
             self.step += done
             if rebuild:

@@ -61,7 +61,7 @@ def test_linear_tangential_elastic_projected_and_damped():
     s_old = np.array([1e-6, 2e-6, 3e-7])  # has a normal part: projected out
     ds = np.array([1e-7, 0.0, 0.0])
     vt = ds / 1e-4
-    tx, ty, tz, diss, sx, sy, sz = linear.tangential_force(kt, mu, gt, *k, *ds, *vt, 10.0, m, *s_old)
+    tx, ty, tz, diss, sx, sy, sz = linear.tangential_force(kt, mu, gt, gt / kt, *k, *ds, *vt, 10.0, m, *s_old)
     s = s_old + ds
     s[2] = 0.0
     np.testing.assert_allclose([sx, sy, sz], s, rtol=1e-14, atol=0)
@@ -75,7 +75,7 @@ def test_linear_tangential_cap_rescales_the_spring_as_lammps():
     kt, mu, gt, m, fn = 1e4, 0.5, 25.0, 0.5, 1e-3
     ds = np.array([2e-6, -1e-6, 0.0])
     vt = ds / 1e-4
-    tx, ty, tz, diss, sx, sy, sz = linear.tangential_force(kt, mu, gt, 0.0, 0.0, 1.0, *ds, *vt, fn, m, 0, 0, 0)
+    tx, ty, tz, diss, sx, sy, sz = linear.tangential_force(kt, mu, gt, gt / kt, 0.0, 0.0, 1.0, *ds, *vt, fn, m, 0, 0, 0)
     t = np.array([tx, ty, tz])
     assert np.linalg.norm(t) == pytest.approx(mu * fn, rel=1e-13)
     np.testing.assert_allclose(kt * np.array([sx, sy, sz]) + m * gt * vt, t, rtol=1e-12, atol=1e-18)

@@ -54,7 +54,7 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
         sz = tz
     else:
         tx, ty, tz, dtan, sx, sy, sz = linear.tangential_force(
-            pt[0], pt[1], pt[2], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist[row, c],
+            pt[0], pt[1], pt[2], pt[3], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist[row, c],
             hist[row, c + 1], hist[row, c + 2])
     hist[row, c] = sx
     hist[row, c + 1] = sy

@@ -1,0 +1,86 @@
+"""The pair kernel against a pair-by-pair evaluation of the same contact law (forces.pair_forces)."""
+
+import numpy as np
+import pytest
+
+from chuteflow import Config, Simulation, forces, neighbors
+
+
+def _reference(sim, hist, touch):
+    """Every listed pair in order, with the scalar ``contact``: per-sphere totals, new history and flags."""
+    pl, p = sim.pairs, sim.params
+    n = sim.pos.shape[0]
+    total = np.zeros((n, 8))
+    pf = np.zeros((pl.size, 3))
+    for q in range(pl.size):
+        i, j = int(pl.pair_i[q]), int(pl.pair_j[q])
+        d = sim.pos[j] - sim.pos[i]
+        d[0] -= p.length * np.rint(d[0] / p.length)
+        d[1] -= p.width * np.rint(d[1] / p.width)
+        rs = sim.radius[i] + sim.radius[j]
+        r = float(np.sqrt(d @ d))
+        if r >= rs:
+            hist[q] = 0.0
+            touch[q] = 0
+            continue
+        touch[q] = 1
+        k = d / r
+        w = sim.radius[i] * sim.omg[i] + sim.radius[j] * sim.omg[j]
+        vr = sim.vel[j] - sim.vel[i] - np.cross(w, k)
+        fi, fj = sim.frozen[i], sim.frozen[j]
+        s = 1 if (fi or fj) else 0
+        m_eff = sim.mass[j] if fi else sim.mass[i] if fj else sim.mass[i] * sim.mass[j] / (sim.mass[i] + sim.mass[j])
+        share_i = 0.0 if fi else 1.0 if fj else 0.5
+        out = sim._eng.contact(tuple(sim.pn[s]), tuple(sim.pt[s]), rs - r, *k, *vr, m_eff, sim.dt, sim.dt, hist, q)
+        f, c, dn, dt = np.array(out[:3]), np.array(out[3:6]), out[6], out[7]
+        pf[q] = f
+        total[i, :3] += f
+        total[j, :3] -= f
+        total[i, 3:6] += c
+        total[j, 3:6] += c
+        total[i, 6:] += share_i * np.array([dn, dt])
+        total[j, 6:] += (1.0 - share_i) * np.array([dn, dt])
+    return total, pf
+
+
+@pytest.mark.parametrize("model", ["linear", "walton"])
+def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
+    """A dense bed over a frozen base, cut into many blocks (cross slots in use), some contacts ending: the
+    two-pass kernel gives every sphere the sum of its listed pairs' forces, clears the history of pairs that
+    separated, flags the touching ones and records each pair's force.  Agreement to round-off (the kernel
+    fuses multiply-adds, the reference does not)."""
+    monkeypatch.setattr(neighbors, "BLOCK_MIN", 30)
+    monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
+    normal = {"linear": "linear", "walton": "walton-braun"}[model]
+    tangential = {"linear": "linear-history", "walton": "walton"}[model]
+    sim = Simulation(Config.from_dict({"particles": {"per_area": 6.0}, "base": {"kind": "frozen"},
+                                       "contact": {"normal": normal, "tangential": tangential},
+                                       "init": {"seed": 2}}))
+    sim.run(steps=400)
+    sim.pos += 20 * sim.dt * sim.vel  # moved on without a force evaluation: some contacts end, others begin
+    pl = sim.pairs
+    assert pl.block_start.size - 1 >= 4 and pl.cross_size > 0
+    hist, touch = pl.history.copy(), pl.touch.copy()
+    total, pf_ref = _reference(sim, hist, touch)
+    assert 0 < touch.sum() < pl.size and np.any(pl.touch > touch) and np.any(pl.touch < touch)
+    m = sim.model
+    sim.acc[:] = 0.0
+    forces.pair_forces(m.normal.id, m.tangential.id, m.normal.history, m.history, sim.pos, sim.vel, sim.omg,
+                       sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch,
+                       pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn, sim.pt,
+                       sim.params.length, sim.params.width, sim.dt, sim.dt, sim.acc, pl.cross_buffer,
+                       pl.cross_touch, True, pl.pair_force)
+    got = sim.acc.copy()
+    sim.acc[:] = 0.0
+    for a in range(sim.pos.shape[0]):  # cross slots, as gather adds them
+        for s in pl.cross_target_slots[pl.cross_target_start[a]:pl.cross_target_start[a + 1]]:
+            if pl.cross_touch[s]:
+                got[a, :3] -= pl.cross_buffer[s, :3]
+                got[a, 3:] += pl.cross_buffer[s, 3:]
+    scale = np.abs(total).max(axis=0)
+    np.testing.assert_allclose(got, total, rtol=0, atol=1e-12 * scale.max())
+    np.testing.assert_array_equal(pl.touch, touch)
+    np.testing.assert_allclose(pl.history, hist, rtol=0, atol=1e-12 * np.abs(hist).max())
+    np.testing.assert_array_equal(pl.history[touch == 0], 0.0)
+    np.testing.assert_allclose(pl.pair_force, pf_ref, rtol=0, atol=1e-12 * scale[:3].max())
+    np.testing.assert_array_equal(pl.pair_force[touch == 0], 0.0)
