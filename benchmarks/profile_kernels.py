@@ -54,18 +54,19 @@ def kernel_args(sim):
     m = sim.model
     ids = (m.normal.id, m.tangential.id, m.normal.history, m.history)
     gx, gy, gz = p.gravity
-    turn = sim.config.run.orientations
-    kd = (sim.pos, sim.vel, sim.omg, sim.quat, sim.force, sim.torque, sim.mass, sim.inertia, sim.frozen, gx, gy, gz,
-          sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy, turn)
-    pf = ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j,
-                pl.history, pl.touch, pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn, sim.pt,
-                p.length, p.width, sim.dt, sim.dt, sim.acc, pl.cross_buffer, pl.cross_touch, False, pl.pair_force)
+    turn = 1 if sim.config.run.orientations else 0
+    kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.inertia, sim.frozen, gx, gy, gz,
+          sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy)
+    pf = ids + (sim.pos, sim.vel, sim.omg, sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i,
+                pl.pair_j, pl.history, pl.touch, pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn,
+                sim.pt, p.length, p.width, sim.dt, sim.dt, sim.acc, pl.cross_buffer, pl.cross_touch, False,
+                pl.pair_force, turn)
 
     def ga(kick):
-        return ids + (sim.pos, sim.vel, sim.omg, sim.quat, sim.radius, sim.mass, sim.inertia, sim.frozen, sim.acc,
+        return ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.inertia, sim.frozen, sim.acc,
                       pl.cross_buffer, pl.cross_touch, pl.cross_target_start, pl.cross_target_slots, sim.base_plane,
                       sim.base_hist, sim.pn, sim.pt, sim.dt, sim.dt, sim.force, sim.torque, sim.energy, kick, gx, gy,
-                      gz, sim.x_ref, 0.0, 0.0, 0.0, turn)
+                      gz, sim.x_ref, 0.0, 0.0, 0.0)
 
     return ids, kd, pf, ga(False), ga(True)
 

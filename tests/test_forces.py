@@ -66,10 +66,10 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
     m = sim.model
     sim.acc[:] = 0.0
     forces.pair_forces(m.normal.id, m.tangential.id, m.normal.history, m.history, sim.pos, sim.vel, sim.omg,
-                       sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch,
-                       pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn, sim.pt,
+                       sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history,
+                       pl.touch, pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn, sim.pt,
                        sim.params.length, sim.params.width, sim.dt, sim.dt, sim.acc, pl.cross_buffer,
-                       pl.cross_touch, True, pl.pair_force)
+                       pl.cross_touch, True, pl.pair_force, 0)
     got = sim.acc.copy()
     sim.acc[:] = 0.0
     for a in range(sim.pos.shape[0]):  # cross slots, as gather adds them

@@ -26,17 +26,18 @@ def engine(model: ContactModel) -> SimpleNamespace:
 
 
 @njit(cache=True)
-def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist, touch,
-                   block_start, block_slot, pair_slot, contact_pair, cross_target_start, cross_target_slots,
+def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
+                   touch, block_start, block_slot, pair_slot, contact_pair, cross_target_start, cross_target_slots,
                    cross_buffer, cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp, force, torque,
-                   energy, record, pf):
-    """F^n at the current positions into ``force`` and ``torque`` (no kick)."""
-    pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist, touch,
-                block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer,
-                cross_touch, record, pf)
-    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, pos, rad, mass, mass, frozen, acc, cross_buffer, cross_touch,
+                   energy, record, pf, turn):
+    """F^n at the current positions into ``force`` and ``torque`` (no kick); ``turn``: the pending turn of
+    the orientations (``integrate.turn_mode``; 0 if no drift came before)."""
+    pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
+                touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc,
+                cross_buffer, cross_touch, record, pf, turn)
+    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, mass, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
-           energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0, False)
+           energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
@@ -46,29 +47,32 @@ def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, i
               dt, x_ref, drift, since, half_skin2, force, torque, energy, record, pf, orientations, step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
-    Each step is kick-drift, then the pair forces; the gather of one step's forces and the next step's
-    kick-drift are one pass.  With ``record``, the last step's pair forces go to ``pf``; ``orientations``:
-    update the quaternions; ``step``: the number of steps done before this call (the quaternions are
-    renormalised on fixed step numbers, so that neither chunking nor restarts change a bit).
+    Each step is kick-drift, then the pair forces (whose pass also turns the orientations by the step just
+    made); the gather of one step's forces and the next step's kick-drift are one pass.  With ``record``, the
+    last step's pair forces go to ``pf``; ``orientations``: update the quaternions; ``step``: the number of
+    steps done before this call (the quaternions are renormalised on fixed step numbers, so that neither
+    chunking nor restarts change a bit).  After an early return, the turn of the last step begun is still
+    to make (by ``compute_forces``).
     """
     if nsteps <= 0:
         return 0, False
     since[0] += 1
     t = since[0] * dt
-    d2 = kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
-                    drift[0] * t, drift[1] * t, drift[2] * t, energy, turn_mode(orientations, step))
+    d2 = kick_drift(pos, vel, omg, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref, drift[0] * t,
+                    drift[1] * t, drift[2] * t, energy)
     for s in range(nsteps):
         if d2 > half_skin2:
             return s + 1, True
         last = s == nsteps - 1
-        pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                    touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt, acc,
-                    cross_buffer, cross_touch, record and last, pf)
+        rec = record and last
+        turn = turn_mode(orientations, step + s)
+        pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
+                    hist, touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt, acc,
+                    cross_buffer, cross_touch, rec, pf, turn)
         if not last:
             since[0] += 1
         t = since[0] * dt
-        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer,
+        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, inertia, frozen, acc, cross_buffer,
                     cross_touch, cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt, force,
-                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t,
-                    turn_mode(orientations, step + s + 1))
+                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
     return nsteps, False

@@ -25,13 +25,13 @@ from numba import njit, prange
 
 from .contact.dispatch import contact, normal_energy, tangential_energy
 from .geometry import minimum_image, separation
-from .integrate import advance, store_advanced
+from .integrate import advance, store_advanced, turn_sphere
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_start, pair_i, pair_j, hist, touch,
-                block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, cross_buffer,
-                cross_touch, record, pf):
+def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
+                touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc,
+                cross_buffer, cross_touch, record, pf, turn):
     """Evaluate every listed pair, block by block, and add its force into ``acc`` (or the cross buffer).
 
     ``acc[a]`` (zero on entry) receives [force (3), sum of k x T (3), normal and tangential dissipation (2)]
@@ -41,6 +41,11 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
 
     A contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen one
     books all of it (frozen spheres book nothing).
+
+    With ``turn`` (``integrate.turn_mode``), each block first turns its free spheres' orientations by the
+    drift that brought them here (``integrate.turn_sphere``; the kernel reads no orientation).  In a loop of
+    their own the turns cost ~6 ns per sphere-step; fused into the gather's kick, where the paper's
+    integrator has them, ~11.
 
     Two passes per block.  The first tests the distance of every pair and lists those in contact
     (``contact_pair``, scratch) without branching on the outcome; the second evaluates the contacts.  In a
@@ -54,6 +59,10 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
     """
     for b in prange(block_start.shape[0] - 1):
         hi = block_start[b + 1]
+        if turn:
+            for a in range(block_start[b], hi):
+                if not frozen[a]:
+                    turn_sphere(a, quat, omg, dt, turn)
         p0 = row_start[block_start[b]]
         p1 = row_start[hi]
         for q in range(block_slot[b], block_slot[b + 1]):
@@ -161,9 +170,9 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, frozen, row_s
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, frozen, acc, cross_buffer, cross_touch,
+def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, inertia, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
-           energy, kick, gx, gy, gz, x_ref, ux, uy, uz, turn):
+           energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator for the next step.
 
@@ -238,8 +247,7 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, inertia, fro
                 vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1],
                                                        omg[a, 2], fx, fy, fz, tx, ty, tz, mass[a], inertia[a], gx,
                                                        gy, gz, dt)
-                d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz,
-                                    energy, turn)
+                d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
             else:
                 force[a, 0] = fx
                 force[a, 1] = fy

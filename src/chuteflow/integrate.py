@@ -11,6 +11,11 @@ The synchronous velocity at step n, for output, is v^n = v^(n-1/2) + (F^n/m + g)
 
 ``advance`` is the update of one sphere as a pure function of scalars; ``kick_drift`` applies it to every
 sphere, and ``forces.gather`` applies it right after summing a sphere's force (one pass instead of two).
+
+The turn of step n, q^(n+1) = exp(w^(n+1/2) dt / 2) q^n, is made by the pair-force pass at x^(n+1)
+(``forces.pair_forces``, :func:`turn_sphere`), from the angular velocity w^(n+1/2) it finds there: the same
+arithmetic on the same numbers as turning right after the kick, in a cheaper place (see ``pair_forces``).
+Whenever a run returns, every quaternion is q^n with the positions x^n.
 """
 
 from __future__ import annotations
@@ -61,8 +66,22 @@ def normalised(qw, qx, qy, qz):
 
 @njit(cache=True)
 def turn_mode(orientations, step):
-    """The ``turn`` argument of the kick that begins step number ``step`` (counted over the whole run)."""
+    """The ``turn`` argument of :func:`turn_sphere` for the drift of step number ``step`` (0, 1, 2, ... over
+    the whole run): 0 without orientations, 2 on the steps that renormalise, else 1."""
     return 0 if not orientations else 2 if step % RENORMALISE_EVERY == 0 else 1
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def turn_sphere(a, quat, omg, dt, turn):
+    """Turn sphere a's orientation by its current (half-step) angular velocity over dt; ``turn`` 2 also
+    renormalises it (see :func:`turn_mode`)."""
+    qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], omg[a, 0], omg[a, 1], omg[a, 2], dt)
+    if turn == 2:
+        qw, qx, qy, qz = normalised(qw, qx, qy, qz)
+    quat[a, 0] = qw
+    quat[a, 1] = qx
+    quat[a, 2] = qy
+    quat[a, 3] = qz
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -81,12 +100,11 @@ def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, inertia, gx, g
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref,
-               ux, uy, uz, energy, turn):
-    """One leap-frog step for every free sphere; returns max |x - x_ref - u|^2 (m^2) for the skin check.
+def kick_drift(pos, vel, omg, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref, ux, uy, uz, energy):
+    """One leap-frog kick and drift for every free sphere (the turn of its orientation is left to the next
+    force pass); returns max |x - x_ref - u|^2 (m^2) for the skin check.
 
-    ``energy[:, 0]`` accumulates the work done by gravity (J); ``turn``: 0 leaves the orientations, 1 turns
-    them, 2 turns and renormalises them.
+    ``energy[:, 0]`` accumulates the work done by gravity (J).
     """
     n = pos.shape[0]
     dmax = 0.0
@@ -97,15 +115,14 @@ def kick_drift(pos, vel, omg, quat, force, torque, mass, inertia, frozen, gx, gy
             vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2],
                                                    force[a, 0], force[a, 1], force[a, 2], torque[a, 0],
                                                    torque[a, 1], torque[a, 2], mass[a], inertia[a], gx, gy, gz, dt)
-            d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy,
-                                turn)
+            d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
         dmax = max(dmax, d2)
     return dmax
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
-def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_ref, ux, uy, uz, energy, turn):
-    """Store sphere a's new velocities, move it (and turn it, see ``kick_drift``); returns |x - x_ref - u|^2 (m^2)."""
+def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy):
+    """Store sphere a's new velocities and move it; returns |x - x_ref - u|^2 (m^2)."""
     vel[a, 0] = vx
     vel[a, 1] = vy
     vel[a, 2] = vz
@@ -119,14 +136,6 @@ def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, quat, dt, x_r
     omg[a, 0] = wx
     omg[a, 1] = wy
     omg[a, 2] = wz
-    if turn:
-        qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], wx, wy, wz, dt)
-        if turn == 2:
-            qw, qx, qy, qz = normalised(qw, qx, qy, qz)
-        quat[a, 0] = qw
-        quat[a, 1] = qx
-        quat[a, 2] = qy
-        quat[a, 3] = qz
     ex = x - x_ref[a, 0] - ux
     ey = y - x_ref[a, 1] - uy
     ez = z - x_ref[a, 2] - uz

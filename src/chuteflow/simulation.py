@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import initial, neighbors
+from . import initial, integrate, neighbors
 from .config import Config, Resolved
 from .contact.registry import ContactModel, get_model
 from .engine import engine
@@ -243,14 +243,14 @@ class Simulation:
             i, j = int(pl.pair_i[p]), int(pl.pair_j[p])
             raise ChuteflowError(f"positions[{i}] and positions[{j}] overlap: spheres must not overlap at the start")
 
-    def _compute_forces(self, dt_disp: float, record: bool = True) -> None:
+    def _compute_forces(self, dt_disp: float, record: bool = True, turn: int = 0) -> None:
         p, pl = self.params, self.pairs
-        self._eng.compute_forces(self.pos, self.vel, self.omg, self.radius, self.mass, self.frozen, pl.row_start,
-                                 pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.block_slot,
-                                 pl.pair_slot, pl.contact_pair, pl.cross_target_start, pl.cross_target_slots,
-                                 pl.cross_buffer, pl.cross_touch, self.acc, self.base_plane, self.base_hist, self.pn,
-                                 self.pt, p.length, p.width, self.dt, dt_disp, self.force, self.torque, self.energy,
-                                 record, pl.pair_force)
+        self._eng.compute_forces(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.frozen,
+                                 pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
+                                 pl.block_slot, pl.pair_slot, pl.contact_pair, pl.cross_target_start,
+                                 pl.cross_target_slots, pl.cross_buffer, pl.cross_touch, self.acc, self.base_plane,
+                                 self.base_hist, self.pn, self.pt, p.length, p.width, self.dt, dt_disp, self.force,
+                                 self.torque, self.energy, record, pl.pair_force, turn)
 
     def _start(self) -> None:
         """F^0 at x^0 (no surface displacement yet), then v^(-1/2) = v^0 - (F^0/m + g) dt/2."""
@@ -301,7 +301,9 @@ class Simulation:
             self.step += done
             if rebuild:
                 self._rebuild()
-                self._compute_forces(self.dt, record=left == 0)
+                # the orientations still owe the turn of the last step begun (see engine.run_steps)
+                self._compute_forces(self.dt, record=left == 0,
+                                     turn=integrate.turn_mode(self.config.run.orientations, self.step - 1))
         self.wall_time += time.perf_counter() - t0
 
     # ---- observation -------------------------------------------------------------------------------
