@@ -89,7 +89,7 @@ def build_parts(sim, reps: int) -> dict:
     cell, counts, members, ncx, ncy, ncz = nb._cell_list(pos, cell_size, lx, ly)
     old = sim.pairs
     cap = int(np.diff(old.row_start).max()) + 4
-    out_j = np.empty((n, cap), dtype=np.int32)
+    out_j = np.empty((n, cap + 1), dtype=np.int32)
     found = np.zeros(n, dtype=np.int64)
     out["scan (one pass)"] = timeit(lambda: nb._scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy,
                                                      ncz, out_j, found), reps)

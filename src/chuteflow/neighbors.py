@@ -151,11 +151,33 @@ def _stencil(n):
     return np.array([0])
 
 
+@njit(cache=True, inline="always")
+def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, fi, lx, ly, out, k, cap):
+    """Candidates ``members[lo:hi]`` of i's row: each j > i within reach is written at ``out[i, k]`` and k
+    counts it.  No branch on the outcome (a third of the candidates pass, at random): the slot is written
+    anyway and k advances by the test's truth value.  Column ``cap`` of ``out`` takes the writes past the
+    capacity (the row is then scanned again, wider)."""
+    for m in range(lo, hi):
+        j = members[m]
+        dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
+        dz = pos[j, 2] - zi
+        cut = ri + rad[j]
+        ok = (j > i) & (dx * dx + dy * dy + dz * dz < cut * cut) & (not (fi & frozen[j]))
+        out[i, min(k, cap)] = j
+        k += ok
+    return k
+
+
 @njit(cache=True, parallel=True)
 def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found):
-    """Neighbours j > i of every i into ``out[i, :found[i]]`` (``found`` may exceed the capacity)."""
+    """Neighbours j > i of every i into ``out[i, :found[i]]`` (``found`` may exceed the capacity,
+    ``out.shape[1] - 1``).
+
+    Cells are numbered x fastest, so the three x-neighbours of a cell away from the periodic seam are one
+    run of ``members``: nine runs per sphere instead of 27 cells (the scan's short loops were its cost).
+    """
     n = pos.shape[0]
-    cap = out.shape[1]
+    cap = out.shape[1] - 1  # the last column is scratch (see _take)
     sx = _stencil(ncx)
     sy = _stencil(ncy)
     for i in prange(n):
@@ -168,6 +190,7 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
         cx = cell[i, 0]
         cy = cell[i, 1]
         cz = cell[i, 2]
+        inner = ncx >= 3 and 0 < cx < ncx - 1
         for oz in range(-1, 2):
             iz = cz + oz
             if iz < 0 or iz >= ncz:
@@ -178,24 +201,20 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
                     iy += ncy
                 elif iy >= ncy:
                     iy -= ncy
-                for ox in sx:
-                    ix = cx + ox
-                    if ix < 0:
-                        ix += ncx
-                    elif ix >= ncx:
-                        ix -= ncx
-                    c = (iz * ncy + iy) * ncx + ix
-                    for m in range(counts[c], counts[c + 1]):
-                        j = members[m]
-                        if j <= i or (fi and frozen[j]):
-                            continue
-                        dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
-                        dz = pos[j, 2] - zi
-                        cut = ri + rad[j]
-                        if dx * dx + dy * dy + dz * dz < cut * cut:
-                            if k < cap:
-                                out[i, k] = j
-                            k += 1
+                row = (iz * ncy + iy) * ncx
+                if inner:
+                    k = _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi,
+                              ri, fi, lx, ly, out, k, cap)
+                else:
+                    for ox in sx:
+                        ix = cx + ox
+                        if ix < 0:
+                            ix += ncx
+                        elif ix >= ncx:
+                            ix -= ncx
+                        c = row + ix
+                        k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, fi, lx,
+                                  ly, out, k, cap)
         found[i] = k
 
 
@@ -303,7 +322,7 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
     found = np.zeros(n, dtype=np.int64)
     while True:
-        out = np.empty((n, cap), dtype=np.int32)
+        out = np.empty((n, cap + 1), dtype=np.int32)
         _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found)
         most = int(found.max()) if n else 0
         if most <= cap:
