@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+import pytest
 
 from chuteflow import Config, Simulation
 
@@ -25,11 +26,17 @@ def test_free_fall_follows_leapfrog_closed_form():
         np.testing.assert_allclose(sim.state.velocities[0], v0[0] + g * t, rtol=1e-12, atol=1e-15)
 
 
-def test_spinning_sphere_quaternion_turns_by_omega_t():
+@pytest.mark.parametrize("scale", [1.0, None])
+def test_spinning_sphere_quaternion_turns_by_omega_t(scale):
+    """|w| dt / 2 small (the series of integrate.rotate) and >= 0.01 (its trigonometric branch, taken by
+    the second loop of integrate.turn_block); the norm is kept at 1 by the renormalisation every 32 steps."""
     cfg = box_config()
     w = np.array([3.0, -4.0, 12.0])  # rad/s, |w| = 13
+    if scale is None:
+        dt = Simulation(cfg).dt
+        w *= 0.03 / (13.0 * dt)  # |w| dt / 2 = 0.015
     sim = Simulation.from_arrays(cfg, [[0.005, 0.005, 0.003]], [[0.0, 0.0, 0.0]], [w])
-    sim.run(steps=5000)
+    sim.run(steps=5001)
     t = sim.time
     wn = np.linalg.norm(w)
     angle = wn * t

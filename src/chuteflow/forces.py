@@ -25,7 +25,7 @@ from numba import njit, prange
 
 from .contact.dispatch import contact, normal_energy, tangential_energy
 from .geometry import minimum_image, separation
-from .integrate import advance, store_advanced, turn_sphere
+from .integrate import advance, store_advanced, turn_block
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
@@ -43,9 +43,9 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
     books all of it (frozen spheres book nothing).
 
     With ``turn`` (``integrate.turn_mode``), each block first turns its free spheres' orientations by the
-    drift that brought them here (``integrate.turn_sphere``; the kernel reads no orientation).  In a loop of
-    their own the turns cost ~6 ns per sphere-step; fused into the gather's kick, where the paper's
-    integrator has them, ~11.
+    drift that brought them here (``integrate.turn_block``; the kernel reads no orientation): in a loop of
+    their own the turns vectorise (~2 ns per sphere-step); fused into the gather's kick, where the paper's
+    integrator has them, they cost ~11.
 
     Two passes per block.  The first tests the distance of every pair and lists those in contact
     (``contact_pair``, scratch) without branching on the outcome; the second evaluates the contacts.  In a
@@ -60,9 +60,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
     for b in prange(block_start.shape[0] - 1):
         hi = block_start[b + 1]
         if turn:
-            for a in range(block_start[b], hi):
-                if not frozen[a]:
-                    turn_sphere(a, quat, omg, dt, turn)
+            turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
         p0 = row_start[block_start[b]]
         p1 = row_start[hi]
         for q in range(block_slot[b], block_slot[b + 1]):

@@ -13,7 +13,7 @@ The synchronous velocity at step n, for output, is v^n = v^(n-1/2) + (F^n/m + g)
 sphere, and ``forces.gather`` applies it right after summing a sphere's force (one pass instead of two).
 
 The turn of step n, q^(n+1) = exp(w^(n+1/2) dt / 2) q^n, is made by the pair-force pass at x^(n+1)
-(``forces.pair_forces``, :func:`turn_sphere`), from the angular velocity w^(n+1/2) it finds there: the same
+(``forces.pair_forces``, :func:`turn_block`), from the angular velocity w^(n+1/2) it finds there: the same
 arithmetic on the same numbers as turning right after the kick, in a cheaper place (see ``pair_forces``).
 Whenever a run returns, every quaternion is q^n with the positions x^n.
 """
@@ -35,7 +35,7 @@ def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
 
     The rotation quaternion (cos h, sin h w/|w|), h = |w| dt / 2, has unit norm to round-off, so the
     product is not renormalised here (that cost ~1 ns per sphere-step) but every ``RENORMALISE_EVERY``
-    steps (:func:`store_advanced`); the norm drifts by ~1e-16 per step in between.
+    steps (:func:`turn_block`); the norm drifts by ~1e-16 per step in between.
     """
     w2 = wx * wx + wy * wy + wz * wz
     h2 = 0.25 * w2 * dt * dt  # h^2
@@ -57,31 +57,61 @@ def rotate(qw, qx, qy, qz, wx, wy, wz, dt):
             c * qy - rx * qz + ry * qw + rz * qx, c * qz + rx * qy - ry * qx + rz * qw)
 
 
-@njit(cache=True, inline="always")
-def normalised(qw, qx, qy, qz):
-    """q / |q|."""
-    inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    return qw * inv, qx * inv, qy * inv, qz * inv
-
-
 @njit(cache=True)
 def turn_mode(orientations, step):
-    """The ``turn`` argument of :func:`turn_sphere` for the drift of step number ``step`` (0, 1, 2, ... over
+    """The ``turn`` argument of :func:`turn_block` for the drift of step number ``step`` (0, 1, 2, ... over
     the whole run): 0 without orientations, 2 on the steps that renormalise, else 1."""
     return 0 if not orientations else 2 if step % RENORMALISE_EVERY == 0 else 1
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
-def turn_sphere(a, quat, omg, dt, turn):
-    """Turn sphere a's orientation by its current (half-step) angular velocity over dt; ``turn`` 2 also
-    renormalises it (see :func:`turn_mode`)."""
-    qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], omg[a, 0], omg[a, 1], omg[a, 2], dt)
+@njit(cache=True, fastmath={"contract"})
+def turn_block(quat, omg, frozen, dt, lo, hi, turn):
+    """Turn the orientations of the free spheres lo..hi-1 by their current (half-step) angular velocities
+    over dt, as :func:`rotate`; ``turn`` 2 also renormalises them (see :func:`turn_mode`).
+
+    The common case (|w| dt / 2 < 0.01: the series of :func:`rotate`) runs over flat views of the block
+    without a branch, which LLVM vectorises (AVX-512: 2.2 ns per sphere, 6 for the loop of scalar
+    ``rotate`` calls); larger turns and frozen spheres are left to a second, scalar loop.
+    """
+    m = hi - lo
+    q = quat[lo:hi].reshape(4 * m)
+    w = omg[lo:hi].reshape(3 * m)
+    fz = frozen[lo:hi]
+    big = 0
+    for a in range(m):
+        wx = w[3 * a]
+        wy = w[3 * a + 1]
+        wz = w[3 * a + 2]
+        h2 = 0.25 * (wx * wx + wy * wy + wz * wz) * dt * dt
+        c = 1.0 - h2 * (0.5 - h2 * (_INV_4F - h2 * _INV_6F))
+        s = 0.5 * dt * (1.0 - h2 * (_INV_3F - h2 * (_INV_5F - h2 * _INV_7F)))
+        rx = s * wx
+        ry = s * wy
+        rz = s * wz
+        qw = q[4 * a]
+        qx = q[4 * a + 1]
+        qy = q[4 * a + 2]
+        qz = q[4 * a + 3]
+        small = h2 < 1e-4
+        go = small & (not fz[a])
+        q[4 * a] = c * qw - rx * qx - ry * qy - rz * qz if go else qw
+        q[4 * a + 1] = c * qx + rx * qw + ry * qz - rz * qy if go else qx
+        q[4 * a + 2] = c * qy - rx * qz + ry * qw + rz * qx if go else qy
+        q[4 * a + 3] = c * qz + rx * qy - ry * qx + rz * qw if go else qz
+        big += not small
+    if big:
+        for a in range(lo, hi):
+            if not frozen[a] and 0.25 * (omg[a, 0] ** 2 + omg[a, 1] ** 2 + omg[a, 2] ** 2) * dt * dt >= 1e-4:
+                quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3] = rotate(quat[a, 0], quat[a, 1], quat[a, 2],
+                                                                        quat[a, 3], omg[a, 0], omg[a, 1],
+                                                                        omg[a, 2], dt)
     if turn == 2:
-        qw, qx, qy, qz = normalised(qw, qx, qy, qz)
-    quat[a, 0] = qw
-    quat[a, 1] = qx
-    quat[a, 2] = qy
-    quat[a, 3] = qz
+        for a in range(m):
+            inv = 1.0 / math.sqrt(q[4 * a] ** 2 + q[4 * a + 1] ** 2 + q[4 * a + 2] ** 2 + q[4 * a + 3] ** 2)
+            q[4 * a] *= inv
+            q[4 * a + 1] *= inv
+            q[4 * a + 2] *= inv
+            q[4 * a + 3] *= inv
 
 
 @njit(cache=True, fastmath={"contract"})
