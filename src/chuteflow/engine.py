@@ -35,13 +35,13 @@ def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, froz
     pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
                 touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc,
                 cross_buffer, cross_touch, record, pf, turn)
-    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, mass, frozen, acc, cross_buffer, cross_touch,
+    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, pos, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
            energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
-def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, inertia, frozen, row_start, pair_i,
+def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, reciprocal, frozen, row_start, pair_i,
               pair_j, hist, touch, block_start, block_slot, pair_slot, contact_pair, cross_target_start,
               cross_target_slots, cross_buffer, cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz,
               dt, x_ref, drift, since, half_skin2, force, torque, energy, record, pf, orientations, step):
@@ -58,7 +58,7 @@ def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, i
         return 0, False
     since[0] += 1
     t = since[0] * dt
-    d2 = kick_drift(pos, vel, omg, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref, drift[0] * t,
+    d2 = kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, drift[0] * t,
                     drift[1] * t, drift[2] * t, energy)
     for s in range(nsteps):
         if d2 > half_skin2:
@@ -72,7 +72,7 @@ def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, i
         if not last:
             since[0] += 1
         t = since[0] * dt
-        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, inertia, frozen, acc, cross_buffer,
+        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_buffer,
                     cross_touch, cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt, force,
                     torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
     return nsteps, False

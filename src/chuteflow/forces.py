@@ -168,7 +168,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, inertia, frozen, acc, cross_buffer, cross_touch,
+def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_buffer, cross_touch,
            cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
            energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
@@ -243,8 +243,8 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, inertia, frozen, a
             energy[a, 2] += dtan
             if kick:
                 vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1],
-                                                       omg[a, 2], fx, fy, fz, tx, ty, tz, mass[a], inertia[a], gx,
-                                                       gy, gz, dt)
+                                                       omg[a, 2], fx, fy, fz, tx, ty, tz, mass[a], reciprocal[a, 0],
+                                                       reciprocal[a, 1], gx, gy, gz, dt)
                 d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
             else:
                 force[a, 0] = fx

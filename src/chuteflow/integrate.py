@@ -115,14 +115,14 @@ def turn_block(quat, omg, frozen, dt, lo, hi, turn):
 
 
 @njit(cache=True, fastmath={"contract"})
-def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, inertia, gx, gy, gz, dt):
+def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, im, ii, gx, gy, gz, dt):
     """Half-step velocities v, w (m/s, rad/s) kicked by force F (N) and torque N (N m) over dt (s);
-    also returns the work done by gravity over the step, m g . v dt (J)."""
-    im = 1.0 / mass
+    also returns the work done by gravity over the step, m g . v dt (J).  ``im`` = 1/m (1/kg) and
+    ``ii`` = 1/I (1/(kg m^2)) come precomputed (``Simulation.reciprocal``): the two divisions cost ~1.5 ns
+    per sphere-step here, and give the same numbers."""
     vx = vx + (fx * im + gx) * dt
     vy = vy + (fy * im + gy) * dt
     vz = vz + (fz * im + gz) * dt
-    ii = 1.0 / inertia
     wx = wx + tx * ii * dt
     wy = wy + ty * ii * dt
     wz = wz + tz * ii * dt
@@ -130,11 +130,11 @@ def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, inertia, gx, g
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def kick_drift(pos, vel, omg, force, torque, mass, inertia, frozen, gx, gy, gz, dt, x_ref, ux, uy, uz, energy):
+def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, ux, uy, uz, energy):
     """One leap-frog kick and drift for every free sphere (the turn of its orientation is left to the next
     force pass); returns max |x - x_ref - u|^2 (m^2) for the skin check.
 
-    ``energy[:, 0]`` accumulates the work done by gravity (J).
+    ``energy[:, 0]`` accumulates the work done by gravity (J); ``reciprocal[a]`` = (1/m, 1/I) (see ``advance``).
     """
     n = pos.shape[0]
     dmax = 0.0
@@ -144,7 +144,8 @@ def kick_drift(pos, vel, omg, force, torque, mass, inertia, frozen, gx, gy, gz, 
         else:
             vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2],
                                                    force[a, 0], force[a, 1], force[a, 2], torque[a, 0],
-                                                   torque[a, 1], torque[a, 2], mass[a], inertia[a], gx, gy, gz, dt)
+                                                   torque[a, 1], torque[a, 2], mass[a], reciprocal[a, 0],
+                                                   reciprocal[a, 1], gx, gy, gz, dt)
             d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
         dmax = max(dmax, d2)
     return dmax

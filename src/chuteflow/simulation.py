@@ -129,6 +129,7 @@ class Simulation:
         for name, value in particles.items():
             setattr(sim, name, np.ascontiguousarray(value))
         sim.frozen = sim.frozen.astype(np.bool_)
+        sim._reciprocals()
         p = sim.params
         sim.pn = np.stack([sim.model.normal.parameters(p.pair), sim.model.normal.parameters(p.base)])
         sim.pt = np.stack([sim.model.tangential.parameters(p.pair), sim.model.tangential.parameters(p.base)])
@@ -139,8 +140,11 @@ class Simulation:
         pl.pair_force[:] = contacts["pair_force"]
         sim.pairs = pl
         sim.acc = np.zeros((n, 8))
-        # not saved: the largest displacement possible before a rebuild, so no pair is skipped wrongly
         return sim
+
+    def _reciprocals(self) -> None:
+        """``reciprocal[a]`` = (1/m, 1/I) (1/kg, 1/(kg m^2)), for the kicks."""
+        self.reciprocal = np.stack([1.0 / self.mass, 1.0 / self.inertia], axis=1)
 
     def _initial_arrays(self) -> dict:
         p, cfg = self.params, self.config
@@ -172,6 +176,7 @@ class Simulation:
         self.radius = np.full(n, p.radius) if radius is None else np.ascontiguousarray(radius, dtype=float)
         self.mass = np.full(n, p.mass)
         self.inertia = 0.4 * self.mass * self.radius**2
+        self._reciprocals()
         if quat is None:
             quat = np.zeros((n, 4))
             quat[:, 0] = 1.0
@@ -201,7 +206,8 @@ class Simulation:
     #: particles are re-ordered cell by cell every SORT_EVERY rebuilds once there are SORT_MIN of them
     SORT_EVERY = 20
     SORT_MIN = 2 * neighbors.BLOCK_MIN
-    _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "frozen", "ids",
+    _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "reciprocal",
+                        "frozen", "ids",
                         "image", "energy", "base_hist", "x_ref")
 
     def _sort(self) -> None:
@@ -290,7 +296,7 @@ class Simulation:
             pl = self.pairs
             # the last step records its pair forces (pairs.pair_force) for measurements
             done, rebuild = self._eng.run_steps(
-                left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.inertia,
+                left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal,
                 self.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
                 pl.block_slot, pl.pair_slot, pl.contact_pair, pl.cross_target_start, pl.cross_target_slots,
                 pl.cross_buffer, pl.cross_touch, self.acc, self.base_plane, self.base_hist, self.pn, self.pt,
