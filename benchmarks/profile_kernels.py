@@ -58,13 +58,12 @@ def kernel_args(sim):
     kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.reciprocal, sim.frozen, gx, gy, gz,
           sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy)
     pf = ids + (sim.pos, sim.vel, sim.omg, sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i,
-                pl.pair_j, pl.history, pl.touch, pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn,
-                sim.pt, p.length, p.width, sim.dt, sim.dt, sim.acc, pl.cross_buffer, pl.cross_touch, False,
-                pl.pair_force, turn)
+                pl.pair_j, pl.history, pl.touch, pl.block_start, pl.pair_dest, pl.contact_pair, sim.pn, sim.pt,
+                p.length, p.width, sim.dt, sim.dt, pl.acc, False, pl.pair_force, turn)
 
     def ga(kick):
-        return ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.reciprocal, sim.frozen, sim.acc,
-                      pl.cross_buffer, pl.cross_touch, pl.cross_target_start, pl.cross_target_slots, sim.base_plane,
+        return ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.reciprocal, sim.frozen, pl.acc,
+                      pl.cross_target_start, sim.base_plane,
                       sim.base_hist, sim.pn, sim.pt, sim.dt, sim.dt, sim.force, sim.torque, sim.energy, kick, gx, gy,
                       gz, sim.x_ref, 0.0, 0.0, 0.0)
 
@@ -180,9 +179,9 @@ def main(argv: list[str] | None = None) -> int:
     def steps(k):
         pl = work.pairs
         eng.run_steps(k, work.pos, work.vel, work.omg, work.quat, work.radius, work.mass, work.reciprocal, work.frozen,
-                      pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.block_slot,
-                      pl.pair_slot, pl.contact_pair, pl.cross_target_start, pl.cross_target_slots, pl.cross_buffer,
-                      pl.cross_touch, work.acc, work.base_plane, work.base_hist, work.pn, work.pt, p.length, p.width,
+                      pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.pair_dest,
+                      pl.contact_pair, pl.cross_target_start, pl.acc, work.base_plane,
+                      work.base_hist, work.pn, work.pt, p.length, p.width,
                       gx, gy, gz, work.dt, work.x_ref, work.drift, work.since, half_skin2, work.force, work.torque,
                       work.energy, False, pl.pair_force, work.config.run.orientations, work.step)
 

@@ -64,19 +64,17 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
     total, pf_ref = _reference(sim, hist, touch)
     assert 0 < touch.sum() < pl.size and np.any(pl.touch > touch) and np.any(pl.touch < touch)
     m = sim.model
-    sim.acc[:] = 0.0
+    n = sim.pos.shape[0]
+    assert np.all(pl.acc == 0.0)
     forces.pair_forces(m.normal.id, m.tangential.id, m.normal.history, m.history, sim.pos, sim.vel, sim.omg,
                        sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history,
-                       pl.touch, pl.block_start, pl.block_slot, pl.pair_slot, pl.contact_pair, sim.pn, sim.pt,
-                       sim.params.length, sim.params.width, sim.dt, sim.dt, sim.acc, pl.cross_buffer,
-                       pl.cross_touch, True, pl.pair_force, 0)
-    got = sim.acc.copy()
-    sim.acc[:] = 0.0
-    for a in range(sim.pos.shape[0]):  # cross slots, as gather adds them
-        for s in pl.cross_target_slots[pl.cross_target_start[a]:pl.cross_target_start[a + 1]]:
-            if pl.cross_touch[s]:
-                got[a, :3] -= pl.cross_buffer[s, :3]
-                got[a, 3:] += pl.cross_buffer[s, 3:]
+                       pl.touch, pl.block_start, pl.pair_dest, pl.contact_pair, sim.pn, sim.pt, sim.params.length,
+                       sim.params.width, sim.dt, sim.dt, pl.acc, True, pl.pair_force, 0)
+    got = pl.acc[:n].copy()
+    for a in range(n):  # cross slots, as gather adds them
+        for s in range(n + pl.cross_target_start[a], n + pl.cross_target_start[a + 1]):
+            got[a] += pl.acc[s]
+    pl.acc[:] = 0.0
     scale = np.abs(total).max(axis=0)
     np.testing.assert_allclose(got, total, rtol=0, atol=1e-12 * scale.max())
     np.testing.assert_array_equal(pl.touch, touch)

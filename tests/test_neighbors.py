@@ -59,13 +59,15 @@ def test_blocks_and_cross_slots_cover_every_pair_once(rng, monkeypatch):
     cross = block_of[pl.pair_j] != block_of[pl.pair_i]
     assert 0 < cross.sum() == pl.cross_size < pl.size
     assert np.all(pl.pair_j[cross] >= pl.block_start[block_of[pl.pair_i[cross]] + 1])
-    slots_of_j = [pl.cross_target_slots[pl.cross_target_start[a]:pl.cross_target_start[a + 1]] for a in range(n)]
-    assert sorted(np.concatenate(slots_of_j).tolist()) == list(range(pl.cross_size))
-    assert all(np.all(np.diff(s) > 0) for s in slots_of_j)
-    targets = pl.pair_j[cross]  # cross pairs in pair order = slot order
+    # j's slots: the accumulator rows n + cross_target_start[j] ... n + cross_target_start[j + 1] - 1, in pair order
+    assert pl.acc.shape == (n + pl.cross_size, 8)
+    np.testing.assert_array_equal(pl.pair_dest[~cross], pl.pair_j[~cross])  # within a block: row j
+    dest = pl.pair_dest[cross] - n
+    assert sorted(dest.tolist()) == list(range(pl.cross_size))  # one slot per cross pair
+    targets = pl.pair_j[cross]
     for a in range(n):
-        assert np.all(targets[slots_of_j[a]] == a)
-
+        lo, hi = pl.cross_target_start[a], pl.cross_target_start[a + 1]
+        assert dest[targets == a].tolist() == list(range(lo, hi))  # a's slots, in pair order
 
 def _blocked_run(threads, monkeypatch, steps=1500):
     """A 300-sphere chute cut into ~10 blocks (the defaults would give one), sorted every 3 rebuilds."""

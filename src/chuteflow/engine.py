@@ -27,24 +27,22 @@ def engine(model: ContactModel) -> SimpleNamespace:
 
 @njit(cache=True)
 def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                   touch, block_start, block_slot, pair_slot, contact_pair, cross_target_start, cross_target_slots,
-                   cross_buffer, cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp, force, torque,
-                   energy, record, pf, turn):
+                   touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
+                   base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp, force, torque, energy, record, pf, turn):
     """F^n at the current positions into ``force`` and ``torque`` (no kick); ``turn``: the pending turn of
     the orientations (``integrate.turn_mode``; 0 if no drift came before)."""
     pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc,
-                cross_buffer, cross_touch, record, pf, turn)
-    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, pos, frozen, acc, cross_buffer, cross_touch,
-           cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
-           energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
+                touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, record, pf, turn)
+    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, pos, frozen, acc, cross_target_start,
+           base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy, False, 0.0, 0.0,
+           0.0, pos, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
 def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, reciprocal, frozen, row_start, pair_i,
-              pair_j, hist, touch, block_start, block_slot, pair_slot, contact_pair, cross_target_start,
-              cross_target_slots, cross_buffer, cross_touch, acc, base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz,
-              dt, x_ref, drift, since, half_skin2, force, torque, energy, record, pf, orientations, step):
+              pair_j, hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
+              base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz, dt, x_ref, drift, since, half_skin2, force, torque,
+              energy, record, pf, orientations, step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
     Each step is kick-drift, then the pair forces (whose pass also turns the orientations by the step just
@@ -67,12 +65,11 @@ def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, r
         rec = record and last
         turn = turn_mode(orientations, step + s)
         pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
-                    hist, touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt, acc,
-                    cross_buffer, cross_touch, rec, pf, turn)
+                    hist, touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt, acc, rec, pf, turn)
         if not last:
             since[0] += 1
         t = since[0] * dt
-        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_buffer,
-                    cross_touch, cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt, force,
-                    torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
+        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
+                    base_plane, base_hist, pn, pt, dt, dt, force, torque, energy, not last, gx, gy,
+                    gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
     return nsteps, False

@@ -30,14 +30,13 @@ from .integrate import advance, store_advanced, turn_block
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                touch, block_start, block_slot, pair_slot, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc,
-                cross_buffer, cross_touch, record, pf, turn):
-    """Evaluate every listed pair, block by block, and add its force into ``acc`` (or the cross buffer).
+                touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, record, pf, turn):
+    """Evaluate every listed pair, block by block, and add its force into ``acc``.
 
     ``acc[a]`` (zero on entry) receives [force (3), sum of k x T (3), normal and tangential dissipation (2)]
-    from the pairs of a's block, in pair order; a pair whose j lies in a later block writes j's part into
-    its cross slot (``pair_slot``) and flags it in ``cross_touch``.  Pairs out of contact clear their
-    history.  With ``record``, ``pf[p]`` gets the force on i of every pair (zero out of contact).
+    from the pairs of a's block, in pair order; j's part goes to row ``pair_dest[p]``: j itself, or, for a
+    j in a later block, the pair's cross slot (see :mod:`chuteflow.neighbors`).  Pairs out of contact clear
+    their history.  With ``record``, ``pf[p]`` gets the force on i of every pair (zero out of contact).
 
     A contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen one
     books all of it (frozen spheres book nothing).
@@ -63,8 +62,6 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
             turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
         p0 = row_start[block_start[b]]
         p1 = row_start[hi]
-        for q in range(block_slot[b], block_slot[b + 1]):
-            cross_touch[q] = 0
         if record:
             for p in range(p0, p1):
                 pf[p, 0] = 0.0
@@ -93,8 +90,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
             p_ = contact_pair[q]
             p = np.uint64(p_)
             i = np.uint64(pair_i[p])
-            j_ = pair_j[p]
-            j = np.uint64(j_)
+            j = np.uint64(pair_j[p])
             dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
             dz = pos[j, 2] - pos[i, 2]
             ri = rad[i]
@@ -141,26 +137,15 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
             acc[i, 5] += cz
             acc[i, 6] += share_i * dn
             acc[i, 7] += share_i * dtan
-            if j_ >= hi:
-                slot = pair_slot[p]
-                cross_touch[slot] = 1
-                cross_buffer[slot, 0] = fx
-                cross_buffer[slot, 1] = fy
-                cross_buffer[slot, 2] = fz
-                cross_buffer[slot, 3] = cx
-                cross_buffer[slot, 4] = cy
-                cross_buffer[slot, 5] = cz
-                cross_buffer[slot, 6] = share_j * dn
-                cross_buffer[slot, 7] = share_j * dtan
-            else:
-                acc[j, 0] -= fx
-                acc[j, 1] -= fy
-                acc[j, 2] -= fz
-                acc[j, 3] += cx
-                acc[j, 4] += cy
-                acc[j, 5] += cz
-                acc[j, 6] += share_j * dn
-                acc[j, 7] += share_j * dtan
+            d = np.uint64(pair_dest[p])
+            acc[d, 0] -= fx
+            acc[d, 1] -= fy
+            acc[d, 2] -= fz
+            acc[d, 3] += cx
+            acc[d, 4] += cy
+            acc[d, 5] += cz
+            acc[d, 6] += share_j * dn
+            acc[d, 7] += share_j * dtan
             if record:
                 pf[p, 0] = fx
                 pf[p, 1] = fy
@@ -168,11 +153,11 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_buffer, cross_touch,
-           cross_target_start, cross_target_slots, base_plane, base_hist, pn, pt, dt, dt_disp, force, torque,
-           energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
+def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
+           base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
-    plane.  Clears the accumulator for the next step.
+    plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
+    holds zeros, which add nothing).
 
     ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J).  Without
     ``kick`` the totals go to ``force`` and ``torque``.  With ``kick``, each free sphere instead takes its
@@ -195,6 +180,18 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
         dtan = acc[a, 7]
         for c in range(8):
             acc[a, c] = 0.0
+        for s_ in range(n + cross_target_start[a], n + cross_target_start[a + 1]):
+            s = np.uint64(s_)
+            fx += acc[s, 0]
+            fy += acc[s, 1]
+            fz += acc[s, 2]
+            tx += acc[s, 3]
+            ty += acc[s, 4]
+            tz += acc[s, 5]
+            dn += acc[s, 6]
+            dtan += acc[s, 7]
+            for c in range(8):
+                acc[s, c] = 0.0
         if frozen[a]:
             if not kick:
                 for c in range(3):
@@ -202,17 +199,6 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
                     torque[a, c] = 0.0
             d2 = ux * ux + uy * uy + uz * uz
         else:
-            for q in range(cross_target_start[a], cross_target_start[a + 1]):
-                s = cross_target_slots[q]
-                if cross_touch[s]:
-                    fx -= cross_buffer[s, 0]
-                    fy -= cross_buffer[s, 1]
-                    fz -= cross_buffer[s, 2]
-                    tx += cross_buffer[s, 3]
-                    ty += cross_buffer[s, 4]
-                    tz += cross_buffer[s, 5]
-                    dn += cross_buffer[s, 6]
-                    dtan += cross_buffer[s, 7]
             ra = rad[a]
             tx *= ra
             ty *= ra

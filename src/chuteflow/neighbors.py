@@ -9,11 +9,12 @@ each step, the pair keeps its identity).
 
 Blocks (for deterministic parallel force sums).  Particles are split into ``block_count(N)`` fixed ranges of
 indices, a number that depends on N only, never on the thread count.  The force kernel runs the blocks in
-parallel; within a block it walks the rows in order and adds each pair's force straight into both spheres'
+parallel; within a block it walks the pairs in order and adds each pair's force straight into both spheres'
 accumulators when j lies in the same block.  A pair whose j lies in a later block ("cross pair") writes its
-share for j into its own slot of a cross buffer instead; the slots are numbered in pair order, and
-``cross_target_start`` / ``cross_target_slots`` list, for every sphere, the slots it receives, in order.  Every
-sphere's force is therefore summed in one fixed order, whatever the number of threads.
+share for j into a slot of its own instead: slots are the accumulator rows after the N spheres' rows,
+grouped by j (``cross_target_start``), so that every pair writes its j part to row ``pair_dest[p]`` without a
+branch, and the gather adds each sphere's slots, in pair order, after its own row.  Every sphere's force is
+therefore summed in one fixed order, whatever the number of threads.
 """
 
 from __future__ import annotations
@@ -53,7 +54,7 @@ def block_axis(lx: float, ly: float, n_mobile: int, diameter: float) -> int:
 
 @dataclass
 class PairList:
-    """The contact table: pairs (CSR rows by i), their history and touch flags, blocks and the cross buffer."""
+    """The contact table: pairs (CSR rows by i), their history and touch flags, blocks, the accumulators."""
 
     row_start: np.ndarray  # (N+1,) int64
     pair_i: np.ndarray  # (P,) int32
@@ -61,15 +62,12 @@ class PairList:
     history: np.ndarray  # (P, H) float64
     touch: np.ndarray  # (P,) uint8: 1 if the history may be non-zero (in contact at the last evaluation)
     block_start: np.ndarray  # (B+1,) int64 particle ranges
-    cross_target_start: np.ndarray  # (N+1,) int64 CSR by target j
-    cross_target_slots: np.ndarray  # (S,) int32 slots, in slot order
-    cross_buffer: np.ndarray  # (S, 8) float64: force on i (3), k x T (3), j's share of the dissipation (2)
-    cross_touch: np.ndarray  # (S,) uint8
+    cross_target_start: np.ndarray  # (N+1,) int64 j's cross slots are the rows N + [start[j], start[j+1]) of acc
     pair_force: np.ndarray  # (P, 3) force on i at the last recorded step (zero out of contact)
     gap: np.ndarray  # (P,) float32 gap |x_j - x_i| - r_i - r_j at the build (m; rows ascending); -inf: unknown
-    block_slot: np.ndarray  # (B+1,) int64 the cross slots of each block's pairs
-    pair_slot: np.ndarray  # (P,) int32 cross slot of each pair, -1 for a pair within its block
+    pair_dest: np.ndarray  # (P,) int32 the row of ``acc`` for j's part: j within i's block, N + slot beyond
     contact_pair: np.ndarray  # (P,) int32 scratch of the pair kernel: each block's pairs in contact
+    acc: np.ndarray  # (N+S, 8) per-step accumulators (spheres, then cross slots), zero between steps
 
     @property
     def size(self) -> int:
@@ -77,7 +75,7 @@ class PairList:
 
     @property
     def cross_size(self) -> int:
-        return int(self.cross_target_slots.shape[0])
+        return int(self.cross_target_start[-1])
 
 
 @njit(cache=True)
@@ -261,11 +259,15 @@ def _transfer(row_start, pair_j, old_row_start, old_pair_j, old_hist, old_touch,
 
 @njit(cache=True)
 def _cross(n, nb, row_start, pair_j):
-    """Blocks of particles, their cross slots, the slot of every pair and, for every particle, the slots it
-    receives.
+    """Blocks of particles, the accumulator row of every pair's j part and, for every particle, where its
+    cross slots start.
 
     Block boundaries split the pairs evenly (the work of a block is its pairs), at particle boundaries.
-    A pair whose j lies beyond its block's end is a cross pair; slots number them in pair order.
+    A pair whose j lies beyond its block's end is a cross pair: its j part goes to a slot of its own, an
+    accumulator row after the N spheres' rows.  The slots are grouped by j (in pair order within each j):
+    sphere a's are the rows N + ``cross_target_start[a]`` ... N + ``cross_target_start[a + 1]`` - 1, which its
+    gather reads in one sweep (slots in pair order, scattered, cost 1 ns per sphere-step more on the chute).
+    Other pairs write to row j.
     """
     block_start = np.empty(nb + 1, dtype=np.int64)
     npairs = row_start[n]
@@ -286,33 +288,24 @@ def _cross(n, nb, row_start, pair_j):
     for a in range(n):
         target_start[a + 1] += target_start[a]
     fill = target_start[:-1].copy()
-    slots = np.empty(target_start[n], dtype=np.int32)
-    block_slot = np.empty(nb + 1, dtype=np.int64)
-    pair_slot = np.full(npairs, -1, dtype=np.int32)
-    s = 0
+    pair_dest = pair_j.copy()
     for b in range(nb):
         hi = block_start[b + 1]
-        block_slot[b] = s
         for p in range(row_start[block_start[b]], row_start[hi]):
             j = pair_j[p]
             if j >= hi:
-                slots[fill[j]] = s
+                pair_dest[p] = n + fill[j]
                 fill[j] += 1
-                pair_slot[p] = s
-                s += 1
-    block_slot[nb] = s
-    return block_start, target_start, slots, block_slot, pair_slot
+    return block_start, target_start, pair_dest
 
 
 def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch, gap=None) -> PairList:
-    block_start, target_start, slots, block_slot, pair_slot = _cross(n, nb, row_start, pair_j)
-    s = slots.shape[0]
+    block_start, target_start, pair_dest = _cross(n, nb, row_start, pair_j)
     if gap is None:  # unknown (a restored table)
         gap = np.full(pair_j.shape[0], -np.inf, dtype=np.float32)
-    return PairList(row_start, pair_i, pair_j, history, touch, block_start, target_start, slots,
-                    np.zeros((s, 8)), np.zeros(s, dtype=np.uint8), np.zeros((pair_j.shape[0], 3)),
-                    np.asarray(gap, dtype=np.float32), block_slot, pair_slot,
-                    np.empty(pair_j.shape[0], dtype=np.int32))
+    return PairList(row_start, pair_i, pair_j, history, touch, block_start, target_start,
+                    np.zeros((pair_j.shape[0], 3)), np.asarray(gap, dtype=np.float32), pair_dest,
+                    np.empty(pair_j.shape[0], dtype=np.int32), np.zeros((n + target_start[n], 8)))
 
 
 def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
@@ -445,9 +438,8 @@ def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...
     rs, pj, h, t = _remap(old.row_start, inverse, old.pair_i, old.pair_j, old.history, old.touch,
                           np.array(vector_columns, dtype=np.int64))
     empty = np.empty(0, dtype=np.int64)
-    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, np.empty(0, np.int32),
-                    np.empty((0, 8)), np.empty(0, np.uint8), np.empty((0, 3)), np.empty(0, np.float32), empty,
-                    np.empty(0, np.int32), np.empty(0, np.int32))
+    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, np.empty((0, 3)), np.empty(0, np.float32),
+                    np.empty(0, np.int32), np.empty(0, np.int32), np.empty((0, 8)))
 
 
 @njit(cache=True)

@@ -139,7 +139,6 @@ class Simulation:
                                   contacts.get("block_start"))
         pl.pair_force[:] = contacts["pair_force"]
         sim.pairs = pl
-        sim.acc = np.zeros((n, 8))
         return sim
 
     def _reciprocals(self) -> None:
@@ -185,7 +184,6 @@ class Simulation:
         self.image = np.zeros((n, 2), dtype=np.int64)
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
-        self.acc = np.zeros((n, 8))  # per-step force accumulators, zero between steps (see forces.pair_forces)
         self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
         self.base_hist = np.zeros((n, self.model.history))
         self.x_ref = self.pos.copy()
@@ -228,8 +226,8 @@ class Simulation:
             self._sort()
         if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
             pl = self.pairs
-            pl.pair_force = pl.pair_i = pl.cross_buffer = pl.cross_target_slots = None
-            pl.pair_slot = pl.contact_pair = pl.gap = None
+            pl.pair_force = pl.pair_i = pl.acc = None
+            pl.pair_dest = pl.contact_pair = pl.gap = None
         self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
                                      self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
@@ -253,8 +251,8 @@ class Simulation:
         p, pl = self.params, self.pairs
         self._eng.compute_forces(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.frozen,
                                  pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
-                                 pl.block_slot, pl.pair_slot, pl.contact_pair, pl.cross_target_start,
-                                 pl.cross_target_slots, pl.cross_buffer, pl.cross_touch, self.acc, self.base_plane,
+                                 pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc,
+                                 self.base_plane,
                                  self.base_hist, self.pn, self.pt, p.length, p.width, self.dt, dt_disp, self.force,
                                  self.torque, self.energy, record, pl.pair_force, turn)
 
@@ -298,8 +296,8 @@ class Simulation:
             done, rebuild = self._eng.run_steps(
                 left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal,
                 self.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
-                pl.block_slot, pl.pair_slot, pl.contact_pair, pl.cross_target_start, pl.cross_target_slots,
-                pl.cross_buffer, pl.cross_touch, self.acc, self.base_plane, self.base_hist, self.pn, self.pt,
+                pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc,
+                self.base_plane, self.base_hist, self.pn, self.pt,
                 p.length, p.width, gx, gy, gz, self.dt, self.x_ref, self.drift, self.since, half_skin2, self.force,
                 self.torque, self.energy, True, pl.pair_force, self.config.run.orientations,
                 self.step)
