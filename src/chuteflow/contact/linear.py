@@ -76,21 +76,25 @@ def tangential_force(k_t, friction, gamma_t, gamma_per_k, kx, ky, kz, dsx, dsy, 
     diss = cvisc * (vtx * dsx + vty * dsy + vtz * dsz)
     t2 = tx * tx + ty * ty + tz * tz
     fmax = friction * abs(fn)
-    # Branch-free: a third of the contacts of a dense flow slide, at random, and a branch on the cap
-    # mispredicted often enough to cost ~15 % of the pair kernel.  The cap written as
-    #     s' = s + (scale - 1)(s + a v_t),  a = m* gamma_t / k_t,  scale = F_max / |T|
-    # (the reset above), with a factor exactly 0 when the cap does not act, leaves s bit for bit as it is.
-    slide = t2 > fmax * fmax
-    spring = (sx != 0.0) | (sy != 0.0) | (sz != 0.0)
-    scale = fmax / math.sqrt(max(t2, 1e-300))
-    a = m_eff * gamma_per_k
-    f = scale - 1.0 if slide and spring else 0.0
-    keep = 1.0 if not slide else (scale if spring else 0.0)  # no spring: LAMMPS drops the force altogether
-    e_before = sx * sx + sy * sy + sz * sz
-    sx += f * (sx + a * vtx)
-    sy += f * (sy + a * vty)
-    sz += f * (sz + a * vtz)
-    diss += 0.5 * k_t * (e_before - (sx * sx + sy * sy + sz * sz))
+    # The cap, as LAMMPS: T scaled onto the cone and s reset so that k_t s + m* gamma_t v_t is that T,
+    #     s' = s + (scale - 1)(s + a v_t),  a = m* gamma_t / k_t,  scale = F_max / |T|.
+    # The test compares squares: the square root and the division are paid only by the contacts that slide
+    # (a third of a dense flow's, at random; measured against computing them for every contact and
+    # selecting: -1.5 ns per sphere-step on the chute, the mispredicted branch included).
+    keep = 1.0
+    if t2 > fmax * fmax:
+        if (sx != 0.0) | (sy != 0.0) | (sz != 0.0):
+            scale = fmax / math.sqrt(t2)
+            a = m_eff * gamma_per_k
+            e_before = sx * sx + sy * sy + sz * sz
+            f = scale - 1.0
+            sx += f * (sx + a * vtx)
+            sy += f * (sy + a * vty)
+            sz += f * (sz + a * vtz)
+            diss += 0.5 * k_t * (e_before - (sx * sx + sy * sy + sz * sz))
+            keep = scale
+        else:
+            keep = 0.0  # no spring: LAMMPS drops the force altogether
     return tx * keep, ty * keep, tz * keep, diss, sx, sy, sz
 
 
