@@ -27,7 +27,7 @@ A0 = 2e-5 * (1 - K1 / K2)  # alpha_0 (m) after loading to alpha_max = 2e-5 m
     ],
 )
 def test_walton_braun_force_table(overlap, alpha_max, force, new_max):
-    fn, _, a_max = walton_braun.force(K1, K2, overlap, alpha_max)
+    fn, _, a_max = walton_braun.force(K1, K2, 1.0 - K1 / K2, overlap, alpha_max)
     assert fn == pytest.approx(force, rel=1e-12, abs=1e-18)
     assert a_max == new_max
 
@@ -36,7 +36,7 @@ def test_walton_braun_loop_dissipates_its_area():
     """Loading to alpha_max and unloading loses (1/2) K1 (1 - K1/K2) alpha_max^2 = (1 - e^2) of the work."""
     a_max, lost = 0.0, 0.0
     for a in np.linspace(0, 2e-5, 201)[1:]:
-        _, d, a_max = walton_braun.force(K1, K2, a, a_max)
+        _, d, a_max = walton_braun.force(K1, K2, 1.0 - K1 / K2, a, a_max)
         lost += d
     expected = 0.5 * K1 * (1 - K1 / K2) * 2e-5**2
     assert lost == pytest.approx(expected, rel=1e-12)

@@ -31,7 +31,7 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
     """
     vn = vrx * kx + vry * ky + vrz * kz
     if nlaw == WALTON_BRAUN:
-        fn, dn, a_max = walton_braun.force(pn[0], pn[1], overlap, hist[row, 0])
+        fn, dn, a_max = walton_braun.force(pn[0], pn[1], pn[2], overlap, hist[row, 0])
         hist[row, 0] = a_max
     else:
         fn, dn = linear.normal_force(pn[0], pn[1], overlap, -vn, dt, m_eff)

@@ -33,6 +33,7 @@ from numba import njit
 NAME = "walton"
 HISTORY = 6  # Tx, Ty, Tz, T*, F_N(previous), direction
 VECTOR_COLUMNS = (0, 1, 2)
+_ONE_THIRD = 1.0 / 3.0
 
 
 def parameters(species) -> np.ndarray:
@@ -55,6 +56,8 @@ def stiffness(k0, gamma, t, t_star, limit, increasing):
         return 0.0
     if base >= 1.0:
         return k0
+    if gamma == _ONE_THIRD:  # the default: a cube root costs half of a general power
+        return k0 * np.cbrt(base)
     return k0 * base**gamma
 
 
@@ -78,11 +81,15 @@ def force(k0, friction, gamma, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star
     pz = tz - kt_dot * kz
     p_mag = math.sqrt(px * px + py * py + pz * pz)
     if p_mag > 0.0:
-        s = t_mag / p_mag
-        tx = px * s
-        ty = py * s
-        tz = pz * s
+        inv = 1.0 / p_mag
+        ux = px * inv  # t = T / |T|: one division for the unit vector and the rescaled T
+        uy = py * inv
+        uz = pz * inv
+        tx = ux * t_mag
+        ty = uy * t_mag
+        tz = uz * t_mag
     else:
+        ux = uy = uz = 0.0
         tx = 0.0
         ty = 0.0
         tz = 0.0
@@ -95,9 +102,6 @@ def force(k0, friction, gamma, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star
         t_star = 0.0
 
     if t_mag > 0.0:
-        ux = tx / t_mag
-        uy = ty / t_mag
-        uz = tz / t_mag
         d_par = dsx * ux + dsy * uy + dsz * uz
         # 3. turning points
         if d_par > 0.0:

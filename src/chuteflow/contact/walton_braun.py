@@ -21,21 +21,22 @@ VECTOR_COLUMNS = ()
 
 
 def parameters(species) -> np.ndarray:
-    """[K1, K2] in N/m."""
-    return np.array([species.k_load, species.k_unload, 0.0, 0.0])
+    """[K1, K2 (N/m), 1 - K1/K2]."""
+    return np.array([species.k_load, species.k_unload, 1.0 - species.k_load / species.k_unload, 0.0])
 
 
 @njit(cache=True, inline="always")
-def force(k_load, k_unload, overlap, alpha_max):
+def force(k_load, k_unload, loss, overlap, alpha_max):
     """Return (F_N (N), energy dissipated this step (J), the new alpha_max (m)).
 
-    k_load = K1 and k_unload = K2 in N/m, overlap and alpha_max (the history) in m.
+    k_load = K1 and k_unload = K2 in N/m, ``loss`` = 1 - K1/K2 (given: no division per contact), overlap
+    and alpha_max (the history) in m.
     """
     if overlap >= alpha_max:
         fn = k_load * overlap
-        diss = 0.5 * k_load * (1.0 - k_load / k_unload) * (overlap * overlap - alpha_max * alpha_max)
+        diss = 0.5 * k_load * loss * (overlap * overlap - alpha_max * alpha_max)
         return fn, diss, overlap
-    a0 = alpha_max * (1.0 - k_load / k_unload)
+    a0 = alpha_max * loss
     fn = k_unload * (overlap - a0)
     if fn < 0.0:
         fn = 0.0
