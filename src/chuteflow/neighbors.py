@@ -219,8 +219,9 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
 @njit(cache=True, parallel=True)
 def _compact(out, row_start, pair_j, pair_i, pos, rad, lx, ly, gap):
     """Rows into CSR, each sorted by the gap |x_j - x_i| - r_i - r_j (then by j): a canonical order in which
-    the pairs in contact come first, so the pair loop's in/out branch is predictable (measured: 7 % of the
-    force kernel on the 32,000-sphere chute)."""
+    the pairs in contact come first.  It paid (7 %) when the force kernel walked rows with a branch on
+    contact; the two-pass kernel no longer depends on it (the sort costs ~0.5 ns per sphere-step, amortised),
+    and the order of the pairs fixes each sphere's order of summation."""
     for i in prange(out.shape[0]):
         base = row_start[i]
         end = row_start[i + 1]
