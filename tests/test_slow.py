@@ -13,15 +13,21 @@ pytestmark = pytest.mark.slow
 
 
 def test_quick_reproduction_of_walton1993(tmp_path):
-    """The whole quick study (~5-10 min on 2 cores): the robust claims of section 3 hold."""
+    """The whole quick study (~3-10 min on 2 cores): the robust claims of section 3 hold.
+
+    Claim 10 (more elastic spheres flow slower) is checked for having been evaluated, not for its verdict:
+    at the quick study's depths and durations the e = 0.85 and 0.95 speeds differ by less than the scatter
+    between realisations (N = 1.24: 0.47 and 0.55 sqrt(g d) for e = 0.95 in two runs whose codes differ only
+    in round-off), and the verdict flipped between them.  The full study resolves it."""
     out = tmp_path / "quick"
     proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "reproduce", "walton1993", "--quick", "--out",
                            str(out)], capture_output=True, text=True, timeout=1800)
     assert proc.returncode == 0, proc.stderr[-2000:]
     report = (out / "report.md").read_text()
     rows = {line.split("|")[1].strip(): line for line in report.splitlines() if line.startswith("| ")}
-    for claim in ("1", "2", "4", "5", "10"):
+    for claim in ("1", "2", "4", "5"):
         assert "| holds |" in rows[claim], rows[claim]
+    assert "neighbouring pairs" in rows["10"] and ("| holds |" in rows["10"] or "| does not hold |" in rows["10"])
 
 
 def test_flat_base_high_friction_keeps_rolling(tmp_path):
