@@ -43,13 +43,13 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
 
     With ``turn`` (``integrate.turn_mode``), each block first turns its free spheres' orientations by the
     drift that brought them here (``integrate.turn_block``; the kernel reads no orientation): in a loop of
-    their own the turns vectorise (~2 ns per sphere-step); fused into the gather's kick, where the paper's
-    integrator has them, they cost ~11.
+    their own the turns vectorise (~2.5 ns per sphere-step up to 10^5 spheres); fused into the gather's
+    kick, where the paper's integrator has them, they cost ~11.
 
     Two passes per block.  The first tests the distance of every pair and lists those in contact
     (``contact_pair``, scratch) without branching on the outcome; the second evaluates the contacts.  In a
-    dense flow about a third of the listed pairs touch, in an order no branch predictor learns: one loop
-    over rows that branched on contact cost 12 % more (chute, 1 thread), the row ends as much again.
+    dense flow about a third of the listed pairs touch, in an order no branch predictor learns: the previous
+    kernel, one loop over the rows with a branch on contact, cost 13 % more (chute, 1 thread).
 
     Compiled with fused multiply-adds allowed (``fastmath={"contract"}``, no other fast-math licence: 10 %
     of this kernel), as are ``gather`` and the integrator: every sphere-sphere contact is evaluated here and
