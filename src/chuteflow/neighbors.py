@@ -150,6 +150,16 @@ def _stencil(n):
 
 
 @njit(cache=True, inline="always")
+def _periodic(c, n):
+    """Cell index c (one cell beyond either end at most) mapped into 0 .. n-1 of a periodic direction."""
+    if c < 0:
+        return c + n
+    if c >= n:
+        return c - n
+    return c
+
+
+@njit(cache=True, inline="always")
 def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, fi, lx, ly, out, k, cap):
     """Candidates ``members[lo:hi]`` of i's row: each j > i within reach is written at ``out[i, k]`` and k
     counts it.  No branch on the outcome (a third of the candidates pass, at random): the slot is written
@@ -194,23 +204,13 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
             if iz < 0 or iz >= ncz:
                 continue
             for oy in sy:
-                iy = cy + oy
-                if iy < 0:
-                    iy += ncy
-                elif iy >= ncy:
-                    iy -= ncy
-                row = (iz * ncy + iy) * ncx
+                row = (iz * ncy + _periodic(cy + oy, ncy)) * ncx
                 if inner:
                     k = _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi,
                               ri, fi, lx, ly, out, k, cap)
                 else:
                     for ox in sx:
-                        ix = cx + ox
-                        if ix < 0:
-                            ix += ncx
-                        elif ix >= ncx:
-                            ix -= ncx
-                        c = row + ix
+                        c = row + _periodic(cx + ox, ncx)
                         k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, fi, lx,
                                   ly, out, k, cap)
         found[i] = k
