@@ -37,8 +37,10 @@ def test_half_list_equals_brute_force(rng, skin):
     d[:, 1] -= ly * np.rint(d[:, 1] / ly)
     gaps = np.sqrt((d * d).sum(axis=1)) - rad[pl.pair_i] - rad[pl.pair_j]
     assert all(np.all(np.diff(g) >= -1e-6) for g in np.split(gaps, pl.row_start[1:-1]))  # float32 keys
-    assert all(np.all(np.diff(g) >= 0) for g in np.split(pl.gap, pl.row_start[1:-1]))  # stored gaps ascending
-    np.testing.assert_allclose(pl.gap, gaps, rtol=1e-6, atol=1e-6)
+    row_start, _, pair_j, gap, _ = neighbors._half_pairs(pos, rad, frozen, skin, lx, ly)  # the build's own gaps
+    np.testing.assert_array_equal(pair_j, pl.pair_j)
+    assert all(np.all(np.diff(g) >= 0) for g in np.split(gap, row_start[1:-1]))  # stored gaps ascending
+    np.testing.assert_allclose(gap, gaps, rtol=1e-6, atol=1e-6)
     if skin > 1:
         assert np.diff(pl.row_start).max() > 16
 

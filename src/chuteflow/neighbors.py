@@ -64,7 +64,6 @@ class PairList:
     block_start: np.ndarray  # (B+1,) int64 particle ranges
     cross_target_start: np.ndarray  # (N+1,) int64 j's cross slots are the rows N + [start[j], start[j+1]) of acc
     pair_force: np.ndarray  # (P, 3) force on i at the last recorded step (zero out of contact)
-    gap: np.ndarray  # (P,) float32 gap |x_j - x_i| - r_i - r_j at the build (m; rows ascending); -inf: unknown
     pair_dest: np.ndarray  # (P,) int32 the row of ``acc`` for j's part: j within i's block, N + slot beyond
     contact_pair: np.ndarray  # (P,) int32 scratch of the pair kernel: each block's pairs in contact
     acc: np.ndarray  # (N+S, 8) per-step accumulators (spheres, then cross slots), zero between steps
@@ -300,17 +299,16 @@ def _cross(n, nb, row_start, pair_j):
     return block_start, target_start, pair_dest
 
 
-def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch, gap=None) -> PairList:
+def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch) -> PairList:
     block_start, target_start, pair_dest = _cross(n, nb, row_start, pair_j)
-    if gap is None:  # unknown (a restored table)
-        gap = np.full(pair_j.shape[0], -np.inf, dtype=np.float32)
     return PairList(row_start, pair_i, pair_j, history, touch, block_start, target_start,
-                    np.zeros((pair_j.shape[0], 3)), np.asarray(gap, dtype=np.float32), pair_dest,
-                    np.empty(pair_j.shape[0], dtype=np.int32), np.zeros((n + target_start[n], 8)))
+                    np.zeros((pair_j.shape[0], 3)), pair_dest, np.empty(pair_j.shape[0], dtype=np.int32),
+                    np.zeros((n + target_start[n], 8)))
 
 
 def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
-    """Pairs j > i closer than r_i + r_j + skin as CSR rows by i, rows sorted by gap; also the cell grid."""
+    """Pairs j > i closer than r_i + r_j + skin as CSR rows by i, rows sorted by gap; the gaps (float32, m:
+    the build's history transfer reads them) and the cell grid."""
     n = pos.shape[0]
     cell_size = 2.0 * float(rad.max()) + skin if n else skin
     cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
@@ -350,7 +348,7 @@ def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx:
     touch = np.zeros(npairs, dtype=np.uint8)
     if old is not None:
         _transfer(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch, gap)
-    return _table(n, block_count(n, dims[axis]), row_start, pair_i, pair_j, hist, touch, gap)
+    return _table(n, block_count(n, dims[axis]), row_start, pair_i, pair_j, hist, touch)
 
 
 def within(pos: np.ndarray, cutoff: float, lx: float, ly: float) -> tuple[np.ndarray, np.ndarray]:
@@ -439,8 +437,8 @@ def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...
     rs, pj, h, t = _remap(old.row_start, inverse, old.pair_i, old.pair_j, old.history, old.touch,
                           np.array(vector_columns, dtype=np.int64))
     empty = np.empty(0, dtype=np.int64)
-    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, np.empty((0, 3)), np.empty(0, np.float32),
-                    np.empty(0, np.int32), np.empty(0, np.int32), np.empty((0, 8)))
+    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, np.empty((0, 3)), np.empty(0, np.int32),
+                    np.empty(0, np.int32), np.empty((0, 8)))
 
 
 @njit(cache=True)

@@ -205,8 +205,7 @@ class Simulation:
     SORT_EVERY = 20
     SORT_MIN = 2 * neighbors.BLOCK_MIN
     _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "reciprocal",
-                        "frozen", "ids",
-                        "image", "energy", "base_hist", "x_ref")
+                        "frozen", "ids", "image", "energy", "base_hist", "x_ref")
 
     def _sort(self) -> None:
         """Spatial re-ordering for memory locality; the contact table follows, history intact."""
@@ -226,8 +225,7 @@ class Simulation:
             self._sort()
         if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
             pl = self.pairs
-            pl.pair_force = pl.pair_i = pl.acc = None
-            pl.pair_dest = pl.contact_pair = pl.gap = None
+            pl.pair_force = pl.pair_i = pl.acc = pl.pair_dest = pl.contact_pair = None
         self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
                                      self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
@@ -251,8 +249,7 @@ class Simulation:
         p, pl = self.params, self.pairs
         self._eng.compute_forces(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.frozen,
                                  pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
-                                 pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc,
-                                 self.base_plane,
+                                 pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc, self.base_plane,
                                  self.base_hist, self.pn, self.pt, p.length, p.width, self.dt, dt_disp, self.force,
                                  self.torque, self.energy, record, pl.pair_force, turn)
 
