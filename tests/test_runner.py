@@ -34,7 +34,9 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
     assert s["regime"] == "accelerating"
     assert s["stop_reason"] == "accelerating" and s["simulated_time"] < 2.0
     a = s["evidence"]["accelerating"]
-    assert a["slope"] > 0
+    assert a["acceleration_low"] > a["acceleration_tolerance"] > 0
+    assert a["acceleration_ratio"] > 0.5  # of g (sin - mu cos), the sliding bed's (>= 1 on average)
+    assert s["mean_velocity"] is None and s["final_mean_velocity"] > 0.2  # no steady average
 
 
 def test_high_friction_arrests(tmp_path):

@@ -120,17 +120,20 @@ class Run(_Section):
 
     ``duration`` (s) or ``steps`` is the longest the run may go; it ends earlier once steady state has been
     found (automatically) and averaged over ``averaging`` (s), or once the regime is clearly accelerating
-    or arrested (``stop_early``).  ``steady_window`` (s) is the trailing window of the steady-state test.
+    or arrested (``stop_early``).  ``steady_window`` (s) is the shortest window of the steady-state test
+    (``measure.steady``: the window tested is [t_0, now], t_0 from the series itself).  The defaults let
+    the base case show its steady state: at 5 spheres per d^2 in a 10 d cell its mean velocity wanders by
+    ~3 % with a correlation time of ~0.15 s, so the equivalence test needs a window of ~7 s.
     ``dt`` is ``"auto"`` (t_c/100) or seconds (at most t_c/10).  ``orientations`` integrates every sphere's
     orientation quaternion (the paper's integrator); a sphere's motion does not depend on it, so ``false``
     only leaves the orientations at their start (as LAMMPS's ``fix nve/sphere``) and saves ~15 % of a step.
     """
 
-    duration: Positive | None = 3.0
+    duration: Positive | None = 12.0
     steps: int | None = Field(None, gt=0)
     dt: Literal["auto"] | Positive = "auto"
     threads: int | None = Field(None, gt=0)
-    averaging: Positive = 1.0
+    averaging: Positive = 2.0
     steady_window: Positive = 0.5
     stop_early: bool = True
     orientations: bool = True

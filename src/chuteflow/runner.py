@@ -31,10 +31,15 @@ from .io import checkpoint
 from .io.netcdf import write_dataset
 from .io.snapshots import SnapshotWriter
 from .measure import ProfileAccumulator, Profiles, RegimeDetector, Snapshot, TimeSeries
+from .measure.averages import steady_averages
+from .measure.timeseries import layer_arrays
 from .simulation import Simulation
 from .units import reduced_time
 
 CHECKPOINT = "checkpoint.h5"
+#: the averaging window's profiles are also kept in this many consecutive blocks (``profile_blocks.nc``),
+#: so that a profile measure (e.g. the shear-layer depth) gets an interval from its block values
+PROFILE_BLOCKS = 8
 
 
 class Interrupted(ChuteflowError):
@@ -117,6 +122,7 @@ class Runner:
                 "chunks": 0,
                 "series": TimeSeries((p.length, p.width), o.timeseries_interval, sim.base_plane),
                 "accumulator": ProfileAccumulator(),
+                "profile_blocks": [],
                 "z_top": top + 2 * p.diameter,
                 "steady_from": None,
                 "detected_at": None,
@@ -129,6 +135,7 @@ class Runner:
         else:
             self.state = state
         self.profiles = Profiles(self.state["z_top"], o.bin_width, diameter=p.diameter, order=o.order)
+        self.block_length = cfg.run.averaging / PROFILE_BLOCKS
         self.detector = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass,
                                        gravity=cfg.chute.gravity, angle=cfg.chute.angle,
                                        friction=cfg.base.friction if cfg.base.kind == "flat" else None)
@@ -180,6 +187,12 @@ class Runner:
         if st["steady_from"] is not None and c % self.profile_every == 0:
             self.profiles.compute(**snap.profile_args())
             st["accumulator"].add(self.profiles, sim.time)
+            blocks = st.setdefault("profile_blocks", [])
+            b = int((sim.time - st["detected_at"]) / self.block_length * (1 - 1e-9))
+            b = min(max(b, 0), PROFILE_BLOCKS - 1)
+            while len(blocks) <= b:
+                blocks.append(ProfileAccumulator())
+            blocks[b].add(self.profiles, sim.time)
         if self.snapshot_every and (initial or c % self.snapshot_every == 0):
             self.writer.write(sim.state, sim.step, sim.time)
 
@@ -187,7 +200,8 @@ class Runner:
         sim, st, cfg = self.sim, self.state, self.sim.config
         ts = st["series"]
         if st["steady_from"] is None:
-            det = self.detector.compute(ts.times, ts["mean_velocity"], ts["kinetic"], sim.n_mobile)
+            det = self.detector.compute(ts.times, ts["mean_velocity"], ts["kinetic"], sim.n_mobile,
+                                        layer_arrays(ts))
             st["regime"] = det.regime
             st["evidence"] = det.evidence
             if det.regime == "steady":
@@ -195,12 +209,31 @@ class Runner:
                 st["detected_at"] = det.detected_at
                 st["detected_step"] = sim.step
                 st["accumulator"].reset()  # cumulative averages start at steady state
+                st["profile_blocks"] = []
             elif det.stop and cfg.run.stop_early:
                 st["finished"] = True
                 st["stop_reason"] = det.regime
         elif sim.step - st["detected_step"] >= self.averaging_steps:
-            st["finished"] = True
-            st["stop_reason"] = "averaged"
+            check = self._confirm()
+            if check["verdict"]:
+                st["finished"] = True
+                st["stop_reason"] = "averaged"
+            else:
+                # the steady state declared at detected_at did not survive its averaging window: revoke it
+                # and test again (the evidence keeps the record)
+                st.setdefault("revoked", []).append({"steady_from": st["steady_from"],
+                                                     "detected_at": st["detected_at"], "revoked_at": sim.time,
+                                                     "limiting": check.get("limiting")})
+                st["steady_from"] = st["detected_at"] = st["detected_step"] = None
+                st["regime"] = "undecided"
+                st["accumulator"].reset()
+                st["profile_blocks"] = []
+
+    def _confirm(self) -> dict:
+        """The steady test over the whole steady span [steady_from, now]."""
+        ts, st = self.state["series"], self.state
+        return self.detector.confirm(ts.times, ts["mean_velocity"], ts["kinetic"], self.sim.n_mobile,
+                                     st["steady_from"], layer_arrays(ts))
 
     def _report(self, progress: Progress, task) -> None:
         sim, st = self.sim, self.state
@@ -232,6 +265,17 @@ class Runner:
         pds = acc.to_dataset()
         pds.attrs.update(diameter=p.diameter, steady_from=_nan(st["steady_from"]), regime=st["regime"])
         write_dataset(pds, self.out / "profiles.nc")
+        blocks = [b for b in st.get("profile_blocks", []) if b.samples]
+        if blocks:
+            import xarray as xr
+
+            bds = xr.concat([b.average.to_dataset() for b in blocks], dim="block", combine_attrs="drop")
+            bds = bds.assign_coords(t_start=("block", [b.t_start for b in blocks]),
+                                    t_end=("block", [b.t_end for b in blocks]),
+                                    samples=("block", [b.samples for b in blocks]))
+            bds.attrs.update(diameter=p.diameter, steady_from=_nan(st["steady_from"]), regime=st["regime"],
+                             description="time-averaged profiles of consecutive blocks of the averaging window")
+            write_dataset(bds, self.out / "profile_blocks.nc")
         self.writer.write(sim.state, sim.step, sim.time)
         summary = self.summary()
         write_json_atomic(self.out / "summary.json", summary)
@@ -245,13 +289,23 @@ class Runner:
         sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
         ts = st["series"]
         t = ts.times
+        data = ts.data
         steady = st["steady_from"] is not None
-        sel = t >= st["steady_from"] if steady else np.zeros_like(t, dtype=bool)
-        if not sel.any():
-            sel = t >= t[-1]
-        mean = {name: float(np.mean(ts[name][sel])) for name in
+        check = self._confirm() if steady else None
+        # averages over the averaging window, after the verdict (as the profiles); the steady test itself is
+        # confirmed over the whole steady span [steady_from, end] (``check``)
+        start = st["detected_at"] if steady else float(t[-1])
+        avg = steady_averages(t, data, start, angle=cfg.chute.angle, gravity=cfg.chute.gravity)
+        iv = avg["intervals"]
+        # averages exist only over a steady window; otherwise NaN (instantaneous values are under "final")
+        mean = {name: (iv[name]["mean"] if steady else math.nan) for name in
                 ("mean_velocity", "mass_flux", "flow_height", "height_99", "kinetic_translational",
                  "kinetic_rotational", "contacts_per_particle", "max_overlap")}
+        final = {name: float(data[name][-1]) for name in
+                 ("mean_velocity", "mass_flux", "flow_height", "kinetic", "max_overlap", "contacts_per_particle")}
+        sel = t >= start - 1e-12
+        if not sel.any():
+            sel = t >= t[-1]
         i0 = int(np.argmax(sel))
         dw = float(ts["gravity_work"][-1] - ts["gravity_work"][i0])
         dn = float(ts["dissipation_normal"][-1] - ts["dissipation_normal"][i0])
@@ -264,12 +318,15 @@ class Runner:
         energy = {"interval_s": float(t[-1] - t[i0]), "gravity_work": dw, "dissipation_normal": dn,
                   "dissipation_tangential": dtn, "kinetic_change": dk, "stored_change": ds,
                   "residual": residual, "residual_relative": residual / scale if t[-1] > t[i0] else None,
-                  "normal_fraction": dn / (dn + dtn) if dn + dtn > 0 else None,
-                  "tangential_fraction": dtn / (dn + dtn) if dn + dtn > 0 else None}
+                  "normal_fraction": dn / (dn + dtn) if dn + dtn > 0 and steady else None,
+                  "tangential_fraction": dtn / (dn + dtn) if dn + dtn > 0 and steady else None}
+        intervals = {name: iv[name] for name in ("mean_velocity", "mass_flux", "flow_height", "max_overlap",
+                                                  "normal_fraction", "tangential_fraction")} if steady else {}
         g, d = cfg.chute.gravity, p.diameter
         vstar = math.sqrt(g * d) if g > 0 else math.nan
         summary = {
             "regime": "steady" if steady else st["regime"],
+            "steady_confirmed": None if check is None else bool(check["verdict"]),
             "stop_reason": st["stop_reason"],
             "steady_from": st["steady_from"],
             "steady_detected_at": st["detected_at"],
@@ -282,7 +339,12 @@ class Runner:
             "wall_time": sim.wall_time,
             "particle_steps_per_second": sim.n_mobile * sim.step / max(sim.wall_time, 1e-12),
             "mean_velocity": mean["mean_velocity"],
-            "final_mean_velocity": float(ts["mean_velocity"][-1]),
+            "final_mean_velocity": final["mean_velocity"],
+            "final": final,
+            "intervals": intervals,
+            "averaging": {k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
+                                              "correlation_time")} if steady else None,
+            "base_traction": avg["base_traction"] if steady else None,
             "mass_flux": mean["mass_flux"],
             "flow_height": mean["flow_height"],
             "height_99": mean["height_99"],
@@ -299,7 +361,7 @@ class Runner:
                 "steady_from": reduced_time(st["steady_from"], d, g) if steady and g > 0 else None,
                 "per_area": cfg.particles.per_area,
             },
-            "evidence": st["evidence"],
+            "evidence": {**st["evidence"], "final_check": check, "revoked": st.get("revoked", [])},
             "config": cfg.model_dump(mode="json"),
             "provenance": provenance(),
         }
@@ -330,10 +392,19 @@ def _drive(runner: Runner, console: Console, quiet: bool) -> dict:
     with _progress(console, quiet) as progress:
         task = progress.add_task("simulating", total=runner.max_steps, status="", completed=runner.sim.step)
         summary = runner.run(progress, task)
-    v = summary["mean_velocity"]
+    iv = summary.get("intervals", {}).get("mean_velocity")
+    if summary["mean_velocity"] is not None and iv and iv.get("half_width") is not None:
+        speed = f"mean velocity {iv['mean']:.4g} +- {iv['half_width']:.2g} m/s (95 %)"
+    elif summary["mean_velocity"] is not None:
+        speed = f"mean velocity {summary['mean_velocity']:.4g} m/s"
+    else:
+        speed = f"final velocity {summary['final_mean_velocity']:.4g} m/s (no steady average)"
+    trac = summary.get("base_traction") or {}
+    if trac.get("ratio") is not None:
+        speed += f", base traction {trac['ratio']:.4g} vs tan(theta) {trac['tan_theta']:.4g}"
     console.print(
         f"done: {summary['regime']} ({summary['stop_reason']}), {runner.sim.step} steps in "
-        f"{time.perf_counter() - t0:.1f} s, mean velocity {v:.4g} m/s -> {runner.out}", highlight=False)
+        f"{time.perf_counter() - t0:.1f} s, {speed} -> {runner.out}", highlight=False)
     return summary
 
 

@@ -1,4 +1,4 @@
-"""Steady-state detection and regime verdicts on synthetic series."""
+"""Steady-state detection and regime verdicts on synthetic series with known answers."""
 
 import json
 import math
@@ -7,19 +7,29 @@ import numpy as np
 import pytest
 
 from chuteflow.measure import RegimeDetector, trend
-from chuteflow.measure.steady import t_sf
+from chuteflow.measure.steady import (
+    block_interval,
+    equivalence,
+    inefficiency,
+    stationary_start,
+    t_quantile,
+    t_sf,
+)
 
 D, M, G = 1e-3, 1.492e-6, 9.8
-N = 200
-DT = 0.02  # s between samples
-WINDOW = 2.0  # s (about 200 t*)
+N = 500
+DT = 0.01  # s between samples, as a run's default output.timeseries_interval
+WINDOW = 0.5  # s, the default run.steady_window (the shortest steady window)
+G_SIN = G * math.sin(math.radians(17.0))
 
 
 def _detector(**kw):
-    return RegimeDetector(WINDOW, diameter=D, mass=M, gravity=G, angle=17.0, **kw)
+    kw.setdefault("angle", 17.0)
+    return RegimeDetector(WINDOW, diameter=D, mass=M, gravity=G, **kw)
 
 
 def _ar1(rng, n, phi, sigma):
+    """AR(1) noise with innovation sd sigma: correlation time -DT / ln(phi)."""
     e = np.zeros(n)
     w = rng.normal(0, sigma, n)
     for i in range(1, n):
@@ -31,52 +41,167 @@ def _kinetic(u, spread=0.2):
     return 0.5 * N * M * u * u * (1 + spread)
 
 
-def _first(det, t, u, k):
-    """First sample at which compute() gives a verdict other than undecided, as (time, detector)."""
-    for end in range(2, t.size + 1):
+def _verdicts(det, t, u, every=5):
+    """(time, regime, steady_from) at every ``every``-th sample, as a run would see them."""
+    out = []
+    k = _kinetic(u)
+    for end in range(10, t.size + 1, every):
         det.compute(t[:end], u[:end], k[:end], N)
-        if det.regime != "undecided":
-            return t[end - 1], det
-    return None, det
+        out.append((float(t[end - 1]), det.regime, det.steady_from))
+    return out
 
 
-def test_student_t_tail_closed_forms():
+# ---- the statistics ------------------------------------------------------------------------------------
+def test_student_t_closed_forms():
     assert t_sf(0.0, 7.3) == pytest.approx(0.5)
     assert t_sf(1.0, 1.0) == pytest.approx(0.25, abs=1e-13)  # Cauchy
     for t in (0.3, 1.7, 4.0, -2.2):
         assert t_sf(t, 2.0) == pytest.approx(0.5 - t / (2 * math.sqrt(t * t + 2)), abs=1e-13)
+    assert t_quantile(0.975, 1e9) == pytest.approx(1.959964, abs=1e-5)
+
+
+def test_inefficiency_of_ar1_noise_is_its_closed_form():
+    """AR(1) with coefficient phi: g = (1 + phi) / (1 - phi) (within 15 % on 20,000 samples)."""
+    rng = np.random.default_rng(1)
+    for phi in (0.0, 0.5, 0.9):
+        g = inefficiency(_ar1(rng, 20000, phi, 1.0))
+        assert g == pytest.approx((1 + phi) / (1 - phi), rel=0.15)
 
 
 def test_trend_false_positive_rate_under_correlated_noise():
-    """AR(1) noise, phi = 0.6, no trend: the corrected test rejects at about alpha (< 2.5 alpha)."""
+    """AR(1) noise, phi = 0.9, no trend: the corrected test rejects at about alpha (< 2 alpha)."""
     rng = np.random.default_rng(7)
-    t = np.arange(150.0)
+    t = np.arange(400.0) * DT
     rejected = 0
     for _ in range(300):
-        tr = trend(t, _ar1(rng, t.size, 0.6, 1.0))
+        tr = trend(t, _ar1(rng, t.size, 0.9, 1.0))
         rejected += tr["p_two"] < 0.05
-        assert tr["n_eff"] < t.size
-    assert rejected / 300 < 0.125
-    tr = trend(t, 3.0 + 0.01 * t + rng.normal(0, 0.05, t.size))
+        assert tr["n_eff"] < t.size / 5
+    assert rejected / 300 < 0.10
+    tr = trend(t, 3.0 + 0.01 * t + rng.normal(0, 0.0005, t.size))
     assert tr["slope"] == pytest.approx(0.01, rel=0.05) and tr["p_pos"] < 1e-10
 
 
-def test_noisy_constant_after_a_transient_is_steady_at_the_right_time():
-    """U = 0.5 + 0.3 exp(-t / 0.5 s) + AR(1) noise: steady once the transient is below the noise."""
+def test_equivalence_needs_the_interval_inside_the_tolerance():
+    """TOST: a drift of 0.8 tol is equivalent when the interval is narrow, not when noise widens it past
+    the tolerance; a drift beyond the tolerance never is."""
+    rng = np.random.default_rng(2)
+    t = np.arange(300) * DT
+    assert equivalence(t, 1.0 + rng.normal(0, 0.001, t.size), 0.05)["equivalent"]
+    e = equivalence(t, 1.0 + 0.04 * t / t[-1] + rng.normal(0, 0.001, t.size), 0.05)
+    assert e["equivalent"] and e["drift"] == pytest.approx(0.04, abs=0.002) and e["bound"] < 0.05
+    e = equivalence(t, 1.0 + 0.04 * t / t[-1] + rng.normal(0, 0.05, t.size), 0.05)
+    assert not e["equivalent"] and e["bound"] > 0.05
+    assert not equivalence(t, 1.0 + 0.06 * t / t[-1] + rng.normal(0, 0.001, t.size), 0.05)["equivalent"]
+
+
+def test_block_interval_covers_the_mean_of_correlated_noise():
+    """95 % intervals of AR(1) noise (phi = 0.9) from 10 blocks cover the true mean 0 in 90-99 % of 400."""
+    rng = np.random.default_rng(11)
+    hits = 0
+    for _ in range(400):
+        b = block_interval(_ar1(rng, 1000, 0.9, 1.0), 10)
+        hits += b["low"] <= 0.0 <= b["high"]
+    assert 0.90 <= hits / 400 <= 0.99
+
+
+def test_stationary_start_is_after_the_transient():
+    """U = 0.8 + 0.3 exp(-t / 0.3 s) + noise: MSER-5 truncates where the transient is below the noise."""
     rng = np.random.default_rng(3)
-    t = np.arange(0, 12, DT)
-    u = 0.5 + 0.3 * np.exp(-t / 0.5) + _ar1(rng, t.size, 0.5, 0.004)
-    k = _kinetic(u) * (1 + _ar1(rng, t.size, 0.5, 0.01))
-    when, det = _first(_detector(friction=0.4), t, u, k)
-    assert det.regime == "steady" and not det.stop
-    assert det.detected_at == pytest.approx(det.steady_from + WINDOW, abs=DT)
-    # the transient has decayed to 0.3 e^-2 = 4% of U at 1 s; no verdict is possible before a full window
-    assert 1.0 <= det.steady_from <= 3.0 and when >= WINDOW
+    t = np.arange(0, 6, DT)
+    u = 0.8 + 0.3 * np.exp(-t / 0.3) + rng.normal(0, 0.005, t.size)
+    t0 = t[stationary_start(u)]
+    assert 0.9 <= t0 <= 2.0  # 0.3 exp(-t0/0.3) is 0.015 (3 noise sd) at 0.9 s
+
+
+# ---- the verdicts --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("u_inf,amplitude,tau", [(0.8, 0.3, 0.5), (0.8, 0.3, 2.0), (2.3, -1.3, 1.0),
+                                                 (2.3, 0.7, 1.0)])
+def test_exponential_relaxation_is_steady_only_once_settled_and_never_accelerating(u_inf, amplitude, tau):
+    """U = U_inf + A exp(-t / tau), from above (A > 0) and from below (A < 0, the 20 per d^2 bed started at
+    1 m/s): never accelerating; steady only once settled; and steady in the end."""
+    rng = np.random.default_rng(4)
+    t = np.arange(0, 14 * tau + 2, DT)
+    u = u_inf + amplitude * np.exp(-t / tau) + _ar1(rng, t.size, 0.9, 0.002)
+    det = _detector(friction=0.4)
+    seen = _verdicts(det, t, u)
+    assert all(r != "accelerating" for _, r, _ in seen)
+    steady = [(when, t0) for when, r, t0 in seen if r == "steady"]
+    assert steady, "a settled relaxation must end steady"
+    when, t0 = steady[0]
+    # settled when declared: the remaining deviation and the acceleration are inside the tolerances, and
+    # the window's start within twice them (a run averages after the verdict)
+    assert abs(amplitude) * math.exp(-when / tau) < det.rel_tol * u_inf
+    assert abs(amplitude) / tau * math.exp(-when / tau) < det.acceleration_tol * G_SIN
+    assert abs(amplitude) * math.exp(-t0 / tau) < 2 * det.rel_tol * u_inf
+    assert abs(amplitude) / tau * math.exp(-t0 / tau) < 2 * det.acceleration_tol * G_SIN
     json.dumps(det.evidence, allow_nan=False)
 
 
-def test_steady_needs_a_full_window():
-    rng = np.random.default_rng(4)
+def test_constant_acceleration_is_accelerating():
+    """U = 0.5 + 1.0 t (m/s) with noise and no steady state: accelerating once its speed has doubled and
+    the later half of the run holds min_eff / 2 effective samples (tau_int ~ 0.1 s here)."""
+    rng = np.random.default_rng(5)
+    t = np.arange(0, 3, DT)
+    u = 0.5 + 1.0 * t + _ar1(rng, t.size, 0.9, 0.003)
+    seen = _verdicts(_detector(friction=0.4), t, u)
+    first = next((when, r) for when, r, _ in seen if r != "undecided")
+    assert first[1] == "accelerating"
+    assert 0.5 <= first[0] <= 2.0  # U > 2 U_0 = 1 m/s from 0.5 s
+    assert seen[-1][1] == "accelerating" and all(r != "steady" for _, r, _ in seen)
+
+
+def test_sliding_bed_below_tan_theta_is_accelerating_and_never_steady():
+    """mu = 0.2 < tan 17 deg: no steady state exists; U grows at g (sin - mu cos)."""
+    rng = np.random.default_rng(6)
+    det = _detector(friction=0.2)
+    a = det.expected_acceleration()
+    assert a == pytest.approx(G * (math.sin(math.radians(17)) - 0.2 * math.cos(math.radians(17))))
+    t = np.arange(0, 2, DT)
+    u = 1.0 + a * t + rng.normal(0, 0.01, t.size)
+    seen = _verdicts(det, t, u)
+    assert seen[-1][1] == "accelerating"
+    assert det.evidence["accelerating"]["acceleration_ratio"] == pytest.approx(1.0, rel=0.1)
+    plateau = 0.8 + rng.normal(0, 0.003, 500)
+    tt = np.arange(500) * DT
+    assert _detector(friction=0.2).compute(tt, plateau, _kinetic(plateau), N).evidence["steady"]["possible"] is False
+    assert _detector(friction=0.4).compute(tt, plateau, _kinetic(plateau), N).regime == "steady"
+
+
+def test_long_correlation_time_needs_a_longer_window():
+    """The same noise amplitude (5 % of U) with a 5x longer correlation time: steady is declared later
+    (median over 6 realisations; never within 20 s counts as 20 s), and always on >= min_eff samples."""
+    t = np.arange(0, 20, DT)
+    first = {0.9: [], 0.98: []}  # tau = 0.095 s and 0.5 s
+    for seed in range(6):
+        rng = np.random.default_rng(100 + seed)
+        for phi in first:
+            e = _ar1(rng, t.size, phi, 1.0)
+            u = 0.8 + 0.04 * e / e.std()
+            det = _detector(friction=0.4)
+            seen = _verdicts(det, t, u, every=10)
+            when = next((w for w, r, _ in seen if r == "steady"), None)
+            first[phi].append(20.0 if when is None else when)
+            if when is not None:
+                end = int(round(when / DT)) + 1
+                det.compute(t[:end], u[:end], _kinetic(u[:end]), N)
+                assert det.regime == "steady" and det.evidence["steady"]["n_eff"] >= det.min_eff
+    assert np.median(first[0.98]) > 1.5 * np.median(first[0.9])
+
+
+def test_small_real_drift_in_a_short_window_is_not_steady():
+    """A drift of 0.1 m/s^2 (the default run's decay, 0.87 -> 0.79 m/s in 0.8 s) in a quiet series is not
+    steady however little noise there is: it is 2.3x the acceleration tolerance."""
+    t = np.arange(0, 1.5, DT)
+    u = 0.87 - 0.1 * t + 1e-4 * np.sin(40 * t)
+    det = _detector(friction=0.4).compute(t, u, _kinetic(u), N)
+    assert det.regime != "steady"
+    acc = det.evidence["steady"]["tests"]["acceleration"]
+    assert not acc["equivalent"] and acc["acceleration"] == pytest.approx(-0.1, rel=0.05)
+
+
+def test_too_few_samples_and_a_short_series_are_undecided():
+    rng = np.random.default_rng(9)
     t = np.arange(0, 0.8 * WINDOW, DT)
     u = 0.5 + rng.normal(0, 0.003, t.size)
     det = _detector().compute(t, u, _kinetic(u), N)
@@ -84,55 +209,34 @@ def test_steady_needs_a_full_window():
     assert _detector().compute(t[:5], u[:5], _kinetic(u[:5]), N).evidence["reason"]
 
 
-def test_constant_acceleration_is_accelerating_early():
-    """mu = 0.2 < tan 17 deg: U grows at the sliding-bed rate g (sin - mu cos); verdict < a window."""
-    rng = np.random.default_rng(5)
-    det = _detector(friction=0.2)
-    a = det.expected_acceleration()
-    assert a == pytest.approx(G * (math.sin(math.radians(17)) - 0.2 * math.cos(math.radians(17))))
-    t = np.arange(0, 6, DT)
-    u = 0.5 + a * t + rng.normal(0, 0.01, t.size)
-    when, det = _first(det, t, u, _kinetic(u))
-    assert det.regime == "accelerating" and det.stop
-    assert when == pytest.approx(2 * det.early_window, abs=2 * DT)  # two early windows: no steady possible
-    assert det.evidence["accelerating"]["acceleration_ratio"] == pytest.approx(1.0, rel=0.1)
-    assert _detector(friction=0.4).expected_acceleration() is None
-    # base friction not given: the speed must also have doubled, U > 2 U_0 = 4 m/s near t = 2 s
-    u = 2.0 + a * t + rng.normal(0, 0.01, t.size)
-    when, det = _first(_detector(), t, u, _kinetic(u))
-    assert det.regime == "accelerating" and 2.0 - 2 * DT < when < 2.0 + 4 * DT
-
-
-def test_no_steady_state_on_a_flat_base_with_friction_below_tan_theta():
-    """The same plateau is steady with base friction 0.4 and refused with 0.2 < tan 17 deg."""
-    rng = np.random.default_rng(9)
-    t = np.arange(0, 5, DT)
-    u = 0.8 + rng.normal(0, 0.003, t.size)
-    assert _detector(friction=0.4).compute(t, u, _kinetic(u), N).regime == "steady"
-    det = _detector(friction=0.2).compute(t, u, _kinetic(u), N)
-    assert det.regime == "undecided" and det.evidence["steady"]["possible"] is False
-    assert _detector(friction=None).compute(t, u, _kinetic(u), N).regime == "steady"
-
-
-def test_relaxation_from_below_is_not_accelerating():
-    """U rising to a plateau, 0.2 + 0.3 (1 - exp(-t / 0.4 s)): growth dies away: steady."""
-    rng = np.random.default_rng(6)
-    t = np.arange(0, 8, DT)
-    u = 0.2 + 0.3 * (1 - np.exp(-t / 0.4)) + rng.normal(0, 0.003, t.size)
-    when, det = _first(_detector(), t, u, _kinetic(u))
-    assert det.regime == "steady"
+def test_layer_profiles_that_drift_refuse_steady():
+    """A constant U with a bottom-layer solids fraction falling by 0.05: not steady (phi_tol 0.02)."""
+    rng = np.random.default_rng(10)
+    t = np.arange(0, 4, DT)
+    u = 0.8 + rng.normal(0, 0.002, t.size)
+    vel = np.column_stack([u * f for f in (0.5, 0.9, 1.1, 1.3)])
+    phi = np.column_stack([np.full(t.size, p) for p in (0.55, 0.5, 0.45, 0.3)]) + rng.normal(0, 0.002, (t.size, 4))
+    ok = _detector(friction=0.4).compute(t, u, _kinetic(u), N, {"velocity": vel, "solids_fraction": phi})
+    assert ok.regime == "steady"
+    phi[:, 0] -= 0.05 * t / t[-1]
+    bad = _detector(friction=0.4).compute(t, u, _kinetic(u), N, {"velocity": vel, "solids_fraction": phi})
+    assert bad.regime != "steady" and not bad.evidence["steady"]["tests"]["layer_solids_fraction_1"]["equivalent"]
 
 
 def test_exponential_decay_is_arrested_early():
     """K = 5 m g d N exp(-t / 0.3 s): < 1e-3 m g d per sphere after 2.6 s; arrested an early window later."""
-    rng = np.random.default_rng(8)
-    t = np.arange(0, 8, DT)
+    rng = np.random.default_rng(12)
+    t = np.arange(0, 5, DT)
     k = 5.0 * N * M * G * D * np.exp(-t / 0.3) * (1 + 0.05 * rng.normal(size=t.size))
     u = np.sqrt(k / (0.5 * N * M))
-    when, det = _first(_detector(), t, u, k)
+    det = _detector()
+    when = None
+    for end in range(10, t.size + 1):
+        det.compute(t[:end], u[:end], k[:end], N)
+        if det.regime != "undecided":
+            when = t[end - 1]
+            break
     t_below = 0.3 * math.log(5.0 / 1e-3)
     assert det.regime == "arrested" and det.stop
     assert t_below < when < t_below + det.early_window + 2 * DT
-    # at rest (K = 0 exactly) is arrested too
-    det = _detector().compute(t, np.zeros(t.size), np.zeros(t.size), N)
-    assert det.regime == "arrested"
+    assert _detector().compute(t, np.zeros(t.size), np.zeros(t.size), N).regime == "arrested"

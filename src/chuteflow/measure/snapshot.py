@@ -30,6 +30,7 @@ class Snapshot:
     pair_j: np.ndarray  # (P,) int
     pair_force: np.ndarray  # (P, 3) N, force on i, zero out of contact
     base_force: np.ndarray | None  # (N, 3) N, force of the base plane (None without a flat base)
+    contact_force: np.ndarray  # (N, 3) N, the engine's contact force on each sphere (gravity excluded)
     energy: np.ndarray  # (N, 3) J cumulative: gravity work, normal, tangential dissipation
     stored_energy: tuple[float, float]  # J, normal and tangential springs
     base_plane: bool
@@ -51,6 +52,7 @@ class Snapshot:
                    radii=sim.radius.copy(), masses=sim.mass.copy(),
                    inertia=np.asarray(sim.inertia, dtype=float).copy(), frozen=sim.frozen.copy(), box=(lx, ly),
                    pair_i=pl.pair_i.copy(), pair_j=pl.pair_j.copy(), pair_force=pf, base_force=base,
+                   contact_force=np.asarray(sim.force, dtype=float).copy(),
                    energy=np.asarray(sim.energy, dtype=float).copy(), stored_energy=sim.stored_energy(),
                    base_plane=bool(sim.base_plane))
 
@@ -66,4 +68,5 @@ class Snapshot:
         return dict(time=self.time, positions=self.positions, velocities=self.velocities,
                     angular_velocities=self.angular_velocities, radii=self.radii, masses=self.masses,
                     frozen=self.frozen, pair_i=self.pair_i, pair_j=self.pair_j, pair_force=self.pair_force,
-                    energy=self.energy, stored_energy=self.stored_energy, inertia=self.inertia)
+                    energy=self.energy, stored_energy=self.stored_energy, inertia=self.inertia,
+                    contact_force=self.contact_force)

@@ -1,42 +1,65 @@
 """Steady-state detection and the regime verdict of a chute run, from its time series.
 
-Trend test (``trend``): ordinary least squares y = a + b t over a window, with the standard error of b
-corrected for the serial correlation of the residuals by the effective sample size of an AR(1) process,
+Statistics (all on samples y_k at times t_k, equally spaced by Delta):
 
-    n_eff = n (1 - rho_1) / (1 + rho_1),   s_e^2 = sum e^2 / (n_eff - 2),
-    se(b) = s_e / sqrt(sum (t - t_mean)^2),
+- **Statistical inefficiency** (``inefficiency``): g = 1 + 2 sum_{k=1}^{M} rho_k of the sample autocorrelation
+  rho_k of the residuals, with Sokal's automatic window (the smallest M >= c g(M), c = 3, and each rho_k
+  corrected for the bias of the fitted parameters, see ``inefficiency``; on AR(1) noise the slope test then
+  rejects at 4-6 % for a nominal 5 % with 20-50 effective samples; A. D. Sokal, *Monte Carlo methods in
+  statistical mechanics*, Cargese lectures 1996, sec. 3; J. D. Chodera, J. Chem. Theory Comput. 12, 1799
+  (2016), eqs. 3-6). The effective sample count is n_eff = n / g and the integrated correlation time tau_int =
+  g Delta / 2 (s). (An AR(1) fit of the lag-1 correlation overstates tau many times for series sampled much
+  faster than they decorrelate, as a chute's mean velocity is: it is smooth at 0.01 s and wanders on ~0.2 s.)
+- **Polynomial fits** (``fit``): ordinary least squares y = sum_j c_j (t - t_mean)^j, with the
+  covariance s^2 (X^T X)^-1 and s^2 = SSR / (n_eff - p) (residual variance on the effective count), and
+  Student's t with n_eff - p degrees of freedom (Santer et al., J. Geophys. Res. 105, 7337 (2000),
+  eqs. 3-6, with n_eff from the inefficiency).  ``trend`` is the degree-1 case.
+- **Equivalence** (``equivalence``): two one-sided tests (TOST; Schuirmann, J. Pharmacokin. Biopharm.
+  15, 657 (1987)) that the drift b W of y across a window of length W lies inside +-tol: both
+  H0: b W <= -tol and H0: b W >= +tol are rejected at level alpha, i.e. |b W| + t_{1-alpha} se(b) W
+  <= tol.  "No significant trend" is not evidence of steadiness; this is.
+- **Start of the stationary part** (``stationary_start``): the truncation point that minimises the
+  marginal standard error of batch means of 5 samples, MSER-5 (White, Simulation 69, 323 (1997)),
+  searched over the first half of the series, so the tested window is at least half the run.
+- **Block intervals** (``block_interval``): the mean over B contiguous blocks and its 95 % interval
+  mean +- t_{0.975, B-1} sd(block means) / sqrt(B) (batch means; Flyvbjerg & Petersen, J. Chem. Phys.
+  91, 461 (1989)).
 
-and t = b / se(b) against Student's t with n_eff - 2 degrees of freedom (Santer et al., J. Geophys. Res.
-105, 7337 (2000), eqs. 3-6; Bretherton et al., J. Climate 12, 1990 (1999)); rho_1 is the lag-1
-autocorrelation of the residuals (taken as 0 when negative).
-
-Verdicts (``RegimeDetector``), checked in this order on the latest samples:
+Verdicts (``RegimeDetector``), checked in this order at the latest sample t_end:
 
 - ``arrested``: over the trailing early window every sample has kinetic energy per sphere
   k* = K / (N m g d) < ``arrest_energy`` and it keeps decreasing: ln K has a significantly negative
   slope (one-sided p < alpha) or k* has fallen below arrest_energy * 1e-3 (at rest).
-- ``accelerating``: over each of the last two consecutive early windows the mean velocity U has a
-  significantly positive slope (one-sided p < alpha), the later slope is at least ``persistence`` times
-  the earlier one (the growth does not die away: a relaxation U_inf - A exp(-t/tau) gives the ratio
-  exp(-early_window/tau), a constant acceleration 1), and U > ``speed_factor`` * max(|U_0|, sqrt(g d))
-  (far above the initial speed; waived on a flat base with friction mu < tan(theta), where no steady
-  state exists).  With a flat base of friction mu < tan(theta) the evidence includes
-  g (sin theta - mu cos theta), the acceleration of a sliding bed and a lower bound of the time-averaged
-  acceleration of any bed on that base (``timeseries.sliding_acceleration``), and the measured ratio
-  to it (>= 1 on average).
-- ``steady``: over the trailing full ``window`` (the series must span it), neither U nor the kinetic
-  energy K has a significant slope (two-sided p >= alpha), and both the fitted change across the window
-  and the largest deviation of the means of its ``blocks`` (4) equal parts from the window mean (this
-  catches a dip or a bump, to which a straight-line fit is blind) are below ``rel_tol`` of the window
-  mean for U and below ``rel_tol_energy`` (default 2 rel_tol, as K ~ U^2) for K; each needs at least
-  ``min_eff`` effective samples (so the window should span several correlation times, reported in the
-  evidence); K must be above the arrest level; and with a flat base of friction mu < tan(theta) (when
-  given) steady is refused, as no steady state exists there.  ``steady_from`` is the window's start,
-  ``detected_at`` its end.
+- ``accelerating``: over the trailing span S (the later half of the series, at least two early windows;
+  n_eff >= min_eff / 2, as the test's t quantiles carry the rest) the mean velocity U grows: the lower
+  95 % bound of its mean acceleration exceeds the steady tolerance
+  ``acceleration_tol`` g sin(theta); the growth is shown not to be a relaxation towards a steady state:
+  a quadratic fit gives, with 95 % confidence, an acceleration at the end of S of at least
+  ``persistence`` (0.7) times that at its start (a relaxation U_inf - A exp(-t/tau) has the ratio
+  exp(-S/tau), below 0.7 once S > 0.36 tau: a relaxation is not called accelerating once the run,
+  2 S, is longer than 0.7 of its relaxation time); and U_end > ``speed_factor`` max(|U_0|, sqrt(g d)).
+  On a flat base with friction mu < tan(theta) no steady state exists
+  (``timeseries.sliding_acceleration``), so the significant growth over the span suffices, and the
+  evidence gives the ratio of the acceleration to g (sin - mu cos).
+- ``steady``: the window is [t_0, t_end] with t_0 from MSER-5 on U (at least ``window`` long, and so at
+  least half the series); with 95 % confidence (TOST, alpha = 0.05)
+  (a) the mean acceleration is inside +- ``acceleration_tol`` g sin(theta) (1.5 %: the base traction
+      ratio -sigma_xz/sigma_zz = tan(theta) (1 - a / (g sin theta)) is within 1.5 % of tan(theta));
+  (b) the drift of U across the window is inside +- ``rel_tol`` of U (and of ``rel_tol_energy`` of K);
+  (c) the drifts of the coarse velocity and solids-fraction profiles (``layers``: v_x and phi in four
+      layers of the flow height) are inside +- ``rel_tol`` of U and +- ``phi_tol``;
+  every tested series has n_eff >= ``min_eff``; K is above the arrest level; a flat base with
+  mu < tan(theta) refuses steady.  The window scales with the flow: with n_eff >= min_eff it spans at
+  least 2 min_eff tau_int, and with t_0 in the first half of the run it is at least as long as the time
+  the flow took to settle (for an exponential relaxation of time tau that ended before t_end / 2, the
+  remaining deviation is below the drift tested).  ``steady_from`` is t_0, ``detected_at`` t_end; a run
+  averages over [detected_at, end] (``runner``), after the verdict.  A correlation time longer than
+  about a fifth of the window cannot be measured from the window itself: ``window`` (the shortest one)
+  must exceed the flow's slowest correlation (chute runs: tau_int 0.05-0.25 s; default 0.5 s).
 - otherwise ``undecided``.
 
-Arrested needs one early window (default window / 4), accelerating two, so a run can stop early; steady
-needs a full window.
+The tests are an intersection-union test (every component must pass at alpha), valid without a
+multiplicity correction (Berger, Technometrics 24, 295 (1982)).
 """
 
 from __future__ import annotations
@@ -44,102 +67,184 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import stats
 
 from .timeseries import sliding_acceleration
 
 REGIMES = ("steady", "accelerating", "arrested", "undecided")
+LAYERS = 4  # the coarse profiles of the steady test: v_x and phi in four layers of the flow height
 
 
-# ---- Student's t without scipy ------------------------------------------------------------------------
-def _betacf(a: float, b: float, x: float) -> float:
-    """Continued fraction of the incomplete beta function (Numerical Recipes, 3rd ed., 6.4)."""
-    tiny = 1e-300
-    qab, qap, qam = a + b, a + 1.0, a - 1.0
-    c, d = 1.0, 1.0 - qab * x / qap
-    d = 1.0 / (d if abs(d) > tiny else tiny)
-    h = d
-    for m in range(1, 300):
-        m2 = 2 * m
-        aa = m * (b - m) * x / ((qam + m2) * (a + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > tiny else tiny)
-        c = 1.0 + aa / c
-        c = c if abs(c) > tiny else tiny
-        h *= d * c
-        aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2))
-        d = 1.0 + aa * d
-        d = 1.0 / (d if abs(d) > tiny else tiny)
-        c = 1.0 + aa / c
-        c = c if abs(c) > tiny else tiny
-        de = d * c
-        h *= de
-        if abs(de - 1.0) < 1e-15:
-            break
-    return h
-
-
-def _betai(a: float, b: float, x: float) -> float:
-    """Regularised incomplete beta I_x(a, b)."""
-    if x <= 0.0:
-        return 0.0
-    if x >= 1.0:
-        return 1.0
-    lbt = math.lgamma(a + b) - math.lgamma(a) - math.lgamma(b) + a * math.log(x) + b * math.log1p(-x)
-    if x < (a + 1.0) / (a + b + 2.0):
-        return math.exp(lbt) * _betacf(a, b, x) / a
-    return 1.0 - math.exp(lbt) * _betacf(b, a, 1.0 - x) / b
-
-
+# ---- statistics ----------------------------------------------------------------------------------------
 def t_sf(t: float, dof: float) -> float:
     """P(T > t) for Student's t with ``dof`` (> 0, real) degrees of freedom."""
-    if not math.isfinite(t):
-        return 0.0 if t > 0 else 1.0
-    tail = 0.5 * _betai(0.5 * dof, 0.5, dof / (dof + t * t))
-    return tail if t > 0 else 1.0 - tail
+    return float(stats.t.sf(t, dof))
 
 
-def trend(t, y) -> dict:
-    """OLS slope of y(t) with its autocorrelation-corrected significance (see module docstring).
+def t_quantile(q: float, dof: float) -> float:
+    """The q quantile of Student's t with ``dof`` (> 0, real) degrees of freedom."""
+    return float(stats.t.ppf(q, dof))
 
-    Returns slope, intercept, mean, se, n, rho1, n_eff, correlation_time (-dt / ln rho1 for the mean
-    sample spacing dt, the AR(1) e-folding time), t_stat, p_two (two-sided), p_pos (one-sided, slope > 0),
-    p_neg (one-sided, slope < 0); p values are 1 (no evidence) when n_eff <= 2.
+
+def inefficiency(x, c: float = 3.0, fitted: int = 1) -> float:
+    """Statistical inefficiency g = 1 + 2 sum_k rho_k (>= 1) of the series x, Sokal's window (see above).
+
+    ``fitted``: the number of parameters already fitted to x (1 for a mean, 2 for a line).  Removing them
+    biases every sample autocorrelation low by about fitted * g / n (the variance of the fitted mean), so
+    over Sokal's window M of the raw sum g_raw, g = g_raw + 2 M fitted g / n, i.e.
+    g = g_raw / (1 - 2 M fitted / n).  When 2 M fitted / n > 1/2 the series is too short to measure its
+    own correlation (fewer than ~4 c fitted effective samples): g is then n (one effective sample).
+    """
+    x = np.asarray(x, dtype=float)
+    n = x.size
+    if n < 4:
+        return float(max(n, 1))
+    x = x - x.mean()
+    var = float(np.dot(x, x))
+    if var <= 0.0:
+        return 1.0
+    f = np.fft.rfft(x, 2 * n)
+    acf = np.fft.irfft(f * np.conj(f))[:n] / var
+    m_idx = np.arange(1, n)
+    gm = 1.0 + 2.0 * np.cumsum(acf[1:])
+    hit = np.nonzero(m_idx >= c * gm)[0]
+    if not hit.size:
+        return float(n)
+    m = int(m_idx[hit[0]])
+    g_raw = max(float(gm[hit[0]]), 1.0)
+    frac = 2.0 * m * fitted / n
+    if frac > 0.5:
+        return float(n)
+    return float(min(g_raw / (1.0 - frac), n))
+
+
+def fit(t, y, degree: int = 1, g: float | None = None, fitted: int | None = None) -> dict:
+    """OLS polynomial fit in (t - t_mean) with the correlation-corrected covariance (module docstring).
+
+    Returns coef (c_0..c_degree), cov, t_mean, n, n_eff, g (inefficiency), correlation_time (tau_int, s),
+    dof (n_eff - p, <= 0 when undefined), residual sd.  ``g``: the inefficiency to use (default: that of
+    the residuals, corrected for ``fitted`` parameters, default p).
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
-    n = t.size
-    out = dict(n=int(n), slope=math.nan, intercept=math.nan, mean=float(np.mean(y)) if n else math.nan,
-               se=math.nan, rho1=math.nan, n_eff=0.0, correlation_time=math.nan, t_stat=math.nan, p_two=1.0,
-               p_pos=1.0, p_neg=1.0)
-    if n < 3:
+    n, p = t.size, degree + 1
+    out = dict(n=int(n), t_mean=float(t.mean()) if n else math.nan, coef=np.full(p, np.nan),
+               cov=np.full((p, p), np.nan), n_eff=0.0, g=math.nan, correlation_time=math.nan, dof=0.0,
+               sd=math.nan)
+    if n < p + 2 or not np.all(np.isfinite(y)):
         return out
-    tm = t.mean()
-    sxx = float(np.sum((t - tm) ** 2))
-    if sxx <= 0:
-        return out
-    b = float(np.sum((t - tm) * (y - y.mean())) / sxx)
-    a = float(y.mean() - b * tm)
-    e = y - (a + b * t)
-    e0 = e - e.mean()
-    den = float(np.sum(e0 * e0))
-    rho1 = float(np.sum(e0[1:] * e0[:-1]) / den) if den > 0 else 0.0
-    rho1 = min(max(rho1, 0.0), 0.999999)
-    n_eff = n * (1.0 - rho1) / (1.0 + rho1)
+    tm = float(t.mean())
+    x = np.vander(t - tm, p, increasing=True)
+    coef, *_ = np.linalg.lstsq(x, y, rcond=None)
+    e = y - x @ coef
+    if g is None:
+        g = inefficiency(e, fitted=p if fitted is None else fitted)
+    n_eff = n / g
     spacing = float(t[-1] - t[0]) / (n - 1)
-    tau = -spacing / math.log(rho1) if rho1 > 0 else 0.0
-    out.update(slope=b, intercept=a, rho1=rho1, n_eff=float(n_eff), correlation_time=tau)
-    if n_eff <= 2.0:
-        return out
-    dof = n_eff - 2.0
-    se = math.sqrt(float(np.sum(e * e)) / dof / sxx)
-    if se == 0.0:
-        ts = math.inf if b > 0 else -math.inf if b < 0 else 0.0
-    else:
-        ts = b / se
-    p_pos = t_sf(ts, dof) if ts != 0.0 else 0.5
-    p_neg = 1.0 - p_pos
-    out.update(se=se, t_stat=ts, p_pos=p_pos, p_neg=p_neg, p_two=min(1.0, 2.0 * min(p_pos, p_neg)))
+    dof = n_eff - p
+    out.update(coef=coef, n_eff=float(n_eff), g=g, correlation_time=0.5 * g * spacing, dof=float(dof),
+               sd=float(np.std(e)))
+    if dof > 0:
+        s2 = float(e @ e) / dof
+        out["cov"] = s2 * np.linalg.inv(x.T @ x)
     return out
+
+
+def trend(t, y, fitted: int = 2) -> dict:
+    """Linear trend of y(t): slope, intercept, mean, se (of the slope), n, n_eff, correlation_time (s),
+    t_stat, p_two, p_pos (one-sided, slope > 0), p_neg; p values are 1 (no evidence) when n_eff <= 2.
+    ``fitted``: parameters the inefficiency is corrected for (2; 1 for the large-effect verdicts)."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    f = fit(t, y, 1, fitted=fitted)
+    b = float(f["coef"][1])
+    out = dict(n=f["n"], slope=b, intercept=float(f["coef"][0] - b * f["t_mean"]),
+               mean=float(np.mean(y)) if y.size else math.nan, se=math.nan, n_eff=f["n_eff"],
+               correlation_time=f["correlation_time"], t_stat=math.nan, p_two=1.0, p_pos=1.0, p_neg=1.0)
+    if f["dof"] <= 0 or not np.isfinite(f["cov"][1, 1]):
+        return out
+    se = math.sqrt(max(float(f["cov"][1, 1]), 0.0))
+    ts = b / se if se > 0 else (math.inf if b > 0 else -math.inf if b < 0 else 0.0)
+    p_pos = t_sf(ts, f["dof"]) if ts != 0.0 else 0.5
+    out.update(se=se, t_stat=ts, p_pos=p_pos, p_neg=1.0 - p_pos, p_two=min(1.0, 2.0 * min(p_pos, 1.0 - p_pos)))
+    return out
+
+
+def equivalence(t, y, tolerance: float, alpha: float = 0.05) -> dict:
+    """TOST that the drift (slope x window length) of y(t) lies inside +-``tolerance`` (units of y).
+
+    Returns drift, se (of the drift), bound (|drift| + t_{1-alpha} se: the drift is inside +-bound with
+    confidence 1 - alpha on each side), tolerance, p (the larger one-sided p value), n_eff,
+    correlation_time, mean, and ``equivalent`` (p < alpha).
+    """
+    t = np.asarray(t, dtype=float)
+    tr = trend(t, y)
+    w = float(t[-1] - t[0]) if t.size else 0.0
+    out = dict(drift=tr["slope"] * w, se=math.nan, bound=math.inf, tolerance=float(tolerance), p=1.0,
+               n_eff=tr["n_eff"], correlation_time=tr["correlation_time"], mean=tr["mean"], equivalent=False)
+    if not math.isfinite(tr["se"]):
+        return out
+    dof = tr["n_eff"] - 2.0
+    se = tr["se"] * w
+    d = out["drift"]
+    if se > 0:
+        p = max(t_sf((d + tolerance) / se, dof), t_sf((tolerance - d) / se, dof))
+    else:
+        p = 0.0 if abs(d) < tolerance else 1.0
+    out.update(se=se, bound=abs(d) + t_quantile(1.0 - alpha, dof) * se, p=float(p), equivalent=bool(p < alpha))
+    return out
+
+
+def stationary_start(y, batch: int = 5, max_fraction: float = 0.5) -> int:
+    """Index of the first sample of the stationary part of y by MSER-``batch`` (module docstring)."""
+    y = np.asarray(y, dtype=float)
+    nb = y.size // batch
+    if nb < 4:
+        return 0
+    # batches aligned with the end of the series (its latest samples are all used)
+    first = y.size - nb * batch
+    z = y[first:].reshape(nb, batch).mean(axis=1)
+    best, best_d = math.inf, 0
+    csum, csq = np.cumsum(z[::-1])[::-1], np.cumsum((z * z)[::-1])[::-1]
+    for d in range(int(max_fraction * nb) + 1):
+        m = nb - d
+        mean = csum[d] / m
+        mser = (csq[d] - m * mean * mean) / (m * m)
+        if mser < best:
+            best, best_d = mser, d
+    return first + best_d * batch
+
+
+def block_interval(y, blocks: int, level: float = 0.95) -> dict:
+    """Mean of y and its ``level`` interval from ``blocks`` contiguous block means (batch means)."""
+    y = np.asarray(y, dtype=float)
+    y = y[np.isfinite(y)]
+    out = dict(mean=float(np.mean(y)) if y.size else math.nan, half_width=math.nan, low=math.nan,
+               high=math.nan, blocks=0)
+    b = int(min(blocks, y.size))
+    if b < 2:
+        return out
+    means = np.array([part.mean() for part in np.array_split(y, b)])
+    hw = t_quantile(0.5 + 0.5 * level, b - 1) * float(np.std(means, ddof=1)) / math.sqrt(b)
+    m = float(means.mean())
+    out.update(mean=m, half_width=hw, low=m - hw, high=m + hw, blocks=b)
+    return out
+
+
+def interval_of_blocks(values, level: float = 0.95) -> dict:
+    """Mean and ``level`` interval of independent block values (e.g. a profile measure per block)."""
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=float)
+    out = dict(mean=float(v.mean()) if v.size else math.nan, half_width=math.nan, low=math.nan, high=math.nan,
+               blocks=int(v.size))
+    if v.size >= 2:
+        hw = t_quantile(0.5 + 0.5 * level, v.size - 1) * float(np.std(v, ddof=1)) / math.sqrt(v.size)
+        out.update(half_width=hw, low=out["mean"] - hw, high=out["mean"] + hw)
+    return out
+
+
+def blocks_for(n_eff: float, lo: int = 4, hi: int = 20) -> int:
+    """Number of blocks for intervals: about two statistical inefficiencies per block, within [lo, hi]."""
+    return int(min(max(int(n_eff // 2), lo), hi))
 
 
 # ---- the verdict ---------------------------------------------------------------------------------------
@@ -148,17 +253,19 @@ class RegimeDetector:
 
     Parameters
     ----------
-    window : trailing window (s) over which steady state is tested (e.g. 100-300 t*, t* = sqrt(d/g)).
+    window : shortest steady window (s); the tested window is [t_0, t_end] (module docstring).
     diameter (m), mass (kg per sphere), gravity (|g|, m/s^2): scales sqrt(g d) and m g d.
-    angle (degrees), friction : the chute's inclination and the friction of a flat base plane
-        (``base.friction``; leave None for a base of frozen spheres, where the bound does not hold): with
-        friction < tan(angle) steady is refused and the sliding-bed bound is reported (optional).
-    early_window : trailing window (s) for the accelerating/arrested tests; default window / 4.
-    alpha : significance level of the trend tests.
-    rel_tol, rel_tol_energy : largest fitted relative change of U, and of K (default 2 rel_tol), across
-        the window that still counts as steady.
+    angle (degrees): the chute's inclination (sets the acceleration tolerance, acceleration_tol g sin theta;
+        None: no acceleration test); friction: that of a flat base plane (``base.friction``; None for a base
+        of frozen spheres, where the bound does not hold): with friction < tan(angle) steady is refused.
+    early_window : trailing window (s) of the arrested test, and half the shortest accelerating span;
+        default window / 4.
+    alpha : level of every one-sided test (0.05: 95 % confidence).
+    acceleration_tol : largest mean acceleration across a steady window, as a fraction of g sin(theta).
+    rel_tol, rel_tol_energy : largest drift across the window of U (and of the layer velocities), as a
+        fraction of U, and of K (default 2 rel_tol, as K ~ U^2).
+    phi_tol : largest drift of a layer's solids fraction across the window (absolute).
     arrest_energy : kinetic energy per sphere, in units of m g d, below which motion counts as dying out.
-    blocks : number of equal parts of the window whose means are compared (steady criterion).
     speed_factor, persistence : accelerating criteria (module docstring).
     min_samples, min_eff : fewest samples, and effective samples, a window needs for any verdict.
 
@@ -169,10 +276,10 @@ class RegimeDetector:
 
     def __init__(self, window: float, *, diameter: float, mass: float, gravity: float,
                  angle: float | None = None, friction: float | None = None,
-                 early_window: float | None = None, alpha: float = 0.01, rel_tol: float = 0.05,
-                 rel_tol_energy: float | None = None, blocks: int = 4,
-                 arrest_energy: float = 1e-3, speed_factor: float = 2.0, persistence: float = 0.5,
-                 min_samples: int = 10, min_eff: float = 4.0):
+                 early_window: float | None = None, alpha: float = 0.05, acceleration_tol: float = 0.015,
+                 rel_tol: float = 0.1, rel_tol_energy: float | None = None, phi_tol: float = 0.03,
+                 arrest_energy: float = 1e-3, speed_factor: float = 2.0, persistence: float = 0.7,
+                 min_samples: int = 10, min_eff: float = 10.0):
         if not (window > 0 and math.isfinite(window)):
             raise ValueError(f"window = {window!r}: must be a finite time > 0 (s)")
         self.window = float(window)
@@ -180,11 +287,12 @@ class RegimeDetector:
         self.diameter, self.mass, self.gravity = float(diameter), float(mass), float(gravity)
         self.angle, self.friction = angle, friction
         self.alpha, self.rel_tol = float(alpha), float(rel_tol)
+        self.acceleration_tol = float(acceleration_tol)
         self.rel_tol_energy = 2.0 * self.rel_tol if rel_tol_energy is None else float(rel_tol_energy)
+        self.phi_tol = float(phi_tol)
         self.arrest_energy = float(arrest_energy)
         self.speed_factor, self.persistence = float(speed_factor), float(persistence)
         self.min_samples, self.min_eff = int(min_samples), float(min_eff)
-        self.blocks = int(blocks)
         self.regime = "undecided"
         self.steady_from = None
         self.detected_at = None
@@ -202,6 +310,14 @@ class RegimeDetector:
     def energy_scale(self) -> float:
         return self.mass * self.gravity * self.diameter
 
+    @property
+    def driving_acceleration(self) -> float | None:
+        """g sin(theta) (m/s^2), None without an angle or on a level bed."""
+        if self.angle is None:
+            return None
+        a = self.gravity * math.sin(math.radians(self.angle))
+        return a if a > 0 else None
+
     def expected_acceleration(self) -> float | None:
         """g (sin theta - mu cos theta) (m/s^2) when angle and friction are known and mu < tan theta."""
         if self.angle is None or self.friction is None:
@@ -212,9 +328,11 @@ class RegimeDetector:
     def _tail(self, t, span):
         return t >= t[-1] - span * (1.0 + 1e-12)
 
-    def compute(self, times, mean_velocity, kinetic_energy, n_particles: int) -> RegimeDetector:
+    def compute(self, times, mean_velocity, kinetic_energy, n_particles: int,
+                layers: dict[str, np.ndarray] | None = None) -> RegimeDetector:
         """Verdict on the series so far: times (s), mean down-slope velocity (m/s), total kinetic energy
-        (translational + rotational, J) of the ``n_particles`` mobile spheres."""
+        (translational + rotational, J) of the ``n_particles`` mobile spheres; ``layers`` (optional):
+        ``{"velocity": (n, L) m/s, "solids_fraction": (n, L)}``, the coarse profiles of each sample."""
         t = np.asarray(times, dtype=float)
         u = np.asarray(mean_velocity, dtype=float)
         k = np.asarray(kinetic_energy, dtype=float)
@@ -226,76 +344,12 @@ class RegimeDetector:
             return self
         kstar = k / (max(int(n_particles), 1) * self.energy_scale)
         span = float(t[-1] - t[0])
-
-        # arrested
-        early = self._tail(t, self.early_window)
-        kmax, kend = float(kstar[early].max()), float(kstar[-1])
-        arr = {"window": self.early_window, "covered": span >= self.early_window * (1 - 1e-12),
-               "n": int(early.sum()), "kstar_max": _f(kmax), "kstar_end": _f(kend),
-               "threshold": self.arrest_energy}
-        lt = trend(t[early], np.log(np.maximum(k[early], 1e-300)))
-        arr.update(log_slope=_f(lt["slope"]), p_neg=_f(lt["p_neg"]), n_eff=_f(lt["n_eff"]))
-        arr["verdict"] = bool(arr["covered"] and arr["n"] >= self.min_samples
-                              and kmax < self.arrest_energy
-                              and (lt["p_neg"] < self.alpha or kend < 1e-3 * self.arrest_energy))
+        arr = self._arrested(t, k, kstar, span)
         ev["arrested"] = arr
-
-        # accelerating: two consecutive early windows, A then B (the latest)
-        we = self.early_window
-        in_b = early
-        in_a = (t >= t[-1] - 2 * we * (1.0 + 1e-12)) & ~in_b
-        tb = trend(t[in_b], u[in_b])
-        ta = trend(t[in_a], u[in_a])
-        need = self.speed_factor * max(abs(float(u[0])), self.velocity_scale)
-        acc = {"window": we, "covered": span >= 2 * we * (1 - 1e-12), "n": int(in_b.sum()),
-               "slope": _f(tb["slope"]), "p_pos": _f(tb["p_pos"]), "n_eff": _f(tb["n_eff"]),
-               "slope_before": _f(ta["slope"]), "p_pos_before": _f(ta["p_pos"]),
-               "n_eff_before": _f(ta["n_eff"]), "u_start": _f(u[0]), "u_end": _f(u[-1]),
-               "speed_needed": need}
-        a_exp = self.expected_acceleration()
-        if a_exp is not None:
-            acc["expected_sliding_acceleration"] = a_exp
-            acc["acceleration_ratio"] = _f(tb["slope"] / a_exp) if np.isfinite(tb["slope"]) else None
-        persists = bool(np.isfinite(ta["slope"]) and np.isfinite(tb["slope"]) and ta["slope"] > 0
-                        and tb["slope"] >= self.persistence * ta["slope"])
-        acc["persists"] = persists
-        fast = bool(float(u[-1]) > need or a_exp is not None)
-        acc["fast_enough"] = fast
-        acc["verdict"] = bool(acc["covered"] and min(in_a.sum(), in_b.sum()) >= self.min_samples
-                              and min(ta["n_eff"], tb["n_eff"]) >= self.min_eff
-                              and max(ta["p_pos"], tb["p_pos"]) < self.alpha and persists and fast)
+        acc = self._accelerating(t, u, span)
         ev["accelerating"] = acc
-
-        # steady
-        full = self._tail(t, self.window)
-        st = {"window": self.window, "covered": span >= self.window * (1 - 1e-12), "n": int(full.sum())}
-        ok = st["covered"] and st["n"] >= self.min_samples
-        floors = {"velocity": 1e-2 * self.velocity_scale,
-                  "kinetic_energy": self.arrest_energy * max(int(n_particles), 1) * self.energy_scale}
-        tols = {"velocity": self.rel_tol, "kinetic_energy": self.rel_tol_energy}
-        for name, y in (("velocity", u), ("kinetic_energy", k)):
-            tr = trend(t[full], y[full])
-            mean = abs(tr["mean"])
-            scale = max(mean, floors[name])
-            rel = abs(tr["slope"]) * self.window / scale if np.isfinite(tr["slope"]) else math.inf
-            tw, yw = t[full], y[full]
-            part = np.minimum(((tw - tw[0]) / max(tw[-1] - tw[0], 1e-300) * self.blocks).astype(int),
-                              self.blocks - 1)
-            means = [yw[part == b].mean() for b in range(self.blocks) if np.any(part == b)]
-            dev = max(abs(m - tr["mean"]) for m in means) / scale if len(means) == self.blocks else math.inf
-            st[name] = {"slope": _f(tr["slope"]), "p_two": _f(tr["p_two"]), "n_eff": _f(tr["n_eff"]),
-                        "mean": _f(tr["mean"]), "relative_change": _f(rel), "block_deviation": _f(dev),
-                        "tolerance": tols[name],
-                        "correlation_time": _f(tr["correlation_time"])}
-            ok = (ok and tr["n_eff"] >= self.min_eff and tr["p_two"] >= self.alpha and rel <= tols[name]
-                  and dev <= tols[name])
-        moving = bool(kstar[full].min() >= self.arrest_energy) if st["n"] else False
-        st["moving"] = moving
-        possible = self.expected_acceleration() is None
-        st["possible"] = possible
-        st["verdict"] = bool(ok and moving and possible)
+        st = self._steady(t, u, k, kstar, n_particles, span, layers)
         ev["steady"] = st
-
         if arr["verdict"]:
             self.regime = "arrested"
         elif acc["verdict"]:
@@ -303,25 +357,169 @@ class RegimeDetector:
         elif st["verdict"]:
             self.regime = "steady"
             self.detected_at = float(t[-1])
-            self.steady_from = float(t[full][0])
+            self.steady_from = st["from"]
         ev["regime"] = self.regime
+        _clean(self.evidence)
         return self
 
-    def first_steady(self, times, mean_velocity, kinetic_energy,
-                     n_particles: int) -> tuple[float, float] | None:
+    # ---- the three tests ------------------------------------------------------------------------------
+    def _arrested(self, t, k, kstar, span) -> dict:
+        early = self._tail(t, self.early_window)
+        kmax, kend = float(kstar[early].max()), float(kstar[-1])
+        arr = {"window": self.early_window, "covered": span >= self.early_window * (1 - 1e-12),
+               "n": int(early.sum()), "kstar_max": kmax, "kstar_end": kend, "threshold": self.arrest_energy}
+        lt = trend(t[early], np.log(np.maximum(k[early], 1e-300)), fitted=1)
+        arr.update(log_slope=lt["slope"], p_neg=lt["p_neg"], n_eff=lt["n_eff"])
+        arr["verdict"] = bool(arr["covered"] and arr["n"] >= self.min_samples and kmax < self.arrest_energy
+                              and (lt["p_neg"] < self.alpha or kend < 1e-3 * self.arrest_energy))
+        return arr
+
+    def _accelerating(self, t, u, span) -> dict:
+        s_len = max(0.5 * span, 2.0 * self.early_window)
+        sel = self._tail(t, s_len)
+        ts, us = t[sel], u[sel]
+        a_exp = self.expected_acceleration()
+        g_sin = self.driving_acceleration
+        tol = self.acceleration_tol * g_sin if g_sin is not None else 0.0
+        need = self.speed_factor * max(abs(float(u[0])), self.velocity_scale)
+        acc = {"span": s_len, "covered": span >= 2.0 * self.early_window * (1 - 1e-12), "n": int(sel.sum()),
+               "u_start": float(u[0]), "u_end": float(u[-1]), "speed_needed": need,
+               "acceleration_tolerance": tol}
+        # one inefficiency for both fits, from the line's residuals corrected for their mean only: the
+        # verdict needs a large effect (a lower bound above the tolerance, a persisting growth), and
+        # the stricter correction would need n_eff > 20 before any verdict
+        lin0 = fit(ts, us, 1, g=1.0)
+        g_res = inefficiency(us - np.vander(ts - lin0["t_mean"], 2, increasing=True) @ lin0["coef"], fitted=1) \
+            if lin0["dof"] > 0 else float(max(ts.size, 1))
+        lin = fit(ts, us, 1, g=g_res)
+        ok = (acc["covered"] and acc["n"] >= self.min_samples and lin["dof"] > 0
+              and lin["n_eff"] >= 0.5 * self.min_eff)
+        if lin["dof"] > 0:
+            b, se = float(lin["coef"][1]), math.sqrt(max(float(lin["cov"][1, 1]), 0.0))
+            low = b - t_quantile(1.0 - self.alpha, lin["dof"]) * se
+        else:
+            b = se = low = math.nan
+        acc.update(acceleration=b, acceleration_low=low, n_eff=lin["n_eff"])
+        grows = bool(ok and low > tol)
+        acc["grows"] = grows
+        if a_exp is not None:
+            acc["expected_sliding_acceleration"] = a_exp
+            acc["acceleration_ratio"] = b / a_exp if math.isfinite(b) else None
+            acc["persists"] = None
+            acc["fast_enough"] = None
+            acc["verdict"] = grows  # no steady state exists: growth is not a relaxation
+            return acc
+        quad = fit(ts, us, 2, g=g_res)
+        persists = False
+        ratio_low = math.nan
+        if grows and quad["dof"] > 0:
+            # a(t) = c1 + 2 c2 (t - t_mean); L beta = a(t_e) - p a(t_s) > 0 with 95 % confidence
+            te, tb = float(ts[-1] - quad["t_mean"]), float(ts[0] - quad["t_mean"])
+            p = self.persistence
+            lvec = np.array([0.0, 1.0 - p, 2.0 * (te - p * tb)])
+            est = float(lvec @ quad["coef"])
+            se_l = math.sqrt(max(float(lvec @ quad["cov"] @ lvec), 0.0))
+            persists = bool(est - t_quantile(1.0 - self.alpha, quad["dof"]) * se_l > 0.0)
+            a_s = float(quad["coef"][1] + 2 * quad["coef"][2] * tb)
+            a_e = float(quad["coef"][1] + 2 * quad["coef"][2] * te)
+            ratio_low = a_e / a_s if a_s > 0 else math.nan
+            acc.update(acceleration_start=a_s, acceleration_end=a_e)
+        acc["acceleration_ratio_end_start"] = ratio_low
+        acc["persists"] = persists
+        fast = bool(float(u[-1]) > need)
+        acc["fast_enough"] = fast
+        acc["verdict"] = bool(grows and persists and fast)
+        return acc
+
+    def confirm(self, times, mean_velocity, kinetic_energy, n_particles: int, start: float,
+                layers: dict[str, np.ndarray] | None = None) -> dict:
+        """The steady test on the fixed window [start, end] (e.g. a run's whole steady span, once averaged):
+        the evidence dict of the steady test, whose ``verdict`` says whether it is confirmed."""
+        t = np.asarray(times, dtype=float)
+        u = np.asarray(mean_velocity, dtype=float)
+        k = np.asarray(kinetic_energy, dtype=float)
+        kstar = k / (max(int(n_particles), 1) * self.energy_scale)
+        i0 = int(np.searchsorted(t, start - 1e-12))
+        st = self._steady(t, u, k, kstar, n_particles, float(t[-1] - t[i0]), layers, start=i0)
+        return _clean(st)
+
+    def _steady(self, t, u, k, kstar, n_particles, span, layers, start: int | None = None) -> dict:
+        st: dict = {"window_min": self.window, "covered": span >= self.window * (1 - 1e-12)}
+        i0 = stationary_start(u) if start is None else start
+        t0 = float(t[i0])
+        if start is None and float(t[-1]) - t0 < self.window * (1 - 1e-12):
+            i0 = int(np.searchsorted(t, t[-1] - self.window * (1 + 1e-12)))
+            i0 = max(i0, 0)
+            t0 = float(t[i0])
+        w = slice(i0, None)
+        tw = t[w]
+        st.update({"from": t0, "window": float(t[-1] - t0), "n": int(tw.size)})
+        ok = bool(st["covered"] and tw.size >= self.min_samples)
+        u_scale = max(abs(float(np.mean(u[w]))), 1e-2 * self.velocity_scale)
+        k_scale = max(float(np.mean(k[w])), self.arrest_energy * max(int(n_particles), 1) * self.energy_scale)
+        tests: dict = {}
+        g_sin = self.driving_acceleration
+        if g_sin is not None and ok:
+            width = float(tw[-1] - tw[0])
+            e = equivalence(tw, u[w], self.acceleration_tol * g_sin * width, self.alpha)
+            e.update(acceleration=e["drift"] / width if width > 0 else math.nan,
+                     acceleration_bound=e["bound"] / width if width > 0 else math.nan,
+                     acceleration_tolerance=self.acceleration_tol * g_sin)
+            tests["acceleration"] = e
+        if ok:
+            tests["velocity"] = equivalence(tw, u[w], self.rel_tol * u_scale, self.alpha)
+            tests["kinetic_energy"] = equivalence(tw, k[w], self.rel_tol_energy * k_scale, self.alpha)
+            if layers is not None:
+                for name, tol in (("velocity", self.rel_tol * u_scale), ("solids_fraction", self.phi_tol)):
+                    arr = layers.get(name)
+                    if arr is None:
+                        continue
+                    arr = np.asarray(arr, dtype=float)[w]
+                    for j in range(arr.shape[1]):
+                        tests[f"layer_{name}_{j + 1}"] = equivalence(tw, arr[:, j], tol, self.alpha)
+        for e in tests.values():
+            e["relative_bound"] = e["bound"] / e["tolerance"] if e["tolerance"] > 0 else math.inf
+            e["enough_samples"] = bool(e["n_eff"] >= self.min_eff)
+        st["tests"] = tests
+        passed = bool(ok and tests and all(e["equivalent"] and e["enough_samples"] for e in tests.values()))
+        if tests:
+            worst = max(tests, key=lambda name: tests[name]["relative_bound"]
+                        if math.isfinite(tests[name]["relative_bound"]) else math.inf)
+            st["limiting"] = worst
+            st["n_eff"] = min(e["n_eff"] for e in tests.values())
+            st["correlation_time"] = tests["velocity"]["correlation_time"]
+        moving = bool(kstar[w].min() >= self.arrest_energy) if tw.size else False
+        possible = self.expected_acceleration() is None
+        st.update(moving=moving, possible=possible, verdict=bool(passed and moving and possible))
+        return st
+
+    def first_steady(self, times, mean_velocity, kinetic_energy, n_particles: int,
+                     layers: dict[str, np.ndarray] | None = None) -> tuple[float, float] | None:
         """(steady_from, detected_at) of the first sample at which the series would be judged steady
         (post-processing of a whole series; a run calls ``compute`` as samples arrive), or None."""
         t = np.asarray(times, dtype=float)
         for end in range(self.min_samples, t.size + 1):
             if t[end - 1] - t[0] < self.window * (1 - 1e-12):
                 continue
-            self.compute(t[:end], mean_velocity[:end], kinetic_energy[:end], n_particles)
+            lay = None if layers is None else {n: np.asarray(a)[:end] for n, a in layers.items()}
+            self.compute(t[:end], mean_velocity[:end], kinetic_energy[:end], n_particles, lay)
             if self.regime == "steady":
                 return self.steady_from, self.detected_at
         return None
 
 
-def _f(x) -> float | None:
-    """A plain float for the evidence, None where not finite (so it stays strict JSON)."""
-    x = float(x)
-    return x if math.isfinite(x) else None
+def _clean(x):
+    """Plain floats for the evidence, None where not finite (strict JSON); in place for dicts."""
+    if isinstance(x, dict):
+        for key, v in x.items():
+            x[key] = _clean(v)
+        return x
+    if isinstance(x, list | tuple):
+        return [_clean(v) for v in x]
+    if isinstance(x, bool | np.bool_):
+        return bool(x)
+    if isinstance(x, int | np.integer):
+        return int(x)
+    if isinstance(x, float | np.floating):
+        return float(x) if math.isfinite(x) else None
+    return x

@@ -18,6 +18,14 @@ Definitions (mobile spheres only, M = sum m_i, A = L_x L_y the bed area, SI unit
   interval, residual R = dW - dD_n - dD_t - dK - dE_s (J), and the relative residual R / S with the
   throughput S = max(|dW|, dD_n + dD_t, |dK| + |dE_s|) (NaN for the first record or when S = 0).
   ``closure_*`` do the same from the first record (cumulative).
+- base force  F_b = sum over mobile i of the contact force on i (N): the pair forces among mobile spheres
+  cancel, so this is the force of the base (plane or frozen spheres, and walls) on the bed.  Momentum
+  balance of the bed: M dU/dt = M g sin(theta) + F_b,x, and on average F_b,z = M g cos(theta) (z up:
+  the base carries the bed's weight normal to it); the base traction ratio -<F_b,x>/<F_b,z> is tan(theta) at a steady
+  state, and g (sin theta - cos theta * ratio) is the mean acceleration it implies.
+- coarse profiles for the steady test: in four layers [j h/4, (j+1) h/4) of the flow height h (the top
+  layer open above), the mass-weighted v_x of the spheres whose centres lie in it (m/s) and the exact
+  solids fraction of the slab (spherical caps, as ``profiles.slab_volumes``) below h; 0 / NaN when empty.
 """
 
 from __future__ import annotations
@@ -57,6 +65,12 @@ SERIES: dict[str, tuple[str, str]] = {
     "interval_stored_change": ("J", "change of stored elastic energy over the interval"),
     "interval_residual": ("J", "dW - dD_n - dD_t - dK - dE_s over the interval"),
     "interval_residual_relative": ("1", "interval residual / max(|dW|, dD_n + dD_t, |dK| + |dE_s|)"),
+    "base_force_x": ("N", "down-slope force of the base on the mobile spheres (sum of their contact forces)"),
+    "base_force_z": ("N", "normal force of the base on the mobile spheres (sum of their contact forces)"),
+    **{f"velocity_layer_{j + 1}": ("m s-1", f"mass-weighted v_x of spheres with centres in layer {j + 1} of 4 "
+                                             "of the flow height") for j in range(4)},
+    **{f"solids_fraction_layer_{j + 1}": ("1", f"solids fraction of layer {j + 1} of 4 of the flow height "
+                                              "(exact caps)") for j in range(4)},
     "closure_residual": ("J", "residual of the energy balance since the first record"),
     "closure_residual_relative": ("1", "closure residual / max(|W|, D_n + D_t, |K| + |E_s|) from the first"),
 }
@@ -102,6 +116,39 @@ def sliding_acceleration(angle_deg: float, friction: float, gravity: float = 9.8
     return gravity * (math.sin(th) - friction * math.cos(th))
 
 
+def layer_profiles(z, radii, masses, vx, height: float, area: float, layers: int = 4) -> dict:
+    """The coarse profiles of the steady test (module docstring): ``velocity_layer_j`` and
+    ``solids_fraction_layer_j`` for j = 1..layers, from centre heights z (m), radii (m), masses (kg), v_x
+    (m/s), the flow height (m) and the bed area (m^2)."""
+    out = {}
+    if not (height > 0 and math.isfinite(height)) or len(z) == 0:
+        for j in range(layers):
+            out[f"velocity_layer_{j + 1}"] = math.nan
+            out[f"solids_fraction_layer_{j + 1}"] = math.nan
+        return out
+    w = height / layers
+    edges = np.arange(layers + 1) * w
+    k = np.minimum((np.asarray(z) // w).astype(np.int64), layers - 1)
+    k = np.maximum(k, 0)
+    mass = np.bincount(k, weights=masses, minlength=layers)
+    mom = np.bincount(k, weights=masses * vx, minlength=layers)
+    zz = np.asarray(z, dtype=float)[:, None]
+    r = np.asarray(radii, dtype=float)[:, None]
+    tt = np.clip(edges[None, :] - (zz - r), 0.0, 2.0 * r)
+    vol = np.diff(np.sum(np.pi * tt * tt * (3.0 * r - tt) / 3.0, axis=0))
+    for j in range(layers):
+        out[f"velocity_layer_{j + 1}"] = float(mom[j] / mass[j]) if mass[j] > 0 else math.nan
+        out[f"solids_fraction_layer_{j + 1}"] = float(vol[j] / (area * w))
+    return out
+
+
+def layer_arrays(series, layers: int = 4) -> dict[str, np.ndarray]:
+    """``{"velocity": (n, layers), "solids_fraction": (n, layers)}`` from a ``TimeSeries`` (or a mapping of
+    its series), for ``RegimeDetector.compute``."""
+    return {name: np.column_stack([np.asarray(series[f"{name}_layer_{j + 1}"], dtype=float)
+                                   for j in range(layers)]) for name in ("velocity", "solids_fraction")}
+
+
 class TimeSeries:
     """Recorder of the scalar series in ``SERIES`` (freud-style: settings, ``record(...)``, results).
 
@@ -131,14 +178,15 @@ class TimeSeries:
         return time - self._rows[-1]["time"] >= self.interval * (1.0 - 1e-9)
 
     def record(self, time, positions, velocities, angular_velocities, radii, masses, frozen, pair_i, pair_j,
-               pair_force, energy, stored_energy, inertia=None) -> dict:
+               pair_force, energy, stored_energy, inertia=None, contact_force=None) -> dict:
         """Append one record and return it.
 
         time (s); positions (N, 3) m; velocities (N, 3) m/s and angular_velocities (N, 3) rad/s synchronous
         with the positions; radii (N,) m; masses (N,) kg; frozen (N,) bool; the contact table pair_i,
         pair_j (P,) and pair_force (P, 3) N (force on i, zero out of contact); energy (N, 3) J cumulative
         [gravity work, normal dissipation, tangential dissipation] (``sim.energy``); stored_energy
-        (normal, tangential) J (``sim.stored_energy()``); inertia (N,) kg m^2, default 2/5 m r^2.
+        (normal, tangential) J (``sim.stored_energy()``); inertia (N,) kg m^2, default 2/5 m r^2;
+        contact_force (N, 3) N, the engine's contact force on each sphere (``sim.force``; None: base force NaN).
         """
         pos = np.asarray(positions, dtype=float)
         vel = np.asarray(velocities, dtype=float)
@@ -180,6 +228,12 @@ class TimeSeries:
             stored_normal=en,
             stored_tangential=et,
         )
+        if contact_force is not None and mob.any():
+            fb = np.asarray(contact_force, dtype=float)[mob].sum(axis=0)
+            row.update(base_force_x=float(fb[0]), base_force_z=float(fb[2]))
+        else:
+            row.update(base_force_x=math.nan, base_force_z=math.nan)
+        row.update(layer_profiles(pos[mob, 2], rad[mob], m, vel[mob, 0], row["flow_height"], area))
         if self._first is None:
             self._first = row
         prev = self._prev
