@@ -79,8 +79,11 @@ REGIME_COLORS = {"steady": "tab:green", "accelerating": "tab:red", "arrested": "
 #: in synchronisation than they gain (50 spheres: 1.2e6 particle-steps/s on 1 thread, 4e4 on 2 of a busy
 #: 2-core machine)
 SPHERES_PER_THREAD = 250
-#: particle-steps per second of one core, for the run-time estimate (dense flows on a 2024 x86 core)
-RATE_PER_CORE = 6e5
+#: particle-steps per second of one core, for the run-time estimate before any case has run (measured on this
+#: project's 2-core machine, walton-braun/walton, 1 thread: the 500-sphere base case 1.03e7 on an idle core,
+#: 2026-12-16; study cases of 124-4,000 spheres 4e6-1.7e7 with the other core busy, issue 11); a study
+#: replaces it by the rate its finished cases measured (``measured_rate``)
+RATE_PER_CORE = 7e6
 
 
 # ---- the sweep file ------------------------------------------------------------------------------------
@@ -439,6 +442,18 @@ def estimate_seconds(cfg: Config, rate: float = RATE_PER_CORE) -> float:
     p = cfg.resolved()
     steps = cfg.run.steps if cfg.run.steps is not None else (cfg.run.duration or 0.0) / p.dt
     return p.count * steps / rate + 5.0
+
+
+def measured_rate(out: str | os.PathLike) -> float | None:
+    """Median particle-steps per second of one case process over the finished cases in ``out``, None when
+    none has finished (each case runs on one core unless it has more than SPHERES_PER_THREAD spheres)."""
+    rates = []
+    for path in Path(out).glob("cases/*/" + SUMMARY):
+        with contextlib.suppress(OSError, ValueError, TypeError):
+            r = float(json.loads(path.read_text()).get("particle_steps_per_second") or math.nan)
+            if math.isfinite(r) and r > 0:
+                rates.append(r)
+    return float(np.median(rates)) if rates else None
 
 
 def prepare(cases: Sequence[Case], out: Path) -> None:
