@@ -14,17 +14,33 @@ from chuteflow.sweep import Profile, estimate_seconds
 D = 1e-3
 
 
-def row(N, regime="steady", v=None, e=0.85, mu=0.4, angle=17.0, k=1.0, **extra):
-    """A study-table row; v defaults to a speed growing with depth, profile measures to plain values."""
+def row(N, regime="steady", v=None, e=0.85, mu=0.4, angle=17.0, k=1.0, hw=0.02, **extra):
+    """A study-table row; v defaults to a speed growing with depth (95 % half-width ``hw``), profile measures
+    to plain values whose blocks agree with the average (intervals +-5 %, properties in every block)."""
     r = {"case": f"c{N}-{e}-{mu}-{angle}-{k}", "dir": "", "label": "", "status": "done", "regime": regime,
-         "error": "", "N": N, "e": e, "mu": mu, "mu_base": mu, "angle": angle, "k_factor": k,
+         "error": "", "N": N, "e": e, "mu": mu, "mu_base": mu, "angle": angle, "k_factor": k, "designated": True,
          "v": 0.4 + 0.3 * math.sqrt(N) if v is None else v, "steady_from": 0.5, "simulated_time": 1.0,
          "wall_time": 1.0, "particles": 25 * N, "overlap_d": 0.004, "normal_fraction": 0.2,
          "tangential_fraction": 0.8, "velocity_monotonic": True, "shear_thickness_d": 1.0 + 0.1 * N,
          "top_d": 1.5 + N / 1.6, "density_shape": "other", "plug": N >= 10, "plug_spread": 0.05,
          "upper_shear": 0.3 if N < 10 else 0.02}
     r.update(extra)
+    r.setdefault("v_final", r["v"])
     r.setdefault("shear_fraction", r["shear_thickness_d"] / r["top_d"])
+    r.setdefault("v_lo", r["v"] - hw)
+    r.setdefault("v_hi", r["v"] + hw)
+    for name in ("overlap", "normal_fraction", "tangential_fraction", "shear_thickness_d", "shear_fraction",
+                 "upper_shear"):
+        key = "overlap_d" if name == "overlap" else name
+        lo, hi = (f"{name}_lo_d", f"{name}_hi_d") if name == "overlap" else (f"{name}_lo", f"{name}_hi")
+        r.setdefault(lo, 0.95 * r[key])
+        r.setdefault(hi, 1.05 * r[key])
+    r.setdefault("velocity_monotonic_blocks", float(bool(r["velocity_monotonic"])))
+    r.setdefault("plug_blocks", float(bool(r["plug"])))
+    r.setdefault("density_decreasing", r["density_shape"] == "decreasing")
+    r.setdefault("density_interior_maximum", r["density_shape"] == "interior maximum")
+    r.setdefault("density_decreasing_blocks", float(r["density_shape"] == "decreasing"))
+    r.setdefault("density_interior_maximum_blocks", float(r["density_shape"] == "interior maximum"))
     return r
 
 
@@ -38,18 +54,27 @@ def verdict(claim_fn, t):
 
 # ---- claims -------------------------------------------------------------------------------------------
 def test_regime_claims():
-    t = table(row(2.5, "accelerating", mu=0.2), row(0.5, "accelerating"), row(2.5, "arrested", mu=1.0))
+    t = table(row(2.5, "accelerating", mu=0.2), row(0.5, "accelerating"))
     assert verdict(w.c_low_friction, t) == w.HOLDS
     assert verdict(w.c_sparse, t) == w.HOLDS
-    assert verdict(w.c_high_friction, t) == w.HOLDS
-    t = table(row(2.5, "steady", mu=0.2), row(0.5, "steady"), row(2.5, "undecided", mu=1.0))
+    t = table(row(2.5, "steady", mu=0.2), row(0.5, "steady"))
     assert verdict(w.c_low_friction, t) == w.FAILS
     assert verdict(w.c_sparse, t) == w.FAILS
-    out = w.c_high_friction(t)
-    assert out.verdict == w.FAILS and "undecided" in out.note
-    assert verdict(w.c_high_friction, table(row(5))) == w.UNTESTED
+    out = w.c_low_friction(table(row(2.5, "undecided", mu=0.2), row(5, "accelerating", mu=0.2)))
+    assert out.verdict == w.INCONCLUSIVE and "undecided" in out.note
     # mu < tan(theta) at another angle counts too (tan 25 deg = 0.47 > 0.4)
     assert verdict(w.c_low_friction, table(row(5, "steady", angle=25.0))) == w.FAILS
+
+
+def test_arrest_is_a_fraction_of_realisations_with_its_interval():
+    arrest = [row(5.0, "arrested", mu=1.0, seed=s) for s in range(5)]
+    out = w.c_high_friction(table(*arrest))
+    assert out.verdict == w.HOLDS and "5 of 5" in out.measured  # Wilson [0.57, 1]
+    flowing = [row(5.0, "steady", mu=1.0, v=0.12, seed=s) for s in range(10)]
+    out = w.c_high_friction(table(*flowing))
+    assert out.verdict == w.FAILS and "0 of 10" in out.measured  # [0, 0.28]
+    assert verdict(w.c_high_friction, table(arrest[0], flowing[0])) == w.INCONCLUSIVE  # 1 of 2: [0.09, 0.91]
+    assert verdict(w.c_high_friction, table(row(5))) == w.UNTESTED
 
 
 def test_depth_series_speed_claims():
@@ -59,8 +84,14 @@ def test_depth_series_speed_claims():
     slower_deep = [row(n, v=2.0 - 0.1 * n) for n in (1.24, 2.5, 5.0, 10.0)]
     assert verdict(w.c_depth_speed, table(*slower_deep)) == w.FAILS
     assert verdict(w.c_one_two, table(*slower_deep)) == w.FAILS
-    assert verdict(w.c_one_two, table(row(1.24, "undecided"), *series[1:])) == w.FAILS
+    assert verdict(w.c_one_two, table(row(1.24, "undecided"), *series[1:])) == w.INCONCLUSIVE
     assert verdict(w.c_depth_speed, table(*series[:2])) == w.UNTESTED
+    # the same means with intervals wider than their differences: could flip between realisations
+    noisy = [row(n, hw=0.5) for n in (1.24, 2.5, 5.0, 10.0)]
+    assert verdict(w.c_depth_speed, table(*noisy)) == w.INCONCLUSIVE  # no pair resolved
+    assert verdict(w.c_one_two, table(*noisy)) == w.INCONCLUSIVE
+    mixed = [row(1.24), row(2.5), row(5.0, hw=0.5), row(10.0)]
+    assert verdict(w.c_depth_speed, table(*mixed)) == w.INCONCLUSIVE
 
 
 def test_profile_shape_claims():
@@ -74,6 +105,9 @@ def test_profile_shape_claims():
         assert verdict(fn, t) == w.FAILS, fn.__name__
     # non-steady cases are not judged on their profiles
     assert verdict(w.c_deep_plug, table(row(20.0, "undecided", plug=False))) == w.UNTESTED
+    # a plug in the average but in only half of the blocks is not robust either way
+    t = table(row(10.0, plug=True, plug_blocks=0.5), row(20.0, plug=False, plug_blocks=0.5))
+    assert verdict(w.c_deep_plug, t) == w.INCONCLUSIVE
 
 
 def test_shear_layer_claims():
@@ -103,6 +137,7 @@ def test_angle_range_and_energy_and_overlap_claims():
     assert verdict(w.c_angle_range, table(row(5.0, angle=17.0), row(5.0, "arrested", angle=15.0))) == w.FAILS
     assert verdict(w.c_energy_split, table(row(5.0))) == w.HOLDS
     assert verdict(w.c_energy_split, table(row(5.0, normal_fraction=0.02, tangential_fraction=0.98))) == w.FAILS
+    assert verdict(w.c_energy_split, table(row(5.0, normal_fraction=0.1, tangential_fraction=0.9))) == w.INCONCLUSIVE
     assert verdict(w.c_overlap_shallow, table(row(2.5))) == w.HOLDS
     assert verdict(w.c_overlap_shallow, table(row(2.5, overlap_d=0.02))) == w.FAILS
     assert verdict(w.c_overlap_deep, table(row(40.0, overlap_d=0.05))) == w.HOLDS
@@ -118,12 +153,15 @@ def test_stiffness_claims():
     assert verdict(w.c_stiff_deep_slower, t) == w.HOLDS
     assert verdict(w.c_stiff_deep_shear, t) == w.HOLDS
     assert verdict(w.c_stiff_shallow, t) == w.HOLDS
-    flat = [row(20.0, k=k, v=2.0, shear_thickness_d=2.0) for k in (1.0, 10.0)]
+    faster = [row(20.0, k=k, v=2.0 * k ** 0.1, shear_thickness_d=2.0 / k ** 0.3) for k in (1.0, 10.0)]
     sensitive = [row(2.5, k=k, v=0.9 * k ** 0.2) for k in (1.0, 10.0)]
-    t = table(*flat, *sensitive)
+    t = table(*faster, *sensitive)
     for fn in (w.c_stiff_deep_slower, w.c_stiff_deep_shear, w.c_stiff_shallow):
         assert verdict(fn, t) == w.FAILS, fn.__name__
-    assert verdict(w.c_stiff_deep_slower, table(row(20.0, k=1.0), row(20.0, "undecided", k=10.0))) == w.UNTESTED
+    # the same delta within the intervals: not shown thicker, not shown thinner
+    same = [row(20.0, k=k, v=2.0, shear_thickness_d=2.0) for k in (1.0, 10.0)]
+    assert verdict(w.c_stiff_deep_shear, table(*same)) == w.INCONCLUSIVE
+    assert verdict(w.c_stiff_deep_slower, table(row(20.0, k=1.0), row(20.0, "undecided", k=10.0))) == w.INCONCLUSIVE
     assert verdict(w.c_stiff_deep_slower, table(*shallow)) == w.UNTESTED
 
 
@@ -132,7 +170,7 @@ def test_every_claim_gives_a_verdict_and_a_broken_test_is_reported():
     for t in (full, full.iloc[0:0]):
         results = w.evaluate_claims(t)
         assert len(results) == len(w.CLAIMS) >= 20
-        assert all(o.verdict in (w.HOLDS, w.FAILS, w.UNTESTED) and o.measured for _, o in results)
+        assert all(o.verdict in (w.HOLDS, w.FAILS, w.INCONCLUSIVE, w.UNTESTED) and o.measured for _, o in results)
     broken = w.Claim("broken", "text", "test", lambda t: 1 / 0)
     (_, o), = w.evaluate_claims(full, [broken])
     assert o.verdict == w.UNTESTED and "ZeroDivisionError" in o.measured
@@ -188,11 +226,24 @@ def test_study_cases_cover_the_paper():
         assert any(mu > 2 * math.tan(math.radians(17)) for _, _, mu, _, _ in got)
         assert all(c.config.base.friction == c.config.contact.friction for c in cases)
     assert w.FULL.depths == (1.24, 2.5, 5.0, 10.0, 20.0, 40.0)
-    assert set(w.FULL.stiffness) == {20.0, 2.5} and w.FULL.stiffness[20.0] == (10.0, 100.0)
+    assert set(w.FULL.stiffness) == {10.0, 2.5} and w.FULL.stiffness[2.5] == (10.0, 100.0)
     quick = w.study_spec(w.QUICK).expand()
     assert all(abs(c.config.run.dt / c.config.resolved().contact_time - 1 / 25) < 1e-9 for c in quick)
     # the upper bound of the quick study fits 15 minutes of 2 cores
     assert sum(estimate_seconds(c.config) for c in quick) < 2 * 15 * 60
+    # the full study: every case but the start pair and the arrest realisations starts above its expected
+    # speed; its upper bound fits 4 hours of 2 cores at the rate measured on this machine
+    full = w.study_spec(w.FULL).expand()
+    probes = [c for c in full if c.config.init.mean_velocity != w.start_velocity(c.config.particles.per_area)]
+    assert {(c.config.particles.per_area, c.config.contact.friction) for c in probes} == \
+        {(20.0, 0.4)} | {(5.0, mu) for mu in w.FULL.arrest_friction}
+    assert sum(estimate_seconds(c.config) for c in full) < 2 * 4 * 3600
+
+
+def test_start_velocity_is_above_the_expected_speed():
+    """1.25 x the power law through 0.81 m/s at 5 per d^2 (and so 2.29 m/s at 20), at least 1 m/s."""
+    assert w.start_velocity(20.0) == pytest.approx(1.25 * 0.81 * 4 ** 0.75, abs=1e-3)
+    assert w.start_velocity(1.24) == 1.0 and w.start_velocity(40.0) > w.start_velocity(20.0) > 2.3
 
 
 def test_report_on_a_synthetic_study(tmp_path):

@@ -758,18 +758,22 @@ STYLE = {"font.size": 9, "axes.labelsize": 9, "legend.fontsize": 7.5, "xtick.dir
 
 def plot_velocity_vs_depth(table: pd.DataFrame, series: Sequence[str] = ("contact.restitution", "contact.friction"),
                            *, depth: str = "particles.per_area", velocity: str = "mean_velocity",
-                           title: str | None = None) -> Figure:
+                           title: str | None = None, final: str | None = None, low: str | None = None,
+                           high: str | None = None) -> Figure:
     """Mean velocity against N/d^2, one line per value of ``series`` (Walton 1993 Fig. 2).
 
     Rows need ``depth``, ``velocity``, ``regime`` and the ``series`` columns present in the table.
-    Steady cases are filled circles joined by lines (mean and spread over replicas); accelerating cases
-    are up-triangles at their final speed, arrested ones down-triangles, undecided ones open circles.
+    Steady cases are filled circles joined by lines, with error bars: the 95 % interval of each case
+    (columns ``low`` and ``high``) or, for replicas, the spread of their means; accelerating cases are
+    up-triangles at their final speed (column ``final``, default ``velocity``), arrested ones down-triangles,
+    undecided ones open circles.
     """
     import matplotlib
     from matplotlib.lines import Line2D
 
     series = [s for s in series if s in table.columns]
-    t = table[table[velocity].notna()] if velocity in table.columns else table.iloc[0:0]
+    final = final if final is not None and final in table.columns else velocity
+    t = table[table[velocity].notna() | table[final].notna()] if velocity in table.columns else table.iloc[0:0]
     with matplotlib.rc_context(STYLE):
         fig = Figure(figsize=(5.2, 3.8), layout="constrained")
         ax = fig.add_subplot()
@@ -778,9 +782,17 @@ def plot_velocity_vs_depth(table: pd.DataFrame, series: Sequence[str] = ("contac
             key = key if isinstance(key, tuple) else (key,)
             color = f"C{i % 10}"
             label = ", ".join(f"{_short(s)} = {_fmt(v)}" for s, v in zip(series, key, strict=True)) or "cases"
-            steady = g[g["regime"] == "steady"].groupby(depth)[velocity].agg(["mean", "std", "count"])
+            st = g[g["regime"] == "steady"]
+            steady = st.groupby(depth)[velocity].agg(["mean", "std", "count"])
             if len(steady):
-                ax.errorbar(steady.index, steady["mean"], yerr=steady["std"].fillna(0.0), fmt="o-", color=color,
+                if low in st.columns and high in st.columns:
+                    lo = st.groupby(depth)[low].min()
+                    hi = st.groupby(depth)[high].max()
+                    yerr = [np.maximum(steady["mean"] - lo, 0.0).fillna(0.0).values,
+                            np.maximum(hi - steady["mean"], 0.0).fillna(0.0).values]
+                else:
+                    yerr = steady["std"].fillna(0.0)
+                ax.errorbar(steady.index, steady["mean"], yerr=yerr, fmt="o-", color=color,
                             ms=4, lw=1.2, capsize=2, label=label)
             else:
                 ax.plot([], [], "o-", color=color, label=label)
@@ -788,12 +800,13 @@ def plot_velocity_vs_depth(table: pd.DataFrame, series: Sequence[str] = ("contac
                                          ("undecided", "o", "none")):
                 r = g[g["regime"] == regime]
                 if len(r):
-                    ax.plot(r[depth], r[velocity], marker, ls="none", color=color, mfc=fill, ms=5)
+                    ax.plot(r[depth], r[final], marker, ls="none", color=color, mfc=fill, ms=5)
         handles = [Line2D([], [], marker=m, color="0.3", mfc=f, ls="none")
                    for m, f in (("^", "0.3"), ("v", "0.3"), ("o", "none"))]
         leg = ax.legend(loc="best")
         ax.add_artist(leg)
-        ax.legend(handles, ["accelerating (final speed)", "arrested", "undecided"], loc="lower right")
+        ax.legend(handles, ["accelerating (final speed)", "arrested", "undecided (final speed)"],
+                  loc="lower right")
         ax.set_xlabel(r"spheres per unit area $N/d^2$")
         ax.set_ylabel(r"mean velocity (m s$^{-1}$)")
         ax.set_xscale("log")
@@ -904,6 +917,29 @@ def read_profile(case_dir: str | os.PathLike) -> Profile | None:
     averaged = steady is not None and np.isfinite(float(steady))
     d = float(ds.attrs.get("diameter", 1e-3))
     return Profile(np.asarray(ds["z"].values, dtype=float), vx, pick(ds["solids_fraction"]), d, averaged, cryst)
+
+
+def read_profile_blocks(case_dir: str | os.PathLike) -> list[Profile]:
+    """The profiles of the consecutive blocks of a case's averaging window (``profile_blocks.nc``; empty
+    when absent)."""
+    from .io.netcdf import read_dataset
+
+    path = Path(case_dir) / "profile_blocks.nc"
+    if not path.is_file():
+        return []
+    ds = read_dataset(path)
+    if "velocity" not in ds or "solids_fraction" not in ds or "block" not in ds.dims:
+        return []
+    d = float(ds.attrs.get("diameter", 1e-3))
+    z = np.asarray(ds["z"].values, dtype=float)
+    vel = ds["velocity"].sel(axis="x") if "axis" in ds["velocity"].dims else ds["velocity"]
+    out = []
+    for b in range(ds.sizes["block"]):
+        cryst = np.asarray(ds["crystalline_fraction"].isel(block=b).values, dtype=float) \
+            if "crystalline_fraction" in ds else None
+        out.append(Profile(z, np.asarray(vel.isel(block=b).values, dtype=float),
+                           np.asarray(ds["solids_fraction"].isel(block=b).values, dtype=float), d, True, cryst))
+    return out
 
 
 def plot_depth_profiles(case_dirs: Sequence[str | os.PathLike], labels: Sequence[str] | None = None,

@@ -36,6 +36,7 @@ from rich.console import Console
 
 from .. import __version__
 from ..config import DEFAULT_K_LOAD, Config
+from ..measure.steady import interval_of_blocks
 from ..sweep import (
     RATE_PER_CORE,
     Profile,
@@ -47,13 +48,14 @@ from ..sweep import (
     plot_regime_map,
     plot_velocity_vs_depth,
     read_profile,
+    read_profile_blocks,
     run_sweep,
     save,
 )
+from .evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED, order, place, robust, share, wilson
 
 PAPER = ("O. R. Walton, Numerical simulation of inclined chute flows of monodisperse, inelastic, frictional "
          "spheres, Mech. Mater. 16 (1993) 239-247")
-HOLDS, FAILS, UNTESTED = "holds", "does not hold", "not tested"
 
 
 # ---- the study -------------------------------------------------------------------------------------------
@@ -328,19 +330,59 @@ def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: floa
 
 # ---- the study table -----------------------------------------------------------------------------------
 COLUMNS = ("case", "dir", "label", "status", "regime", "error", "N", "e", "mu", "mu_base", "angle", "k_factor",
-           "v", "steady_from", "simulated_time", "wall_time", "particles", "overlap_d", "normal_fraction",
-           "tangential_fraction")
+           "v0", "seed", "v", "v_lo", "v_hi", "v_final", "steady_from", "simulated_time", "wall_time", "particles",
+           "overlap_d", "overlap_lo_d", "overlap_hi_d", "normal_fraction", "normal_fraction_lo",
+           "normal_fraction_hi", "tangential_fraction", "tangential_fraction_lo", "tangential_fraction_hi",
+           "traction_ratio", "traction_deviation", "steady_confirmed")
+#: profile measures that get a 95 % interval from the averaging window's blocks (<name>_lo, <name>_hi)
+BLOCK_NUMBERS = ("shear_thickness_d", "shear_fraction", "upper_shear", "plug_phi", "plug_phi_cv", "shear_phi",
+                 "top_d")
+#: profile properties whose share of the blocks is recorded (<name>_blocks)
+BLOCK_PROPERTIES = {
+    "velocity_monotonic": lambda m: m.get("velocity_monotonic"),
+    "plug": lambda m: m.get("plug"),
+    "density_decreasing": lambda m: m.get("density_shape") == "decreasing",
+    "density_interior_maximum": lambda m: m.get("density_shape") == "interior maximum",
+    "uniform_plug": lambda m: _uniform_plug(m),
+}
 
 
-def study_table(sweep: pd.DataFrame, out: Path) -> pd.DataFrame:
-    """One row per case with the study's variables (N, e, mu, theta, K1 factor), the summary numbers and the
-    profile measures (:func:`profile_metrics`)."""
+def _uniform_plug(m: dict) -> bool | None:
+    """Walton's deepest-flow profile: a plug whose 1 d slabs vary by <= 10 % and are denser than the shear
+    layer's."""
+    if m.get("plug") is None:
+        return None
+    cv, pp, sp = (_num(m.get(k)) for k in ("plug_phi_cv", "plug_phi", "shear_phi"))
+    return bool(m.get("plug") and cv <= 0.1 and pp > sp)
+
+
+def block_measures(blocks: Sequence[Profile]) -> dict[str, Any]:
+    """Intervals of the profile measures and shares of the profile properties over the blocks."""
+    out: dict[str, Any] = {"profile_blocks": len(blocks)}
+    if not blocks:
+        return out
+    ms = [profile_metrics(b) for b in blocks]
+    for name in BLOCK_NUMBERS:
+        iv = interval_of_blocks([_num(m.get(name)) for m in ms])
+        out[f"{name}_lo"], out[f"{name}_hi"] = iv["low"], iv["high"]
+    for name, get in BLOCK_PROPERTIES.items():
+        vals = [get(m) for m in ms]
+        vals = [bool(v) for v in vals if v is not None]
+        out[f"{name}_blocks"] = float(np.mean(vals)) if vals else math.nan
+    return out
+
+
+def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None) -> pd.DataFrame:
+    """One row per case with the study's variables (N, e, mu, theta, K1 factor, start, seed), the summary
+    numbers with their 95 % intervals (NaN where a case has no steady average), and the profile measures
+    (:func:`profile_metrics`) of the average with their block intervals (:func:`block_measures`)."""
     import json
 
     rows = []
     for _, r in sweep.iterrows():
         row: dict[str, Any] = {k: r.get(k) for k in ("case", "dir", "label", "status", "regime", "error",
-                                                     "steady_from", "simulated_time", "wall_time", "particles")}
+                                                     "steady_from", "simulated_time", "wall_time", "particles",
+                                                     "steady_confirmed")}
         try:
             info = json.loads((out / r["dir"] / "case.json").read_text())
             cfg = Config.from_dict(info["config"])
@@ -348,15 +390,34 @@ def study_table(sweep: pd.DataFrame, out: Path) -> pd.DataFrame:
             rows.append(row)
             continue
         res = cfg.resolved()
+        d = res.diameter
+
+        def g(key: str, r=r) -> float:
+            return _num(r.get(key))
+
+        tan = math.tan(math.radians(cfg.chute.angle))
         row.update(N=cfg.particles.per_area, e=cfg.contact.restitution, mu=cfg.contact.friction,
                    mu_base=cfg.base.friction, angle=cfg.chute.angle, k_factor=res.pair.k_load / DEFAULT_K_LOAD,
-                   v=r.get("mean_velocity"), overlap_d=_num(r.get("max_overlap")) / res.diameter,
-                   normal_fraction=r.get("energy.normal_fraction"),
-                   tangential_fraction=r.get("energy.tangential_fraction"))
-        if r["status"] == "done":
+                   v0=cfg.init.mean_velocity, seed=cfg.init.seed,
+                   designated=settings is None or settings.name != "full"
+                   or abs(cfg.init.mean_velocity - start_velocity(cfg.particles.per_area)) < 1e-6,
+                   v=g("intervals.mean_velocity.mean"), v_lo=g("intervals.mean_velocity.low"),
+                   v_hi=g("intervals.mean_velocity.high"), v_final=g("final_mean_velocity"),
+                   overlap_d=g("intervals.max_overlap.mean") / d, overlap_lo_d=g("intervals.max_overlap.low") / d,
+                   overlap_hi_d=g("intervals.max_overlap.high") / d,
+                   traction_ratio=g("base_traction.ratio"),
+                   traction_deviation=g("base_traction.ratio") / tan - 1.0 if tan > 0 else math.nan)
+        for part in ("normal_fraction", "tangential_fraction"):
+            row[part] = g(f"intervals.{part}.mean")
+            row[f"{part}_lo"], row[f"{part}_hi"] = g(f"intervals.{part}.low"), g(f"intervals.{part}.high")
+        if r["status"] == "done" and r.get("regime") == "steady":
             prof = read_profile(out / r["dir"])
             if prof is not None:
                 row.update(profile_metrics(prof))
+                row["uniform_plug"] = _uniform_plug(row)
+                row["density_decreasing"] = row["density_shape"] == "decreasing"
+                row["density_interior_maximum"] = row["density_shape"] == "interior maximum"
+            row.update(block_measures(read_profile_blocks(out / r["dir"])))
         rows.append(row)
     t = pd.DataFrame(rows)
     for c in COLUMNS:
@@ -395,8 +456,15 @@ def _close(a: pd.Series, b: float) -> pd.Series:
     return pd.Series(np.isclose(a.astype(float), b, rtol=1e-6, atol=1e-9), index=a.index)
 
 
+def _designated(t: pd.DataFrame) -> pd.DataFrame:
+    """Cases started at the study's designated speed (not the start-pair probes nor the arrest
+    realisations, which start at 1 m/s), when the table says (column ``designated``)."""
+    return t[t["designated"].fillna(True).astype(bool)] if "designated" in t.columns else t
+
+
 def _std(t: pd.DataFrame) -> pd.DataFrame:
-    """Cases at 17 deg with the default stiffness and friction above tan(theta)."""
+    """Cases at 17 deg with the default stiffness and friction above tan(theta), designated starts."""
+    t = _designated(t)
     return t[_close(t["angle"], 17.0) & _close(t["k_factor"], 1.0) & (t["mu"] > math.tan(math.radians(17.0)))]
 
 
@@ -422,24 +490,45 @@ def spearman(x: Sequence[float], y: Sequence[float]) -> float:
     return float(np.corrcoef(x.rank(), y.rank())[0, 1])
 
 
-def _unsteady_note(rows: pd.DataFrame) -> str:
+def _interval(r, name: str) -> tuple[float, float]:
+    """(low, high) of a table column with its ``_lo``/``_hi`` columns (velocity: v_lo, v_hi)."""
+    if name == "v":
+        return _num(getattr(r, "v_lo", math.nan)), _num(getattr(r, "v_hi", math.nan))
+    return _num(getattr(r, f"{name}_lo", math.nan)), _num(getattr(r, f"{name}_hi", math.nan))
+
+
+def _iv(r, name: str, scale: float = 1.0, unit: str = "") -> str:
+    lo, hi = _interval(r, name)
+    mid = _num(getattr(r, name, math.nan))
+    if math.isfinite(lo) and math.isfinite(hi):
+        return f"{_g(mid * scale)} [{_g(lo * scale)}, {_g(hi * scale)}]{unit}"
+    return f"{_g(mid * scale)}{unit}"
+
+
+def _undecided_note(rows: pd.DataFrame) -> str:
     n = int((rows["regime"] == "undecided").sum()) if len(rows) else 0
     failed = int((rows["status"] != "done").sum()) if len(rows) else 0
     parts = []
     if n:
-        parts.append(f"{n} of the {len(rows)} cases concerned did not reach a steady state within run.duration "
-                     "(undecided); longer runs may change this")
+        parts.append(f"{n} of the {len(rows)} cases concerned reached no verdict within run.duration "
+                     "(undecided): longer runs would decide them")
     if failed:
         parts.append(f"{failed} failed or did not finish")
     return "; ".join(parts)
 
 
 def _all_regime(rows: pd.DataFrame, regime: str, what: str) -> Outcome:
+    """Every case in ``rows`` has ``regime``: holds; one has another verdict: does not hold; some undecided
+    (and none contradicting): inconclusive."""
     if not len(rows):
         return Outcome(UNTESTED, f"no {what} case in this study")
     got = ", ".join(f"N={r.N:g} mu={r.mu:g} theta={r.angle:g}: {r.regime}" for r in rows.itertuples())
-    ok = bool((rows["regime"] == regime).all())
-    return Outcome(HOLDS if ok else FAILS, got, "" if ok else _unsteady_note(rows))
+    decided = rows[rows["regime"].isin(["steady", "accelerating", "arrested"])]
+    if (decided["regime"] != regime).any():
+        return Outcome(FAILS, got, _undecided_note(rows))
+    if len(decided) < len(rows):
+        return Outcome(INCONCLUSIVE, got, _undecided_note(rows))
+    return Outcome(HOLDS, got)
 
 
 def c_low_friction(t: pd.DataFrame) -> Outcome:
@@ -453,8 +542,30 @@ def c_sparse(t: pd.DataFrame) -> Outcome:
 
 
 def c_high_friction(t: pd.DataFrame) -> Outcome:
+    """Arrest on the flat plane is a rare event: the fraction of realisations (mu > 2 tan theta, every seed)
+    that arrest within their run, with Wilson's interval; holds when its lower bound exceeds 1/2 (most beds
+    arrest), does not hold when its upper bound is below 1/2."""
     tan = np.tan(np.radians(t["angle"].astype(float)))
-    return _all_regime(t[(t["mu"] > 2 * tan) & (t["mu_base"] > 2 * tan)], "arrested", "mu > 2 tan(theta)")
+    rows = t[(t["mu"] > 2 * tan - 1e-9) & (t["mu_base"] > 2 * tan - 1e-9) & (t["status"] == "done")]
+    if not len(rows):
+        return Outcome(UNTESTED, "no case with mu >= 2 tan(theta) in this study")
+    parts = []
+    for mu, g in rows.groupby("mu"):
+        k, n = int((g["regime"] == "arrested").sum()), len(g)
+        p, lo, hi = wilson(k, n)
+        when = g.loc[g["regime"] == "arrested", "simulated_time"]
+        flowing = g.loc[g["regime"] != "arrested", "v_final"]
+        parts.append(f"mu={mu:g} ({mu / math.tan(math.radians(float(g['angle'].iloc[0]))):.2f} tan theta): "
+                     f"{k} of {n} arrested within {_g(float(g['simulated_time'].max()))} s, fraction {_g(p)} "
+                     f"[{_g(lo)}, {_g(hi)}]" + (f", at {', '.join(f'{x:.2g}' for x in when)} s" if len(when) else "")
+                     + (f"; the others end at {_g(float(flowing.min()))}-{_g(float(flowing.max()))} m/s"
+                        if len(flowing) else ""))
+    strict = rows[rows["mu"] > 2 * np.tan(np.radians(rows["angle"].astype(float))) + 1e-3]
+    k, n = int((strict["regime"] == "arrested").sum()), len(strict)
+    p, lo, hi = wilson(k, n)
+    verdict = HOLDS if lo > 0.5 else FAILS if hi < 0.5 else INCONCLUSIVE
+    return Outcome(verdict, "; ".join(parts) + f" -- pooled over mu > 2 tan theta: {k} of {n}, {_g(p)} "
+                   f"[{_g(lo)}, {_g(hi)}]")
 
 
 def c_one_two(t: pd.DataFrame) -> Outcome:
@@ -462,69 +573,100 @@ def c_one_two(t: pd.DataFrame) -> Outcome:
     rows = s[(s["N"] >= 1.0) & (s["N"] <= 2.0)]
     if not len(rows):
         return Outcome(UNTESTED, "no case with 1-2 spheres per d^2")
-    parts, ok, compared = [], True, 0
+    parts, votes = [], []
     for r in rows.itertuples():
         deeper = _steady(s[_close(s["e"], r.e) & _close(s["mu"], r.mu) & (s["N"] >= 2.5)])
         if r.regime != "steady":
-            ok = False
             parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {r.regime}")
+            votes.append(0 if r.regime == "undecided" else -1)
             continue
         if not len(deeper):
-            parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_g(r.v)} (no deeper steady case)")
+            parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_iv(r, 'v')} (no deeper steady case)")
             continue
-        compared += 1
-        slower = bool(r.v < deeper["v"].min())
-        ok &= slower
-        parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_g(r.v)} m/s vs deeper "
-                     f"{_g(deeper['v'].min())}-{_g(deeper['v'].max())} m/s")
-    if ok and not compared:
+        o = [order(r.v_lo, r.v_hi, d.v_lo, d.v_hi) for d in deeper.itertuples()]
+        votes.append(1 if all(x == -1 for x in o) else -1 if any(x == 1 for x in o) else 0)
+        parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: v={_iv(r, 'v')} m/s vs deeper lowest "
+                     f"{_iv(deeper.loc[deeper['v'].idxmin()], 'v')}")
+    if not votes:
         return Outcome(UNTESTED, "; ".join(parts))
-    return Outcome(HOLDS if ok else FAILS, "; ".join(parts), "" if ok else _unsteady_note(rows))
+    verdict = HOLDS if all(v == 1 for v in votes) else FAILS if any(v == -1 for v in votes) else INCONCLUSIVE
+    return Outcome(verdict, "; ".join(parts), _undecided_note(rows) if verdict != HOLDS else "")
+
+
+def _monotone_pairs(g: pd.DataFrame, x: str, y: str, sign: int) -> tuple[int, int, int]:
+    """Consecutive pairs (sorted by x) of y: resolved in the direction ``sign``, resolved against it,
+    unresolved."""
+    g = g.sort_values(x)
+    good = bad = open_ = 0
+    rows = list(g.itertuples())
+    for a, b in zip(rows[:-1], rows[1:], strict=True):
+        lo_a, hi_a = _interval(a, y)
+        lo_b, hi_b = _interval(b, y)
+        o = order(lo_b, hi_b, lo_a, hi_a)
+        if o == sign:
+            good += 1
+        elif o == -sign:
+            bad += 1
+        else:
+            open_ += 1
+    return good, bad, open_
+
+
+def _trend_verdict(good: int, bad: int, open_: int, need: float = 0.75) -> str:
+    total = good + bad + open_
+    if not total:
+        return UNTESTED
+    if bad == 0 and good / total >= need - 1e-12:
+        return HOLDS
+    if bad > good or (good + open_) / total < need - 1e-12:
+        return FAILS
+    return INCONCLUSIVE
 
 
 def c_depth_speed(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
     s = s[s["N"] >= 1.0]
-    rhos, parts = [], []
+    parts, g_all, b_all, o_all = [], 0, 0, 0
     for (e, mu), g in s.groupby(["e", "mu"]):
         if g["N"].nunique() < 3:
             continue
         g = g.sort_values("N")
-        rho = spearman(g["N"], g["v"])
-        rhos.append(rho)
-        parts.append(f"e={e:g} mu={mu:g}: rho={_g(rho)} (v = " +
-                     ", ".join(f"{v:.3g}" for v in g["v"]) + f" m/s at N = {', '.join(f'{n:g}' for n in g['N'])})")
-    if not rhos:
+        good, bad, open_ = _monotone_pairs(g, "N", "v", +1)
+        g_all, b_all, o_all = g_all + good, b_all + bad, o_all + open_
+        parts.append(f"e={e:g} mu={mu:g}: rho={_g(spearman(g['N'], g['v']))}, faster/slower/unresolved "
+                     f"{good}/{bad}/{open_} (v = " + ", ".join(_iv(r, "v") for r in g.itertuples()) +
+                     f" m/s at N = {', '.join(f'{n:g}' for n in g['N'])})")
+    if not parts:
         return Outcome(UNTESTED, "no series with 3 or more steady depths")
-    ok = all(r > 0 for r in rhos) and float(np.mean(rhos)) >= 0.7
-    return Outcome(HOLDS if ok else FAILS, "; ".join(parts))
+    return Outcome(_trend_verdict(g_all, b_all, o_all), "; ".join(parts))
 
 
-def _fraction(rows: pd.DataFrame, column: str, accept: Callable[[Any], bool], need: float,
-              what: str, show: Callable[[Any], str] | None = None) -> Outcome:
-    rows = rows[rows[column].notna()] if column in rows.columns else rows.iloc[0:0]
+def _robust_share(rows: pd.DataFrame, prop: str, need: float, what: str) -> Outcome:
     if not len(rows):
         return Outcome(UNTESTED, f"no steady {what} case with a profile")
-    good = rows[column].map(accept).astype(bool)
-    show = show or str
-    parts = [f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {show(getattr(r, column))}" for r in rows.itertuples()]
-    frac = float(good.mean())
-    ok = frac >= need - 1e-12
-    return Outcome(HOLDS if ok else FAILS, f"{int(good.sum())} of {len(rows)} ({'; '.join(parts)})")
+    res = [robust(getattr(r, prop, None), _num(getattr(r, f"{prop}_blocks", math.nan))) for r in rows.itertuples()]
+    verdict, yes, no, unresolved = share(res, need)
+    def one(r, x) -> str:
+        frac = _num(getattr(r, f"{prop}_blocks", math.nan))
+        return (f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {'yes' if x else 'no' if x is False else 'unresolved'} "
+                f"(average {'yes' if getattr(r, prop, None) else 'no'}, {_g(100 * frac)} % of blocks)")
+
+    parts = [one(r, x) for r, x in zip(rows.itertuples(), res, strict=True)]
+    return Outcome(verdict, f"{yes} of {len(rows)} robustly, {no} robustly not, {unresolved} unresolved "
+                   f"(need {100 * need:g} %): " + "; ".join(parts))
 
 
 def c_shallow_monotonic(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
-    return _fraction(s[s["N"] < 5], "velocity_monotonic", bool, 0.75, "N < 5",
-                     lambda v: "monotonic" if v else "not monotonic")
+    return _robust_share(s[s["N"] < 5], "velocity_monotonic", 0.75, "N < 5")
 
 
 def c_deep_plug(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
     rows = s[s["N"] >= 10]
-    out = _fraction(rows, "plug", bool, 0.5, "N >= 10", lambda v: "plug" if v else "no plug")
-    if len(rows) and "shear_fraction" in rows:
-        detail = "; ".join(f"N={r.N:g} e={r.e:g}: delta={_g(r.shear_thickness_d)} d of {_g(r.top_d)} d, "
+    out = _robust_share(rows, "plug", 0.5, "N >= 10")
+    if len(rows) and "shear_thickness_d" in rows:
+        detail = "; ".join(f"N={r.N:g} e={r.e:g}: delta={_iv(r, 'shear_thickness_d')} d of {_g(r.top_d)} d, "
                            f"spread above {_g(r.plug_spread)}" for r in rows.itertuples())
         out = Outcome(out.verdict, out.measured + " -- " + detail, out.note)
     return out
@@ -532,13 +674,12 @@ def c_deep_plug(t: pd.DataFrame) -> Outcome:
 
 def c_shallow_density(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
-    return _fraction(s[s["N"] < 2.5], "density_shape", lambda v: v == "decreasing", 0.75, "N < 2.5")
+    return _robust_share(s[s["N"] < 2.5], "density_decreasing", 0.75, "N < 2.5")
 
 
 def c_intermediate_density(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
-    return _fraction(s[(s["N"] >= 2.5) & (s["N"] < 10)], "density_shape", lambda v: v == "interior maximum", 0.75,
-                     "2.5 <= N < 10")
+    return _robust_share(s[(s["N"] >= 2.5) & (s["N"] < 10)], "density_interior_maximum", 0.75, "2.5 <= N < 10")
 
 
 def c_deepest_density(t: pd.DataFrame) -> Outcome:
@@ -547,46 +688,47 @@ def c_deepest_density(t: pd.DataFrame) -> Outcome:
     if not len(b):
         return Outcome(UNTESTED, "no case with N >= 10 in the depth series")
     r = b.loc[b["N"].idxmax()]
-    if r["regime"] != "steady" or "plug_phi" not in b.columns or not np.isfinite(r.get("plug_phi", np.nan)):
-        return Outcome(FAILS if r["regime"] != "steady" else UNTESTED,
-                       f"N={r['N']:g}: {r['regime']}" + ("" if r["regime"] != "steady" else ", no plug region"),
-                       _unsteady_note(b.loc[[r.name]]))
-    ok = bool(r.get("plug") and r["plug_phi_cv"] <= 0.1 and r["plug_phi"] > r["shear_phi"])
+    if r["regime"] != "steady":
+        return Outcome(INCONCLUSIVE if r["regime"] == "undecided" else FAILS, f"N={r['N']:g}: {r['regime']}",
+                       _undecided_note(b.loc[[r.name]]))
+    x = robust(r.get("uniform_plug"), _num(r.get("uniform_plug_blocks")))
+    verdict = HOLDS if x else FAILS if x is False else INCONCLUSIVE
     cr = r.get("crystalline_plug", math.nan)
-    return Outcome(HOLDS if ok else FAILS,
-                   f"N={r['N']:g}: plug {'yes' if r.get('plug') else 'no'}, solids fraction {_g(r['plug_phi'])} "
-                   f"(variation {_g(100 * r['plug_phi_cv'])} %) above delta = {_g(r['shear_thickness_d'])} d, "
-                   f"{_g(r['shear_phi'])} below" + (f"; crystal-like fraction in the plug {_g(cr)}"
-                                                      if isinstance(cr, float) and math.isfinite(cr) else ""))
+    rr = next(b.loc[[r.name]].itertuples())
+    return Outcome(verdict, f"N={r['N']:g}: plug {'yes' if r.get('plug') else 'no'}, solids fraction "
+                   f"{_iv(rr, 'plug_phi')} (variation {_g(100 * _num(r.get('plug_phi_cv')))} %) above delta = "
+                   f"{_iv(rr, 'shear_thickness_d')} d, {_iv(rr, 'shear_phi')} below; uniform plug in "
+                   f"{_g(100 * _num(r.get('uniform_plug_blocks')))} % of blocks" +
+                   (f"; crystal-like fraction in the plug {_g(cr)}" if isinstance(cr, float) and math.isfinite(cr)
+                    else ""))
 
 
-def _pairs(t: pd.DataFrame, column: str, better: Callable[[float, float], bool]) -> Outcome:
+def _pairs(t: pd.DataFrame, column: str, sign: int) -> Outcome:
+    """Neighbouring restitutions at the same (N, mu): the more elastic's ``column`` is larger (sign +1) or
+    smaller (-1), resolved by the 95 % intervals."""
     s = _steady(_std(t))
     s = s[s["N"] >= 1.0]
-    total, good, parts = 0, 0, []
+    good = bad = open_ = 0
+    parts = []
     for (n, mu), g in s.groupby(["N", "mu"]):
-        g = g.sort_values("e")
         if len(g) < 2 or column not in g:
             continue
-        vals = list(zip(g["e"], g[column], strict=True))
-        for (_, a), (_, b) in zip(vals[:-1], vals[1:], strict=True):
-            if not (np.isfinite(a) and np.isfinite(b)):
-                continue
-            total += 1
-            good += bool(better(a, b))
-        parts.append(f"N={n:g} mu={mu:g}: " + ", ".join(f"e={e:g}: {_g(x)}" for e, x in vals))
-    if not total:
+        a, b, c = _monotone_pairs(g, "e", column, sign)
+        good, bad, open_ = good + a, bad + b, open_ + c
+        parts.append(f"N={n:g} mu={mu:g}: " + ", ".join(f"e={r.e:g}: {_iv(r, column)}"
+                                                        for r in g.sort_values("e").itertuples()))
+    if not good + bad + open_:
         return Outcome(UNTESTED, "no depth with steady cases of two or more restitutions")
-    ok = good / total >= 0.75
-    return Outcome(HOLDS if ok else FAILS, f"{good} of {total} neighbouring pairs ({'; '.join(parts)})")
+    return Outcome(_trend_verdict(good, bad, open_),
+                   f"as claimed/against/unresolved: {good}/{bad}/{open_} neighbouring pairs ({'; '.join(parts)})")
 
 
 def c_elastic_slower(t: pd.DataFrame) -> Outcome:
-    return _pairs(t, "v", lambda a, b: b < a)
+    return _pairs(t, "v", -1)
 
 
 def c_elastic_shear(t: pd.DataFrame) -> Outcome:
-    return _pairs(t, "shear_thickness_d", lambda a, b: b > a)
+    return _pairs(t, "shear_thickness_d", +1)
 
 
 def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
@@ -594,11 +736,11 @@ def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
     s = s[s["upper_shear"].notna()] if "upper_shear" in s else s.iloc[0:0]
     if not len(s):
         return Outcome(UNTESTED, "no steady case in the depth series")
-    r = s.loc[s["v"].idxmin()]
-    ok = bool(r["upper_shear"] > 0.1)
-    return Outcome(HOLDS if ok else FAILS, f"slowest: N={r['N']:g}, v={_g(r['v'])} m/s; v_x grows by "
-                   f"{_g(100 * r['upper_shear'])} % of the surface speed across the upper half of its "
-                   f"{_g(r['top_d'])} d")
+    r = next(s.loc[[s["v"].idxmin()]].itertuples())
+    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(*_interval(r, "upper_shear"), low=0.1)]
+    return Outcome(verdict, f"slowest: N={r.N:g}, v={_iv(r, 'v')} m/s; v_x grows by "
+                   f"{_iv(r, 'upper_shear', 100, ' %')} of the surface speed across the upper half of its "
+                   f"{_g(r.top_d)} d (shearing throughout: > 10 %)")
 
 
 def c_shear_thinner(t: pd.DataFrame) -> Outcome:
@@ -607,16 +749,16 @@ def c_shear_thinner(t: pd.DataFrame) -> Outcome:
     if len(s) < 3:
         return Outcome(UNTESTED, f"{len(s)} steady depths in the depth series (need 3)")
     s = s.sort_values("N")
-    rho = spearman(s["N"], s["shear_fraction"])
-    ok = bool(rho <= -0.7)
-    return Outcome(HOLDS if ok else FAILS, f"rho = {_g(rho)}; delta/top = " +
-                   ", ".join(f"{f:.2f}" for f in s["shear_fraction"]) + " at N = " +
-                   ", ".join(f"{n:g}" for n in s["N"]) + " (delta = " +
-                   ", ".join(f"{x:.2g}" for x in s["shear_thickness_d"]) + " d)")
+    good, bad, open_ = _monotone_pairs(s, "N", "shear_fraction", -1)
+    return Outcome(_trend_verdict(good, bad, open_),
+                   f"thinner/thicker/unresolved {good}/{bad}/{open_}; rho = {_g(spearman(s['N'], s['shear_fraction']))}"
+                   "; delta/top = " + ", ".join(_iv(r, "shear_fraction") for r in s.itertuples()) + " at N = " +
+                   ", ".join(f"{n:g}" for n in s["N"]))
 
 
 def c_angle_range(t: pd.DataFrame) -> Outcome:
     b = t[_close(t["e"], 0.85) & _close(t["mu"], 0.4) & _close(t["mu_base"], 0.4) & _close(t["k_factor"], 1.0)]
+    b = _designated(b)
     if not len(b):
         return Outcome(UNTESTED, "no mu = 0.4 case")
     counts = b.groupby("N")["angle"].nunique()
@@ -625,10 +767,13 @@ def c_angle_range(t: pd.DataFrame) -> Outcome:
     if rows["angle"].nunique() < 2:
         return Outcome(UNTESTED, "no angle series")
     steady = rows[rows["regime"] == "steady"]["angle"]
+    maybe = rows[rows["regime"].isin(["steady", "undecided"])]["angle"]
     got = ", ".join(f"{a:g} deg: {r}" for a, r in zip(rows["angle"], rows["regime"], strict=True))
     ok = steady.nunique() >= 2 and float(steady.max() - steady.min()) >= 3.0
+    could = maybe.nunique() >= 2 and float(maybe.max() - maybe.min()) >= 3.0
     span = f"steady from {steady.min():g} to {steady.max():g} deg" if len(steady) else "no steady angle"
-    return Outcome(HOLDS if ok else FAILS, f"N={n:g}: {got} ({span})", "" if ok else _unsteady_note(rows))
+    verdict = HOLDS if ok else INCONCLUSIVE if could else FAILS
+    return Outcome(verdict, f"N={n:g}: {got} ({span})", "" if ok else _undecided_note(rows))
 
 
 def c_energy_split(t: pd.DataFrame) -> Outcome:
@@ -636,14 +781,19 @@ def c_energy_split(t: pd.DataFrame) -> Outcome:
     s = s[s["normal_fraction"].notna() & s["tangential_fraction"].notna()]
     if not len(s):
         return Outcome(UNTESTED, "no steady case with an energy balance")
-    lo_n, hi_n = s["normal_fraction"].min(), s["normal_fraction"].max()
-    ok = bool(lo_n >= 0.1 and s["tangential_fraction"].min() >= 0.1)
-    return Outcome(HOLDS if ok else FAILS, f"collisional (normal) share of the dissipation {_g(100 * lo_n)}-"
-                   f"{_g(100 * hi_n)} %, frictional (tangential) the rest, over {len(s)} steady cases")
+    res = [min(place(*_interval(r, "normal_fraction"), low=0.1), place(*_interval(r, "tangential_fraction"), low=0.1))
+           for r in s.itertuples()]
+    verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
+    lo = s["normal_fraction_lo"].min()
+    hi = s["normal_fraction_hi"].max()
+    return Outcome(verdict, f"collisional (normal) share of the dissipation {_g(100 * s['normal_fraction'].min())}-"
+                   f"{_g(100 * s['normal_fraction'].max())} % (95 % intervals within {_g(100 * lo)}-{_g(100 * hi)} %), "
+                   f"frictional (tangential) the rest, over {len(s)} steady cases")
 
 
 def _stiffness(t: pd.DataFrame, deep: bool) -> tuple[float | None, pd.DataFrame]:
     b = t[_close(t["e"], 0.85) & _close(t["mu"], 0.4) & _close(t["mu_base"], 0.4) & _close(t["angle"], 17.0)]
+    b = _designated(b)
     depths = sorted(set(b.loc[b["k_factor"] > 1.0 + 1e-9, "N"]))
     depths = [n for n in depths if (n >= 10 if deep else n < 5)]
     if not depths:
@@ -652,33 +802,45 @@ def _stiffness(t: pd.DataFrame, deep: bool) -> tuple[float | None, pd.DataFrame]
     return n, b[_close(b["N"], n)].sort_values("k_factor")
 
 
-def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[float, float], bool],
+def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any, Any], int],
                    unit: str) -> Outcome:
     n, rows = _stiffness(t, deep)
     if n is None:
         return Outcome(UNTESTED, f"no stiffness series at a {'deep (>= 10)' if deep else 'shallow (< 5)'} depth")
     ref = rows[_close(rows["k_factor"], 1.0)]
-    got = ", ".join(f"K1x{r.k_factor:g}: {r.regime}, {_g(getattr(r, column, math.nan))}{unit}"
-                    for r in rows.itertuples())
-    if not len(ref) or not (rows["regime"] == "steady").all():
-        return Outcome(UNTESTED, f"N={n:g}: {got}" + ("" if len(ref) else ", no K1 x 1 case"),
-                       "needs every case of the series steady: " + (_unsteady_note(rows) or "they are not"))
-    a = float(ref.iloc[0][column])
-    others = rows[rows["k_factor"] > 1.0 + 1e-9][column].astype(float)
-    ok = bool(len(others)) and all(test(a, b) for b in others)
-    return Outcome(HOLDS if ok else FAILS, f"N={n:g}: {got}")
+    got = ", ".join(f"K1x{r.k_factor:g}: {r.regime}, {_iv(r, column)}{unit}" for r in rows.itertuples())
+    if not len(ref):
+        return Outcome(UNTESTED, f"N={n:g}: {got}, no K1 x 1 case")
+    if not (rows["regime"] == "steady").all():
+        verdict = INCONCLUSIVE if rows["regime"].isin(["steady", "undecided"]).all() else UNTESTED
+        return Outcome(verdict, f"N={n:g}: {got}", "needs every case of the series steady: " +
+                       (_undecided_note(rows) or "they are not"))
+    a = next(ref.itertuples())
+    res = [test(a, b) for b in rows[rows["k_factor"] > 1.0 + 1e-9].itertuples()]
+    verdict = HOLDS if res and all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
+    return Outcome(verdict, f"N={n:g}: {got}")
 
 
 def c_stiff_deep_slower(t: pd.DataFrame) -> Outcome:
-    return _stiff_compare(t, True, "v", lambda a, b: b < 0.95 * a, " m/s")
+    # slower by >= 5 %: the stiffer's interval below 0.95 x K1 x 1's
+    return _stiff_compare(t, True, "v", lambda a, b: order(b.v_lo, b.v_hi, 0.95 * a.v_lo, 0.95 * a.v_hi) * -1,
+                          " m/s")
 
 
 def c_stiff_deep_shear(t: pd.DataFrame) -> Outcome:
-    return _stiff_compare(t, True, "shear_thickness_d", lambda a, b: b > a, " d")
+    return _stiff_compare(t, True, "shear_thickness_d",
+                          lambda a, b: order(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d")),
+                          " d")
 
 
 def c_stiff_shallow(t: pd.DataFrame) -> Outcome:
-    return _stiff_compare(t, False, "v", lambda a, b: abs(b / a - 1.0) <= 0.1, " m/s")
+    # within 10 %: the stiffer's interval inside [0.9, 1.1] x the K1 x 1 mean (whose own interval widens it)
+    def test(a, b) -> int:
+        lo = 0.9 * a.v_hi
+        hi = 1.1 * a.v_lo
+        return place(b.v_lo, b.v_hi, lo, hi)
+
+    return _stiff_compare(t, False, "v", test, " m/s")
 
 
 def c_overlap_deep(t: pd.DataFrame) -> Outcome:
@@ -686,9 +848,12 @@ def c_overlap_deep(t: pd.DataFrame) -> Outcome:
     rows = b[b["N"] >= 40]
     if not len(rows):
         return Outcome(UNTESTED, "no case with 40 spheres per d^2 in this study")
-    r = rows.iloc[0]
-    ok = bool(r["regime"] == "steady" and 0.02 <= r["overlap_d"] <= 0.1)
-    return Outcome(HOLDS if ok else FAILS, f"N={r['N']:g} ({r['regime']}): {_g(100 * r['overlap_d'])} % of d")
+    r = next(rows.itertuples())
+    if r.regime != "steady":
+        return Outcome(INCONCLUSIVE if r.regime == "undecided" else FAILS, f"N={r.N:g} ({r.regime})")
+    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(r.overlap_lo_d, r.overlap_hi_d, 0.02, 0.1)]
+    return Outcome(verdict, f"N={r.N:g} ({r.regime}): {_iv(r, 'overlap', 100, ' % of d')} "
+                   f"(mean over the averaging window of the largest overlap)".replace("overlap'", "overlap"))
 
 
 def c_overlap_shallow(t: pd.DataFrame) -> Outcome:
@@ -696,30 +861,34 @@ def c_overlap_shallow(t: pd.DataFrame) -> Outcome:
     s = s[(s["N"] < 5) & s["overlap_d"].notna()]
     if not len(s):
         return Outcome(UNTESTED, "no steady case with N < 5")
-    ok = bool(s["overlap_d"].max() <= 0.01)
-    return Outcome(HOLDS if ok else FAILS, f"largest overlap {_g(100 * s['overlap_d'].min())}-"
-                   f"{_g(100 * s['overlap_d'].max())} % of d over {len(s)} steady cases with N < 5")
+    res = [place(r.overlap_lo_d, r.overlap_hi_d, high=0.01) for r in s.itertuples()]
+    verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
+    return Outcome(verdict, f"largest overlap {_g(100 * s['overlap_d'].min())}-{_g(100 * s['overlap_d'].max())} % "
+                   f"of d (95 % upper bounds up to {_g(100 * s['overlap_hi_d'].max())} %) over {len(s)} steady "
+                   "cases with N < 5")
 
 
 CLAIMS: tuple[Claim, ...] = (
     Claim("low-friction", "when mu is less than the tangent of the angle of inclination, the entire assembly "
           "simply accelerates unboundedly", "every case with mu (spheres and plane) < tan(theta) is "
-          "'accelerating'", c_low_friction),
+          "'accelerating' (a steady verdict: does not hold; undecided: inconclusive)", c_low_friction),
     Claim("sparse", "very sparse flows (0.5 particles per d^2) also accelerated unboundedly",
           "every case with N/d^2 <= 0.5 (mu > tan theta) is 'accelerating'", c_sparse,
           "spheres rolling on a flat frictional plane lose energy only in occasional collisions, so a sparse "
           "layer accelerates slowly; a short run may end before the detector sees a persistent growth"),
     Claim("one-two", "flows with between one and two particles per unit area arrive at steady-state "
           "velocities that are slower than other flow depths", "each case with 1 <= N/d^2 <= 2 (17 deg, "
-          "default K1) is steady and slower than every steady deeper case (N/d^2 >= 2.5) of its (e, mu)",
+          "default K1) is steady and its 95 % interval of mean velocity lies below that of every steady deeper "
+          "case (N/d^2 >= 2.5) of its (e, mu)",
           c_one_two),
     Claim("depth-speed", "the mean velocities of the simulated flows tended to increase as the number of "
           "particles per unit area increases (deep assemblies flow faster than shallow ones)",
-          "Spearman rank correlation of mean velocity with N/d^2 over the steady cases of each (e, mu) with "
-          ">= 3 depths: all > 0 and their mean >= 0.7", c_depth_speed),
+          "consecutive depths of each (e, mu) series of >= 3 steady depths: "
+          ">= 75 % of the pairs faster with disjoint 95 % intervals and none slower", c_depth_speed),
     Claim("shallow-velocity", "shallow flows (fewer than 5 particles per d^2) usually exhibit monotonically "
-          "increasing velocity profiles", "in >= 75 % of the steady cases with N/d^2 < 5 the time-averaged "
-          "v_x in d/2 slabs never drops by more than 5 % of its maximum going up", c_shallow_monotonic),
+          "increasing velocity profiles", "in >= 75 % of the steady cases with N/d^2 < 5, robustly (the "
+          "average and >= 75 % of the blocks), the v_x of d/2 slabs never drops by more than 5 % of its maximum "
+          "going up", c_shallow_monotonic),
     Claim("deep-plug", "deeper flows often exhibit a non-shearing region riding over the top of a relatively "
           "thin shearing layer", "in >= 50 % of the steady cases with N/d^2 >= 10: shear layer delta (height "
           "where v_x reaches 95 % of the surface speed, that of the top 1 d of the bed) <= half the flow height "
@@ -727,29 +896,35 @@ CLAIMS: tuple[Claim, ...] = (
           "a thicker shear layer than Walton's would follow from stiffer effective contacts or a shorter "
           "averaging time"),
     Claim("shallow-density", "the shallowest flows (fewer than 2.5 per d^2) exhibit monotonically decreasing "
-          "density profiles with height above the incline", "in >= 75 % of the steady cases with N/d^2 < 2.5 "
-          "the solids fraction in 1 d slabs from the plane never rises by more than 0.02 going up",
+          "density profiles with height above the incline", "in >= 75 % of the steady cases with N/d^2 < 2.5, "
+          "robustly, the solids fraction in 1 d slabs from the plane never rises by more than 0.02 going up",
           c_shallow_density),
     Claim("intermediate-density", "intermediate depth flows exhibit a maximum solids fraction somewhere "
-          "inside the flow region", "in >= 75 % of the steady cases with 2.5 <= N/d^2 < 10 the largest solids "
-          "fraction of the 1 d slabs is in neither the lowest nor the highest slab", c_intermediate_density),
+          "inside the flow region", "in >= 75 % of the steady cases with 2.5 <= N/d^2 < 10, robustly, "
+          "the largest solids fraction of the 1 d slabs is in neither the lowest nor the highest slab",
+          c_intermediate_density),
     Claim("deepest-density", "the deepest flows exhibit an essentially uniform (random close packed or "
           "crystal) non-shearing region above a lower density shearing region", "deepest case of the depth "
           "series: a plug (as above) whose 1 d slabs vary by <= 10 % in solids fraction and are denser than "
           "the slabs of the shear layer", c_deepest_density),
     Claim("elastic-slower", "more elastic particles flow slower", "for neighbouring restitutions at the same "
-          "(N/d^2, mu), steady cases: the more elastic is slower in >= 75 % of the pairs", c_elastic_slower),
+          "(N/d^2, mu), steady cases: the more elastic slower (disjoint 95 % intervals) in >= 75 % of the pairs, "
+          "faster in none", c_elastic_slower),
     Claim("elastic-shear", "more elastic particles have a deeper shearing layer at the bottom",
-          "same pairs: the more elastic has the thicker shear layer delta in >= 75 % of them", c_elastic_shear),
+          "same pairs: the more elastic has the thicker shear layer delta (block intervals) in >= 75 % of them, "
+          "the thinner in none", c_elastic_shear),
     Claim("slowest-shear", "the slowest flows exhibit shearing throughout their height", "slowest steady case "
           "of the depth series: still shearing in its upper half, v_x growing there by > 10 % of the surface "
           "speed (no non-shearing region)", c_slowest_shear_throughout),
     Claim("shear-thinner", "as the flows get deeper, the thickness of the shearing layer tends to decrease "
-          "(a smaller fraction of the bed is shearing)", "Spearman correlation of delta / flow height with "
-          "N/d^2 over the steady depth series <= -0.7", c_shear_thinner),
+          "(a smaller fraction of the bed is shearing)", "consecutive steady depths of the depth series: "
+          "delta / flow height smaller (disjoint block intervals) in >= 75 % of the pairs, larger in none",
+          c_shear_thinner),
     Claim("high-friction", "arrested flow for coefficients of friction greatly exceeding the inclination angle "
-          "tangent (e.g., by more than a factor of 2)", "every case with mu (spheres and plane) > 2 tan(theta) "
-          "is 'arrested'", c_high_friction,
+          "tangent (e.g., by more than a factor of 2)", "arrest is a rare event on a flat plane: the fraction "
+          "of realisations (seeds) with mu (spheres and plane) > 2 tan(theta) that arrest within their run, with "
+          "Wilson's 95 % interval, exceeds 1/2 (holds) or stays below it (does not hold); mu = 2 tan(theta) "
+          "reported beside", c_high_friction,
           "on the flat frictional plane the bottom layer rolls, and rolling meets no resistance there: mu = 1 "
           "beds of 5 and 10 per d^2 keep flowing at 0.2-0.3 m/s for 3 s, while on a rough base of frozen "
           "spheres the same bed stops (README, 'What we found'; tests/test_runner.py)"),
@@ -757,22 +932,24 @@ CLAIMS: tuple[Claim, ...] = (
           "given set of assembly properties is expected to exist (mu = 0.4)", "mu = 0.4 angle series: steady "
           "at >= 2 angles spanning >= 3 deg", c_angle_range),
     Claim("energy-split", "the total energy loss is a result of a combination of both frictional sliding and "
-          "collisional losses", "every steady case (17 deg, default K1): normal (collisional) and tangential "
-          "(frictional) dissipation each >= 10 % of the total", c_energy_split),
+          "collisional losses", "every steady case (17 deg, default K1): the 95 % intervals of the normal "
+          "(collisional) and tangential (frictional) shares of the dissipation each above 10 %", c_energy_split),
     Claim("stiff-deep-slower", "increasing the stiffness by 1 or 2 orders of magnitude produced lower mean flow "
           "velocities for the flows deeper than 10 per unit area", "deep stiffness series: every steady "
-          "K1 x 10 / x 100 case at least 5 % slower than K1 x 1", c_stiff_deep_slower),
+          "K1 x 10 / x 100 case's velocity interval below 0.95 x that of K1 x 1", c_stiff_deep_slower),
     Claim("stiff-deep-shear", "increasing the stiffness significantly increased the depth of the shearing "
-          "layer (deep flows)", "deep stiffness series: delta of every stiffer case > delta at K1 x 1",
+          "layer (deep flows)", "deep stiffness series: the delta interval of every stiffer case above that of K1 x 1",
           c_stiff_deep_shear),
     Claim("stiff-shallow", "the shallow flows (less than 5 per d^2) were relatively insensitive to the stiffness",
-          "shallow stiffness series: mean velocity within 10 % of K1 x 1", c_stiff_shallow),
+          "shallow stiffness series: the velocity interval of every stiffer case inside 0.9-1.1 x K1 x 1's",
+          c_stiff_shallow),
     Claim("overlap-deep", "relatively soft particles produce dynamic loads in the rapid shearing lower layer "
-          "with up to 5 % of a diameter overlap (40 per d^2)", "N/d^2 = 40, K1 x 1: mean over the steady "
-          "samples of the largest overlap between 2 % and 10 % of d", c_overlap_deep),
+          "with up to 5 % of a diameter overlap (40 per d^2)", "N/d^2 = 40, K1 x 1: the 95 % interval of the mean "
+          "over the averaging window of the largest overlap inside 2-10 % of d", c_overlap_deep),
     Claim("overlap-shallow", "even the softest particles (shallow flows, < 5 per d^2) only experienced dynamic "
           "overlaps of one half of one percent of a particle diameter", "steady cases with N/d^2 < 5 at K1 x 1: "
-          "the largest overlap (mean over samples) <= 1 % of d", c_overlap_shallow),
+          "the 95 % interval of the largest overlap (mean over the averaging window) below 1 % of d",
+          c_overlap_shallow),
 )
 
 
@@ -877,10 +1054,11 @@ def figures(t: pd.DataFrame, out: Path) -> list[tuple[str, Path]]:
     s = _std(done)
     s = s[(s["N"] >= 0.5) & (s["mu"] <= 2 * math.tan(math.radians(17.0)))]
     if len(s):
-        f = plot_velocity_vs_depth(s, ("e", "mu"), depth="N", velocity="v",
-                                   title="mean velocity vs depth, 17°")
-        figs.append(("Fig. 2: mean velocity against spheres per unit area, one series per (e, mu); triangles: "
-                     "accelerating (speed when stopped) or arrested", save(f, figdir / "fig2_velocity.png")))
+        f = plot_velocity_vs_depth(s, ("e", "mu"), depth="N", velocity="v", final="v_final", low="v_lo",
+                                   high="v_hi", title="mean velocity vs depth, 17°")
+        figs.append(("Fig. 2: mean velocity against spheres per unit area, one series per (e, mu), with 95 % "
+                     "intervals; triangles: accelerating (speed when stopped) or arrested; open circles: "
+                     "undecided (final speed)", save(f, figdir / "fig2_velocity.png")))
         figs.append(("Shear-layer thickness delta (height where v_x reaches 95 % of the surface speed) of the "
                      "steady cases", save(plot_shear_layer(done), figdir / "shear_layer.png")))
     reg = done[_close(done["e"], 0.85) & _close(done["k_factor"], 1.0)]
@@ -924,7 +1102,7 @@ def _html_table(header: Sequence[str], rows: Sequence[Sequence[str]], verdict_co
         for i, x in enumerate(r):
             cls = ""
             if i == verdict_col:
-                cls = {HOLDS: "holds", FAILS: "fails"}.get(x, "untested")
+                cls = {HOLDS: "holds", FAILS: "fails", INCONCLUSIVE: "inconclusive"}.get(x, "untested")
             cells.append(f'<td class="{cls}">{html.escape(str(x))}</td>' if cls else f"<td>{html.escape(str(x))}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     return "<table>" + h + "".join(body) + "</table>"
@@ -935,17 +1113,20 @@ def claims_rows(results: Sequence[tuple[Claim, Outcome]]) -> list[list[str]]:
 
 
 CLAIM_HEADER = ("#", "claim (Walton 1993, section 3)", "test", "measured", "verdict", "note")
-CASE_HEADER = ("case", "N/d^2", "e", "mu", "theta", "K1 x", "regime", "v (m/s)", "steady from (s)", "t end (s)",
-               "delta (d)", "delta/top", "v profile", "density", "wall (s)")
+CASE_HEADER = ("case", "N/d^2", "e", "mu", "theta", "K1 x", "v0 (m/s)", "seed", "regime", "v (m/s) [95 %]",
+               "final v (m/s)", "base traction / tan(theta) - 1", "steady from (s)", "t end (s)", "delta (d) [95 %]",
+               "delta/top", "v profile", "density", "wall (s)")
 
 
 def case_rows(t: pd.DataFrame) -> list[list[str]]:
     rows = []
     for r in t.sort_values(["angle", "k_factor", "mu", "e", "N"]).itertuples():
         mono = getattr(r, "velocity_monotonic", None)
-        rows.append([r.case, _g(r.N), _g(r.e), _g(r.mu), _g(r.angle), _g(r.k_factor),
-                     r.regime if r.status == "done" else f"{r.status}: {r.error}", _g(r.v), _g(r.steady_from),
-                     _g(r.simulated_time), _g(getattr(r, "shear_thickness_d", math.nan)),
+        rows.append([r.case, _g(r.N), _g(r.e), _g(r.mu), _g(r.angle), _g(r.k_factor), _g(getattr(r, "v0", math.nan)),
+                     _g(getattr(r, "seed", math.nan)),
+                     r.regime if r.status == "done" else f"{r.status}: {r.error}", _iv(r, "v"), _g(r.v_final),
+                     _g(getattr(r, "traction_deviation", math.nan)), _g(r.steady_from),
+                     _g(r.simulated_time), _iv(r, "shear_thickness_d") if hasattr(r, "shear_thickness_d") else "n/a",
                      _g(getattr(r, "shear_fraction", math.nan)),
                      "" if mono is None or (isinstance(mono, float) and math.isnan(mono)) else
                      ("monotonic" if mono else "not monotonic"),
@@ -957,7 +1138,7 @@ def case_rows(t: pd.DataFrame) -> list[list[str]]:
 def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequence[tuple[Claim, Outcome]],
                  figs: Sequence[tuple[str, Path]], wall: float | None = None) -> tuple[Path, Path]:
     """``report.md`` and ``report.html`` (figures embedded) in ``out``."""
-    counts = {v: sum(o.verdict == v for _, o in results) for v in (HOLDS, FAILS, UNTESTED)}
+    counts = {v: sum(o.verdict == v for _, o in results) for v in (HOLDS, FAILS, INCONCLUSIVE, UNTESTED)}
     done = t[t["status"] == "done"]
     intro = [
         f"Reproduction of {PAPER}, section 3, with chuteflow {__version__} "
@@ -966,9 +1147,16 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
         ", ".join(f"{k} {v}" for k, v in done["regime"].value_counts().items()) + "); "
         f"case run time {_g(float(np.nansum(done['wall_time'])))} s in total" +
         (f", this invocation {wall:.0f} s wall" if wall is not None else "") + ".",
-        f"Claims: {counts[HOLDS]} hold, {counts[FAILS]} do not hold, {counts[UNTESTED]} not tested.",
+        f"Claims: {counts[HOLDS]} hold, {counts[FAILS]} do not hold, {counts[INCONCLUSIVE]} inconclusive, "
+        f"{counts[UNTESTED]} not tested.",
+        "A verdict rests on 95 % intervals (block means over each case's averaging window; Wilson's interval "
+        "for fractions of realisations): a comparison holds or fails only when the intervals are disjoint, "
+        "else it is inconclusive, as it could flip between two realisations (chuteflow.reproduce.evidence).",
         "Spheres of d = 1 mm, m = 1.492e-6 kg, Walton-Braun normal force, Walton's tangential force, "
-        "a flat frictional plane with the spheres' friction, g = 9.8 m/s^2, initial mean velocity 1 m/s. "
+        "a flat frictional plane with the spheres' friction, g = 9.8 m/s^2; " + (
+            "each case starts at 1.25 x its expected speed (a power law through the measured 5 and 20 per d^2 "
+            "speeds), at least 1 m/s, as Walton's section 1 does; the start-pair and arrest cases at 1 m/s. "
+            if settings.name == "full" else "initial mean velocity 1 m/s. ") +
         "Every verdict below is computed from the measured summaries and time-averaged profiles "
         "(chuteflow.reproduce.walton1993); thresholds are given with each test.",
         *settings.notes,
@@ -987,7 +1175,7 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
     style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;font-size:14px}"
              "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;"
              "vertical-align:top}th{background:#eee}td.holds{background:#d4f4d4}td.fails{background:#f8d0d0}"
-             "td.untested{background:#eee}img{max-width:100%}figure{margin:1.5em 0}")
+             "td.inconclusive{background:#fbeec8}td.untested{background:#eee}img{max-width:100%}figure{margin:1.5em 0}")
     body = ["<h1>Walton (1993), section 3, reproduced</h1>", *[f"<p>{html.escape(p)}</p>" for p in intro],
             "<h2>Claims</h2>", _html_table(CLAIM_HEADER, claims, verdict_col=4), "<h2>Figures</h2>"]
     for cap, p in figs:
@@ -1004,7 +1192,7 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
 def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float | None = None,
            console: Console | None = None) -> Path:
     """Evaluate the claims on a finished sweep in ``out`` and write the report; returns report.md."""
-    t = study_table(sweep_table, out)
+    t = study_table(sweep_table, out, settings)
     results = evaluate_claims(t)
     if settings.name != "full":
         results = [(c, o if o.verdict != FAILS else Outcome(o.verdict, o.measured, "; ".join(
@@ -1019,7 +1207,7 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
         for col, kw in (("#", {}), ("claim", {"max_width": 50}), ("measured", {"max_width": 60}), ("verdict", {})):
             table.add_column(col, overflow="fold", **kw)
         for i, (c, o) in enumerate(results):
-            color = {HOLDS: "green", FAILS: "red"}.get(o.verdict, "yellow")
+            color = {HOLDS: "green", FAILS: "red", INCONCLUSIVE: "yellow"}.get(o.verdict, "white")
             table.add_row(str(i + 1), c.paper, o.measured, f"[{color}]{o.verdict}[/]")
         console.print(table)
         console.print(f"report: {md} and {md.with_suffix('.html')}", highlight=False)
