@@ -66,7 +66,8 @@ def test_linear_tangential_elastic_projected_and_damped():
     s[2] = 0.0
     np.testing.assert_allclose([sx, sy, sz], s, rtol=1e-14, atol=0)
     np.testing.assert_allclose([tx, ty, tz], kt * s + m * gt * vt, rtol=1e-14, atol=0)
-    assert diss == pytest.approx(m * gt * vt @ ds, rel=1e-14)  # below the cap: only the dashpot
+    # below the cap: the dashpot, and the spring energy the projection took, (1/2) kt (s_old . k)^2
+    assert diss == pytest.approx(m * gt * vt @ ds + 0.5 * kt * s_old[2] ** 2, rel=1e-14)
     assert linear.tangential_energy(kt, sx, sy, sz) == pytest.approx(0.5 * kt * s @ s, rel=1e-14)
 
 
@@ -79,9 +80,10 @@ def test_linear_tangential_cap_rescales_the_spring_as_lammps():
     t = np.array([tx, ty, tz])
     assert np.linalg.norm(t) == pytest.approx(mu * fn, rel=1e-13)
     np.testing.assert_allclose(kt * np.array([sx, sy, sz]) + m * gt * vt, t, rtol=1e-12, atol=1e-18)
-    # dissipated: dashpot work plus the spring energy the cap removed
-    s_trial = ds
-    expected = m * gt * vt @ ds + 0.5 * kt * (s_trial @ s_trial - (sx**2 + sy**2 + sz**2))
+    # dissipated: dashpot work plus the spring's trapezoid work kt (s_old + s') / 2 . ds (s_old = 0) less
+    # its energy change (1/2) kt |s'|^2
+    s_new = np.array([sx, sy, sz])
+    expected = m * gt * vt @ ds + 0.5 * kt * s_new @ ds - 0.5 * kt * s_new @ s_new
     assert diss == pytest.approx(expected, rel=1e-12)
 
 

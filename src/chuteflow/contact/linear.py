@@ -10,6 +10,10 @@ the current tangent plane (no rescaling, as LAMMPS does), and the force on spher
 
 where v_t is the tangential velocity of sphere j's surface relative to i's at the contact.  When the cap
 acts, s is reset to the value that gives the capped force (LAMMPS's rescaling).
+
+Dissipation booked by the tangential law (J per contact-step; see ``tangential_force``): the leap-frog's own
+work of the contact force, the trapezoid (1/2)(T_old + T_new) . ds, less the change of the stored spring
+energy (1/2) k_t |s|^2, as the ``walton`` law books it.
 """
 
 import math
@@ -60,6 +64,31 @@ def tangential_force(k_t, friction, gamma_t, gamma_per_k, kx, ky, kz, dsx, dsy, 
 
     k = (kx, ky, kz) the contact normal, ds the surface displacement this step (m), v_t the tangential
     relative velocity (m/s), fn = F_N (N), s = (sx, sy, sz) the shear displacement (history, m).
+
+    Dissipated energy (J).  The engine's ds is v_t^(n+1/2) dt, the slip from x^n to x^(n+1), and leap-frog
+    changes the kinetic energy by the force of each step times the mean of the displacements on either side
+    of it, so the work the spheres put into the contact over the step is the trapezoid (1/2)(T^n + T^(n+1))
+    . ds.  T = k_t s + m* gamma_t v_t holds after the cap too (that is how s is reset), so, with s_old the
+    history in (normal to the previous k) and s_new the history out,
+
+        D = m* gamma_t v_t . ds                                           (dashpot)
+          + k_t (s_old + s_new)/2 . ds - [(1/2) k_t |s_new|^2 - (1/2) k_t |s_old|^2]   (spring)
+
+    The dashpot term pairs v_t^(n+1/2) with itself instead of the mean of this and the previous step's v_t
+    (not kept): the two differ by O(dt) per contact, at its ends.  Nor does the law see a contact open: the
+    spring energy still in s then (with a dashpot the cap leaves s = -m* gamma_t v_t / k_t where F_N = 0)
+    goes with the history unbooked.  The spring term is evaluated without s_old:
+
+    - a sticking step, s_new = s_p + ds with s_p = s_old - (s_old . k) k the projection onto the new tangent
+      plane: the spring term is (1/2) k_t (s_old . k)^2.  The projection (LAMMPS's; Walton's law rotates
+      instead) shortens s without any force doing work, O((omega dt)^2 |s|^2) per step; that spring energy
+      leaves the system, so it is booked here, or the balance W - D_n - D_t - dK - dE_s would not close.
+    - a sliding step, s_new = s_trial + (scale - 1)(s_trial + a v_t) with s_trial = s_p + ds: the spring
+      term is that projection loss plus (1/2) k_t (|s_trial|^2 - |s_new|^2) + (1/2)(scale - 1) T_trial . ds.
+      The first two alone (what was booked before) take the spring's work to be the uncapped
+      (1/2) k_t (|s_p + ds|^2 - |s_p|^2) and over-count the loss by about (1/2) k_t |ds|^2 per sliding step
+      (1.5-5 % of the throughput of a mu = 1 / 0.4 chute bed); the last term, (1/2) k_t (s_new - s_trial) . ds,
+      is the correction, paid by the sliding contacts only.
     """
     sx += dsx
     sy += dsy
@@ -72,8 +101,9 @@ def tangential_force(k_t, friction, gamma_t, gamma_per_k, kx, ky, kz, dsx, dsy, 
     tx = k_t * sx + cvisc * vtx
     ty = k_t * sy + cvisc * vty
     tz = k_t * sz + cvisc * vtz
-    # dissipation: the dashpot's work on this step's slip, plus the spring energy the cap removes
-    diss = cvisc * (vtx * dsx + vty * dsy + vtz * dsz)
+    # dissipation (see the docstring): the dashpot's work on this step's slip, plus the spring energy the
+    # projection removed, (1/2) k_t (s_old . k)^2 (sn = s_old . k: ds is normal to k)
+    diss = cvisc * (vtx * dsx + vty * dsy + vtz * dsz) + 0.5 * k_t * sn * sn
     t2 = tx * tx + ty * ty + tz * tz
     fmax = friction * abs(fn)
     # The cap, as LAMMPS: T scaled onto the cone and s reset so that k_t s + m* gamma_t v_t is that T,
@@ -91,7 +121,9 @@ def tangential_force(k_t, friction, gamma_t, gamma_per_k, kx, ky, kz, dsx, dsy, 
             sx += f * (sx + a * vtx)
             sy += f * (sy + a * vty)
             sz += f * (sz + a * vtz)
-            diss += 0.5 * k_t * (e_before - (sx * sx + sy * sy + sz * sz))
+            # the spring's trapezoid work less its energy change: (1/2) k_t (|s_trial|^2 - |s'|^2) and
+            # (1/2) k_t (s' - s_trial) . ds = (1/2)(scale - 1) T_trial . ds
+            diss += 0.5 * (k_t * (e_before - (sx * sx + sy * sy + sz * sz)) + f * (tx * dsx + ty * dsy + tz * dsz))
             keep = scale
         else:
             keep = 0.0  # no spring: LAMMPS drops the force altogether

@@ -1,0 +1,104 @@
+"""Energy bookkeeping of the tangential laws: the dissipation they book closes the energy balance of a bed.
+
+Every registered tangential law runs a small chute bed through ``Simulation``; over the run the work by
+gravity W, the booked normal and tangential dissipation D_n, D_t, the change of kinetic energy dK and of the
+stored spring energy dE_s (all J) must satisfy |W - D_n - D_t - dK - dE_s| / max(W, D_n + D_t) < TOLERANCE.
+
+The tolerance is the leap-frog's own error.  The booked losses are the scheme's own work of the contact
+forces (the trapezoid over each step's slip) less the change of the stored energy, so the balance is exact
+but for the O((omega dt)^2) error of the synchronous velocities and of the contact geometry within a step:
+at dt = t_c / 100, (pi / 100)^2 ~ 1e-3 of each impact's energy, of random sign from impact to impact.  Over
+the thousands of impacts of the bed it averages to 1e-6 ... 3e-5 (measured, all laws, mu = 1 and 0.4,
+2e4 to 2e5 steps), and falls with dt.  TOLERANCE = 1e-4 sits 4x above that; the linear-history law's
+former booking, which over-counted (1/2) k_t |ds|^2 per sliding step, gave -1.7e-2 (mu = 1) and -7.7e-2
+(mu = 0.4) on these beds.
+
+The normal law paired with each tangential law is ``walton-braun``: its own booking is exact (the loop area
+when alpha_max grows), and its F_N is zero before the spheres part, so no tangential spring still holds
+energy when a contact opens (the engine clears its history without booking it).  With the ``linear`` normal
+law that is not so: its dashpot makes F_N attractive as the spheres part, the cap then leaves energy in the
+spring, and the balance misses it, independently of dt (see ``test_linear_pair_leaves_energy_in_opening_contacts``).
+"""
+
+import numpy as np
+import pytest
+
+from chuteflow import Config, Simulation
+from chuteflow.contact import linear
+from chuteflow.contact.registry import TANGENTIAL
+
+TOLERANCE = 1e-4
+#: the normal law each tangential law is paired with (see the module docstring)
+PAIRED_NORMAL = "walton-braun"
+STEPS = 50_000  # ~0.13 s of a 125-sphere bed at t_c/100: ~500 contact durations, ~1 s on one core
+
+
+def _bed(normal, tangential, friction, **contact):
+    """125 spheres (5 per d^2) on a 5 d x 5 d flat base at 17 degrees, pairs and base of friction mu."""
+    return Config.from_dict({
+        "contact": {"normal": normal, "tangential": tangential, "friction": friction, **contact},
+        "base": {"friction": friction},
+        "chute": {"angle": 17.0, "length": 5e-3, "width": 5e-3},
+        "particles": {"per_area": 5.0},
+        "init": {"seed": 0},
+    })
+
+
+def balance(cfg, steps=STEPS):
+    """Run ``steps`` steps from the start; return (relative residual, dict of W, D_n, D_t, dK, dE_s in J)."""
+    sim = Simulation(cfg)
+    k0 = sum(sim.kinetic_energy())
+    s0 = sum(sim.stored_energy())
+    e0 = sim.energy.sum(axis=0).copy()
+    sim.run(steps=steps)
+    w, dn, dt = sim.energy.sum(axis=0) - e0
+    dk = sum(sim.kinetic_energy()) - k0
+    ds = sum(sim.stored_energy()) - s0
+    parts = dict(W=w, D_n=dn, D_t=dt, dK=dk, dE_s=ds)
+    return (w - dn - dt - dk - ds) / max(w, dn + dt), parts
+
+
+@pytest.mark.parametrize("friction", [1.0, 0.4])
+@pytest.mark.parametrize("tangential", sorted(TANGENTIAL))
+def test_booked_dissipation_closes_the_energy_balance(tangential, friction):
+    rel, parts = balance(_bed(PAIRED_NORMAL, tangential, friction))
+    # the bed really flows, collides and rubs: gravity's work goes mostly into friction
+    assert parts["W"] > 0 and parts["D_n"] > 0 and parts["D_t"] > 0.3 * parts["W"]
+    assert abs(rel) < TOLERANCE, f"{tangential}, mu = {friction}: residual {rel:+.3e} of the throughput, {parts}"
+
+
+@pytest.mark.xfail(strict=True, reason="the linear normal law's dashpot makes F_N attractive as a contact opens, "
+                   "the cap leaves energy in the tangential spring, and forces.pair_forces clears it unbooked "
+                   "(measured +1.1e-2 here, +6.5e-3 over 2e5 steps, no smaller at dt = t_c/400)")
+def test_linear_pair_leaves_energy_in_opening_contacts():
+    rel, parts = balance(_bed("linear", "linear-history", 0.4))
+    assert abs(rel) < TOLERANCE, f"residual {rel:+.3e}, {parts}"
+
+
+# --- the linear-history law's booking, step by step -----------------------------------------------------
+def _trapezoid_less_stored(kt, gt, m, k, ds, vt, s_old, s_new):
+    """m* gamma_t v_t . ds + k_t (s_old + s_new)/2 . ds - [k_t |s_new|^2 / 2 - k_t |s_old|^2 / 2] (J)."""
+    return m * gt * vt @ ds + kt * 0.5 * (s_old + s_new) @ ds - 0.5 * kt * (s_new @ s_new - s_old @ s_old)
+
+
+@pytest.mark.parametrize("fn", [10.0, 1e-3, 1e-6], ids=["sticking", "sliding", "sliding-hard"])
+def test_linear_history_books_the_trapezoid_work_less_the_stored_change(fn, rng):
+    """For random contacts, sticking or sliding, with a history off the new tangent plane and a dashpot."""
+    kt, mu, m = 1e4, 0.5, 0.5
+    for _ in range(50):
+        k = rng.normal(size=3)
+        k /= np.linalg.norm(k)
+        s_old = rng.normal(scale=1e-6, size=3)
+        vt = rng.normal(scale=1e-3, size=3)
+        vt -= (vt @ k) * k
+        ds = vt * 1e-4
+        gt = rng.uniform(0.0, 50.0)
+        tx, ty, tz, diss, sx, sy, sz = linear.tangential_force(kt, mu, gt, gt / kt, *k, *ds, *vt, fn, m, *s_old)
+        s_new = np.array([sx, sy, sz])
+        t = np.array([tx, ty, tz])
+        sliding = np.linalg.norm(kt * (s_old - (s_old @ k) * k + ds) + m * gt * vt) > mu * fn
+        assert sliding == (fn < 1.0)
+        np.testing.assert_allclose(t, kt * s_new + m * gt * vt, rtol=1e-9, atol=1e-12 * mu * fn)
+        expected = _trapezoid_less_stored(kt, gt, m, k, ds, vt, s_old, s_new)
+        scale = abs(m * gt * vt @ ds) + kt * (s_old @ s_old + s_new @ s_new)
+        assert diss == pytest.approx(expected, rel=0, abs=1e-12 * scale)
