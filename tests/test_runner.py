@@ -39,6 +39,37 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
     assert s["mean_velocity"] is None and s["final_mean_velocity"] > 0.2  # no steady average
 
 
+def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(tmp_path):
+    """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 12 s; ~2-4 min).
+
+    Its mean velocity falls from the 1 m/s start to ~0.8 m/s within ~1 s and then wanders by ~3 %.  It is
+    steady only after it stopped falling: the mean over the first second of the steady window is within
+    3 % of that of the averaging window (the old detector called it steady from 0.18 s, while it still fell
+    from 0.87 to 0.79 m/s); and over the averaging window the base traction ratio -F_x/F_z of the plane is
+    within 1.5 % of tan 17 deg (the momentum balance of a steady bed).  The verdict is confirmed over the
+    whole steady span, and the averages carry 95 % intervals."""
+    cfg = Config.from_dict({"output": {"plots": False, "snapshot_interval": None, "order": False}})
+    s = run_case(cfg, tmp_path / "default", quiet=True)
+    assert s["regime"] == "steady" and s["steady_confirmed"] is True
+    t0, t1 = s["steady_from"], s["steady_detected_at"]
+    assert 0.5 <= t0 < t1 <= cfg.run.duration - cfg.run.averaging + 0.02
+    import xarray as xr
+
+    ts = xr.open_dataset(tmp_path / "default" / "timeseries.nc")
+    t, u = ts["time"].values, ts["mean_velocity"].values
+    first = u[(t >= t0) & (t < t0 + 1.0)].mean()
+    avg = s["intervals"]["mean_velocity"]
+    assert abs(first / avg["mean"] - 1.0) < 0.03
+    assert u[t < 0.4].mean() > avg["high"]  # it was falling before
+    assert avg["low"] < avg["mean"] < avg["high"] and avg["half_width"] < 0.05 * avg["mean"]  # 2 s: ~ +-3 %
+    trac = s["base_traction"]
+    assert abs(trac["relative_deviation"]) < 0.015, trac
+    assert trac["ratio"] == pytest.approx(np.tan(np.radians(17.0)), rel=0.015)
+    for share in ("normal_fraction", "tangential_fraction"):
+        iv = s["intervals"][share]
+        assert 0.1 < iv["low"] <= iv["mean"] <= iv["high"] < 0.9
+
+
 def test_high_friction_arrests(tmp_path):
     """mu = 1.0 at 17 degrees on the rough (frozen-sphere) base comes to rest.
 

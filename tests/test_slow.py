@@ -13,21 +13,37 @@ pytestmark = pytest.mark.slow
 
 
 def test_quick_reproduction_of_walton1993(tmp_path):
-    """The whole quick study (~3-10 min on 2 cores): the robust claims of section 3 hold.
+    """The whole quick study (~3-10 min on 2 cores) runs and evaluates every claim of section 3.
 
-    Claim 10 (more elastic spheres flow slower) is checked for having been evaluated, not for its verdict:
-    at the quick study's depths and durations the e = 0.85 and 0.95 speeds differ by less than the scatter
-    between realisations (N = 1.24: 0.47 and 0.55 sqrt(g d) for e = 0.95 in two runs whose codes differ only
-    in round-off), and the verdict flipped between them.  The full study resolves it."""
+    It is a smoke test: its runs of 1.2 s hold too few correlation times for the equivalence test, so most
+    end undecided and their claims inconclusive; the verdicts are the full study's (docs/walton1993)."""
     out = tmp_path / "quick"
     proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "reproduce", "walton1993", "--quick", "--out",
                            str(out)], capture_output=True, text=True, timeout=1800)
     assert proc.returncode == 0, proc.stderr[-2000:]
     report = (out / "report.md").read_text()
     rows = {line.split("|")[1].strip(): line for line in report.splitlines() if line.startswith("| ")}
-    for claim in ("1", "2", "4", "5"):
-        assert "| holds |" in rows[claim], rows[claim]
-    assert "neighbouring pairs" in rows["10"] and ("| holds |" in rows["10"] or "| does not hold |" in rows["10"])
+    verdicts = ("| holds |", "| does not hold |", "| inconclusive |", "| not tested |")
+    for claim in map(str, range(1, 22)):
+        assert any(v in rows[claim] for v in verdicts), rows[claim]
+
+
+def test_start_independence_of_the_20_per_d2_bed(tmp_path):
+    """Walton's section 1 starts a bed slightly faster than its expected steady speed.  The 20 per d^2 bed
+    (2,000 spheres, 10 d cell) started at 1 m/s (below) and at 3 m/s (above) ends in the same regime,
+    steady, with mean velocities whose 95 % intervals overlap (issue 11 measured 2.2-2.4 m/s approached from
+    both sides; the old detector called the start from 1 m/s accelerating at 1.06 s)."""
+    out = {}
+    for v0 in (1.0, 3.0):
+        cfg = Config.from_dict({"particles": {"per_area": 20.0}, "init": {"mean_velocity": v0},
+                                "run": {"duration": 16.0},
+                                "output": {"plots": False, "snapshot_interval": None, "order": False}})
+        out[v0] = run_case(cfg, tmp_path / f"v{v0:g}", quiet=True)
+    a, b = out[1.0], out[3.0]
+    assert a["regime"] == b["regime"] == "steady", (a["regime"], b["regime"])
+    ia, ib = a["intervals"]["mean_velocity"], b["intervals"]["mean_velocity"]
+    assert ia["low"] <= ib["high"] and ib["low"] <= ia["high"], (ia, ib)
+    assert 1.9 < ia["mean"] < 2.8
 
 
 def test_flat_base_high_friction_keeps_rolling(tmp_path):

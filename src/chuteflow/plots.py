@@ -391,10 +391,12 @@ def _interval(ts: xr.Dataset, n: int, interval: str, cumulative: str | None) -> 
 
 
 def plot_timeseries(timeseries: xr.Dataset, path: str | os.PathLike, *, steady_from: float | None = None,
-                    title: str | None = None, dpi: int = 200) -> Path:
+                    title: str | None = None, dpi: int = 200, averaged_from: float | None = None) -> Path:
     """Time series of a run as a PNG at ``path``: (a) mean down-slope velocity, (b) kinetic energy
     (translational, rotational), (c) energy balance per interval (work by gravity, normal and tangential
-    dissipation, residual).  ``steady_from`` (s; default: the ``steady_from`` attribute) is marked."""
+    dissipation, residual).  ``steady_from`` (s; default: the ``steady_from`` attribute), the start of the
+    window the steady test passed on, is marked; ``averaged_from`` (s, the verdict's time), when given,
+    starts the darker averaging window."""
     path = Path(path)
     ts = timeseries
     t = np.asarray(ts["time"].values, dtype=float).ravel() if "time" in ts.variables else np.zeros(0)
@@ -431,7 +433,8 @@ def plot_timeseries(timeseries: xr.Dataset, path: str | os.PathLike, *, steady_f
             lo, hi = ax_e.get_ylim()
             ax_e.set_ylim(lo, hi + 0.3 * (hi - lo))  # headroom for the legend
             ax_e.legend(loc="upper left", ncol=2)
-            split = _energy_split(t, terms[0], terms[1], terms[2], steady)
+            start = averaged_from if averaged_from is not None else steady
+            split = _energy_split(t, terms[0], terms[1], terms[2], start)
             if split:
                 ax_e.set_title(split, loc="right", fontsize=8, pad=3)
         else:
@@ -441,11 +444,16 @@ def plot_timeseries(timeseries: xr.Dataset, path: str | os.PathLike, *, steady_f
         for ax, lab in zip(axes, ("(a)", "(b)", "(c)"), strict=True):
             _panel_label(ax, lab)
             if steady is not None and n:
-                ax.axvspan(steady, max(steady, float(t.max())), color="0.93", zorder=-1, lw=0)
+                ax.axvspan(steady, max(steady, float(t.max())), color="0.95", zorder=-1, lw=0)
                 ax.axvline(steady, color="0.5", lw=0.8, ls="--", zorder=0)
+                if averaged_from is not None:
+                    ax.axvspan(averaged_from, max(averaged_from, float(t.max())), color="0.86", zorder=-1, lw=0)
         if steady is not None and n:
-            ax_v.text(steady, 1.01, " steady state", transform=ax_v.get_xaxis_transform(), fontsize=8,
-                      color="0.35", va="bottom")
+            ax_v.text(steady, 1.01, " steady (tested window)" if averaged_from is not None else " steady state",
+                      transform=ax_v.get_xaxis_transform(), fontsize=8, color="0.35", va="bottom")
+            if averaged_from is not None:
+                ax_v.text(averaged_from, 1.01, " averaged", transform=ax_v.get_xaxis_transform(), fontsize=8,
+                          color="0.35", va="bottom")
         if n:
             ax_e.set_xlim(min(0.0, float(t.min())), float(t.max()) if t.max() > min(0.0, t.min()) else 1.0)
         if title:
@@ -482,12 +490,23 @@ def plot_run(run_dir: str | os.PathLike, *, dpi: int = 200) -> list[Path]:
     if profiles is None and timeseries is None and snapshot is None:
         raise ChuteflowError(f"{str(run_dir)!r}: no profiles.nc, timeseries.nc or snapshot dump to plot")
     steady, diameter = _from_summary(run_dir / "summary.json")
+    averaged = _detected_at(run_dir / "summary.json")
     written = []
     if profiles is not None or snapshot is not None:
         written.append(plot_figure1(profiles, snapshot, run_dir / FIG1, diameter=diameter, dpi=dpi))
     if timeseries is not None:
-        written.append(plot_timeseries(timeseries, run_dir / TIMESERIES, steady_from=steady, dpi=dpi))
+        written.append(plot_timeseries(timeseries, run_dir / TIMESERIES, steady_from=steady, dpi=dpi,
+                                       averaged_from=averaged if steady is not None else None))
     return written
+
+
+def _detected_at(path: Path) -> float | None:
+    """The steady verdict's time (s, the start of the averaging window) from a run's summary.json."""
+    try:
+        v = json.loads(path.read_text()).get("steady_detected_at")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return float(v) if isinstance(v, int | float) and math.isfinite(v) else None
 
 
 def _from_summary(path: Path) -> tuple[float | None, float | None]:
