@@ -114,11 +114,14 @@ def reproduce(
     out: Annotated[Path | None, typer.Option(help="output directory (default: out/<study>[-quick])")] = None,
     scheduler: Annotated[str | None, typer.Option(help="a running Dask scheduler, e.g. tcp://host:8786")] = None,
     workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
+    report_only: Annotated[bool, typer.Option("--report-only", help="run nothing: report on the cases finished so "
+                                                                      "far")] = False,
 ) -> None:
     """Reproduce a paper's study as a sweep and write report.md and report.html (claims, figures, cases)."""
     from .reproduce import reproduce as run_study
 
-    run_study(study, out, quick=quick, scheduler=scheduler, workers=workers, console=console)
+    run_study(study, out, quick=quick, scheduler=scheduler, workers=workers, console=console,
+              report_only=report_only)
 
 
 def main() -> None:

@@ -297,6 +297,10 @@ class Runner:
         start = st["detected_at"] if steady else float(t[-1])
         avg = steady_averages(t, data, start, angle=cfg.chute.angle, gravity=cfg.chute.gravity)
         iv = avg["intervals"]
+        # without a steady state the base traction is reported over the later half of the run (its mean
+        # acceleration is then the evidence of an accelerating or arrested bed)
+        late = avg if steady else steady_averages(t, data, 0.5 * float(t[-1]), angle=cfg.chute.angle,
+                                                  gravity=cfg.chute.gravity)
         # averages exist only over a steady window; otherwise NaN (instantaneous values are under "final")
         mean = {name: (iv[name]["mean"] if steady else math.nan) for name in
                 ("mean_velocity", "mass_flux", "flow_height", "height_99", "kinetic_translational",
@@ -344,7 +348,9 @@ class Runner:
             "intervals": intervals,
             "averaging": {k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
                                               "correlation_time")} if steady else None,
-            "base_traction": avg["base_traction"] if steady else None,
+            "base_traction": {**(avg if steady else late)["base_traction"],
+                              "window": [(avg if steady else late)["t_start"], (avg if steady else late)["t_end"]],
+                              "over": "averaging window" if steady else "later half of the run"},
             "mass_flux": mean["mass_flux"],
             "flow_height": mean["flow_height"],
             "height_99": mean["height_99"],

@@ -36,6 +36,7 @@ from rich.console import Console
 
 from .. import __version__
 from ..config import DEFAULT_K_LOAD, Config
+from ..errors import ChuteflowError
 from ..measure.steady import interval_of_blocks
 from ..sweep import (
     RATE_PER_CORE,
@@ -43,6 +44,7 @@ from ..sweep import (
     SweepSpec,
     available_cores,
     estimate_seconds,
+    gather,
     measured_rate,
     plot_depth_profiles,
     plot_regime_map,
@@ -517,6 +519,16 @@ def _undecided_note(rows: pd.DataFrame) -> str:
     return "; ".join(parts)
 
 
+#: verdicts of a case that say nothing yet about a claim (a longer run, or the finished study, decides)
+OPEN = ("undecided", "pending", "failed", "interrupted")
+
+
+def _unresolved(regime: str) -> str:
+    """The claim's verdict when a case it needs steady is not: inconclusive if the case has no verdict yet,
+    does not hold if it is accelerating or arrested."""
+    return INCONCLUSIVE if regime in OPEN else FAILS
+
+
 def _all_regime(rows: pd.DataFrame, regime: str, what: str) -> Outcome:
     """Every case in ``rows`` has ``regime``: holds; one has another verdict: does not hold; some undecided
     (and none contradicting): inconclusive."""
@@ -578,7 +590,7 @@ def c_one_two(t: pd.DataFrame) -> Outcome:
         deeper = _steady(s[_close(s["e"], r.e) & _close(s["mu"], r.mu) & (s["N"] >= 2.5)])
         if r.regime != "steady":
             parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {r.regime}")
-            votes.append(0 if r.regime == "undecided" else -1)
+            votes.append(0 if r.regime in OPEN else -1)
             continue
         if not len(deeper):
             parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_iv(r, 'v')} (no deeper steady case)")
@@ -689,8 +701,7 @@ def c_deepest_density(t: pd.DataFrame) -> Outcome:
         return Outcome(UNTESTED, "no case with N >= 10 in the depth series")
     r = b.loc[b["N"].idxmax()]
     if r["regime"] != "steady":
-        return Outcome(INCONCLUSIVE if r["regime"] == "undecided" else FAILS, f"N={r['N']:g}: {r['regime']}",
-                       _undecided_note(b.loc[[r.name]]))
+        return Outcome(_unresolved(r["regime"]), f"N={r['N']:g}: {r['regime']}", _undecided_note(b.loc[[r.name]]))
     x = robust(r.get("uniform_plug"), _num(r.get("uniform_plug_blocks")))
     verdict = HOLDS if x else FAILS if x is False else INCONCLUSIVE
     cr = r.get("crystalline_plug", math.nan)
@@ -767,7 +778,7 @@ def c_angle_range(t: pd.DataFrame) -> Outcome:
     if rows["angle"].nunique() < 2:
         return Outcome(UNTESTED, "no angle series")
     steady = rows[rows["regime"] == "steady"]["angle"]
-    maybe = rows[rows["regime"].isin(["steady", "undecided"])]["angle"]
+    maybe = rows[rows["regime"].isin(["steady", *OPEN])]["angle"]
     got = ", ".join(f"{a:g} deg: {r}" for a, r in zip(rows["angle"], rows["regime"], strict=True))
     ok = steady.nunique() >= 2 and float(steady.max() - steady.min()) >= 3.0
     could = maybe.nunique() >= 2 and float(maybe.max() - maybe.min()) >= 3.0
@@ -812,7 +823,7 @@ def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any
     if not len(ref):
         return Outcome(UNTESTED, f"N={n:g}: {got}, no K1 x 1 case")
     if not (rows["regime"] == "steady").all():
-        verdict = INCONCLUSIVE if rows["regime"].isin(["steady", "undecided"]).all() else UNTESTED
+        verdict = INCONCLUSIVE if rows["regime"].isin(["steady", *OPEN]).all() else FAILS
         return Outcome(verdict, f"N={n:g}: {got}", "needs every case of the series steady: " +
                        (_undecided_note(rows) or "they are not"))
     a = next(ref.itertuples())
@@ -850,7 +861,7 @@ def c_overlap_deep(t: pd.DataFrame) -> Outcome:
         return Outcome(UNTESTED, "no case with 40 spheres per d^2 in this study")
     r = next(rows.itertuples())
     if r.regime != "steady":
-        return Outcome(INCONCLUSIVE if r.regime == "undecided" else FAILS, f"N={r.N:g} ({r.regime})")
+        return Outcome(_unresolved(r.regime), f"N={r.N:g} ({r.regime})")
     verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(r.overlap_lo_d, r.overlap_hi_d, 0.02, 0.1)]
     return Outcome(verdict, f"N={r.N:g} ({r.regime}): {_iv(r, 'overlap', 100, ' % of d')} "
                    f"(mean over the averaging window of the largest overlap)".replace("overlap'", "overlap"))
@@ -1215,12 +1226,24 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
 
 
 def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = None, workers: int | None = None,
-              console: Console | None = None, quiet: bool = False) -> Path:
-    """Run the study (resuming what is there) into ``out``, then write report.md and report.html."""
+              console: Console | None = None, quiet: bool = False, report_only: bool = False) -> Path:
+    """Run the study (resuming what is there) into ``out``, then write report.md and report.html.
+
+    ``report_only``: run nothing; report on the cases finished so far (the others are listed as pending and
+    their claims are inconclusive or not tested), e.g. while the study runs elsewhere."""
     console = console or Console(stderr=True, quiet=quiet)
     settings = QUICK if quick else FULL
     out = Path(out)
     spec = study_spec(settings)
+    if report_only:
+        if not (out / "cases").is_dir():
+            raise ChuteflowError(f"--report-only: {str(out)!r} holds no study (no cases/ directory)")
+        cases = spec.expand()
+        table = gather(cases, out, spec.parameters)
+        done = int((table["status"] == "done").sum())
+        console.print(f"Walton (1993) {settings.name} study in {out}: reporting on {done} of {len(cases)} cases "
+                      "finished", highlight=False)
+        return report(out, settings, table, None, console)
     left, seconds, rate, source = estimate(spec, out)
     cores = available_cores()
     where = f"; about {_hours(seconds / cores)} on this machine's {cores} cores" if scheduler is None else ""
