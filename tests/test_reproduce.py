@@ -103,8 +103,9 @@ def test_profile_shape_claims():
               row(2.5, density_shape="decreasing"), row(10.0, plug=False), row(20.0, plug=False))
     for fn in (w.c_shallow_monotonic, w.c_shallow_density, w.c_intermediate_density, w.c_deep_plug):
         assert verdict(fn, t) == w.FAILS, fn.__name__
-    # non-steady cases are not judged on their profiles
-    assert verdict(w.c_deep_plug, table(row(20.0, "undecided", plug=False))) == w.UNTESTED
+    # non-steady cases are not judged on their profiles: undecided ones leave the claim open
+    assert verdict(w.c_deep_plug, table(row(20.0, "undecided", plug=False))) == w.INCONCLUSIVE
+    assert verdict(w.c_deep_plug, table(row(20.0, "accelerating", plug=False))) == w.UNTESTED
     # a plug in the average but in only half of the blocks is not robust either way
     t = table(row(10.0, plug=True, plug_blocks=0.5), row(20.0, plug=False, plug_blocks=0.5))
     assert verdict(w.c_deep_plug, t) == w.INCONCLUSIVE

@@ -41,6 +41,18 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
     A contact's dissipation is shared equally by its two spheres; a free sphere touching a frozen one
     books all of it (frozen spheres book nothing).
 
+    A contact that has ended since the last step (pass 1, rare) loses its history, and with it the energy
+    still held in its tangential spring, ``dispatch.tangential_energy`` (J: (1/2) k_t |s|^2 for
+    ``linear-history``, |T|^2 / (2 K0) for ``walton``).  ``stored_energy`` counts only the contacts that
+    touch, so that energy has left the stored energy E_s without any force doing work on it: it is booked as
+    tangential dissipation (J), split between the two spheres as above, or the balance
+    W - D_n - D_t - dK - dE_s would not close.  The laws cannot book it, as they do not see a contact open.
+    With ``walton-braun`` F_N is zero before the spheres part and little is left; with the ``linear``
+    normal law the dashpot makes F_N attractive as they part, |T| <= mu |F_N| then leaves the spring loaded
+    (with a tangential dashpot the cap resets s to -m* gamma_t v_t / k_t where F_N = 0), and the loss
+    was 0.04-1.3 % of a chute bed's throughput, independent of dt (tests/contact/test_energy_balance.py).
+    Only the energy columns change: forces, positions and histories are bit-for-bit the same.
+
     With ``turn`` (``integrate.turn_mode``), each block first turns its free spheres' orientations by the
     drift that brought them here (``integrate.turn_block``; the kernel reads no orientation): in a loop of
     their own the turns vectorise (~2.5 ns per sphere-step up to 10^5 spheres); fused into the gather's
@@ -82,7 +94,18 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
             k += on
             was = touch[p]
             touch[p] = on
-            if was > on:  # the contact ended since the last step (rare): its history goes
+            if was > on:  # the contact ended since the last step (rare): its history goes, its spring's
+                # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
+                fi = frozen[i]
+                fj = frozen[j]
+                e = tangential_energy(tlaw, pt[1 if (fi or fj) else 0], hist, p, tcol)
+                if fi:
+                    acc[np.uint64(pair_dest[p]), 7] += e
+                elif fj:
+                    acc[i, 7] += e
+                else:
+                    acc[i, 7] += 0.5 * e
+                    acc[np.uint64(pair_dest[p]), 7] += 0.5 * e
                 for c in range(nhist):
                     hist[p, c] = 0.0
         # pass 2: the contacts, in pair order
@@ -159,7 +182,12 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
     plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
     holds zeros, which add nothing).
 
-    ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J).  Without
+    ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J).  A sphere
+    whose contact with the base plane has ended since the last step books the energy still held in that
+    contact's tangential spring (J) as tangential dissipation when the history is cleared, as
+    ``pair_forces`` does for the pairs (why: see there).  Every tangential law's spring energy is a function
+    of its first three history columns (the spring's vector) that vanishes with them, so a sphere off the
+    plane whose history is already zero (nearly all of them, every step) computes nothing.  Without
     ``kick`` the totals go to ``force`` and ``torque``.  With ``kick``, each free sphere instead takes its
     next leap-frog step at once (as ``integrate.kick_drift``, whose arguments follow; ``force`` and
     ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is
@@ -223,6 +251,11 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
                     dn += bdn
                     dtan += bdt
                 else:
+                    # off the plane: the history goes.  A tangential spring still in it (the contact ended
+                    # since the last step, rare) takes its energy along: booked as dissipation (docstring)
+                    if ((base_hist[a, tcol] != 0.0) | (base_hist[a, tcol + 1] != 0.0)
+                            | (base_hist[a, tcol + 2] != 0.0)):
+                        dtan += tangential_energy(tlaw, pt1, base_hist, a, tcol)
                     for c in range(nhist):
                         base_hist[a, c] = 0.0
             energy[a, 1] += dn

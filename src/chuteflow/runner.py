@@ -290,11 +290,14 @@ class Runner:
         ts = st["series"]
         t = ts.times
         data = ts.data
-        steady = st["steady_from"] is not None
-        check = self._confirm() if steady else None
+        declared = st["steady_from"] is not None
+        check = self._confirm() if declared else None
+        # a steady verdict stands only if the test also passes over the whole steady span (a run cut by
+        # run.duration before its averaging ended may not): else the run is undecided, without averages
+        steady = bool(declared and check["verdict"])
         # averages over the averaging window, after the verdict (as the profiles); the steady test itself is
         # confirmed over the whole steady span [steady_from, end] (``check``)
-        start = st["detected_at"] if steady else float(t[-1])
+        start = st["detected_at"] if declared else float(t[-1])
         avg = steady_averages(t, data, start, angle=cfg.chute.angle, gravity=cfg.chute.gravity)
         iv = avg["intervals"]
         # without a steady state the base traction is reported over the later half of the run (its mean
@@ -329,11 +332,11 @@ class Runner:
         g, d = cfg.chute.gravity, p.diameter
         vstar = math.sqrt(g * d) if g > 0 else math.nan
         summary = {
-            "regime": "steady" if steady else st["regime"],
+            "regime": "steady" if steady else ("undecided" if declared else st["regime"]),
             "steady_confirmed": None if check is None else bool(check["verdict"]),
             "stop_reason": st["stop_reason"],
-            "steady_from": st["steady_from"],
-            "steady_detected_at": st["detected_at"],
+            "steady_from": st["steady_from"] if steady else None,
+            "steady_detected_at": st["detected_at"] if steady else None,
             "particles": sim.n_mobile,
             "frozen_particles": int(sim.frozen.sum()),
             "steps": sim.step,
@@ -367,7 +370,10 @@ class Runner:
                 "steady_from": reduced_time(st["steady_from"], d, g) if steady and g > 0 else None,
                 "per_area": cfg.particles.per_area,
             },
-            "evidence": {**st["evidence"], "final_check": check, "revoked": st.get("revoked", [])},
+            "evidence": {**st["evidence"], "final_check": check, "revoked": st.get("revoked", []),
+                         "declared_steady": None if not declared else
+                         {"steady_from": st["steady_from"], "detected_at": st["detected_at"],
+                          "confirmed": steady}},
             "config": cfg.model_dump(mode="json"),
             "provenance": provenance(),
         }

@@ -529,6 +529,16 @@ def _unresolved(regime: str) -> str:
     return INCONCLUSIVE if regime in OPEN else FAILS
 
 
+def _no_steady(t: pd.DataFrame, measured: str) -> Outcome:
+    """No steady case to judge: inconclusive while the study has cases without a verdict (longer runs may
+    give steady ones), not tested otherwise."""
+    open_ = int(t["regime"].isin(OPEN).sum()) if "regime" in t.columns and len(t) else 0
+    if open_:
+        return Outcome(INCONCLUSIVE, measured, f"{open_} cases of the study have no verdict yet (undecided or "
+                       "pending)")
+    return Outcome(UNTESTED, measured)
+
+
 def _all_regime(rows: pd.DataFrame, regime: str, what: str) -> Outcome:
     """Every case in ``rows`` has ``regime``: holds; one has another verdict: does not hold; some undecided
     (and none contradicting): inconclusive."""
@@ -649,13 +659,13 @@ def c_depth_speed(t: pd.DataFrame) -> Outcome:
                      f"{good}/{bad}/{open_} (v = " + ", ".join(_iv(r, "v") for r in g.itertuples()) +
                      f" m/s at N = {', '.join(f'{n:g}' for n in g['N'])})")
     if not parts:
-        return Outcome(UNTESTED, "no series with 3 or more steady depths")
+        return _no_steady(t, "no series with 3 or more steady depths")
     return Outcome(_trend_verdict(g_all, b_all, o_all), "; ".join(parts))
 
 
-def _robust_share(rows: pd.DataFrame, prop: str, need: float, what: str) -> Outcome:
+def _robust_share(rows: pd.DataFrame, prop: str, need: float, what: str, t: pd.DataFrame) -> Outcome:
     if not len(rows):
-        return Outcome(UNTESTED, f"no steady {what} case with a profile")
+        return _no_steady(t, f"no steady {what} case with a profile")
     res = [robust(getattr(r, prop, None), _num(getattr(r, f"{prop}_blocks", math.nan))) for r in rows.itertuples()]
     verdict, yes, no, unresolved = share(res, need)
     def one(r, x) -> str:
@@ -670,13 +680,13 @@ def _robust_share(rows: pd.DataFrame, prop: str, need: float, what: str) -> Outc
 
 def c_shallow_monotonic(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
-    return _robust_share(s[s["N"] < 5], "velocity_monotonic", 0.75, "N < 5")
+    return _robust_share(s[s["N"] < 5], "velocity_monotonic", 0.75, "N < 5", t)
 
 
 def c_deep_plug(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
     rows = s[s["N"] >= 10]
-    out = _robust_share(rows, "plug", 0.5, "N >= 10")
+    out = _robust_share(rows, "plug", 0.5, "N >= 10", t)
     if len(rows) and "shear_thickness_d" in rows:
         detail = "; ".join(f"N={r.N:g} e={r.e:g}: delta={_iv(r, 'shear_thickness_d')} d of {_g(r.top_d)} d, "
                            f"spread above {_g(r.plug_spread)}" for r in rows.itertuples())
@@ -686,12 +696,13 @@ def c_deep_plug(t: pd.DataFrame) -> Outcome:
 
 def c_shallow_density(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
-    return _robust_share(s[s["N"] < 2.5], "density_decreasing", 0.75, "N < 2.5")
+    return _robust_share(s[s["N"] < 2.5], "density_decreasing", 0.75, "N < 2.5", t)
 
 
 def c_intermediate_density(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
-    return _robust_share(s[(s["N"] >= 2.5) & (s["N"] < 10)], "density_interior_maximum", 0.75, "2.5 <= N < 10")
+    return _robust_share(s[(s["N"] >= 2.5) & (s["N"] < 10)], "density_interior_maximum", 0.75, "2.5 <= N < 10",
+                         t)
 
 
 def c_deepest_density(t: pd.DataFrame) -> Outcome:
@@ -729,7 +740,7 @@ def _pairs(t: pd.DataFrame, column: str, sign: int) -> Outcome:
         parts.append(f"N={n:g} mu={mu:g}: " + ", ".join(f"e={r.e:g}: {_iv(r, column)}"
                                                         for r in g.sort_values("e").itertuples()))
     if not good + bad + open_:
-        return Outcome(UNTESTED, "no depth with steady cases of two or more restitutions")
+        return _no_steady(t, "no depth with steady cases of two or more restitutions")
     return Outcome(_trend_verdict(good, bad, open_),
                    f"as claimed/against/unresolved: {good}/{bad}/{open_} neighbouring pairs ({'; '.join(parts)})")
 
@@ -746,7 +757,7 @@ def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
     s = _steady(_base(t))
     s = s[s["upper_shear"].notna()] if "upper_shear" in s else s.iloc[0:0]
     if not len(s):
-        return Outcome(UNTESTED, "no steady case in the depth series")
+        return _no_steady(t, "no steady case in the depth series")
     r = next(s.loc[[s["v"].idxmin()]].itertuples())
     verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(*_interval(r, "upper_shear"), low=0.1)]
     return Outcome(verdict, f"slowest: N={r.N:g}, v={_iv(r, 'v')} m/s; v_x grows by "
@@ -758,7 +769,7 @@ def c_shear_thinner(t: pd.DataFrame) -> Outcome:
     s = _steady(_base(t))
     s = s[(s["N"] >= 1.0) & s["shear_fraction"].notna()] if "shear_fraction" in s else s.iloc[0:0]
     if len(s) < 3:
-        return Outcome(UNTESTED, f"{len(s)} steady depths in the depth series (need 3)")
+        return _no_steady(t, f"{len(s)} steady depths in the depth series (need 3)")
     s = s.sort_values("N")
     good, bad, open_ = _monotone_pairs(s, "N", "shear_fraction", -1)
     return Outcome(_trend_verdict(good, bad, open_),
@@ -791,7 +802,7 @@ def c_energy_split(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
     s = s[s["normal_fraction"].notna() & s["tangential_fraction"].notna()]
     if not len(s):
-        return Outcome(UNTESTED, "no steady case with an energy balance")
+        return _no_steady(t, "no steady case with an energy balance")
     res = [min(place(*_interval(r, "normal_fraction"), low=0.1), place(*_interval(r, "tangential_fraction"), low=0.1))
            for r in s.itertuples()]
     verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
@@ -871,7 +882,7 @@ def c_overlap_shallow(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
     s = s[(s["N"] < 5) & s["overlap_d"].notna()]
     if not len(s):
-        return Outcome(UNTESTED, "no steady case with N < 5")
+        return _no_steady(t, "no steady case with N < 5")
     res = [place(r.overlap_lo_d, r.overlap_hi_d, high=0.01) for r in s.itertuples()]
     verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
     return Outcome(verdict, f"largest overlap {_g(100 * s['overlap_d'].min())}-{_g(100 * s['overlap_d'].max())} % "
