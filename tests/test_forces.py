@@ -20,6 +20,13 @@ def _reference(sim, hist, touch):
         rs = sim.radius[i] + sim.radius[j]
         r = float(np.sqrt(d @ d))
         if r >= rs:
+            if touch[q]:  # the contact ended: the energy left in its tangential spring is booked as dissipation
+                fi, fj = sim.frozen[i], sim.frozen[j]
+                c = sim.model.normal.history
+                e = sim.model.tangential.energy(sim.pt[1 if (fi or fj) else 0, 0], *hist[q, c:c + 3])
+                share_i = 0.0 if fi else 1.0 if fj else 0.5
+                total[i, 7] += share_i * e
+                total[j, 7] += (1.0 - share_i) * e
             hist[q] = 0.0
             touch[q] = 0
             continue
@@ -47,8 +54,9 @@ def _reference(sim, hist, touch):
 def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
     """A dense bed over a frozen base, cut into many blocks (cross slots in use), some contacts ending: the
     two-pass kernel gives every sphere the sum of its listed pairs' forces, clears the history of pairs that
-    separated, flags the touching ones and records each pair's force.  Agreement to round-off (the kernel
-    fuses multiply-adds, the reference does not)."""
+    separated (booking the energy left in their tangential springs as dissipation), flags the touching ones and
+    records each pair's force.  Agreement to round-off (the kernel fuses multiply-adds, the reference does
+    not)."""
     monkeypatch.setattr(neighbors, "BLOCK_MIN", 30)
     monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
     normal = {"linear": "linear", "walton": "walton-braun"}[model]

@@ -46,12 +46,14 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
     ``linear-history``, |T|^2 / (2 K0) for ``walton``).  ``stored_energy`` counts only the contacts that
     touch, so that energy has left the stored energy E_s without any force doing work on it: it is booked as
     tangential dissipation (J), split between the two spheres as above, or the balance
-    W - D_n - D_t - dK - dE_s would not close.  The laws cannot book it, as they do not see a contact open.
-    With ``walton-braun`` F_N is zero before the spheres part and little is left; with the ``linear``
-    normal law the dashpot makes F_N attractive as they part, |T| <= mu |F_N| then leaves the spring loaded
-    (with a tangential dashpot the cap resets s to -m* gamma_t v_t / k_t where F_N = 0), and the loss
-    was 0.04-1.3 % of a chute bed's throughput, independent of dt (tests/contact/test_energy_balance.py).
-    Only the energy columns change: forces, positions and histories are bit-for-bit the same.
+    W - D_n - D_t - dK - dE_s would not close.  The laws cannot book it: they do not see a contact open.
+    With ``walton-braun`` F_N is zero before the spheres part and |T| <= mu F_N leaves (nearly) nothing;
+    with the ``linear`` normal law the dashpot makes F_N attractive as they part, the cap |T| <= mu |F_N|
+    then leaves the spring loaded (with a tangential dashpot it resets s to -m* gamma_t v_t / k_t where
+    F_N = 0), and the unbooked loss was 4e-4 to 2e-2 of a chute bed's throughput, whatever dt
+    (tests/contact/test_energy_balance.py; what is left there is first order in dt).  Only the energy
+    columns change: forces, positions and histories are bit-for-bit the same, and the pairs do the work only
+    on the branch where a contact ends (the base plane, which has no touch flag: see ``gather``).
 
     With ``turn`` (``integrate.turn_mode``), each block first turns its free spheres' orientations by the
     drift that brought them here (``integrate.turn_block``; the kernel reads no orientation): in a loop of
@@ -186,8 +188,9 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
     whose contact with the base plane has ended since the last step books the energy still held in that
     contact's tangential spring (J) as tangential dissipation when the history is cleared, as
     ``pair_forces`` does for the pairs (why: see there).  Every tangential law's spring energy is a function
-    of its first three history columns (the spring's vector) that vanishes with them, so a sphere off the
-    plane whose history is already zero (nearly all of them, every step) computes nothing.  Without
+    of its first three history columns (the spring's vector) that vanishes with them: a sphere off the
+    plane whose history is already zero (nearly all of them, every step) only tests those three columns,
+    which the clearing then writes (there is no touch flag for the plane).  Without
     ``kick`` the totals go to ``force`` and ``torque``.  With ``kick``, each free sphere instead takes its
     next leap-frog step at once (as ``integrate.kick_drift``, whose arguments follow; ``force`` and
     ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is

@@ -14,10 +14,34 @@ former booking, which over-counted (1/2) k_t |ds|^2 per sliding step, gave -1.7e
 (mu = 0.4) on these beds.
 
 The normal law paired with each tangential law is ``walton-braun``: its own booking is exact (the loop area
-when alpha_max grows), and its F_N is zero before the spheres part, so no tangential spring still holds
-energy when a contact opens (the engine clears its history without booking it).  With the ``linear`` normal
-law that is not so: its dashpot makes F_N attractive as the spheres part, the cap then leaves energy in the
-spring, and the balance misses it, independently of dt (see ``test_linear_pair_leaves_energy_in_opening_contacts``).
+when alpha_max grows), and its F_N is zero before the spheres part, so hardly any energy is left in a
+tangential spring when a contact opens.
+
+With the ``linear`` normal law that is not so: its dashpot makes F_N attractive as the spheres part, the cap
+|T| <= mu |F_N| then leaves the tangential spring loaded when the contact opens.  ``forces.pair_forces`` and
+``forces.gather`` book that spring energy as tangential dissipation when they clear the history of a contact
+that ended; before they did, the balance of these beds missed it independently of dt (seed 0, 0.13 s of
+flow at each dt; residual at dt = t_c/100, /200, /400):
+
+    linear-history, mu = 1:    +5.9e-4, +1.8e-3, +2.5e-3     walton, mu = 1:    +2.3e-3, +2.4e-3, +2.3e-3
+    linear-history, mu = 0.4:  +1.3e-2, +1.9e-2, +1.6e-2     walton, mu = 0.4:  +4.1e-4, +4.5e-4, +4.6e-4
+
+Now what is left falls linearly with dt (seeds 0-5; the spread over the seeds in brackets):
+
+    linear-history, mu = 1:    -3.3e-3, -1.6e-3, -8.0e-4  [3.26 ... 3.32, 0.79 ... 0.82 e-3 at /100, /400]
+    linear-history, mu = 0.4:  -4.3e-3, -2.1e-3, -1.0e-3  [3.8 ... 4.7, 0.94 ... 1.11 e-3]
+    walton, mu = 1:            +3.9e-4, +2.2e-4, +1.0e-4  [3.7 ... 4.1, 0.96 ... 1.17 e-4]
+    walton, mu = 0.4:          |rel| < 5e-5 at every dt (the leap-frog's noise, as with walton-braun)
+
+The first-order part comes with the dashpots: without them (restitution 1, so gamma_n = gamma_t = 0) it goes,
+and what is left falls as dt^2 (linear-history, mu = 1: -7.7e-4, -2.3e-4, -6.8e-5; walton, mu = 1: -5.0e-4,
+-1.3e-4, -4.2e-5; mu = 0.4: below 3e-5 for both).  The laws book a dashpot's loss as m* gamma v^(n+1/2) .
+v^(n+1/2) dt where the leap-frog's work pairs the force with the mean of the velocities on either side of
+it, and no law books the last half-step of a contact's force (1/2) T . ds over the drift that parts the
+spheres: both are O(dt) of a contact's energy at its ends.  ``test_linear_normal_law_closes_the_balance_to_first_order``
+therefore runs each bed at t_c/100 and t_c/400 and asks for both a residual below LINEAR_TOLERANCE at
+t_c/400 and a fall with dt (a dt-independent loss, as the old one, fails the second check for every law and
+mu, and the first for three of the four).
 """
 
 import numpy as np
@@ -33,7 +57,7 @@ PAIRED_NORMAL = "walton-braun"
 STEPS = 50_000  # ~0.13 s of a 125-sphere bed at t_c/100: ~500 contact durations, ~1 s on one core
 
 
-def _bed(normal, tangential, friction, **contact):
+def _bed(normal, tangential, friction, dt="auto", **contact):
     """125 spheres (5 per d^2) on a 5 d x 5 d flat base at 17 degrees, pairs and base of friction mu."""
     return Config.from_dict({
         "contact": {"normal": normal, "tangential": tangential, "friction": friction, **contact},
@@ -41,6 +65,7 @@ def _bed(normal, tangential, friction, **contact):
         "chute": {"angle": 17.0, "length": 5e-3, "width": 5e-3},
         "particles": {"per_area": 5.0},
         "init": {"seed": 0},
+        "run": {"dt": dt},
     })
 
 
@@ -67,12 +92,27 @@ def test_booked_dissipation_closes_the_energy_balance(tangential, friction):
     assert abs(rel) < TOLERANCE, f"{tangential}, mu = {friction}: residual {rel:+.3e} of the throughput, {parts}"
 
 
-@pytest.mark.xfail(strict=True, reason="the linear normal law's dashpot makes F_N attractive as a contact opens, "
-                   "the cap leaves energy in the tangential spring, and forces.pair_forces clears it unbooked "
-                   "(measured +1.1e-2 here, +6.5e-3 over 2e5 steps, no smaller at dt = t_c/400)")
-def test_linear_pair_leaves_energy_in_opening_contacts():
-    rel, parts = balance(_bed("linear", "linear-history", 0.4))
-    assert abs(rel) < TOLERANCE, f"residual {rel:+.3e}, {parts}"
+#: dt = t_c / LINEAR_DT_FINE for the linear normal law's tolerance; its residual is first order in dt
+LINEAR_DT_COARSE, LINEAR_DT_FINE = 100, 400
+#: |residual| at t_c/400: the largest measured (1.1e-3, linear-history, mu = 0.4, seeds 0-5) x 1.8; at
+#: t_c/400 this is 0.8 dt/t_c, against a measured slope of at most 0.47 dt/t_c (module docstring)
+LINEAR_TOLERANCE = 2e-3
+
+
+@pytest.mark.parametrize("friction", [1.0, 0.4])
+@pytest.mark.parametrize("tangential", sorted(TANGENTIAL))
+def test_linear_normal_law_closes_the_balance_to_first_order(tangential, friction):
+    """The same bed with the ``linear`` normal law, 0.13 s of flow at t_c/100 and at t_c/400 (~4 s)."""
+    tc = Simulation(_bed("linear", tangential, friction)).params.contact_time
+    rel = {}
+    for f in (LINEAR_DT_COARSE, LINEAR_DT_FINE):
+        rel[f], parts = balance(_bed("linear", tangential, friction, dt=tc / f), steps=STEPS * f // 100)
+        assert parts["W"] > 0 and parts["D_n"] > 0 and parts["D_t"] > 0.3 * parts["W"]
+    coarse, fine = rel[LINEAR_DT_COARSE], rel[LINEAR_DT_FINE]
+    where = f"{tangential}, mu = {friction}: residual {coarse:+.3e} at t_c/100, {fine:+.3e} at t_c/400"
+    assert abs(fine) < LINEAR_TOLERANCE, where
+    # first order predicts a quarter; TOLERANCE is the noise floor of a balance that closes
+    assert abs(fine) < 0.5 * abs(coarse) + TOLERANCE, f"does not fall with dt: {where}"
 
 
 # --- the linear-history law's booking, step by step -----------------------------------------------------

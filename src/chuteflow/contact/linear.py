@@ -77,7 +77,7 @@ def tangential_force(k_t, friction, gamma_t, gamma_per_k, kx, ky, kz, dsx, dsy, 
     The dashpot term pairs v_t^(n+1/2) with itself instead of the mean of this and the previous step's v_t
     (not kept): the two differ by O(dt) per contact, at its ends.  Nor does the law see a contact open: the
     spring energy still in s then (with a dashpot the cap leaves s = -m* gamma_t v_t / k_t where F_N = 0)
-    goes with the history unbooked.  The spring term is evaluated without s_old:
+    is booked by ``forces`` when it clears the history.  The spring term is evaluated without s_old:
 
     - a sticking step, s_new = s_p + ds with s_p = s_old - (s_old . k) k the projection onto the new tangent
       plane: the spring term is (1/2) k_t (s_old . k)^2.  The projection (LAMMPS's; Walton's law rotates
