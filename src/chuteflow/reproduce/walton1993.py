@@ -385,6 +385,8 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
         row: dict[str, Any] = {k: r.get(k) for k in ("case", "dir", "label", "status", "regime", "error",
                                                      "steady_from", "simulated_time", "wall_time", "particles",
                                                      "steady_confirmed")}
+        if row["regime"] == "steady" and row["steady_confirmed"] is False:
+            row["regime"] = "undecided"  # a summary written before unconfirmed verdicts were made undecided
         try:
             info = json.loads((out / r["dir"] / "case.json").read_text())
             cfg = Config.from_dict(info["config"])
