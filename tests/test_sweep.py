@@ -154,7 +154,9 @@ def test_killed_sweep_started_again_redoes_nothing_finished(tmp_path):
     assert len(csv) == 3 and {"regime", "mean_velocity", "energy.normal_fraction", "contact.friction"} <= set(csv)
     ds = xr.load_dataset(out / "sweep.nc")
     assert dict(ds.sizes) == {"contact.friction": 3}
-    assert np.isfinite(ds["mean_velocity"].values).all()
+    # runs of 0.02 s reach no verdict: no steady average (NaN), but their final speeds are recorded
+    assert (csv["regime"] == "undecided").all() and np.isnan(ds["mean_velocity"].values).all()
+    assert np.isfinite(ds["final_mean_velocity"].values).all()
 
 
 def test_invalid_override_is_reported_and_the_rest_complete(tmp_path):
