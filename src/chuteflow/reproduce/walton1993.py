@@ -949,9 +949,11 @@ CLAIMS: tuple[Claim, ...] = (
           "of realisations (seeds) with mu (spheres and plane) > 2 tan(theta) that arrest within their run, with "
           "Wilson's 95 % interval, exceeds 1/2 (holds) or stays below it (does not hold); mu = 2 tan(theta) "
           "reported beside", c_high_friction,
-          "on the flat frictional plane the bottom layer rolls, and rolling meets no resistance there: mu = 1 "
-          "beds of 5 and 10 per d^2 keep flowing at 0.2-0.3 m/s for 3 s, while on a rough base of frozen "
-          "spheres the same bed stops (README, 'What we found'; tests/test_runner.py)"),
+          "on a flat frictional plane a bed stops only when the spheres touching the plane jam into a dense "
+          "monolayer (a rare event: 1 of 21 realisations within ~4 s, and none of 3 in LAMMPS, at mu = 1, 5 per "
+          "d^2); until then its bottom layer rolls, which the plane's friction does not resist, and the bed "
+          "flows slowly (0.10-0.13 m/s); on a rough base of frozen spheres the same bed stops within 0.4 s "
+          "(README, 'What we found'; tests/test_runner.py)"),
     Claim("angle-range", "a significant range of inclination angles that will result in steady flows for a "
           "given set of assembly properties is expected to exist (mu = 0.4)", "mu = 0.4 angle series: steady "
           "at >= 2 angles spanning >= 3 deg", c_angle_range),
