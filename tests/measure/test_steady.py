@@ -139,16 +139,26 @@ def test_exponential_relaxation_is_steady_only_once_settled_and_never_accelerati
 
 
 def test_constant_acceleration_is_accelerating():
-    """U = 0.5 + 1.0 t (m/s) with noise and no steady state: accelerating once its speed has doubled and
-    the later half of the run holds min_eff / 2 effective samples (tau_int ~ 0.1 s here)."""
+    """U = 0.5 + 1.0 t (m/s) with noise and no steady state: accelerating once the later half of the run
+    spans accelerating_span (2 s), the growth persisting over it."""
     rng = np.random.default_rng(5)
-    t = np.arange(0, 3, DT)
+    t = np.arange(0, 6, DT)
     u = 0.5 + 1.0 * t + _ar1(rng, t.size, 0.9, 0.003)
     seen = _verdicts(_detector(friction=0.4), t, u)
     first = next((when, r) for when, r, _ in seen if r != "undecided")
     assert first[1] == "accelerating"
-    assert 0.5 <= first[0] <= 2.0  # U > 2 U_0 = 1 m/s from 0.5 s
-    assert seen[-1][1] == "accelerating" and all(r != "steady" for _, r, _ in seen)
+    assert 4.0 - 2 * DT <= first[0] <= 4.5  # the later half must span accelerating_span = 2 s
+    later = [r for when, r, _ in seen if when >= first[0]]
+    assert later.count("accelerating") >= 0.75 * len(later) and "steady" not in later
+
+
+def test_constant_initial_acceleration_of_a_bed_below_its_steady_speed_is_not_accelerating():
+    """The 20 per d^2 bed from 1 m/s: U rises at ~1.4 m/s^2 to 2.7 m/s by 1.4 s, overshooting its steady
+    speed, and only then relaxes; the persisting early growth is not an accelerating verdict."""
+    rng = np.random.default_rng(13)
+    t = np.arange(0, 1.6, DT)
+    u = 1.0 + 1.2 * t + _ar1(rng, t.size, 0.9, 0.002)
+    assert all(r != "accelerating" for _, r, _ in _verdicts(_detector(friction=0.4), t, u))
 
 
 def test_sliding_bed_below_tan_theta_is_accelerating_and_never_steady():

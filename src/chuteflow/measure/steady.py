@@ -37,7 +37,9 @@ Verdicts (``RegimeDetector``), checked in this order at the latest sample t_end:
   a quadratic fit gives, with 95 % confidence, an acceleration at the end of S of at least
   ``persistence`` (0.7) times that at its start (a relaxation U_inf - A exp(-t/tau) has the ratio
   exp(-S/tau), below 0.7 once S > 0.36 tau: a relaxation is not called accelerating once the run,
-  2 S, is longer than 0.7 of its relaxation time); and U_end > ``speed_factor`` max(|U_0|, sqrt(g d)).
+  2 S, is longer than 0.7 of its relaxation time); U_end > ``speed_factor`` max(|U_0|, sqrt(g d)); and S
+  at least ``accelerating_span`` (default 4 windows, 2 s: a bed started below its steady speed accelerates
+  at a nearly constant rate before its relaxation shows).
   On a flat base with friction mu < tan(theta) no steady state exists
   (``timeseries.sliding_acceleration``), so the significant growth over the span suffices, and the
   evidence gives the ratio of the acceleration to g (sin - mu cos).
@@ -267,6 +269,8 @@ class RegimeDetector:
     phi_tol : largest drift of a layer's solids fraction across the window (absolute).
     arrest_energy : kinetic energy per sphere, in units of m g d, below which motion counts as dying out.
     speed_factor, persistence : accelerating criteria (module docstring).
+    accelerating_span : shortest span (s; default 4 window) over which growth must persist to be called
+        accelerating (without the flat-base proof).
     min_samples, min_eff : fewest samples, and effective samples, a window needs for any verdict.
 
     Results after ``compute``: ``regime`` (one of ``REGIMES``), ``steady_from`` and ``detected_at`` (s,
@@ -279,7 +283,7 @@ class RegimeDetector:
                  early_window: float | None = None, alpha: float = 0.05, acceleration_tol: float = 0.015,
                  rel_tol: float = 0.1, rel_tol_energy: float | None = None, phi_tol: float = 0.03,
                  arrest_energy: float = 1e-3, speed_factor: float = 2.0, persistence: float = 0.7,
-                 min_samples: int = 10, min_eff: float = 10.0):
+                 min_samples: int = 10, min_eff: float = 10.0, accelerating_span: float | None = None):
         if not (window > 0 and math.isfinite(window)):
             raise ValueError(f"window = {window!r}: must be a finite time > 0 (s)")
         self.window = float(window)
@@ -293,6 +297,7 @@ class RegimeDetector:
         self.arrest_energy = float(arrest_energy)
         self.speed_factor, self.persistence = float(speed_factor), float(persistence)
         self.min_samples, self.min_eff = int(min_samples), float(min_eff)
+        self.accelerating_span = 4.0 * self.window if accelerating_span is None else float(accelerating_span)
         self.regime = "undecided"
         self.steady_from = None
         self.detected_at = None
@@ -428,7 +433,12 @@ class RegimeDetector:
         acc["persists"] = persists
         fast = bool(float(u[-1]) > need)
         acc["fast_enough"] = fast
-        acc["verdict"] = bool(grows and persists and fast)
+        # a bed started below its steady speed first accelerates at a nearly constant rate (its relaxation
+        # has not begun: the 20 per d^2 bed from 1 m/s, at 1.4 m/s^2 over 0.7-1.4 s, overshoots its steady
+        # speed): the persisting growth counts only over a span of at least ``accelerating_span``
+        long_enough = bool(float(ts[-1] - ts[0]) >= self.accelerating_span * (1 - 1e-9))
+        acc["long_enough"] = long_enough
+        acc["verdict"] = bool(grows and persists and fast and long_enough)
         return acc
 
     def confirm(self, times, mean_velocity, kinetic_energy, n_particles: int, start: float,
