@@ -221,16 +221,11 @@ def block_interval(y, blocks: int, level: float = 0.95) -> dict:
     """Mean of y and its ``level`` interval from ``blocks`` contiguous block means (batch means)."""
     y = np.asarray(y, dtype=float)
     y = y[np.isfinite(y)]
-    out = dict(mean=float(np.mean(y)) if y.size else math.nan, half_width=math.nan, low=math.nan,
-               high=math.nan, blocks=0)
     b = int(min(blocks, y.size))
     if b < 2:
-        return out
-    means = np.array([part.mean() for part in np.array_split(y, b)])
-    hw = t_quantile(0.5 + 0.5 * level, b - 1) * float(np.std(means, ddof=1)) / math.sqrt(b)
-    m = float(means.mean())
-    out.update(mean=m, half_width=hw, low=m - hw, high=m + hw, blocks=b)
-    return out
+        return dict(mean=float(np.mean(y)) if y.size else math.nan, half_width=math.nan, low=math.nan,
+                    high=math.nan, blocks=0)
+    return interval_of_blocks([float(part.mean()) for part in np.array_split(y, b)], level)
 
 
 def interval_of_blocks(values, level: float = 0.95) -> dict:
