@@ -227,18 +227,23 @@ def test_study_cases_cover_the_paper():
         assert any(mu > 2 * math.tan(math.radians(17)) for _, _, mu, _, _ in got)
         assert all(c.config.base.friction == c.config.contact.friction for c in cases)
     assert w.FULL.depths == (1.24, 2.5, 5.0, 10.0, 20.0, 40.0)
-    assert set(w.FULL.stiffness) == {10.0, 2.5} and w.FULL.stiffness[2.5] == (10.0, 100.0)
+    # stiffness at a depth "deeper than 10 per unit area" and at a shallow one
+    assert set(w.FULL.stiffness) == {20.0, 2.5} and all(ks == (10.0,) for ks in w.FULL.stiffness.values())
     quick = w.study_spec(w.QUICK).expand()
     assert all(abs(c.config.run.dt / c.config.resolved().contact_time - 1 / 25) < 1e-9 for c in quick)
     # the upper bound of the quick study fits 15 minutes of 2 cores
     assert sum(estimate_seconds(c.config) for c in quick) < 2 * 15 * 60
     # the full study: every case but the start pair and the arrest realisations starts above its expected
-    # speed; its upper bound fits 4 hours of 2 cores at the rate measured on this machine
+    # speed; its upper bound fits 2 hours 15 minutes of 2 cores at the rate measured on this machine
     full = w.study_spec(w.FULL).expand()
+    for c in full:  # 10 d cells up to 10 per d^2, 5 d cells for the deep flows (the paper's Figs. 1.5-1.6)
+        cell = 5.0 if c.config.particles.per_area >= 20 else 10.0
+        assert c.config.chute.length == c.config.chute.width == pytest.approx(cell * 1e-3)
+        assert c.config.neighbors.skin == pytest.approx(0.2e-3)
     probes = [c for c in full if c.config.init.mean_velocity != w.start_velocity(c.config.particles.per_area)]
     assert {(c.config.particles.per_area, c.config.contact.friction) for c in probes} == \
         {(20.0, 0.4)} | {(5.0, mu) for mu in w.FULL.arrest_friction}
-    assert sum(estimate_seconds(c.config) for c in full) < 2 * 4 * 3600
+    assert sum(estimate_seconds(c.config) for c in full) < 2 * 2.25 * 3600
 
 
 def test_start_velocity_is_above_the_expected_speed():

@@ -71,7 +71,10 @@ class Settings:
     the K1 x 10 and x 100 cases (3x and 10x the steps per second).  ``arrest_friction`` and
     ``arrest_seeds``: the flat-plane arrest cases (N/d^2 = ``regime_depth``, started at 1 m/s as the LAMMPS
     comparison), each run to ``arrest_duration`` or until arrested.  ``start_pair``: a depth also started at
-    1 m/s (the others start above their expected speed, :func:`start_velocity`).
+    1 m/s (the others start above their expected speed, :func:`start_velocity`).  ``deep_cell``: the cell
+    (diameters) of the beds of >= ``deep_from`` spheres per d^2 (Walton: "the calculational space is quite
+    small, being only 5 or 10 particles across", and Figs. 1.5-1.6, the 20 and 40 per d^2 flows, show "the
+    entire calculational cell").  ``skin``: the Verlet skin (diameters) of every case, None for the default.
     """
 
     name: str
@@ -98,6 +101,9 @@ class Settings:
     arrest_seeds: tuple[int, ...] = ()
     arrest_duration: float | None = None
     start_pair: tuple[float, ...] = ()
+    deep_cell: float | None = None
+    deep_from: float = 20.0
+    skin: float | None = None
     notes: tuple[str, ...] = field(default=())
 
 
@@ -106,18 +112,22 @@ TAN17 = math.tan(math.radians(17.0))
 FULL = Settings(
     name="full", cell=10.0, depths=(1.24, 2.5, 5.0, 10.0, 20.0, 40.0),
     fig2_materials=((0.75, 0.4), (0.95, 0.4), (0.75, 0.5), (0.85, 0.5), (0.95, 0.5)),
-    fig2_depths=(1.24, 2.5, 5.0, 10.0), low_friction=(0.2, 0.3), high_friction=(),
+    fig2_depths=(1.24, 2.5, 5.0), low_friction=(0.2, 0.3), high_friction=(),
     extra_depths=(0.5, 2.0), regime_depth=5.0, angles=(10.0, 12.5, 15.0, 20.0, 22.5, 25.0),
-    stiffness={10.0: (10.0,), 2.5: (10.0, 100.0)}, duration=14.0, steady_window=0.5, averaging=2.0,
+    stiffness={20.0: (10.0,), 2.5: (10.0,)}, duration=14.0, steady_window=0.5, averaging=2.0,
     timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
     shallow_duration=18.0, stiff_duration=10.0, arrest_friction=(0.7, round(2 * TAN17, 4), 1.0),
-    arrest_seeds=(0, 1, 2, 3, 4), arrest_duration=8.0, start_pair=(20.0,),
-    notes=("cell 10 d x 10 d (the paper's cells were 5 or 10 spheres across); dt = t_c/100 (the default); "
-           "runs of at most 14 s (18 s at <= 2.5 per d^2, 10 s for the stiffer spheres), each ending once "
-           "steady and averaged for 2 s, accelerating or arrested",
-           "cut to fit 4 hours on 2 cores: the Fig. 2 variations of e and mu at 1.24-10 per d^2 (not 20), "
-           "stiffness x 10 and x 100 at 2.5 per d^2 and x 10 at 10 per d^2 (not 20: 20 x the steps of the "
-           "K1 x 1 case at 20 per d^2)",))
+    arrest_seeds=(0, 1, 2, 3, 4), arrest_duration=6.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
+    notes=("cell 10 d x 10 d up to 10 per d^2, 5 d x 5 d at 20 and 40 per d^2 (the paper's cells were 5 or 10 "
+           "spheres across, and its Figs. 1.5-1.6 of the 20 and 40 per d^2 flows show the entire cell); "
+           "dt = t_c/100 (the default); Verlet skin 0.2 d (speed only: the forces are those of the default "
+           "0.1 d); runs of at most 14 s (18 s at <= 2.5 per d^2, 10 s for the stiffer spheres, 6 s for the "
+           "arrest realisations), each ending once steady and averaged for 2 s, accelerating or arrested",
+           "cut to fit this 2-core machine (about 1e11 particle-steps at most, 2 h on 2 cores at the measured "
+           "7e6 per core, against 1.9e11 for every depth and material at 10 d): the Fig. 2 variations of e and "
+           "mu at 1.24-5 per d^2 (not 10 and 20); stiffness x 10 at 20 per d^2 (the paper's 'deeper than 10', "
+           "in the 5 d cell) and at 2.5 per d^2; no x 100 (10x the steps of x 1: 2e10 particle-steps at 20 per "
+           "d^2); arrest realisations of 6 s (the one arrest seen in 21 earlier runs came at 3.7 s)",))
 
 QUICK = Settings(
     name="quick", cell=5.0, depths=(1.24, 2.5, 5.0, 10.0),
@@ -167,6 +177,9 @@ def _case(s: Settings, n: float, e: float = 0.85, mu: float = 0.4, angle: float 
             duration = s.shallow_duration
     if duration is not None:
         o["run.duration"] = duration
+    if full and s.deep_cell is not None and n >= s.deep_from - 1e-9:
+        o["chute.length"] = o["chute.width"] = s.deep_cell * 1e-3
+        label += f" cell={s.deep_cell:g}d"
     return label, o
 
 
@@ -180,6 +193,8 @@ def study_spec(s: Settings) -> SweepSpec:
         "output": {"timeseries_interval": s.timeseries_interval, "profile_interval": s.profile_interval,
                    "snapshot_interval": None, "vtu": False, "plots": False, "order": s.order},
     }
+    if s.skin is not None:
+        base["neighbors"] = {"skin": s.skin * d}
     entries = [_case(s, n) for n in s.depths]
     entries += [_case(s, n, start=1.0) for n in s.start_pair]
     entries += [_case(s, s.regime_depth, mu=mu, start=1.0, seed=seed, duration=s.arrest_duration)
@@ -402,7 +417,7 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
         tan = math.tan(math.radians(cfg.chute.angle))
         row.update(N=cfg.particles.per_area, e=cfg.contact.restitution, mu=cfg.contact.friction,
                    mu_base=cfg.base.friction, angle=cfg.chute.angle, k_factor=res.pair.k_load / DEFAULT_K_LOAD,
-                   v0=cfg.init.mean_velocity, seed=cfg.init.seed,
+                   v0=cfg.init.mean_velocity, seed=cfg.init.seed, cell=res.length / d,
                    designated=settings is None or settings.name != "full"
                    or abs(cfg.init.mean_velocity - start_velocity(cfg.particles.per_area)) < 1e-6,
                    v=g("intervals.mean_velocity.mean"), v_lo=g("intervals.mean_velocity.low"),
