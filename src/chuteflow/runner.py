@@ -13,14 +13,15 @@ from __future__ import annotations
 import json
 import math
 import os
-import pickle
 import platform
 import signal
 import time
 from pathlib import Path
+from typing import Any, Literal
 
 import numba
 import numpy as np
+from pydantic import BaseModel, ConfigDict, NonNegativeInt, ValidationError
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -40,6 +41,26 @@ CHECKPOINT = "checkpoint.h5"
 #: the averaging window's profiles are also kept in this many consecutive blocks (``profile_blocks.nc``),
 #: so that a profile measure (e.g. the shear-layer depth) gets an interval from its block values
 PROFILE_BLOCKS = 8
+
+
+class RunState(BaseModel):
+    """The runner's scalar state as saved in a checkpoint (JSON, validated on load; the time series and the
+    profile sums are arrays beside it)."""
+
+    model_config = ConfigDict(extra="forbid", strict=False)
+    chunks: NonNegativeInt
+    z_top: float
+    steady_from: float | None
+    detected_at: float | None
+    detected_step: NonNegativeInt | None
+    regime: Literal["undecided", "steady", "accelerating", "arrested"]
+    evidence: dict[str, Any]
+    finished: bool
+    stop_reason: str | None
+    revoked: list[dict[str, Any]] = []
+
+
+_ARRAY_STATE = ("series", "accumulator", "profile_blocks")
 
 
 class Interrupted(ChuteflowError):
@@ -248,8 +269,32 @@ class Runner:
 
     # ---- outputs -----------------------------------------------------------------------------------
     def save_checkpoint(self) -> Path:
-        blob = np.frombuffer(pickle.dumps(self.state, protocol=pickle.HIGHEST_PROTOCOL), dtype=np.uint8)
-        return checkpoint.save(self.sim, self.out / CHECKPOINT, observers={"runner": blob})
+        st = self.state
+        arrays = {"series": st["series"].state(), "accumulator": st["accumulator"].state(),
+                  "profile_blocks": {str(i): b.state() for i, b in enumerate(st.get("profile_blocks", []))}}
+        scalars = json.loads(json.dumps({k: v for k, v in st.items() if k not in _ARRAY_STATE},
+                                        default=_json_default, allow_nan=True))
+        return checkpoint.save(self.sim, self.out / CHECKPOINT, observers={"runner": arrays},
+                               meta={"runner": RunState.model_validate(scalars).model_dump()})
+
+    @staticmethod
+    def state_from_checkpoint(sim: Simulation, observers: dict, meta: dict, where: str) -> dict:
+        """The runner state that :meth:`save_checkpoint` wrote, validated field by field."""
+        arrays, scalars = observers.get("runner"), meta.get("runner") if isinstance(meta, dict) else None
+        if not isinstance(arrays, dict) or not isinstance(scalars, dict):
+            raise ChuteflowError(f"checkpoint {where!r} has no run state")
+        try:
+            state = RunState.model_validate(scalars).model_dump()
+            p, o = sim.params, sim.config.output
+            state["series"] = TimeSeries.from_state(arrays["series"], (p.length, p.width), o.timeseries_interval,
+                                                    sim.base_plane)
+            state["accumulator"] = ProfileAccumulator.from_state(arrays.get("accumulator", {}))
+            blocks = arrays.get("profile_blocks", {})
+            state["profile_blocks"] = [ProfileAccumulator.from_state(blocks[str(i)]) for i in range(len(blocks))]
+        except (ValidationError, KeyError, ValueError, TypeError) as exc:
+            raise ChuteflowError(f"checkpoint {where!r} has an invalid run state "
+                                 f"({type(exc).__name__}: {str(exc).splitlines()[0]})") from None
+        return state
 
     def finish(self) -> dict:
         sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
@@ -438,13 +483,8 @@ def resume_case(out: Path, overrides: list[str] | None = None, quiet: bool = Fal
     out = Path(out)
     if not out.is_dir():
         raise ChuteflowError(f"run directory {str(out)!r} does not exist")
-    sim, observers, _ = checkpoint.load(out / CHECKPOINT, overrides)
-    if "runner" not in observers:
-        raise ChuteflowError(f"checkpoint {str(out / CHECKPOINT)!r} has no run state")
-    try:
-        state = pickle.loads(observers["runner"].tobytes())
-    except Exception as exc:
-        raise ChuteflowError(f"checkpoint {str(out / CHECKPOINT)!r} has a corrupt run state ({exc})") from None
+    sim, observers, meta = checkpoint.load(out / CHECKPOINT, overrides)
+    state = Runner.state_from_checkpoint(sim, observers, meta, str(out / CHECKPOINT))
     runner = Runner(sim, out, state)
     if state["finished"] and state["stop_reason"] == "duration" and runner.max_steps > sim.step:
         state["finished"] = False  # a longer duration continues a run that had simply run out of time

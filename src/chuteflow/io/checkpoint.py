@@ -3,13 +3,22 @@
 A checkpoint holds every particle array (positions, half-step velocities, forces of the current step, ...),
 the whole contact table (pairs and their history, the base-contact history), the Verlet-list reference
 positions, the step, the random-generator state, the config as run, and any observer state the runner adds
-under ``/observers``.  It is written to ``NAME.tmp`` and renamed, so a crash leaves the previous one intact.
+under ``/observers`` (nested groups of plain numeric arrays) and in the ``meta`` attribute (JSON).  It is
+written to ``NAME.tmp`` and renamed, so a crash leaves the previous one intact.
+
+Nothing in a checkpoint is executed or unpickled: it holds typed arrays and JSON text only, so a checkpoint
+from someone else is as safe to resume as a config file.  Every dataset carries the SHA-256 of its dtype,
+shape and bytes (attribute ``sha256``) and the root attributes carry one of their own (``attrs_sha256``);
+a mismatch (a flipped bit, an array edited in place) is refused.  ``version`` is the format version: format 1
+stored the runner's state as a Python pickle and is refused, as is any version newer than this one.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
 
 import h5py
@@ -20,16 +29,57 @@ from ..errors import ChuteflowError
 from ..simulation import Simulation
 
 FORMAT = "chuteflow-checkpoint"
-VERSION = 1
+VERSION = 2
+_ROOT_ATTRS = ("format", "version", "config", "step", "rebuilds", "wall_time", "dt", "rng", "meta")
 
 PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "frozen", "ids",
                    "image", "energy", "base_hist", "x_ref", "drift", "since")
 PAIR_ARRAYS = ("pair_i", "pair_j", "history", "pair_force", "block_start")
 
 
-def save(sim: Simulation, path: str | Path, observers: dict[str, np.ndarray] | None = None,
-         meta: dict | None = None) -> Path:
-    """Write ``sim`` (and ``observers``: name -> array, ``meta``: JSON-able dict) to ``path`` atomically."""
+def _digest(a: np.ndarray) -> str:
+    a = np.ascontiguousarray(a)
+    h = hashlib.sha256(f"{a.dtype.str}{a.shape}".encode())
+    h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _attrs_digest(attrs: Mapping) -> str:
+    return hashlib.sha256(json.dumps({k: str(attrs[k]) for k in _ROOT_ATTRS}, sort_keys=True).encode()).hexdigest()
+
+
+def _write_tree(group: h5py.Group, tree: Mapping) -> None:
+    for name, value in tree.items():
+        if isinstance(value, Mapping):
+            _write_tree(group.create_group(str(name)), value)
+        else:
+            a = np.asarray(value)
+            if a.dtype.kind not in "biuf":
+                raise TypeError(f"checkpoint array {name!r}: dtype {a.dtype} is not numeric")
+            ds = group.create_dataset(str(name), data=a)
+            ds.attrs["sha256"] = _digest(a)
+
+
+def _read_tree(group: h5py.Group, path: str) -> dict:
+    out: dict = {}
+    for name, item in group.items():
+        where = f"{path}/{name}"
+        if isinstance(item, h5py.Group):
+            out[name] = _read_tree(item, where)
+            continue
+        if item.dtype.kind not in "biuf":
+            raise ChuteflowError(f"checkpoint dataset {where!r} has dtype {item.dtype}: only numbers are allowed")
+        a = item[()]
+        if "sha256" not in item.attrs or _digest(np.asarray(a)) != item.attrs["sha256"]:
+            raise ChuteflowError(f"checkpoint dataset {where!r} fails its SHA-256 check: the file is corrupt or "
+                                 "was edited; it cannot be resumed")
+        out[name] = a
+    return out
+
+
+def save(sim: Simulation, path: str | Path, observers: Mapping | None = None, meta: dict | None = None) -> Path:
+    """Write ``sim`` to ``path`` atomically, with ``observers`` (name -> numeric array or a nested mapping of
+    them) and ``meta`` (a JSON-able dict)."""
     path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     with h5py.File(tmp, "w") as f:
@@ -41,23 +91,36 @@ def save(sim: Simulation, path: str | Path, observers: dict[str, np.ndarray] | N
         f.attrs["wall_time"] = sim.wall_time
         f.attrs["dt"] = sim.dt
         f.attrs["rng"] = json.dumps(sim.rng.bit_generator.state)
-        f.attrs["meta"] = json.dumps(meta or {})
-        g = f.create_group("particles")
-        for name in PARTICLE_ARRAYS:
-            g.create_dataset(name, data=getattr(sim, name))
-        c = f.create_group("contacts")
-        for name in PAIR_ARRAYS:
-            c.create_dataset(name, data=getattr(sim.pairs, name))
-        o = f.create_group("observers")
-        for name, value in (observers or {}).items():
-            o.create_dataset(name, data=np.asarray(value))
+        f.attrs["meta"] = json.dumps(meta or {}, allow_nan=True)
+        f.attrs["attrs_sha256"] = _attrs_digest(f.attrs)
+        _write_tree(f.create_group("particles"), {name: getattr(sim, name) for name in PARTICLE_ARRAYS})
+        _write_tree(f.create_group("contacts"), {name: getattr(sim.pairs, name) for name in PAIR_ARRAYS})
+        _write_tree(f.create_group("observers"), observers or {})
         f.flush()
     os.replace(tmp, path)
     return path
 
 
-def load(path: str | Path, overrides: list[str] | None = None) -> tuple[Simulation, dict[str, np.ndarray], dict]:
-    """Read a checkpoint; returns (simulation, observer arrays, meta).
+def _check_header(f: h5py.File, path: Path) -> None:
+    if f.attrs.get("format") != FORMAT:
+        raise ChuteflowError(f"checkpoint {str(path)!r} is not a chuteflow checkpoint")
+    version = f.attrs.get("version")
+    if not isinstance(version, int | np.integer):
+        raise ChuteflowError(f"checkpoint {str(path)!r} has no valid format version")
+    if version > VERSION:
+        raise ChuteflowError(f"checkpoint {str(path)!r} has format version {int(version)}, newer than this "
+                             f"chuteflow reads ({VERSION}): upgrade chuteflow to resume it")
+    if version < VERSION:
+        raise ChuteflowError(f"checkpoint {str(path)!r} has format version {int(version)}, which stored the run "
+                             "state as a Python pickle (able to run code); chuteflow no longer reads it: run the "
+                             "case again")
+    if any(k not in f.attrs for k in _ROOT_ATTRS) or f.attrs.get("attrs_sha256") != _attrs_digest(f.attrs):
+        raise ChuteflowError(f"checkpoint {str(path)!r} fails its SHA-256 check of the attributes (config, "
+                             "step, random state): the file is corrupt or was edited; it cannot be resumed")
+
+
+def load(path: str | Path, overrides: list[str] | None = None) -> tuple[Simulation, dict, dict]:
+    """Read a checkpoint; returns (simulation, observer arrays (nested dict), meta).
 
     ``overrides`` (``section.key=value``) may change run-control fields such as ``run.duration``; fields
     that change the physics of the saved state are refused.
@@ -67,23 +130,26 @@ def load(path: str | Path, overrides: list[str] | None = None) -> tuple[Simulati
         raise ChuteflowError(f"checkpoint {str(path)!r} does not exist")
     try:
         with h5py.File(path, "r") as f:
-            if f.attrs.get("format") != FORMAT:
-                raise ChuteflowError(f"checkpoint {str(path)!r} is not a chuteflow checkpoint")
+            _check_header(f, path)
             config = Config.from_dict(json.loads(f.attrs["config"]))
             if overrides:
                 new = config.with_overrides(overrides)
                 _check_compatible(config, new)
                 config = new
-            particles = {name: f["particles"][name][()] for name in PARTICLE_ARRAYS}
-            contacts = {name: f["contacts"][name][()] for name in PAIR_ARRAYS if name in f["contacts"]}
-            observers = {name: f["observers"][name][()] for name in f["observers"]}
+            particles = _read_tree(f["particles"], "/particles")
+            contacts = _read_tree(f["contacts"], "/contacts")
+            observers = _read_tree(f["observers"], "/observers")
+            missing = [n for n in PARTICLE_ARRAYS if n not in particles] + \
+                [n for n in ("pair_i", "pair_j", "history") if n not in contacts]
+            if missing:
+                raise ChuteflowError(f"checkpoint {str(path)!r} lacks {', '.join(missing)}")
             state = dict(step=int(f.attrs["step"]), rebuilds=int(f.attrs["rebuilds"]),
                          wall_time=float(f.attrs["wall_time"]), dt=float(f.attrs["dt"]),
                          rng=json.loads(f.attrs["rng"]))
             meta = json.loads(f.attrs["meta"])
     except ChuteflowError:
         raise
-    except (OSError, KeyError, ValueError, json.JSONDecodeError) as exc:
+    except (OSError, KeyError, ValueError, TypeError, json.JSONDecodeError) as exc:
         raise ChuteflowError(f"checkpoint {str(path)!r} is unreadable or corrupt ({type(exc).__name__}: {exc})") \
             from None
     sim = Simulation.restore(config, particles, contacts, state)

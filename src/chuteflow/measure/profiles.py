@@ -38,6 +38,7 @@ and contact stress, not for the kinematic fields):
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -510,6 +511,27 @@ class ProfileAccumulator:
         self._weight += weight
         self.samples += 1
         self.t_end = float(time)
+
+    def state(self) -> dict[str, Any]:
+        """The accumulated sums as float arrays (checkpoints): {} when nothing was added."""
+        if self._total is None:
+            return {}
+        return {"total": dict(self._total), "last": dict(self._last), "edges": np.asarray(self._edges),
+                "scalars": np.array([self._weight, self._area, self.samples, self.t_start, self.t_end],
+                                    dtype=np.float64)}
+
+    @classmethod
+    def from_state(cls, state: dict[str, Any]) -> ProfileAccumulator:
+        """The accumulator that :meth:`state` saved, bit for bit."""
+        acc = cls()
+        if not state:
+            return acc
+        weight, area, samples, t0, t1 = (float(x) for x in state["scalars"])
+        acc._total = {k: np.asarray(v, dtype=float) for k, v in state["total"].items()}
+        acc._last = {k: np.asarray(v, dtype=float) for k, v in state["last"].items()}
+        acc._edges = np.asarray(state["edges"])
+        acc._area, acc._weight, acc.samples, acc.t_start, acc.t_end = area, weight, int(samples), t0, t1
+        return acc
 
     @property
     def average(self) -> ProfileAverage:

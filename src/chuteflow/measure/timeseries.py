@@ -260,6 +260,28 @@ class TimeSeries:
         self._rows.append(row)
         return dict(row)
 
+    # ---- saved state (checkpoints: plain float arrays, never pickles) --------------------------------
+    def state(self) -> dict[str, np.ndarray]:
+        """Every record as one float64 array per column (``time`` and each key of a record)."""
+        keys = list(self._rows[0]) if self._rows else ["time"]
+        return {k: np.array([r[k] for r in self._rows], dtype=np.float64) for k in keys}
+
+    @classmethod
+    def from_state(cls, arrays: dict[str, np.ndarray], box: tuple[float, float], interval: float | None,
+                   base_plane: bool) -> TimeSeries:
+        """The recorder that :meth:`state` saved, bit for bit (records continue after it)."""
+        ts = cls(box, interval, base_plane)
+        if "time" not in arrays:
+            raise ValueError("saved time series has no 'time' column")
+        n = len(arrays["time"])
+        if any(np.shape(v) != (n,) for v in arrays.values()):
+            raise ValueError("saved time series columns differ in length")
+        cols = {k: np.asarray(v, dtype=np.float64).tolist() for k, v in arrays.items()}
+        ts._rows = [{k: cols[k][i] for k in cols} for i in range(n)]
+        if ts._rows:
+            ts._first, ts._prev = ts._rows[0], ts._rows[-1]
+        return ts
+
     # ---- results -----------------------------------------------------------------------------------
     def __len__(self) -> int:
         return len(self._rows)
