@@ -11,14 +11,30 @@ from rich.console import Console
 
 from .errors import ChuteflowError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True,
+app = typer.Typer(add_completion=False, no_args_is_help=False, invoke_without_command=True,
+                  context_settings={"help_option_names": ["-h", "--help"]},
                   help="Discrete-element simulation of granular flow down inclined chutes.")
 console = Console(stderr=True)
+USAGE = "chuteflow [--version] [-h] COMMAND [ARGS]...  (commands: run, resume, plot, verify, sweep, reproduce)"
+
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        print(f"chuteflow {__version__}")
+        raise typer.Exit(0)
 
 
 @app.callback()
-def _group() -> None:
+def _group(ctx: typer.Context,
+           version: Annotated[bool, typer.Option("--version", callback=_version, is_eager=True,
+                                                 help="print the version and exit")] = False) -> None:
     """Discrete-element simulation of granular flow down inclined chutes."""
+    if ctx.invoked_subcommand is None:
+        console.print(f"error: a command is needed; usage: {USAGE}", highlight=False, markup=False,
+                      soft_wrap=True)
+        sys.exit(2)
 
 
 @app.command()
@@ -27,13 +43,15 @@ def run(
     set_: Annotated[list[str] | None, typer.Option("--set", help="override: section.key=value")] = None,
     out: Annotated[Path, typer.Option(help="output directory")] = Path("out"),
     quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
+    overwrite: Annotated[bool, typer.Option("--overwrite", help="replace a run already in OUT (its files are "
+                                                                "removed first)")] = False,
 ) -> None:
     """Run a chute-flow simulation and write its results to OUT."""
     from .config import Config
     from .runner import run_case
 
     cfg = Config.from_toml(config, set_ or [])
-    run_case(cfg, out, quiet=quiet, console=console)
+    run_case(cfg, out, quiet=quiet, console=console, overwrite=overwrite)
 
 
 @app.command()
@@ -124,31 +142,53 @@ def reproduce(
               report_only=report_only)
 
 
+def _is(exc: BaseException, *names: str) -> bool:
+    """Whether ``exc`` is one of click's exceptions ``names``: click's own, or the copy that typer >= 0.20
+    bundles (``typer._click``), which ``click.exceptions`` classes do not match."""
+    return any(c.__name__ in names and c.__module__.split(".")[0] in ("click", "typer") for c in type(exc).__mro__)
+
+
+def _usage_error(exc: BaseException) -> None:
+    """One line: what was wrong and the command's usage; exit status 2."""
+    ctx = getattr(exc, "ctx", None)
+    usage = USAGE
+    if ctx is not None and ctx.command is not None and ctx.parent is not None:
+        usage = ctx.get_usage().removeprefix("Usage: ").strip() + f"  (chuteflow {ctx.info_name} -h for help)"
+    if _is(exc, "NoArgsIsHelpError"):
+        message = "a command is needed" if ctx is None or ctx.parent is None else "arguments are needed"
+    else:
+        message = (exc.format_message() if hasattr(exc, "format_message") else str(exc)).rstrip(".")
+    console.print(f"error: {message}; usage: {usage}", highlight=False, markup=False, soft_wrap=True)
+    sys.exit(2)
+
+
 def main() -> None:
     """Entry point: user mistakes print one line and exit with status 2."""
     from .runner import Interrupted
 
     try:
-        code = app(standalone_mode=False)
+        code = app(standalone_mode=False, prog_name="chuteflow")
     except Interrupted as exc:
-        console.print(f"[bold yellow]{exc}[/]", highlight=False, soft_wrap=True)
+        console.print(str(exc), style="bold yellow", highlight=False, markup=False, soft_wrap=True)
         sys.exit(128 + exc.signum)
     except ChuteflowError as exc:
-        console.print(f"[bold red]error:[/] {exc}", highlight=False, soft_wrap=True)
+        console.print(f"error: {exc}", highlight=False, markup=False, soft_wrap=True)
         sys.exit(2)
     except KeyboardInterrupt:
         console.print("interrupted")
         sys.exit(130)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
-    except Exception as exc:  # click usage errors
-        import click
-
-        if isinstance(exc, click.exceptions.ClickException):
-            exc.show()
+    except Exception as exc:  # click's usage errors, from click or from typer's bundled copy
+        if _is(exc, "UsageError"):
+            _usage_error(exc)
+        if _is(exc, "ClickException"):
+            console.print(f"error: {exc.format_message()}", highlight=False, markup=False, soft_wrap=True)
             sys.exit(exc.exit_code)
-        if isinstance(exc, click.exceptions.Abort):
+        if _is(exc, "Abort"):
             sys.exit(1)
+        if _is(exc, "Exit"):
+            sys.exit(getattr(exc, "exit_code", 0))
         raise
     sys.exit(code if isinstance(code, int) else 0)
 

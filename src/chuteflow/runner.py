@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import platform
 import signal
 import time
@@ -29,6 +28,7 @@ from . import __version__
 from .config import Config
 from .errors import ChuteflowError
 from .io import checkpoint
+from .io.atomic import write_text
 from .io.netcdf import write_dataset
 from .io.snapshots import SnapshotWriter
 from .measure import ProfileAccumulator, Profiles, RegimeDetector, Snapshot, TimeSeries
@@ -72,9 +72,7 @@ class Interrupted(ChuteflowError):
 
 
 def write_json_atomic(path: Path, data: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=_json_default, allow_nan=False))
-    os.replace(tmp, path)
+    write_text(path, json.dumps(data, indent=2, default=_json_default, allow_nan=False))
 
 
 def _json_default(x):
@@ -96,12 +94,40 @@ def _clean(x):
     return x
 
 
-def prepare_out(out: Path) -> Path:
+#: what a run writes into its directory (``--overwrite`` removes exactly these, and the snapshots folder)
+RUN_FILES = ("config.toml", "summary.json", CHECKPOINT, CHECKPOINT + ".tmp", "timeseries.nc", "profiles.nc",
+             "profile_blocks.nc", "particles.pvd", "fig1.png", "timeseries.png")
+
+
+def existing_run(out: Path, overwrite: bool = False) -> list[str]:
+    """The files of a run already in ``out``; refused (resume it, or choose another) unless ``overwrite``."""
+    from .io.dump import SNAPSHOT_DIR
+
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ChuteflowError(f"--out {str(out)!r} is a file, not a directory")
+    old = [n for n in (*RUN_FILES, SNAPSHOT_DIR) if (out / n).exists()] if out.is_dir() else []
+    if old and not overwrite:
+        raise ChuteflowError(f"--out {str(out)!r} holds a run already ({', '.join(old[:4])}"
+                             f"{', ...' if len(old) > 4 else ''}): continue it with `chuteflow resume {out}`, "
+                             "choose another --out, or give --overwrite to replace it")
+    return old
+
+
+def prepare_out(out: Path, overwrite: bool = False) -> Path:
+    """The run directory ``out``, created; one that holds a run already is refused (:func:`existing_run`),
+    unless ``overwrite``, which first removes that run's files so that none is left stale."""
+    import shutil
+
+    out = Path(out)
+    old = existing_run(out, overwrite)
     try:
+        for n in old:
+            p = out / n
+            shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ChuteflowError(f"--out {str(out)!r}: cannot create the directory ({exc.strerror})") from None
+        raise ChuteflowError(f"--out {str(out)!r}: cannot prepare the directory ({exc.strerror})") from None
     return out
 
 
@@ -465,12 +491,15 @@ def _drive(runner: Runner, console: Console, quiet: bool) -> dict:
     return summary
 
 
-def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | None = None) -> dict:
-    """Run ``cfg`` into the directory ``out``; returns the summary."""
+def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | None = None,
+             overwrite: bool = False) -> dict:
+    """Run ``cfg`` into the directory ``out`` (refused if it holds a run, unless ``overwrite``); returns the
+    summary."""
     console = console or Console(stderr=True, quiet=quiet)
     cfg.resolved()  # refuse bad input before anything is written
+    existing_run(out, overwrite)  # refuse before the (slow) set-up
     sim = Simulation(cfg)
-    out = prepare_out(out)
+    out = prepare_out(out, overwrite=overwrite)
     _banner(sim, console, "run")
     (out / "config.toml").write_text(cfg.to_toml())
     return _drive(Runner(sim, out), console, quiet)

@@ -396,7 +396,7 @@ def case_main(case_dir: str | os.PathLike) -> int:
                 except Exception as exc:
                     print(f"cannot resume ({exc}); starting again", flush=True)
             if summary is None:
-                run_case(cfg, d, quiet=True)
+                run_case(cfg, d, quiet=True, overwrite=True)  # the sweep owns its case directories
         except Interrupted as exc:
             print(exc, flush=True)
             return 128 + exc.signum

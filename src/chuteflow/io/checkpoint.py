@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from collections.abc import Mapping
 from pathlib import Path
 
@@ -27,6 +26,7 @@ import numpy as np
 from ..config import Config
 from ..errors import ChuteflowError
 from ..simulation import Simulation
+from .atomic import atomic_path
 
 FORMAT = "chuteflow-checkpoint"
 VERSION = 2
@@ -81,8 +81,7 @@ def save(sim: Simulation, path: str | Path, observers: Mapping | None = None, me
     """Write ``sim`` to ``path`` atomically, with ``observers`` (name -> numeric array or a nested mapping of
     them) and ``meta`` (a JSON-able dict)."""
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    with h5py.File(tmp, "w") as f:
+    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         f.attrs["format"] = FORMAT
         f.attrs["version"] = VERSION
         f.attrs["config"] = json.dumps(sim.config.model_dump(mode="json"))
@@ -97,7 +96,6 @@ def save(sim: Simulation, path: str | Path, observers: Mapping | None = None, me
         _write_tree(f.create_group("contacts"), {name: getattr(sim.pairs, name) for name in PAIR_ARRAYS})
         _write_tree(f.create_group("observers"), observers or {})
         f.flush()
-    os.replace(tmp, path)
     return path
 
 

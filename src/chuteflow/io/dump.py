@@ -31,12 +31,13 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
 import numpy as np
+
+from .atomic import write_text
 
 COLUMNS = ("id", "type", "radius", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
            "quatw", "quati", "quatj", "quatk")
@@ -180,15 +181,7 @@ def write_dump(path: str | os.PathLike, state: ParticleState, step: int, length:
         with open(path, "a") as fh:
             fh.write(text)
         return path
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_text(path, text)
 
 
 def read_dump(path: str | os.PathLike) -> list[DumpFrame]:

@@ -8,10 +8,11 @@ store ``None`` or ``bool`` attributes: ``None`` ones are left out and ``bool`` o
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import xarray as xr
+
+from .atomic import atomic_path
 
 ENGINE = "h5netcdf"
 
@@ -28,14 +29,8 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike) -> Path:
     out.attrs = _clean(ds.attrs)
     for name in out.variables:
         out[name].attrs = _clean(ds[name].attrs)
-    fd, tmp = tempfile.mkstemp(prefix="." + path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         out.to_netcdf(tmp, engine=ENGINE)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 

@@ -9,7 +9,6 @@ Each VTU holds the sphere centres as points (one ``vertex`` cell each) with poin
 from __future__ import annotations
 
 import os
-import tempfile
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
@@ -17,6 +16,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
+from .atomic import atomic_path
 from .dump import FREE, FROZEN, SNAPSHOT_DIR, ParticleState
 
 PVD_NAME = "particles.pvd"
@@ -49,14 +49,8 @@ def write_vtu(path: str | os.PathLike, state: ParticleState) -> Path:
     """Write ``state`` as a VTU file at ``path`` (binary, zlib-compressed; atomically replaced)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         meshio.write(tmp, particle_mesh(state), file_format="vtu")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
     return path
 
 
@@ -72,14 +66,8 @@ def write_pvd(path: str | os.PathLike, entries: Sequence[tuple[float, str | os.P
         ET.SubElement(coll, "DataSet", timestep=repr(float(t)), group="", part="0",
                       file=Path(rel).as_posix())
     ET.indent(root)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            ET.ElementTree(root).write(fh, encoding="utf-8", xml_declaration=True)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
+        ET.ElementTree(root).write(fh, encoding="utf-8", xml_declaration=True)
     return path
 
 

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
 
 from rich.console import Console
 from rich.table import Table
 
+from ..io.atomic import write_text
 from .core import Check, Report
 
 
@@ -90,12 +90,7 @@ def to_json(report: Report) -> dict[str, Any]:
 
 
 def write_json(report: Report, path: Path) -> None:
-    path = Path(path)
-    if path.parent and not path.parent.exists():
-        path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(to_json(report), indent=2, allow_nan=False))
-    os.replace(tmp, path)
+    write_text(path, json.dumps(to_json(report), indent=2, allow_nan=False))
 
 
 # ---- figures ---------------------------------------------------------------------------------------
