@@ -159,3 +159,36 @@ def test_run_directory_holds_the_files_users_open(tmp_path):
                 "provenance", "config"):
         assert key in s
     assert Config.from_toml(d / "config.toml") == cfg
+
+
+def test_resume_of_a_finished_run_continues_or_says_why_not(tmp_path):
+    from chuteflow.runner import Runner, _reopen
+
+    d = tmp_path / "done"
+    run_case(small(run={"duration": 0.02}), d, quiet=True)
+    with pytest.raises(ChuteflowError, match="run.duration = 0.02 s leaves nothing to continue"):
+        resume_case(d, quiet=True)
+    with pytest.raises(ChuteflowError, match="run.duration = 0.01 s leaves nothing"):
+        resume_case(d, ["run.duration=0.01"], quiet=True)
+    assert "duration = 0.02" in (d / "config.toml").read_text()  # a refused resume changes no file
+
+    def runner(overrides, **state):
+        sim, obs, meta = checkpoint.load(d / "checkpoint.h5", overrides)
+        st = Runner.state_from_checkpoint(sim, obs, meta, "x")
+        st.update(state)
+        return Runner(sim, d, st)
+
+    steady = {"finished": True, "regime": "steady", "stop_reason": "averaged", "steady_from": 0.0,
+              "detected_at": 0.0}
+    r = runner(["run.duration=1", "run.averaging=1"], detected_step=0, **steady)
+    _reopen(r, "x")  # a longer run.averaging averages the same steady state for longer
+    assert not r.state["finished"]
+    r = runner(["run.duration=1", "run.averaging=0.01"], detected_step=0, **steady)
+    with pytest.raises(ChuteflowError, match="after averaging its steady state for 0.02 s.*longer run.averaging"):
+        _reopen(r, "x")
+    r = runner(["run.duration=1"], stop_reason="accelerating", regime="accelerating")
+    with pytest.raises(ChuteflowError, match="as accelerating.*stop_early"):
+        _reopen(r, "x")
+    resume_case(d, ["run.duration=0.03"], quiet=True)
+    assert "duration = 0.03" in (d / "config.toml").read_text()  # config.toml says what was run
+    assert json.loads((d / "summary.json").read_text())["config"]["run"]["duration"] == 0.03

@@ -81,7 +81,10 @@ def test_sweep_file_base_path_and_structure_errors(tmp_path):
                         ({"seeds": [-1]}, "seeds"),
                         ({"bogus": 1}, "unknown key"),
                         ({"base": {"contact": {"friction": -1}}}, "sweep base: contact.friction"),
-                        ({"grid": {"chute.angle": [15]}, "cases": [{"chute.angle": 20}]}, "both in")):
+                        ({"grid": {"chute.angle": [15]}, "cases": [{"chute.angle": 20}]}, "both in"),
+                        ({"name": "../../x"}, "plain folder name"),
+                        ({"name": "/tmp/x"}, "plain folder name"),
+                        ({"name": ".hidden"}, "plain folder name")):
         with pytest.raises(ChuteflowError, match=match):
             SweepSpec.from_dict(data)
     with pytest.raises(ChuteflowError, match="does not exist"):

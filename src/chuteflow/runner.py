@@ -505,6 +505,27 @@ def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | Non
     return _drive(Runner(sim, out), console, quiet)
 
 
+def _reopen(runner: Runner, where: str) -> None:
+    """Continue a finished run where its new limits leave something to do, else say exactly why not."""
+    st, sim, run = runner.state, runner.sim, runner.sim.config.run
+    reason, t = st["stop_reason"], f"t = {sim.time:.4g} s"
+    if runner.max_steps <= sim.step:
+        raise ChuteflowError(f"the run in {where!r} ended at {t} ({reason}); run.duration = {run.duration:g} s "
+                             "leaves nothing to continue: give a longer run.duration")
+    if reason == "duration":
+        st["finished"] = False  # a longer duration continues a run that had simply run out of time
+    elif reason == "averaged" and sim.step - st["detected_step"] < runner.averaging_steps:
+        st["finished"] = False  # a longer run.averaging averages the same steady state for longer
+    elif reason == "averaged":
+        averaged = (sim.step - st["detected_step"]) * sim.dt
+        raise ChuteflowError(f"the run in {where!r} ended at {t} after averaging its steady state for "
+                             f"{averaged:.4g} s; run.averaging = {run.averaging:g} s asks for no more: give a "
+                             "longer run.averaging to average longer")
+    else:
+        raise ChuteflowError(f"the run in {where!r} stopped at {t} as {reason} (run.stop_early): it has no steady "
+                             "state to continue; run it again with run.stop_early = false to follow it longer")
+
+
 def resume_case(out: Path, overrides: list[str] | None = None, quiet: bool = False,
                 console: Console | None = None) -> dict:
     """Continue the run in ``out`` from its checkpoint (optionally with a new run.duration)."""
@@ -515,7 +536,8 @@ def resume_case(out: Path, overrides: list[str] | None = None, quiet: bool = Fal
     sim, observers, meta = checkpoint.load(out / CHECKPOINT, overrides)
     state = Runner.state_from_checkpoint(sim, observers, meta, str(out / CHECKPOINT))
     runner = Runner(sim, out, state)
-    if state["finished"] and state["stop_reason"] == "duration" and runner.max_steps > sim.step:
-        state["finished"] = False  # a longer duration continues a run that had simply run out of time
+    if state["finished"]:
+        _reopen(runner, str(out))
+    write_text(out / "config.toml", sim.config.to_toml())  # the config as it now runs: files agree
     _banner(sim, console, f"resume at t = {sim.time:.4g} s")
     return _drive(runner, console, quiet)

@@ -42,6 +42,7 @@ import json
 import logging
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -210,6 +211,9 @@ class SweepSpec:
                                              for s in seeds)):
             raise ChuteflowError(f"sweep seeds = {seeds!r}: expected a list of integers >= 0")
         name = str(data.get("name", "sweep"))
+        if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}", name) or ".." in name:
+            raise ChuteflowError(f"sweep name = {name!r}: must be a plain folder name (letters, digits, '.', "
+                                 "'_', '-'; no '/', '..' or leading '.'), since the default output is out/<name>")
         return cls(base=base, grid=grid, cases=cases, seeds=seeds, name=name)
 
     @property

@@ -112,22 +112,23 @@ TAN17 = math.tan(math.radians(17.0))
 FULL = Settings(
     name="full", cell=10.0, depths=(1.24, 2.5, 5.0, 10.0, 20.0, 40.0),
     fig2_materials=((0.75, 0.4), (0.95, 0.4), (0.75, 0.5), (0.85, 0.5), (0.95, 0.5)),
-    fig2_depths=(1.24, 2.5, 5.0), low_friction=(0.2, 0.3), high_friction=(),
+    fig2_depths=(2.5, 5.0), low_friction=(0.2, 0.3), high_friction=(),
     extra_depths=(0.5, 2.0), regime_depth=5.0, angles=(10.0, 12.5, 15.0, 20.0, 22.5, 25.0),
     stiffness={20.0: (10.0,), 2.5: (10.0,)}, duration=14.0, steady_window=0.5, averaging=2.0,
     timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
-    shallow_duration=18.0, stiff_duration=10.0, arrest_friction=(0.7, round(2 * TAN17, 4), 1.0),
-    arrest_seeds=(0, 1, 2, 3, 4), arrest_duration=6.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
+    shallow_duration=18.0, stiff_duration=10.0, arrest_friction=(0.7, 1.0),
+    arrest_seeds=(0, 1, 2, 3), arrest_duration=6.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
     notes=("cell 10 d x 10 d up to 10 per d^2, 5 d x 5 d at 20 and 40 per d^2 (the paper's cells were 5 or 10 "
            "spheres across, and its Figs. 1.5-1.6 of the 20 and 40 per d^2 flows show the entire cell); "
            "dt = t_c/100 (the default); Verlet skin 0.2 d (speed only: the forces are those of the default "
            "0.1 d); runs of at most 14 s (18 s at <= 2.5 per d^2, 10 s for the stiffer spheres, 6 s for the "
            "arrest realisations), each ending once steady and averaged for 2 s, accelerating or arrested",
-           "cut to fit this 2-core machine (about 1e11 particle-steps at most, 2 h on 2 cores at the measured "
-           "7e6 per core, against 1.9e11 for every depth and material at 10 d): the Fig. 2 variations of e and "
-           "mu at 1.24-5 per d^2 (not 10 and 20); stiffness x 10 at 20 per d^2 (the paper's 'deeper than 10', "
-           "in the 5 d cell) and at 2.5 per d^2; no x 100 (10x the steps of x 1: 2e10 particle-steps at 20 per "
-           "d^2); arrest realisations of 6 s (the one arrest seen in 21 earlier runs came at 3.7 s)",))
+           "cut to fit this 2-core machine within one working session (8.8e10 particle-steps at most, against "
+           "1.9e11 for every depth and material at 10 d; study cases run at 3-5e6 particle-steps/s per core): "
+           "the Fig. 2 variations of e and mu at 2.5 and 5 per d^2 (not 1.24, 10 and 20); stiffness x 10 at 20 "
+           "per d^2 (the paper's 'deeper than 10', in the 5 d cell) and at 2.5 per d^2; no x 100 (10x the steps "
+           "of x 1: 2e10 particle-steps at 20 per d^2); arrest realisations: 4 seeds at mu = 0.7 and 1.0 "
+           "(not 2 tan(theta)), 6 s each (the one arrest seen in 21 earlier runs came at 3.7 s)",))
 
 QUICK = Settings(
     name="quick", cell=5.0, depths=(1.24, 2.5, 5.0, 10.0),
