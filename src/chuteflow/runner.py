@@ -24,7 +24,7 @@ from pydantic import BaseModel, ConfigDict, NonNegativeInt, ValidationError
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from . import __version__
+from . import __version__, resources
 from .config import Config
 from .errors import ChuteflowError
 from .io import checkpoint
@@ -497,8 +497,12 @@ def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | Non
     summary."""
     console = console or Console(stderr=True, quiet=quiet)
     cfg.resolved()  # refuse bad input before anything is written
+    resources.check_simulation(cfg)
+    resources.check_run(cfg)
     existing_run(out, overwrite)  # refuse before the (slow) set-up
-    sim = Simulation(cfg)
+    with console.status(f"placing {cfg.resolved().count} spheres and loading the kernels (the first run after "
+                        "an install compiles them: about a minute)", spinner="dots"):
+        sim = Simulation(cfg)
     out = prepare_out(out, overwrite=overwrite)
     _banner(sim, console, "run")
     (out / "config.toml").write_text(cfg.to_toml())

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import initial, integrate, neighbors
+from . import initial, integrate, neighbors, resources
 from .config import Config, Resolved
 from .contact.registry import ContactModel, get_model
 from .engine import engine
@@ -46,6 +46,8 @@ class Simulation:
     def __init__(self, config: Config | None = None, *, _arrays: dict | None = None):
         self.config = config if config is not None else Config()
         self.params: Resolved = self.config.resolved()
+        if _arrays is None:
+            resources.check_simulation(self.config)  # before the arrays are allocated
         c = self.config.contact
         self.model: ContactModel = get_model(c.normal, c.tangential)
         self._eng = engine(self.model)
