@@ -192,3 +192,33 @@ def test_resume_of_a_finished_run_continues_or_says_why_not(tmp_path):
     resume_case(d, ["run.duration=0.03"], quiet=True)
     assert "duration = 0.03" in (d / "config.toml").read_text()  # config.toml says what was run
     assert json.loads((d / "summary.json").read_text())["config"]["run"]["duration"] == 0.03
+
+
+def test_thermo_lines_and_a_readable_timeseries_while_running(tmp_path):
+    from chuteflow.io.netcdf import read_dataset
+    from chuteflow.runner import THERMO_HEADER
+
+    out = tmp_path / "live"
+    cmd = [sys.executable, "-m", "chuteflow.cli", "run", "--out", str(out), "--quiet",
+           "--set", "particles.per_area=2", "--set", "chute.length=0.005", "--set", "chute.width=0.005",
+           "--set", "run.duration=5", "--set", "output.checkpoint_interval=0.01", "--set", "output.plots=false",
+           "--set", "output.timeseries_interval=0.001"]
+    proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    try:
+        t0 = time.time()
+        while not (out / "timeseries.nc").exists() and time.time() - t0 < 300:
+            time.sleep(0.2)
+        ds = read_dataset(out / "timeseries.nc")  # mid-run: written atomically at each checkpoint
+        assert ds.attrs["running"] == 1 and ds.sizes["time"] >= 10
+        while len((out / "log.txt").read_text().splitlines()) < 4 and time.time() - t0 < 300:
+            time.sleep(0.2)
+        lines = (out / "log.txt").read_text().splitlines()
+        assert lines[0].startswith("# chuteflow") and lines[1] == THERMO_HEADER
+        t, v, k, contacts, overlap, rate = (float(x) for x in lines[2].split()[:6])
+        assert t == pytest.approx(0.01, abs=1e-9) and k > 0 and rate > 0 and contacts >= 0 and overlap >= 0
+        plot = subprocess.run([sys.executable, "-m", "chuteflow.cli", "plot", str(out)], capture_output=True,
+                              text=True, timeout=300)
+        assert plot.returncode == 0 and "timeseries.png" in plot.stderr, plot.stderr
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        proc.communicate(timeout=120)

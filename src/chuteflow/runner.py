@@ -38,6 +38,11 @@ from .simulation import Simulation
 from .units import reduced_time
 
 CHECKPOINT = "checkpoint.h5"
+LOG = "log.txt"
+#: a thermo line (console and log.txt) every this many time-series intervals (0.1 s by default)
+THERMO_EVERY = 10
+THERMO_HEADER = (f"{'time_s':>10} {'v_mean_m/s':>11} {'kinetic_J':>11} {'contacts':>9} {'overlap/d':>10} "
+                 f"{'p-steps/s':>10}  state")
 #: the averaging window's profiles are also kept in this many consecutive blocks (``profile_blocks.nc``),
 #: so that a profile measure (e.g. the shear-layer depth) gets an interval from its block values
 PROFILE_BLOCKS = 8
@@ -96,7 +101,7 @@ def _clean(x):
 
 #: what a run writes into its directory (``--overwrite`` removes exactly these, and the snapshots folder)
 RUN_FILES = ("config.toml", "summary.json", CHECKPOINT, CHECKPOINT + ".tmp", "timeseries.nc", "profiles.nc",
-             "profile_blocks.nc", "particles.pvd", "fig1.png", "timeseries.png")
+             "profile_blocks.nc", "particles.pvd", "fig1.png", "timeseries.png", LOG)
 
 
 def existing_run(out: Path, overwrite: bool = False) -> list[str]:
@@ -193,6 +198,7 @@ class Runner:
         sim, st = self.sim, self.state
         if sim.step == 0 and st["chunks"] == 0:
             self._observe(initial=True)
+        self._thermo(progress, header=True)
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
         try:
             while not st["finished"]:
@@ -209,8 +215,11 @@ class Runner:
                 self._decide()
                 if progress is not None:
                     self._report(progress, task)
+                if st["chunks"] % THERMO_EVERY == 0 or st["finished"]:
+                    self._thermo(progress)
                 if self.checkpoint_every and st["chunks"] % self.checkpoint_every == 0 and not st["finished"]:
                     self.save_checkpoint()
+                    self.write_series()  # timeseries.nc can be opened (and plotted) while the run goes on
                 if self._signal is not None:
                     self.save_checkpoint()
                     name = signal.Signals(self._signal).name
@@ -282,6 +291,33 @@ class Runner:
         return self.detector.confirm(ts.times, ts["mean_velocity"], ts["kinetic"], self.sim.n_mobile,
                                      st["steady_from"], layer_arrays(ts))
 
+    def _thermo(self, progress: Progress | None, header: bool = False) -> None:
+        """A LAMMPS-style thermo line (time, mean velocity, kinetic energy, contacts, largest overlap / d,
+        particle-steps/s, regime state) appended to log.txt and shown above the progress bar."""
+        sim, st = self.sim, self.state
+        if header:
+            text = f"# chuteflow {__version__}: {sim.n_mobile} spheres, dt = {sim.dt:.4g} s, from t = " \
+                   f"{sim.time:.4g} s\n{THERMO_HEADER}"
+        else:
+            r = st["series"].latest
+            rate = sim.n_mobile * sim.step / max(sim.wall_time, 1e-9)
+            state = st["regime"] if st["steady_from"] is None else f"steady since {st['steady_from']:.4g} s"
+            if st["finished"]:
+                state += f" (stop: {st['stop_reason']})"
+            text = (f"{sim.time:10.4f} {r['mean_velocity']:11.5g} {r['kinetic']:11.5g} {r['contacts']:9.0f} "
+                    f"{r['max_overlap'] / sim.params.diameter:10.4g} {rate:10.3g}  {state}")
+        with open(self.out / LOG, "a", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+        if progress is not None:
+            progress.console.print(text, highlight=False, markup=False)
+
+    def write_series(self) -> None:
+        ts = self.state["series"]
+        tsd = ts.to_dataset()
+        tsd.attrs.update(regime=self.state["regime"], steady_from_s=_nan(self.state["steady_from"]),
+                         running=int(not self.state["finished"]))
+        write_dataset(tsd, self.out / "timeseries.nc")
+
     def _report(self, progress: Progress, task) -> None:
         sim, st = self.sim, self.state
         rate = sim.n_mobile * sim.step / max(sim.wall_time, 1e-9)
@@ -324,10 +360,7 @@ class Runner:
 
     def finish(self) -> dict:
         sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
-        ts = st["series"]
-        tsd = ts.to_dataset()
-        tsd.attrs.update(regime=st["regime"], steady_from_s=_nan(st["steady_from"]))
-        write_dataset(tsd, self.out / "timeseries.nc")
+        self.write_series()
         acc = st["accumulator"]
         if acc.samples == 0:
             snap = Snapshot.from_simulation(sim)

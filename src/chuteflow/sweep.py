@@ -24,7 +24,7 @@ validated config, so equal configs are one case).  A case with a ``summary.json`
 one with a checkpoint but no summary is resumed; a sweep killed half-way and started again redoes nothing
 that finished.  A case whose overrides are invalid, or whose run fails, gets ``error.txt`` (one line) and is
 reported; the others go on.  Each case runs in its own Python process (``python -m chuteflow.sweep DIR``,
-output in ``log.txt``, where and how in ``run.json``) started by a Dask task, with ``NUMBA_NUM_THREADS`` set
+output in ``process.log``, where and how in ``run.json``) started by a Dask task, with ``NUMBA_NUM_THREADS`` set
 so that workers x threads = cores (a small case, under 250 spheres per thread, gets fewer).
 
 Results: ``sweep.csv`` and ``sweep.nc`` (every summary metric, each case's status and regime; over the swept
@@ -68,7 +68,7 @@ from .errors import ChuteflowError
 SUMMARY = "summary.json"
 ERROR = "error.txt"
 CASE = "case.json"
-LOG = "log.txt"
+LOG = "process.log"
 RUN = "run.json"
 CHECKPOINT = "checkpoint.h5"
 #: summary entries that are not metrics (kept out of the table)
