@@ -22,7 +22,9 @@ class StateView:
     """Read-only copies of the particle state at the current step (SI units), in particle-id order.
 
     ``velocities`` and ``angular_velocities`` are synchronous with ``positions`` (leap-frog half-step
-    values advanced by half a step); ``positions`` are wrapped into the periodic cell.
+    values advanced by half a step); ``positions`` are wrapped into the periodic cell and ``images`` (N, 3)
+    int are the periodic images (LAMMPS ``ix iy iz``; iz = 0: z is not periodic), so that
+    ``unwrapped_positions = positions + images * (L_x, L_y, 0)``.
     """
 
     positions: np.ndarray
@@ -34,6 +36,7 @@ class StateView:
     frozen: np.ndarray
     ids: np.ndarray
     unwrapped_positions: np.ndarray
+    images: np.ndarray | None = None
 
 
 class Simulation:
@@ -332,13 +335,16 @@ class Simulation:
         p = self.params
         order = np.argsort(self.ids, kind="stable")
         pos = self.pos[order]
-        pos[:, 0] %= p.length
-        pos[:, 1] %= p.width
+        box = np.array([p.length, p.width])
+        shift = np.floor(pos[:, :2] / box).astype(np.int64)  # pos is wrapped only at rebuilds
+        pos[:, :2] %= box
+        images = np.zeros((pos.shape[0], 3), dtype=np.int64)
+        images[:, :2] = self.image[order] + shift
         unwrapped = self.pos[order]
         unwrapped[:, 0] += self.image[order, 0] * p.length
         unwrapped[:, 1] += self.image[order, 1] * p.width
         return StateView(pos, v[order], w[order], self.quat[order], self.radius[order], self.mass[order],
-                         self.frozen[order], self.ids[order], unwrapped)
+                         self.frozen[order], self.ids[order], unwrapped, images)
 
     def mean_velocity(self) -> float:
         """Mean down-slope velocity of the free spheres (m/s)."""

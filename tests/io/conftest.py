@@ -17,7 +17,8 @@ def _make_state(n=7, seed=0):
     vel[frozen] = 0.0
     return StateView(positions=pos, velocities=vel, angular_velocities=rng.normal(size=(n, 3)) * 100,
                      orientations=q, radii=rng.uniform(4e-4, 5e-4, n), masses=np.full(n, 1.492e-6),
-                     frozen=frozen, ids=rng.permutation(n).astype(np.int64) + 10, unwrapped_positions=pos)
+                     frozen=frozen, ids=rng.permutation(n).astype(np.int64) + 10, unwrapped_positions=pos,
+                     images=np.column_stack([rng.integers(-40, 40, (n, 2)), np.zeros(n, np.int64)]))
 
 
 @pytest.fixture

@@ -1,5 +1,8 @@
 """LAMMPS dump writer and reader: exact round trip, multi-frame files, OVITO reads them."""
 
+import tempfile
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -13,7 +16,7 @@ def test_round_trip_is_exact(tmp_path, make_state):
     assert text[2:4] == ["ITEM: TIMESTEP", "1234"]
     assert text[4:6] == ["ITEM: NUMBER OF ATOMS", "7"]
     assert text[6] == "ITEM: BOX BOUNDS pp pp fm"
-    assert text[10] == ("ITEM: ATOMS id type radius x y z vx vy vz omegax omegay omegaz "
+    assert text[10] == ("ITEM: ATOMS id type radius x y z ix iy iz vx vy vz omegax omegay omegaz "
                         "quatw quati quatj quatk")
     (fr,) = dump.read_dump(path)
     assert fr.timestep == 1234 and fr.time == 0.0625 and fr.n_atoms == 7
@@ -26,8 +29,23 @@ def test_round_trip_is_exact(tmp_path, make_state):
     np.testing.assert_array_equal(fr.frozen, st.frozen[order])
     for got, want in ((fr.positions, st.positions), (fr.velocities, st.velocities),
                       (fr.angular_velocities, st.angular_velocities), (fr.orientations, st.orientations),
-                      (fr.radii, st.radii)):
+                      (fr.radii, st.radii), (fr.images, st.images)):
         np.testing.assert_array_equal(got, want[order])  # bit-exact
+    assert fr.images.dtype == np.int64 and np.abs(fr.images[:, :2]).max() > 0
+
+
+def test_image_flags_unwrap_a_flowing_bed():
+    """A sphere's unwrapped trajectory is its wrapped position plus image x cell (what OVITO unwraps)."""
+    from chuteflow import Config, Simulation
+
+    sim = Simulation(Config.from_dict({"particles": {"per_area": 2.0}, "chute": {"length": 0.005, "width": 0.005},
+                                       "init": {"mean_velocity": 2.0}}))
+    sim.run(duration=0.01)  # 2 m/s x 0.01 s = 4 cells
+    st = sim.state
+    fr = dump.read_dump_frame(dump.write_dump(Path(tempfile.mkdtemp()) / "d.lammpstrj", st, sim.step, 0.005, 0.005))
+    assert fr.images[:, 0].max() >= 2 and (fr.images[:, 2] == 0).all()
+    np.testing.assert_allclose(fr.unwrapped_positions, st.unwrapped_positions[np.argsort(st.ids)], atol=1e-12)
+    assert ((st.positions[:, :2] >= 0) & (st.positions[:, :2] < 0.005)).all()
 
 
 def test_multi_frame_append_and_layout(tmp_path, make_state):

@@ -12,12 +12,14 @@ One frame::
     0 0.01
     0 0.01
     0 0.0123
-    ITEM: ATOMS id type radius x y z vx vy vz omegax omegay omegaz quatw quati quatj quatk
+    ITEM: ATOMS id type radius x y z ix iy iz vx vy vz omegax omegay omegaz quatw quati quatj quatk
     ...
 
 ``ITEM: TIME`` (simulated time, s) is written first, as LAMMPS does with ``dump_modify time yes``.  x and y
 are periodic (``pp``), z is free (``f`` fixed lower bound at ``min(0, min(z - r))``, ``m`` upper bound
-shrink-wrapped to the top of the highest sphere).  ``type`` is 1 for free spheres and 2 for frozen ones.
+shrink-wrapped to the top of the highest sphere).  ``ix iy iz`` are the periodic image flags (as LAMMPS
+writes them), so OVITO's "unwrap trajectories" follows a sphere across the periodic cell (one crosses it
+~40 times between default snapshots).  ``type`` is 1 for free spheres and 2 for frozen ones.
 Rows are sorted by id; floats are printed with ``repr`` (shortest exact form) so reading a dump back is
 exact.  SI units.
 
@@ -39,13 +41,13 @@ import numpy as np
 
 from .atomic import write_text
 
-COLUMNS = ("id", "type", "radius", "x", "y", "z", "vx", "vy", "vz", "omegax", "omegay", "omegaz",
-           "quatw", "quati", "quatj", "quatk")
+COLUMNS = ("id", "type", "radius", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz", "omegax", "omegay",
+           "omegaz", "quatw", "quati", "quatj", "quatk")
 BOUNDARY = ("pp", "pp", "fm")
 FREE, FROZEN = 1, 2
 SNAPSHOT_DIR = "snapshots"
 _NAME = re.compile(r"dump\.(\d+)\.lammpstrj$")
-_INT_COLUMNS = ("id", "type")
+_INT_COLUMNS = ("id", "type", "ix", "iy", "iz")
 
 
 class ParticleState(Protocol):
@@ -58,6 +60,7 @@ class ParticleState(Protocol):
     radii: np.ndarray  # (N,) m
     frozen: np.ndarray  # (N,) bool
     ids: np.ndarray  # (N,) int
+    images: np.ndarray | None  # (N, 3) int periodic images (None: all zero)
 
 
 @dataclass
@@ -96,6 +99,17 @@ class DumpFrame:
     @property
     def positions(self) -> np.ndarray:
         return self._vec("x", "y", "z")
+
+    @property
+    def images(self) -> np.ndarray:
+        """(N, 3) int periodic image flags (zeros for a dump written without them)."""
+        if "ix" not in self.columns:
+            return np.zeros((self.n_atoms, 3), dtype=np.int64)
+        return self._vec("ix", "iy", "iz")
+
+    @property
+    def unwrapped_positions(self) -> np.ndarray:
+        return self.positions + self.images * np.array([self.length, self.width, 0.0])
 
     @property
     def velocities(self) -> np.ndarray:
@@ -166,8 +180,11 @@ def format_frame(state: ParticleState, step: int, length: float, width: float,
              "ITEM: BOX BOUNDS " + " ".join(BOUNDARY),
              f"{0.0!r} {float(length)!r}", f"{0.0!r} {float(width)!r}", f"{zlo!r} {zhi!r}",
              "ITEM: ATOMS " + " ".join(COLUMNS)]
-    rows = zip(ids[order].tolist(), types[order].tolist(), floats[order].tolist(), strict=True)
-    body = [f"{i} {t} " + " ".join(map(repr, row)) for i, t, row in rows]
+    img = getattr(state, "images", None)
+    img = np.zeros((n, 3), dtype=np.int64) if img is None else np.asarray(img, dtype=np.int64).reshape(n, 3)
+    rows = zip(ids[order].tolist(), types[order].tolist(), floats[order].tolist(), img[order].tolist(), strict=True)
+    body = [f"{i} {t} " + " ".join(map(repr, row[:4])) + f" {im[0]} {im[1]} {im[2]} " + " ".join(map(repr, row[4:]))
+            for i, t, row, im in rows]
     return "\n".join(head + body) + "\n"
 
 
