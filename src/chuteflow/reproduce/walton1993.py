@@ -37,6 +37,7 @@ from rich.console import Console
 from .. import __version__
 from ..config import DEFAULT_K_LOAD, Config
 from ..errors import ChuteflowError
+from ..io.atomic import write_text
 from ..measure.steady import interval_of_blocks
 from ..sweep import (
     RATE_PER_CORE,
@@ -586,9 +587,13 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
     that arrest within their run, with Wilson's interval; holds when its lower bound exceeds 1/2 (most beds
     arrest), does not hold when its upper bound is below 1/2."""
     tan = np.tan(np.radians(t["angle"].astype(float)))
-    rows = t[(t["mu"] > 2 * tan - 1e-9) & (t["mu_base"] > 2 * tan - 1e-9) & (t["status"] == "done")]
-    if not len(rows):
+    every = t[(t["mu"] > 2 * tan - 1e-9) & (t["mu_base"] > 2 * tan - 1e-9)]
+    rows = every[every["status"] == "done"]
+    if not len(every):
         return Outcome(UNTESTED, "no case with mu >= 2 tan(theta) in this study")
+    if not len(rows):
+        return Outcome(INCONCLUSIVE, f"none of the {len(every)} realisations with mu >= 2 tan(theta) has finished",
+                       _undecided_note(every))
     parts = []
     for mu, g in rows.groupby("mu"):
         k, n = int((g["regime"] == "arrested").sum()), len(g)
@@ -1213,7 +1218,7 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
            "Per-case data: `cases/<case>/` (summary.json, profiles.nc, timeseries.nc); all cases: sweep.csv, "
            "sweep.nc.", ""]
     md_path = out / "report.md"
-    md_path.write_text("\n".join(md))
+    write_text(md_path, "\n".join(md))
     style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;font-size:14px}"
              "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;"
              "vertical-align:top}th{background:#eee}td.holds{background:#d4f4d4}td.fails{background:#f8d0d0}"
@@ -1233,7 +1238,9 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
 
 def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float | None = None,
            console: Console | None = None) -> Path:
-    """Evaluate the claims on a finished sweep in ``out`` and write the report; returns report.md."""
+    """Evaluate the claims on a finished sweep in ``out`` and write the report (``report.md``, ``report.html``,
+    ``figures/``, and the case table ``cases.csv``: one row per case, every measure with its interval);
+    returns report.md."""
     t = study_table(sweep_table, out, settings)
     results = evaluate_claims(t)
     if settings.name != "full":
@@ -1242,6 +1249,7 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
             for c, o in results]
     figs = figures(t, out)
     md, _ = write_report(out, settings, t, results, figs, wall)
+    write_text(out / "cases.csv", t.drop(columns=[c for c in ("dir",) if c in t.columns]).to_csv(index=False))
     if console is not None:
         from rich.table import Table
 
