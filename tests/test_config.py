@@ -111,3 +111,18 @@ def test_hand_made_state_outside_the_cell_is_refused(pos, what):
 def test_hand_made_state_with_wrong_shape_is_refused():
     with pytest.raises(ChuteflowError, match=r"velocities: shape \(2, 2\)"):
         Simulation.from_arrays(Config(), [[0.003, 0.003, 0.002], [0.006, 0.003, 0.002]], np.zeros((2, 2)))
+
+
+def test_config_files_that_are_not_text_or_not_files(monkeypatch, capsys, tmp_path):
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b"[contact]\nfriction = 0.4 # \xe9\n")
+    code, err = run_cli(monkeypatch, capsys, "run", str(bad), "--out", str(tmp_path / "o"))
+    assert code == 2 and "is not UTF-8 text" in err and len(err.strip().splitlines()) == 1
+    code, err = run_cli(monkeypatch, capsys, "run", str(tmp_path), "--out", str(tmp_path / "o"))
+    assert code == 2 and "is a directory, not a TOML file" in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_union_fields_do_not_leak_pydantic_names(monkeypatch, capsys, tmp_path):
+    code, err = run_cli(monkeypatch, capsys, "run", "--set", "run.dt=-1", "--out", str(tmp_path / "o"))
+    assert code == 2 and "run.dt = -1" in err and "constrained" not in err and "float" not in err

@@ -7,6 +7,7 @@ All inputs are SI (m, kg, s, N/m).  A stiffness may also be given in the paper's
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -118,7 +119,8 @@ class Init(_Section):
 class Run(_Section):
     """Run control.
 
-    ``duration`` (s) or ``steps`` is the longest the run may go; it ends earlier once steady state has been
+    ``duration`` (s) or ``steps`` is the longest the run may go (``steps``, when given, decides and
+    ``duration`` is ignored; the banner says so); it ends earlier once steady state has been
     found (automatically) and averaged over ``averaging`` (s), or once the regime is clearly accelerating
     or arrested (``stop_early``).  ``steady_window`` (s) is the shortest window of the steady-state test
     (``measure.steady``: the window tested is [t_0, now], t_0 from the series itself).  The defaults let
@@ -199,10 +201,17 @@ class Config(_Section):
         data: dict[str, Any] = {}
         if path is not None:
             p = Path(path)
+            if p.is_dir():
+                raise ChuteflowError(f"config file {str(p)!r} is a directory, not a TOML file")
             if not p.is_file():
                 raise ChuteflowError(f"config file {str(p)!r} does not exist")
             try:
-                data = tomllib.loads(p.read_text())
+                data = tomllib.loads(p.read_text(encoding="utf-8"))
+            except UnicodeDecodeError as exc:
+                raise ChuteflowError(f"config file {str(p)!r} is not UTF-8 text (byte {exc.start}: "
+                                     f"{exc.object[exc.start:exc.start + 1]!r}); TOML files are UTF-8") from None
+            except OSError as exc:
+                raise ChuteflowError(f"config file {str(p)!r} cannot be read ({exc.strerror})") from None
             except tomllib.TOMLDecodeError as exc:
                 raise ChuteflowError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
         for item in overrides or []:
@@ -279,8 +288,9 @@ def format_validation_error(exc: ValidationError) -> str:
             lines.append(f"{loc}: unknown key (not a chuteflow setting)")
             continue
         value = err.get("input")
-        # a union type reports one error per member: name the field once
-        loc = loc.replace(".float", "").replace(".str", "").replace(".literal['auto']", "")
+        # a union type reports one error per member (pydantic names them, e.g. ``constrained-float``): name
+        # the field once, without pydantic's internal names
+        loc = re.sub(r"\.(constrained-)?(float|str|int|literal\[[^\]]*\])$", "", loc)
         lines.append(f"{loc} = {value!r}: {msg[0].lower() + msg[1:]}")
     seen: list[str] = []
     for line in lines:

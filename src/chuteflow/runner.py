@@ -308,7 +308,7 @@ class Runner:
                     f"{r['max_overlap'] / sim.params.diameter:10.4g} {rate:10.3g}  {state}")
         with open(self.out / LOG, "a", encoding="utf-8") as fh:
             fh.write(text + "\n")
-        if progress is not None:
+        if progress is not None and not progress.disable:
             progress.console.print(text, highlight=False, markup=False)
 
     def write_series(self) -> None:
@@ -496,11 +496,16 @@ def _progress(console: Console, quiet: bool) -> Progress:
 
 def _banner(sim: Simulation, console: Console, what: str) -> None:
     cfg, p = sim.config, sim.params
+    until = f"{cfg.run.steps} steps (run.steps; run.duration is then ignored)" if cfg.run.steps is not None \
+        else f"{cfg.run.duration or 0:g} s"
     console.print(
         f"chuteflow {__version__} {what}: {sim.n_mobile} spheres ({cfg.particles.per_area:g}/d^2), "
         f"{cfg.chute.angle:g} deg, {cfg.contact.normal}/{cfg.contact.tangential}, dt = {p.dt:.3g} s = "
-        f"{p.dt / p.contact_time:.3g} t_c (t_c = {p.contact_time:.3g} s), up to {cfg.run.duration or 0:g} s",
-        highlight=False)
+        f"{p.dt / p.contact_time:.3g} t_c (t_c = {p.contact_time:.3g} s), up to {until}, "
+        f"{numba.get_num_threads()} thread{'s' if numba.get_num_threads() > 1 else ''}", highlight=False)
+    if cfg.run.threads is not None and cfg.run.threads > numba.config.NUMBA_NUM_THREADS:
+        console.print(f"run.threads = {cfg.run.threads} clamped to {numba.config.NUMBA_NUM_THREADS} (the cores numba "
+                      "may use: NUMBA_NUM_THREADS)", highlight=False, markup=False)
 
 
 def _drive(runner: Runner, console: Console, quiet: bool) -> dict:
