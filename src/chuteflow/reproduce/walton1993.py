@@ -352,7 +352,7 @@ COLUMNS = ("case", "dir", "label", "status", "regime", "error", "N", "e", "mu", 
            "v0", "seed", "v", "v_lo", "v_hi", "v_final", "steady_from", "simulated_time", "wall_time", "particles",
            "overlap_d", "overlap_lo_d", "overlap_hi_d", "normal_fraction", "normal_fraction_lo",
            "normal_fraction_hi", "tangential_fraction", "tangential_fraction_lo", "tangential_fraction_hi",
-           "traction_ratio", "traction_deviation", "steady_confirmed")
+           "traction_ratio", "traction_deviation", "steady_confirmed", "cell", "tau_v", "n_eff", "test_window")
 #: profile measures that get a 95 % interval from the averaging window's blocks (<name>_lo, <name>_hi)
 BLOCK_NUMBERS = ("shear_thickness_d", "shear_fraction", "upper_shear", "plug_phi", "plug_phi_cv", "shear_phi",
                  "top_d")
@@ -428,6 +428,12 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
                    overlap_hi_d=g("intervals.max_overlap.high") / d,
                    traction_ratio=g("base_traction.ratio"),
                    traction_deviation=g("base_traction.ratio") / tan - 1.0 if tan > 0 else math.nan)
+        try:  # the steady test's own statistics: why a case is undecided
+            ev = json.loads((out / r["dir"] / "summary.json").read_text())["evidence"]["steady"]
+            row.update(tau_v=_num(ev.get("correlation_time")), n_eff=_num(ev.get("n_eff")),
+                       test_window=_num(ev.get("window")))
+        except (OSError, KeyError, ValueError, TypeError):
+            pass
         for part in ("normal_fraction", "tangential_fraction"):
             row[part] = g(f"intervals.{part}.mean")
             row[f"{part}_lo"], row[f"{part}_hi"] = g(f"intervals.{part}.low"), g(f"intervals.{part}.high")
@@ -531,8 +537,16 @@ def _undecided_note(rows: pd.DataFrame) -> str:
     failed = int((rows["status"] != "done").sum()) if len(rows) else 0
     parts = []
     if n:
+        und = rows[rows["regime"] == "undecided"]
+        tau = und["tau_v"].astype(float) if "tau_v" in und.columns else pd.Series(dtype=float)
+        why = ""
+        if tau.notna().any():
+            why = (f"; their mean velocity's correlation time is {_g(float(tau.min()))}-{_g(float(tau.max()))} s, "
+                   f"so their windows of {_g(float(und['test_window'].min()))}-"
+                   f"{_g(float(und['test_window'].max()))} s hold {_g(float(und['n_eff'].min()))}-"
+                   f"{_g(float(und['n_eff'].max()))} effective samples (the test needs 10)")
         parts.append(f"{n} of the {len(rows)} cases concerned reached no verdict within run.duration "
-                     "(undecided): longer runs would decide them")
+                     f"(undecided): longer runs would decide them{why}")
     if failed:
         parts.append(f"{failed} failed or did not finish")
     return "; ".join(parts)
@@ -1160,20 +1174,22 @@ def claims_rows(results: Sequence[tuple[Claim, Outcome]]) -> list[list[str]]:
 
 
 CLAIM_HEADER = ("#", "claim (Walton 1993, section 3)", "test", "measured", "verdict", "note")
-CASE_HEADER = ("case", "N/d^2", "e", "mu", "theta", "K1 x", "v0 (m/s)", "seed", "regime", "v (m/s) [95 %]",
-               "final v (m/s)", "base traction / tan(theta) - 1", "steady from (s)", "t end (s)", "delta (d) [95 %]",
-               "delta/top", "v profile", "density", "wall (s)")
+CASE_HEADER = ("case", "N/d^2", "e", "mu", "theta", "K1 x", "cell (d)", "v0 (m/s)", "seed", "regime",
+               "v (m/s) [95 %]", "final v (m/s)", "base traction / tan(theta) - 1", "steady from (s)", "t end (s)",
+               "tau_v (s)", "n_eff", "delta (d) [95 %]", "delta/top", "v profile", "density", "wall (s)")
 
 
 def case_rows(t: pd.DataFrame) -> list[list[str]]:
     rows = []
     for r in t.sort_values(["angle", "k_factor", "mu", "e", "N"]).itertuples():
         mono = getattr(r, "velocity_monotonic", None)
-        rows.append([r.case, _g(r.N), _g(r.e), _g(r.mu), _g(r.angle), _g(r.k_factor), _g(getattr(r, "v0", math.nan)),
+        rows.append([r.case, _g(r.N), _g(r.e), _g(r.mu), _g(r.angle), _g(r.k_factor),
+                     _g(getattr(r, "cell", math.nan)), _g(getattr(r, "v0", math.nan)),
                      _g(getattr(r, "seed", math.nan)),
                      r.regime if r.status == "done" else f"{r.status}: {r.error}", _iv(r, "v"), _g(r.v_final),
                      _g(getattr(r, "traction_deviation", math.nan)), _g(r.steady_from),
-                     _g(r.simulated_time), _iv(r, "shear_thickness_d") if hasattr(r, "shear_thickness_d") else "n/a",
+                     _g(r.simulated_time), _g(getattr(r, "tau_v", math.nan)), _g(getattr(r, "n_eff", math.nan)),
+                     _iv(r, "shear_thickness_d") if hasattr(r, "shear_thickness_d") else "n/a",
                      _g(getattr(r, "shear_fraction", math.nan)),
                      "" if mono is None or (isinstance(mono, float) and math.isnan(mono)) else
                      ("monotonic" if mono else "not monotonic"),
