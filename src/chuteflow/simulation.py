@@ -15,6 +15,7 @@ from .config import Config, Resolved
 from .contact.registry import ContactModel, get_model
 from .engine import engine
 from .errors import ChuteflowError
+from .threads import idle_cores
 
 
 @dataclass(frozen=True)
@@ -201,8 +202,12 @@ class Simulation:
 
     @classmethod
     def _threads(cls, threads: int | None, n: int) -> None:
+        """``run.threads``, else one per SPHERES_PER_THREAD spheres but no more than the idle cores
+        (:mod:`chuteflow.threads`: a thread on a busy core stalls every step)."""
         if threads is None:
             threads = max(1, n // cls.SPHERES_PER_THREAD)
+            if threads > 1:
+                threads = min(threads, idle_cores())
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
 
     # ---- the loop ----------------------------------------------------------------------------------
