@@ -28,7 +28,7 @@ def test_usage_mistakes_are_one_line_and_exit_2(monkeypatch, capsys, args, messa
     assert code == 2
     lines = err.strip().splitlines()
     assert len(lines) == 1 and "Traceback" not in err, err
-    assert message in lines[0] and "usage: chuteflow" in lines[0]
+    assert message.lower() in lines[0].lower() and "usage: chuteflow" in lines[0]  # typer's case varies
 
 
 def test_help_and_version(monkeypatch, capsys):
