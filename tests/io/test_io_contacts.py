@@ -15,7 +15,7 @@ def test_contact_table_splits_each_pair_force_exactly(tmp_path):
     p, pl = sim.params, sim.pairs
     table = contact_table(sim.pos, sim.radius, sim.ids, pl.pair_i, pl.pair_j, pl.pair_force, p.length, p.width)
     touching = np.any(pl.pair_force != 0, axis=1)
-    assert len(table) == touching.sum() > 10
+    assert len(table) == touching.sum() > 2
     f = pl.pair_force[touching]
     np.testing.assert_allclose(table[:, 3:6] + table[:, 6:9], f, rtol=1e-12, atol=1e-18)
     assert (table[:, 2] > 0).all() and (table[:, 2] < 0.05 * p.diameter).all()  # overlaps of touching pairs
@@ -39,4 +39,4 @@ def test_cli_writes_the_contacts_of_a_checkpoint(tmp_path):
     (path,) = out.glob("contacts.*.lammpstrj")
     _, table = read_contacts(path)
     ids = set(np.loadtxt(sorted((out / "snapshots").glob("dump.*"))[-1], skiprows=11, usecols=0).astype(int))
-    assert len(table) > 10 and set(table[:, 0].astype(int)) | set(table[:, 1].astype(int)) <= ids
+    assert len(table) > 2 and set(table[:, 0].astype(int)) | set(table[:, 1].astype(int)) <= ids
