@@ -31,6 +31,8 @@ from .io import checkpoint
 from .io.atomic import write_text
 from .io.netcdf import write_dataset
 from .io.snapshots import SnapshotWriter
+from .jsonable import default as json_default
+from .jsonable import strict as strict_json
 from .measure import ProfileAccumulator, Profiles, RegimeDetector, Snapshot, TimeSeries
 from .measure.averages import steady_averages
 from .measure.timeseries import layer_arrays
@@ -77,26 +79,7 @@ class Interrupted(ChuteflowError):
 
 
 def write_json_atomic(path: Path, data: dict) -> None:
-    write_text(path, json.dumps(data, indent=2, default=_json_default, allow_nan=False))
-
-
-def _json_default(x):
-    if isinstance(x, np.generic):
-        return x.item()
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    raise TypeError(type(x).__name__)
-
-
-def _clean(x):
-    """Strict JSON: non-finite floats become None."""
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, list | tuple):
-        return [_clean(v) for v in x]
-    if isinstance(x, float | np.floating):
-        return float(x) if math.isfinite(x) else None
-    return x
+    write_text(path, json.dumps(data, indent=2, default=json_default, allow_nan=False))
 
 
 #: what a run writes into its directory (``--overwrite`` removes exactly these, and the snapshots folder)
@@ -335,7 +318,7 @@ class Runner:
         arrays = {"series": st["series"].state(), "accumulator": st["accumulator"].state(),
                   "profile_blocks": {str(i): b.state() for i, b in enumerate(st.get("profile_blocks", []))}}
         scalars = json.loads(json.dumps({k: v for k, v in st.items() if k not in _ARRAY_STATE},
-                                        default=_json_default, allow_nan=True))
+                                        default=json_default, allow_nan=True))
         return checkpoint.save(self.sim, self.out / CHECKPOINT, observers={"runner": arrays},
                                meta={"runner": RunState.model_validate(scalars).model_dump()})
 
@@ -481,7 +464,7 @@ class Runner:
             "config": cfg.model_dump(mode="json"),
             "provenance": provenance(),
         }
-        return _clean(summary)
+        return strict_json(summary)
 
 
 def _nan(x):

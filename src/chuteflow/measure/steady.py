@@ -71,6 +71,7 @@ import math
 import numpy as np
 from scipy import stats
 
+from ..jsonable import strict
 from .timeseries import sliding_acceleration
 
 REGIMES = ("steady", "accelerating", "arrested", "undecided")
@@ -359,7 +360,7 @@ class RegimeDetector:
             self.detected_at = float(t[-1])
             self.steady_from = st["from"]
         ev["regime"] = self.regime
-        _clean(self.evidence)
+        self.evidence = strict(self.evidence)
         return self
 
     # ---- the three tests ------------------------------------------------------------------------------
@@ -446,7 +447,7 @@ class RegimeDetector:
         kstar = k / (max(int(n_particles), 1) * self.energy_scale)
         i0 = int(np.searchsorted(t, start - 1e-12))
         st = self._steady(t, u, k, kstar, n_particles, float(t[-1] - t[i0]), layers, start=i0)
-        return _clean(st)
+        return strict(st)
 
     def _steady(self, t, u, k, kstar, n_particles, span, layers, start: int | None = None) -> dict:
         st: dict = {"window_min": self.window, "covered": span >= self.window * (1 - 1e-12)}
@@ -511,20 +512,3 @@ class RegimeDetector:
             if self.regime == "steady":
                 return self.steady_from, self.detected_at
         return None
-
-
-def _clean(x):
-    """Plain floats for the evidence, None where not finite (strict JSON); in place for dicts."""
-    if isinstance(x, dict):
-        for key, v in x.items():
-            x[key] = _clean(v)
-        return x
-    if isinstance(x, list | tuple):
-        return [_clean(v) for v in x]
-    if isinstance(x, bool | np.bool_):
-        return bool(x)
-    if isinstance(x, int | np.integer):
-        return int(x)
-    if isinstance(x, float | np.floating):
-        return float(x) if math.isfinite(x) else None
-    return x
