@@ -29,21 +29,18 @@ def test_quick_reproduction_of_walton1993(tmp_path):
 
 
 def test_start_independence_of_the_20_per_d2_bed(tmp_path):
-    """Walton's section 1 starts a bed slightly faster than its expected steady speed.  The full study's
-    20 per d^2 bed (500 spheres in its 5 d cell) started at 1 m/s (below) and at its designated start
-    (2.86 m/s, above) ends in the same regime, steady, with mean velocities whose 95 % intervals overlap
-    (issue 11 measured 2.2-2.4 m/s approached from both sides in the 10 d cell; the old detector called the
-    start from 1 m/s accelerating at 1.06 s).  The same two cases are in the full study (docs/walton1993)."""
-    from chuteflow.reproduce import walton1993 as w
-
-    spec = w.study_spec(w.FULL)
+    """Walton's section 1 starts a bed slightly faster than its expected steady speed.  The 20 per d^2 bed
+    (2,000 spheres, 10 d cell) started at 1 m/s (below) and at 3 m/s (above) ends in the same regime,
+    steady, with mean velocities whose 95 % intervals overlap (issue 11 measured 2.2-2.4 m/s approached from
+    both sides; the old detector called the start from 1 m/s accelerating at 1.06 s).  In the full study's
+    5 d cell the same pair ends in two different states after 14 s (2.9 and 2.3 m/s, docs/walton1993): a cell
+    5 spheres across crystallises, and which crystal forms depends on the start."""
     out = {}
-    for v0, start in ((1.0, 1.0), (3.0, None)):
-        label, o = w._case(w.FULL, 20.0, start=start)
-        case = next(c for c in spec.expand() if c.label == label)
-        data = case.config.model_dump()
-        data["output"].update(plots=False, order=False)
-        out[v0] = run_case(Config.from_dict(data), tmp_path / f"v{v0:g}", quiet=True)
+    for v0 in (1.0, 3.0):
+        cfg = Config.from_dict({"particles": {"per_area": 20.0}, "init": {"mean_velocity": v0},
+                                "run": {"duration": 16.0},
+                                "output": {"plots": False, "snapshot_interval": None, "order": False}})
+        out[v0] = run_case(cfg, tmp_path / f"v{v0:g}", quiet=True)
     a, b = out[1.0], out[3.0]
     assert a["regime"] == b["regime"] == "steady", (a["regime"], b["regime"])
     ia, ib = a["intervals"]["mean_velocity"], b["intervals"]["mean_velocity"]

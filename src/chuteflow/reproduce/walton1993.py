@@ -797,9 +797,16 @@ def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
         return _no_steady(t, "no steady case in the depth series")
     r = next(s.loc[[s["v"].idxmin()]].itertuples())
     verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(*_interval(r, "upper_shear"), low=0.1)]
-    return Outcome(verdict, f"slowest: N={r.N:g}, v={_iv(r, 'v')} m/s; v_x grows by "
+    base = _base(t)
+    open_ = base[base["regime"].isin(OPEN) & (base["N"] >= 1.0)]
+    note = ""
+    if len(open_):  # an undecided or pending depth may be the slowest steady flow
+        verdict = INCONCLUSIVE
+        note = (f"the slowest flow is not known yet: {len(open_)} depth(s) of the series without a verdict "
+                f"(N = {', '.join(f'{n:g}' for n in sorted(open_['N']))})")
+    return Outcome(verdict, f"slowest steady: N={r.N:g}, v={_iv(r, 'v')} m/s; v_x grows by "
                    f"{_iv(r, 'upper_shear', 100, ' %')} of the surface speed across the upper half of its "
-                   f"{_g(r.top_d)} d (shearing throughout: > 10 %)")
+                   f"{_g(r.top_d)} d (shearing throughout: > 10 %)", note)
 
 
 def c_shear_thinner(t: pd.DataFrame) -> Outcome:
