@@ -156,7 +156,10 @@ def test_contact_force_is_minus_fn_k_plus_t_and_couple_is_k_cross_t(nlaw, tlaw, 
     f = np.array([fx, fy, fz])
     fn = -(f @ k)
     t = f + fn * k
-    assert fn > 0 and abs(t @ k) < 1e-18
+    # T is orthogonal to k up to the round-off of forming f = -F_N k + T and t = f + F_N k (operands of size
+    # |f|): a few ulps of |f| (an absolute 1e-18 is below one ulp of these 0.02-0.05 N forces; it failed on
+    # 2026-12-17's machine with |T . k| = 6.9e-18 N, 1.2 ulp of |T|)
+    assert fn > 0 and abs(t @ k) < 8 * np.finfo(float).eps * np.linalg.norm(f)
     np.testing.assert_allclose([cx, cy, cz], np.cross(k, t), rtol=1e-12, atol=1e-20)
     vt = vr - (vr @ k) * k
     np.testing.assert_allclose(t / np.linalg.norm(t), vt / np.linalg.norm(vt), rtol=1e-9)  # T along v_t
