@@ -77,7 +77,7 @@ def verify(
             console.print(f"wrote {json_file}", highlight=False)
         if plots is not None:
             for path in write_plots(report, plots):
-                console.print(f"wrote {path}", highlight=False)
+                console.print(f"wrote {path}", highlight=False, soft_wrap=True)
     except OSError as exc:
         raise ChuteflowError(f"cannot write {exc.filename!r}: {exc.strerror}") from None
     if not report.passed:
@@ -118,7 +118,7 @@ def contacts(
                           p.length, p.width)
     path = out or Path(directory) / f"contacts.{sim.step:010d}.lammpstrj"
     write_contacts(path, table, sim.step, p.length, p.width, float((st.positions[:, 2] + st.radii).max()))
-    console.print(f"wrote {path}: {len(table)} contacts at t = {sim.time:.4g} s", highlight=False)
+    console.print(f"wrote {path}: {len(table)} contacts at t = {sim.time:.4g} s", highlight=False, soft_wrap=True)
 
 
 @app.command()
@@ -127,7 +127,7 @@ def plot(directory: Annotated[Path, typer.Argument(help="run directory")]) -> No
     from .plots import plot_run
 
     for path in plot_run(directory):
-        console.print(f"wrote {path}", highlight=False)
+        console.print(f"wrote {path}", highlight=False, soft_wrap=True)
 
 
 @app.command()
