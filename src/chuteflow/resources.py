@@ -46,13 +46,14 @@ def _gib(n: float) -> str:
 
 def check_simulation(cfg: Config) -> None:
     """Refuse a bed that needs more memory than the machine has free."""
-    count = cfg.resolved().count
+    res = cfg.resolved()
+    count = res.count
     need = count * BYTES_PER_SPHERE
     free = available_memory()
     if need > MEMORY_SHARE * free:
         raise ChuteflowError(
             f"particles: {count:.3g} spheres (particles.per_area = {cfg.particles.per_area:g} on a "
-            f"{cfg.resolved().length:g} m x {cfg.resolved().width:g} m cell) need about {_gib(need)} "
+            f"{res.length:g} m x {res.width:g} m cell) need about {_gib(need)} "
             f"({BYTES_PER_SPHERE} B per sphere), more than {MEMORY_SHARE:.0%} of the {_gib(free)} free on this "
             "machine: reduce particles.per_area or chute.length / chute.width")
 
