@@ -103,19 +103,12 @@ def contacts(
 ) -> None:
     """Write the contacts of a run's latest checkpoint (pairs, overlap, normal and tangential force) as a
     LAMMPS-style local dump: force chains in OVITO."""
-    import numpy as np
-
     from .io import checkpoint
-    from .io.contacts_dump import contact_table, write_contacts
+    from .io.contacts_dump import write_contacts
 
     sim, _, _ = checkpoint.load(Path(directory) / "checkpoint.h5")
     p, st = sim.params, sim.state
-    order = np.argsort(sim.ids)  # state arrays are in id order: map the engine's pair indices onto them
-    rank = np.empty_like(order)
-    rank[order] = np.arange(order.size)
-    pl = sim.pairs
-    table = contact_table(st.positions, st.radii, st.ids, rank[pl.pair_i], rank[pl.pair_j], pl.pair_force,
-                          p.length, p.width)
+    table = sim.contact_table()
     path = out or Path(directory) / f"contacts.{sim.step:010d}.lammpstrj"
     write_contacts(path, table, sim.step, p.length, p.width, float((st.positions[:, 2] + st.radii).max()))
     console.print(f"wrote {path}: {len(table)} contacts at t = {sim.time:.4g} s", highlight=False, soft_wrap=True)

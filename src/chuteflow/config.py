@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .errors import ChuteflowError, ConfigError
 
@@ -153,6 +153,17 @@ class Output(_Section):
     plots: bool = True
     dump: bool = True
     vtu: bool = True
+    #: optional per-sphere snapshot columns (dump and VTU): "force", "torque", "coordination"
+    dump_columns: list[Literal["force", "torque", "coordination"]] = Field(default_factory=list)
+    #: a contact dump (pairs, overlap, normal and tangential force) beside each snapshot
+    contact_dump: bool = False
+
+    @field_validator("dump_columns")
+    @classmethod
+    def _no_repeats(cls, v: list[str]) -> list[str]:
+        if len(set(v)) != len(v):
+            raise ValueError(f"{v!r}: each column at most once")
+        return v
 
 
 class Neighbors(_Section):

@@ -10,6 +10,7 @@ step 0, so a resumed run sees exactly the steps an uninterrupted one does.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import platform
@@ -233,7 +234,17 @@ class Runner:
                 blocks.append(ProfileAccumulator())
             blocks[b].add(self.profiles, sim.time)
         if self.snapshot_every and (initial or c % self.snapshot_every == 0):
-            self.writer.write(sim.state, sim.step, sim.time)
+            self._snapshot()
+
+    def _snapshot(self) -> None:
+        sim, o = self.sim, self.sim.config.output
+        state = sim.state
+        if o.dump_columns:
+            f, t, z = sim.contact_state()
+            state = dataclasses.replace(state, forces=f if "force" in o.dump_columns else None,
+                                        torques=t if "torque" in o.dump_columns else None,
+                                        coordination=z if "coordination" in o.dump_columns else None)
+        self.writer.write(state, sim.step, sim.time, sim.contact_table() if o.contact_dump else None)
 
     def _decide(self) -> None:
         sim, st, cfg = self.sim, self.state, self.sim.config
@@ -363,7 +374,7 @@ class Runner:
             bds.attrs.update(diameter=p.diameter, steady_from=_nan(st["steady_from"]), regime=st["regime"],
                              description="time-averaged profiles of consecutive blocks of the averaging window")
             write_dataset(bds, self.out / "profile_blocks.nc")
-        self.writer.write(sim.state, sim.step, sim.time)
+        self._snapshot()
         summary = self.summary()
         write_json_atomic(self.out / "summary.json", summary)
         if cfg.output.plots:

@@ -38,6 +38,11 @@ class StateView:
     ids: np.ndarray
     unwrapped_positions: np.ndarray
     images: np.ndarray | None = None
+    #: optional per-sphere contact results (:meth:`Simulation.contact_state`): the force (N) and torque (N m)
+    #: of all contacts on each sphere at this step (gravity excluded) and its number of touching partners
+    forces: np.ndarray | None = None
+    torques: np.ndarray | None = None
+    coordination: np.ndarray | None = None
 
 
 class Simulation:
@@ -350,6 +355,31 @@ class Simulation:
         unwrapped[:, 1] += self.image[order, 1] * p.width
         return StateView(pos, v[order], w[order], self.quat[order], self.radius[order], self.mass[order],
                          self.frozen[order], self.ids[order], unwrapped, images)
+
+    def contact_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per sphere, in particle-id order: the summed contact force (N, 3) and torque (N m, 3) at the current
+        step (other spheres, frozen spheres and the plane; gravity excluded, as ``self.force`` holds it for the
+        kick) and the coordination number (touching partners, the plane counting as one)."""
+        pl = self.pairs
+        n = self.pos.shape[0]
+        on = np.any(pl.pair_force != 0.0, axis=1)
+        z = (np.bincount(pl.pair_i[on], minlength=n) + np.bincount(pl.pair_j[on], minlength=n)).astype(np.int64)
+        if self.base_plane:
+            z += ((self.radius - self.pos[:, 2] > 0.0) & ~self.frozen).astype(np.int64)
+        order = np.argsort(self.ids, kind="stable")
+        return self.force[order].copy(), self.torque[order].copy(), z[order]
+
+    def contact_table(self) -> np.ndarray:
+        """The touching sphere pairs at the current step as rows of :data:`chuteflow.io.contacts_dump.COLUMNS`
+        (ids, overlap, normal and tangential force on the first sphere)."""
+        from .io.contacts_dump import contact_table
+
+        order = np.argsort(self.ids, kind="stable")
+        rank = np.empty_like(order)
+        rank[order] = np.arange(order.size)  # the engine's indices onto id order
+        pl, p = self.pairs, self.params
+        return contact_table(self.pos[order], self.radius[order], self.ids[order], rank[pl.pair_i],
+                             rank[pl.pair_j], pl.pair_force, p.length, p.width)
 
     def mean_velocity(self) -> float:
         """Mean down-slope velocity of the free spheres (m/s)."""

@@ -100,9 +100,20 @@ def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
+#: config fields added after case keys were first issued: left out of the hash while at their defaults, so that
+#: a sweep begun before they existed keeps its keys (and resumes) under a newer chuteflow
+LATER_FIELDS = {"output": {"dump_columns": [], "contact_dump": False}}
+
+
 def case_hash(cfg: Config) -> str:
-    """Short hash (12 hex digits) of the effective config."""
-    text = json.dumps(cfg.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
+    """Short hash (12 hex digits) of the effective config (fields of :data:`LATER_FIELDS` that hold their
+    defaults left out)."""
+    dump = cfg.model_dump(mode="json")
+    for section, fields in LATER_FIELDS.items():
+        for name, default in fields.items():
+            if dump[section].get(name) == default:
+                del dump[section][name]
+    text = json.dumps(dump, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 

@@ -43,11 +43,15 @@ from .atomic import write_text
 
 COLUMNS = ("id", "type", "radius", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz", "omegax", "omegay",
            "omegaz", "quatw", "quati", "quatj", "quatk")
+#: optional per-atom columns (``output.dump_columns``), named as LAMMPS dumps them (OVITO maps ``fx`` to Force,
+#: ``tqx`` to Torque): the summed contact force (N; gravity excluded), its torque (N m) and the coordination
+#: number (touching partners, the base plane counting as one), from :meth:`Simulation.contact_state`
+EXTRA_COLUMNS = {"force": ("fx", "fy", "fz"), "torque": ("tqx", "tqy", "tqz"), "coordination": ("coordination",)}
 BOUNDARY = ("pp", "pp", "fm")
 FREE, FROZEN = 1, 2
 SNAPSHOT_DIR = "snapshots"
 _NAME = re.compile(r"dump\.(\d+)\.lammpstrj$")
-_INT_COLUMNS = ("id", "type", "ix", "iy", "iz")
+_INT_COLUMNS = ("id", "type", "ix", "iy", "iz", "coordination")
 
 
 class ParticleState(Protocol):
@@ -61,6 +65,7 @@ class ParticleState(Protocol):
     frozen: np.ndarray  # (N,) bool
     ids: np.ndarray  # (N,) int
     images: np.ndarray | None  # (N, 3) int periodic images (None: all zero)
+    # optional (None: not written): forces (N, 3) N, torques (N, 3) N m, coordination (N,) int
 
 
 @dataclass
@@ -124,6 +129,18 @@ class DumpFrame:
         return self._vec("quatw", "quati", "quatj", "quatk")
 
     @property
+    def forces(self) -> np.ndarray:
+        return self._vec("fx", "fy", "fz")
+
+    @property
+    def torques(self) -> np.ndarray:
+        return self._vec("tqx", "tqy", "tqz")
+
+    @property
+    def coordination(self) -> np.ndarray:
+        return self.columns["coordination"]
+
+    @property
     def length(self) -> float:
         return float(self.bounds[0, 1] - self.bounds[0, 0])
 
@@ -156,9 +173,22 @@ def latest_dump(run_dir: str | os.PathLike) -> Path | None:
     return dumps[-1] if dumps else None
 
 
+def _extras(state: ParticleState, n: int) -> tuple[list[str], list[np.ndarray]]:
+    """The optional columns ``state`` carries (:data:`EXTRA_COLUMNS`), names and (N, k) arrays."""
+    names, arrays = [], []
+    for attr, cols in (("forces", EXTRA_COLUMNS["force"]), ("torques", EXTRA_COLUMNS["torque"]),
+                       ("coordination", EXTRA_COLUMNS["coordination"])):
+        value = getattr(state, attr, None)
+        if value is not None:
+            names += list(cols)
+            arrays.append(np.asarray(value).reshape(n, len(cols)))
+    return names, arrays
+
+
 def format_frame(state: ParticleState, step: int, length: float, width: float,
                  time: float | None = None) -> str:
-    """The text of one dump frame of ``state`` in the periodic cell ``[0, length) x [0, width)`` (m)."""
+    """The text of one dump frame of ``state`` in the periodic cell ``[0, length) x [0, width)`` (m), with the
+    optional columns the state carries (``forces``, ``torques``, ``coordination``) after the standard ones."""
     pos = np.asarray(state.positions, dtype=float)
     n = pos.shape[0]
     rad = np.asarray(state.radii, dtype=float)
@@ -169,6 +199,7 @@ def format_frame(state: ParticleState, step: int, length: float, width: float,
                               np.asarray(state.orientations, dtype=float)])
     if floats.shape != (n, 14):
         raise ValueError(f"state arrays do not fit {n} particles: per-atom table has shape {floats.shape}")
+    extra_names, extra_arrays = _extras(state, n)
     order = np.argsort(ids, kind="stable")
     zlo = min(0.0, float(np.min(pos[:, 2] - rad))) if n else 0.0
     zhi = float(np.max(pos[:, 2] + rad)) if n else 0.0
@@ -179,12 +210,19 @@ def format_frame(state: ParticleState, step: int, length: float, width: float,
     head += ["ITEM: TIMESTEP", str(int(step)), "ITEM: NUMBER OF ATOMS", str(n),
              "ITEM: BOX BOUNDS " + " ".join(BOUNDARY),
              f"{0.0!r} {float(length)!r}", f"{0.0!r} {float(width)!r}", f"{zlo!r} {zhi!r}",
-             "ITEM: ATOMS " + " ".join(COLUMNS)]
+             "ITEM: ATOMS " + " ".join(COLUMNS + tuple(extra_names))]
     img = getattr(state, "images", None)
     img = np.zeros((n, 3), dtype=np.int64) if img is None else np.asarray(img, dtype=np.int64).reshape(n, 3)
     rows = zip(ids[order].tolist(), types[order].tolist(), floats[order].tolist(), img[order].tolist(), strict=True)
     body = [f"{i} {t} " + " ".join(map(repr, row[:4])) + f" {im[0]} {im[1]} {im[2]} " + " ".join(map(repr, row[4:]))
             for i, t, row, im in rows]
+    if extra_names:
+        cols = []
+        for a in extra_arrays:
+            a = a[order]
+            cols.append([" ".join(str(int(v)) for v in r) if a.dtype.kind in "iu" else " ".join(map(repr, r))
+                         for r in a.tolist()])
+        body = [b + " " + " ".join(parts) for b, *parts in zip(body, *cols, strict=True)]
     return "\n".join(head + body) + "\n"
 
 

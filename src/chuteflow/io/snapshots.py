@@ -4,6 +4,7 @@ Layout in the run directory::
 
     snapshots/dump.<step>.lammpstrj     (OVITO: open dump.*.lammpstrj)
     snapshots/particles.<step>.vtu
+    snapshots/contacts.<step>.lammpstrj (output.contact_dump: the touching pairs, OVITO reads them as bonds)
     particles.pvd                       (ParaView: the VTU series with their times)
 """
 
@@ -12,7 +13,10 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .dump import ParticleState, dump_path, write_dump
+import numpy as np
+
+from .contacts_dump import write_contacts
+from .dump import SNAPSHOT_DIR, ParticleState, dump_path, write_dump
 from .vtk import PVD_NAME, add_to_pvd, vtu_path, write_vtu
 
 
@@ -31,9 +35,18 @@ class SnapshotWriter:
     def pvd_path(self) -> Path:
         return self.run_dir / PVD_NAME
 
-    def write(self, state: ParticleState, step: int, time: float) -> list[Path]:
-        """Write the snapshot of ``state`` at ``step`` / ``time`` (s); returns the files written."""
+    def contacts_path(self, step: int) -> Path:
+        return self.run_dir / SNAPSHOT_DIR / f"contacts.{int(step):010d}.lammpstrj"
+
+    def write(self, state: ParticleState, step: int, time: float, contacts: np.ndarray | None = None) -> list[Path]:
+        """Write the snapshot of ``state`` at ``step`` / ``time`` (s), and the contact table ``contacts``
+        (:func:`chuteflow.io.contacts_dump.contact_table`) where given; returns the files written."""
         out: list[Path] = []
+        if contacts is not None:
+            pos, rad = np.asarray(state.positions), np.asarray(state.radii)
+            top = float((pos[:, 2] + rad).max()) if len(rad) else 0.0
+            self.contacts_path(step).parent.mkdir(parents=True, exist_ok=True)
+            out.append(write_contacts(self.contacts_path(step), contacts, step, self.length, self.width, top))
         if self.dump:
             out.append(write_dump(dump_path(self.run_dir, step), state, step, self.length, self.width,
                                   time=time))

@@ -2,8 +2,9 @@
 
 Each VTU holds the sphere centres as points (one ``vertex`` cell each) with point data ``radius`` (m),
 ``velocity`` (m/s, 3), ``angular_velocity`` (rad/s, 3), ``orientation`` (quaternion w, i, j, k), ``id`` and
-``type`` (1 free, 2 frozen).  In ParaView: open ``particles.pvd``, representation *Point Gaussian*, scale by
-``radius`` (or the *Glyph* filter with sphere glyphs scaled by ``radius``).
+``type`` (1 free, 2 frozen), and where the state carries them (``output.dump_columns``) ``force`` (N, 3),
+``torque`` (N m, 3) and ``coordination``.  In ParaView: open ``particles.pvd``, representation *Point
+Gaussian*, scale by ``radius`` (or the *Glyph* filter with sphere glyphs scaled by ``radius``).
 """
 
 from __future__ import annotations
@@ -39,6 +40,10 @@ def particle_mesh(state: ParticleState) -> meshio.Mesh:
         "id": np.asarray(state.ids, dtype=np.int64),
         "type": np.where(np.asarray(state.frozen, dtype=bool), FROZEN, FREE).astype(np.int32),
     }
+    for name, attr in (("force", "forces"), ("torque", "torques"), ("coordination", "coordination")):
+        value = getattr(state, attr, None)
+        if value is not None:
+            data[name] = np.asarray(value)
     for name, arr in data.items():
         if arr.shape[0] != n:
             raise ValueError(f"state.{name}: {arr.shape[0]} values for {n} particles")
