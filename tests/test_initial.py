@@ -25,11 +25,31 @@ def test_random_packing_never_overlaps(per_area, solids_fraction):
     assert pos.shape == (n, 3)
     assert _min_distance(pos, lx, ly) >= d
     assert np.all(pos[:, 2] >= 0.5 * d) and np.all((pos[:, :2] >= 0) & (pos[:, :2] < [lx, ly]))
+    # the layer's solids fraction is at most the requested one, and not far below it: n (pi/6) d^3 over the
+    # column from the base to max(H, top sphere), H = n (pi/6) d^3 / (L_x L_y phi) the column it was asked
+    # to fill (Walton 1993, section 1; the lattice fallback for phi > 0.3 may need a taller column)
+    height = max(n * np.pi / 6 * d**3 / (lx * ly * solids_fraction), d)
+    column = max(height, pos[:, 2].max() + 0.5 * d)
+    phi = n * np.pi / 6 * d**3 / (lx * ly * column)
+    assert phi <= solids_fraction * (1 + 1e-9) and (phi >= 0.5 * solids_fraction or height == d)
+    if n >= 200:  # placed at random: filling the column, and spread evenly over the base (chi-square)
+        assert pos[:, 2].max() - pos[:, 2].min() > 0.6 * (height - d)
+        counts = np.histogram2d(pos[:, 0], pos[:, 1], bins=4, range=[[0, lx], [0, ly]])[0].ravel()
+        chi2 = ((counts - n / 16) ** 2 / (n / 16)).sum()
+        assert chi2 < 37.7  # the 99.9 % point of chi-square with 15 degrees of freedom
 
 
 @pytest.mark.parametrize("per_area", [1.0, 2.0])
 def test_sparse_beds_start(per_area):
     """The paper's 1-2 spheres per d^2 (section 3) start and run."""
     sim = Simulation(Config.from_dict({"particles": {"per_area": per_area}}))
-    sim.run(steps=10)
     assert sim.n_mobile == int(per_area * 100)
+    v0, _ = sim.synchronous_velocities()
+    n = sim.n_mobile
+    # initial velocities: mean down-slope speed 1 m/s, spread 0.05 m/s per component (init defaults), to
+    # 4 standard errors
+    assert abs(v0[:, 0].mean() - 1.0) < 4 * 0.05 / np.sqrt(n) + 1e-3
+    assert abs(v0[:, 1:].mean()) < 4 * 0.05 / np.sqrt(2 * n) + 1e-3
+    assert 0.8 * 0.05 < v0[:, 1:].std() < 1.2 * 0.05
+    sim.run(steps=10)
+    assert np.isfinite(sim.pos).all() and (sim.pos[:, 2] > 0).all()

@@ -272,5 +272,5 @@ def test_unknown_study_is_refused_in_one_line():
 
 @pytest.mark.parametrize("n", [1.24, 40.0])
 def test_study_labels_name_the_case(n):
-    label, o = w._case(w.FULL, n, k=10.0)
+    label, o = w.study_case(w.FULL, n, k=10.0)
     assert f"N={n:g}" in label and o["contact.k_load"] == 1000.0 and o["base.friction"] == 0.4

@@ -52,8 +52,10 @@ def test_momentum_conserved_in_isolated_periodic_box(rng):
     vel[:, 2] *= 0.1
     sim = Simulation.from_arrays(cfg, pos, vel, omg)
     p0 = (sim.mass[:, None] * sim.vel).sum(axis=0)
+    k0 = sim.kinetic_energy()[0]
     sim.run(steps=4000)
-    assert sim.contact_count() >= 0
+    # the spheres collided (momentum is conserved trivially without forces): inelastic contacts dissipated
+    assert sim.energy[:, 1].sum() > 0.01 * k0 and sim.kinetic_energy()[0] < k0
     p1 = (sim.mass[:, None] * sim.vel).sum(axis=0)
     assert np.max(np.abs(sim.pos[:, 2] - sim.radius)) > 0 and sim.pos[:, 2].min() > sim.radius[0]
     scale = np.sum(sim.mass * np.linalg.norm(sim.vel, axis=1))
@@ -80,10 +82,11 @@ def test_elastic_frictionless_gas_keeps_its_energy(rng):
     pos, vel, omg = _gas(40, rng, cfg, speed=0.3)
     sim = Simulation.from_arrays(cfg, pos, vel, omg)
     e0 = _total_energy(sim)
-    contacts = 0
+    touching = 0  # chunk ends with a contact in progress: the gas does collide
     while sim.step < 100_000:
-        sim.run(steps=2000)
-        contacts += sim.rebuilds
+        sim.run(steps=200)
+        touching += _in_contact(sim)
+    assert touching >= 5
     while _in_contact(sim):
         sim.run(steps=1)
     assert 100_000 <= sim.step < 101_000
@@ -94,7 +97,6 @@ def test_elastic_frictionless_gas_keeps_its_energy(rng):
 
 def _straddle_run(shift, steps=800):
     cfg = box_config(contact={"friction": 0.5})
-    d = 1e-3
     base = np.array([[0.0002, 0.0049, 0.005], [0.0090, 0.0051, 0.0052]])
     vel = np.array([[-0.15, 0.03, 0.0], [0.15, -0.02, 0.01]])
     omg = np.array([[0.0, 40.0, 0.0], [10.0, 0.0, -30.0]])
@@ -107,7 +109,6 @@ def _straddle_run(shift, steps=800):
         sim.run(steps=1)
         forces.append(sim.force.copy())
         hist.append(sim.pairs.history.sum(axis=0) if sim.pairs.size else np.zeros(sim.model.history))
-    assert d > 0
     return np.array(forces), np.array(hist), sim
 
 

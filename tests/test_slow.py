@@ -56,4 +56,5 @@ def test_flat_base_high_friction_keeps_rolling(tmp_path):
     s = run_case(cfg, tmp_path / "mu1", quiet=True)
     assert s["regime"] != "arrested"
     assert s["final_mean_velocity"] > 0.05
-    json.dumps(s)
+    on_disk = json.loads((tmp_path / "mu1" / "summary.json").read_text())
+    assert on_disk["regime"] == s["regime"] and on_disk["final_mean_velocity"] == s["final_mean_velocity"]

@@ -135,10 +135,11 @@ def test_killed_sweep_started_again_redoes_nothing_finished(tmp_path):
                              "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     t0 = time.time()
     finished: list[Path] = []
-    while not finished and time.time() - t0 < 120 and proc.poll() is None:
+    while not finished and time.time() - t0 < 600 and proc.poll() is None:
         finished = list(out.glob("cases/*/summary.json"))
         time.sleep(0.05)
-    assert finished, proc.stderr.read().decode() if proc.poll() is not None else "no case finished in 120 s"
+    # 600 s: a hang guard (the first case compiles the kernels after an edit), not a speed target
+    assert finished, proc.stderr.read().decode() if proc.poll() is not None else "no case finished in 600 s"
     proc.kill()
     proc.wait(timeout=30)
     # the worker and its case process notice and stop (the case writes its checkpoint)
@@ -173,7 +174,10 @@ def test_invalid_override_is_reported_and_the_rest_complete(tmp_path):
     assert errors[2].startswith("contact.friction = -1.0")
     for _, row in result.table.iloc[1:].iterrows():
         assert (tmp_path / "out" / row["dir"] / "error.txt").read_text().strip() == row["error"]
-    assert t["regime"].iloc[0] in ("steady", "undecided", "accelerating", "arrested")
+    # the table carries each case's own verdict: the finished one's from its summary, the failed ones "failed"
+    done = json.loads((tmp_path / "out" / result.table["dir"].iloc[0] / "summary.json").read_text())
+    assert t["regime"].iloc[0] == done["regime"] and done["stop_reason"]
+    assert list(result.table["regime"].iloc[1:]) == ["failed", "failed"]
     assert len(pd.read_csv(tmp_path / "out" / "sweep.csv")) == 3
 
 

@@ -68,8 +68,8 @@ class Particles(_Section):
 class Contact(_Section):
     """Sphere-sphere contact laws and their parameters (Walton 1993, sections 2.1-2.2)."""
 
-    normal: Literal["walton-braun", "linear"] = "walton-braun"
-    tangential: Literal["walton", "linear-history"] = "walton"
+    normal: str = "walton-braun"  # a name of contact.registry.NORMAL (the one list of laws)
+    tangential: str = "walton"  # a name of contact.registry.TANGENTIAL
     k_load: Stiffness = DEFAULT_K_LOAD
     k_unload: Stiffness | None = None
     restitution: float = Field(0.85, gt=0, le=1)
@@ -78,6 +78,16 @@ class Contact(_Section):
     gamma: float = Field(1.0 / 3.0, ge=0, allow_inf_nan=False)
     damping_normal: float | None = Field(None, ge=0, allow_inf_nan=False)
     damping_tangential: float | None = Field(None, ge=0, allow_inf_nan=False)
+
+    @field_validator("normal", "tangential")
+    @classmethod
+    def _registered(cls, v: str, info) -> str:
+        from .contact import registry
+
+        laws = registry.NORMAL if info.field_name == "normal" else registry.TANGENTIAL
+        if v not in laws:
+            raise ValueError(f"must be one of {', '.join(repr(k) for k in laws)} (the registered laws)")
+        return v
 
 
 class Base(_Section):

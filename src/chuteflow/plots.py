@@ -49,6 +49,7 @@ from matplotlib.figure import Figure
 from .errors import ChuteflowError
 from .io.dump import ParticleState, latest_dump, read_dump_frame
 from .io.netcdf import read_dataset
+from .measure.profiles import flow_top
 
 FIG1 = "fig1.png"
 TIMESERIES = "timeseries.png"
@@ -251,13 +252,14 @@ def _attr(ds: xr.Dataset | None, *names: str) -> float | None:
 
 
 def _profile_top(ds: xr.Dataset | None) -> float | None:
+    """Top (m) of a profile dataset's solids: :func:`chuteflow.measure.profiles.flow_top` at 99.9 % of the
+    higher of its instantaneous and cumulative profiles."""
     if ds is None or "z" not in ds.coords:
         return None
     z = np.asarray(ds["z"].values, dtype=float)
-    for phi in _profile_pair(ds, "solids_fraction"):
-        if phi is not None and phi.size == z.size and np.any(phi > 1e-3):
-            return float(z[np.nonzero(phi > 1e-3)[0][-1]])
-    return float(z.max()) if z.size else None
+    tops = [flow_top(z, phi, 0.999) for phi in _profile_pair(ds, "solids_fraction")
+            if phi is not None and phi.size == z.size and np.any(phi > 0)]
+    return max(tops) if tops else (float(z.max()) if z.size else None)
 
 
 def _draw_profile(ax: Axes, ds: xr.Dataset | None, name: str, unit: float, xlabel: str, ylabel: str,

@@ -36,7 +36,7 @@ from .jsonable import default as json_default
 from .jsonable import strict as strict_json
 from .measure import ProfileAccumulator, Profiles, RegimeDetector, Snapshot, TimeSeries
 from .measure.averages import steady_averages
-from .measure.timeseries import layer_arrays
+from .measure.timeseries import energy_residual, layer_arrays
 from .simulation import Simulation
 from .units import reduced_time
 
@@ -418,11 +418,10 @@ class Runner:
         dk = float(ts["kinetic"][-1] - ts["kinetic"][i0])
         ds = float(ts["stored_normal"][-1] + ts["stored_tangential"][-1]
                    - ts["stored_normal"][i0] - ts["stored_tangential"][i0])
-        residual = dw - dn - dtn - dk - ds
-        scale = max(abs(dw), dn + dtn, 1e-300)
+        residual, relative = energy_residual(dw, dn, dtn, dk, ds)
         energy = {"interval_s": float(t[-1] - t[i0]), "gravity_work": dw, "dissipation_normal": dn,
                   "dissipation_tangential": dtn, "kinetic_change": dk, "stored_change": ds,
-                  "residual": residual, "residual_relative": residual / scale if t[-1] > t[i0] else None,
+                  "residual": residual, "residual_relative": relative if t[-1] > t[i0] else None,
                   "normal_fraction": dn / (dn + dtn) if dn + dtn > 0 and steady else None,
                   "tangential_fraction": dtn / (dn + dtn) if dn + dtn > 0 and steady else None}
         intervals = {name: iv[name] for name in ("mean_velocity", "mass_flux", "flow_height", "max_overlap",

@@ -15,7 +15,7 @@ from .config import Config, Resolved
 from .contact.registry import ContactModel, get_model
 from .engine import engine
 from .errors import ChuteflowError
-from .threads import idle_cores
+from .threads import SPHERES_PER_THREAD, idle_cores
 
 
 @dataclass(frozen=True)
@@ -201,16 +201,12 @@ class Simulation:
         self.drift = np.zeros(3)
         self.since = np.zeros(1, dtype=np.int64)
 
-    #: without run.threads, one numba thread per this many spheres (small cells lose more to fork-join
-    #: overhead than they gain: measured 1.2e6 vs 4e4 particle-steps/s for 50 spheres on 1 vs 2 threads)
-    SPHERES_PER_THREAD = 250
-
     @classmethod
     def _threads(cls, threads: int | None, n: int) -> None:
         """``run.threads``, else one per SPHERES_PER_THREAD spheres but no more than the idle cores
         (:mod:`chuteflow.threads`: a thread on a busy core stalls every step)."""
         if threads is None:
-            threads = max(1, n // cls.SPHERES_PER_THREAD)
+            threads = max(1, n // SPHERES_PER_THREAD)
             if threads > 1:
                 threads = min(threads, idle_cores())
         numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))

@@ -4,7 +4,7 @@ A numba parallel region (OpenMP here) ends at a barrier, twice per step: a threa
 process keeps busy gets a time slice every few milliseconds, and every step waits for it.  Measured on the
 2-core machine with the other core busy: the default case ran 16.5x slower on 2 threads than on 1 (issue 12).
 So the default thread count is the number of cores that are idle when the run starts (sampled from
-``/proc/stat`` over :data:`SAMPLE_S`), never more than the bed can use (``Simulation.SPHERES_PER_THREAD``).
+``/proc/stat`` over :data:`SAMPLE_S`), never more than the bed can use (:data:`SPHERES_PER_THREAD`).
 A run's results do not depend on its thread count (bit-identical on any), so this choice is safe.
 """
 
@@ -13,6 +13,10 @@ from __future__ import annotations
 import os
 import time
 
+#: at most one numba thread per this many spheres, for a run without run.threads and for a sweep's cases: the
+#: parallel loops of a small cell cost more in synchronisation than they gain (50 spheres: 1.2e6 particle-steps/s
+#: on 1 thread, 4e4 on 2 of a busy 2-core machine)
+SPHERES_PER_THREAD = 250
 #: seconds over which the cores' idle time is sampled
 SAMPLE_S = 0.1
 #: a core counts as idle when at least this share of the sample was idle

@@ -163,7 +163,24 @@ def test_contact_force_is_minus_fn_k_plus_t_and_couple_is_k_cross_t(nlaw, tlaw, 
     np.testing.assert_allclose([cx, cy, cz], np.cross(k, t), rtol=1e-12, atol=1e-20)
     vt = vr - (vr @ k) * k
     np.testing.assert_allclose(t / np.linalg.norm(t), vt / np.linalg.norm(vt), rtol=1e-9)  # T along v_t
-    assert np.any(hist != 0.0)  # the laws' history was written back
-    # the cap can leave more energy in the tangential spring than before (LAMMPS's rescaling with a strong
-    # dashpot), so only the normal part is signed; the tangential bookkeeping is checked in its own tests
-    assert dn >= 0.0 and math.isfinite(dtan)
+    # the composition is exactly the two laws on the contact's geometry: F_N, the normal loss, the tangential
+    # force, its loss and the history each law writes (from a virgin contact)
+    vn = vr @ k
+    ds = (vr - vn * k) * dt
+    if nlaw == dispatch.WALTON_BRAUN:
+        fn_law, dn_law, a_max = walton_braun.force(K1, K2, 0.0, 1e-5, 0.0)
+        assert hist[0, 0] == a_max == 1e-5
+    else:
+        fn_law, dn_law = linear.normal_force(K1, 10.0, 1e-5, -vn, dt, m)
+    assert fn == pytest.approx(fn_law, rel=1e-14) and dn == dn_law
+    if tlaw == dispatch.WALTON:
+        tx, ty, tz, dt_law, t_star, f_prev, direction = walton.force(K0, MU, 1.0 / 3.0, *k, *ds, fn_law, 0.0, 0.0,
+                                                                     0.0, 0.0, 0.0, 0.0)
+        spring = np.array([tx, ty, tz])
+        np.testing.assert_array_equal(hist[0, nh + 3:], [t_star, f_prev, direction])
+    else:
+        tx, ty, tz, dt_law, *spring = linear.tangential_force(K0, MU, 5.0, 0.0, *k, *ds, *(vr - vn * k), fn_law, m,
+                                                              0.0, 0.0, 0.0)
+    np.testing.assert_allclose(t, [tx, ty, tz], rtol=1e-12, atol=1e-12 * np.linalg.norm(t))
+    np.testing.assert_array_equal(hist[0, nh:nh + 3], spring)
+    assert np.any(hist[0, nh:nh + 3] != 0.0) and dtan == dt_law

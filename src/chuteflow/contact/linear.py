@@ -23,6 +23,8 @@ from numba import njit
 
 NORMAL_NAME = "linear"
 NORMAL_HISTORY = 0
+#: F_N may turn negative (the dashpot pulls as the spheres part), as in LAMMPS without ``limit_damping``
+NORMAL_REPULSIVE = False
 TANGENTIAL_NAME = "linear-history"
 TANGENTIAL_HISTORY = 3  # shear displacement s (vector)
 TANGENTIAL_VECTOR_COLUMNS = (0, 1, 2)

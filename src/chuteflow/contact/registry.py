@@ -23,13 +23,16 @@ class Law:
     history: int
     vector_columns: tuple[int, ...]
     parameters: Callable
+    #: normal laws: whether F_N >= 0 at every step (no cohesion, no pulling dashpot)
+    repulsive: bool = True
 
 
 NORMAL: dict[str, Law] = {
     walton_braun.NAME: Law(dispatch.WALTON_BRAUN, walton_braun.NAME, walton_braun.force, walton_braun.energy,
-                           walton_braun.HISTORY, walton_braun.VECTOR_COLUMNS, walton_braun.parameters),
+                           walton_braun.HISTORY, walton_braun.VECTOR_COLUMNS, walton_braun.parameters,
+                           walton_braun.REPULSIVE),
     linear.NORMAL_NAME: Law(dispatch.LINEAR, linear.NORMAL_NAME, linear.normal_force, linear.normal_energy,
-                            linear.NORMAL_HISTORY, (), linear.normal_parameters),
+                            linear.NORMAL_HISTORY, (), linear.normal_parameters, linear.NORMAL_REPULSIVE),
 }
 
 TANGENTIAL: dict[str, Law] = {

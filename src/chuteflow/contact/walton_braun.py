@@ -17,6 +17,8 @@ from numba import njit
 
 NAME = "walton-braun"
 HISTORY = 1  # alpha_max
+#: F_N >= 0 always (Walton 1993, section 2.1: unloading ends at alpha_0, never attractive)
+REPULSIVE = True
 VECTOR_COLUMNS = ()
 
 

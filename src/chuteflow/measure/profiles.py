@@ -161,6 +161,22 @@ def _contact_stress(pos, pair_i, pair_j, pf, base_force, lx, ly, lo, dz, nb, out
         _spread(0.0, pos[a, 2], lo, dz, nb, t, out)
 
 
+def flow_top(z, phi, fraction: float = 0.99) -> float:
+    """Height (m) below which ``fraction`` of the solids of a solids-fraction profile lie: the top edge of
+    the bin where the cumulative sum of ``phi`` (bins of equal width centred at ``z``, m) reaches it.  The
+    one profile-based flow top (the study's measures, the figures' axis limits)."""
+    z = np.asarray(z, dtype=float)
+    phi = np.nan_to_num(np.asarray(phi, dtype=float))
+    c = np.cumsum(phi)
+    if not c.size:
+        return math.nan
+    if c[-1] <= 0:
+        return float(z[-1])
+    k = int(np.searchsorted(c, fraction * c[-1]))
+    w = float(z[1] - z[0]) if len(z) > 1 else 0.0
+    return float(z[min(k, len(z) - 1)] + 0.5 * w)
+
+
 def slab_volumes(z: np.ndarray, radii: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Exact volume (m^3) of each sphere (centre height z, radius r) inside each slab [e_k, e_k+1): (N, K).
 

@@ -82,6 +82,16 @@ def mass_flux(masses, velocities, frozen, box) -> float:
     return float(np.sum(np.asarray(masses)[mob] * np.asarray(velocities)[mob, 0]) / (box[0] * box[1]))
 
 
+def energy_residual(work: float, normal: float, tangential: float, kinetic: float, stored: float
+                    ) -> tuple[float, float]:
+    """The energy balance over an interval: R = dW - dD_n - dD_t - dK - dE_s (J; gravity's work, normal and
+    tangential dissipation, change of kinetic and of stored spring energy) and R / S with
+    S = max(|dW|, dD_n + dD_t, |dK| + |dE_s|) (NaN where S = 0).  The one definition (time series, summary)."""
+    res = work - normal - tangential - kinetic - stored
+    scale = max(abs(work), normal + tangential, abs(kinetic) + abs(stored))
+    return res, (res / scale if scale > 0 else math.nan)
+
+
 def height_fraction(z, radii, fraction: float = 0.99) -> float:
     """Height h (m) below which ``fraction`` of the total sphere volume lies (exact caps, bisection)."""
     z = np.asarray(z, dtype=float)
@@ -246,9 +256,7 @@ class TimeSeries:
                          dt=row["dissipation_tangential"] - ref["dissipation_tangential"],
                          k=row["kinetic"] - ref["kinetic"],
                          s=(en + et) - (ref["stored_normal"] + ref["stored_tangential"]))
-            res = d["w"] - d["dn"] - d["dt"] - d["k"] - d["s"]
-            scale = max(abs(d["w"]), d["dn"] + d["dt"], abs(d["k"]) + abs(d["s"]))
-            rel = res / scale if scale > 0 else math.nan
+            res, rel = energy_residual(d["w"], d["dn"], d["dt"], d["k"], d["s"])
             if key == "interval":
                 row.update(interval_gravity_work=d["w"], interval_dissipation_normal=d["dn"],
                            interval_dissipation_tangential=d["dt"], interval_kinetic_change=d["k"],

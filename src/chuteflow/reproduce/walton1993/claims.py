@@ -1,0 +1,588 @@
+"""Walton (1993) section 3 as code: each claim, the test that decides it, and its verdict."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED, order, place, robust, share, wilson
+from .table import _num
+
+
+@dataclass(frozen=True)
+class Outcome:
+    verdict: str
+    measured: str
+    note: str = ""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A statement of section 3, how it is tested, the test, and a possible reason when it fails."""
+
+    id: str
+    paper: str
+    test: str
+    evaluate: Callable[[pd.DataFrame], Outcome]
+    if_fails: str = ""
+
+
+def _close(a: pd.Series, b: float) -> pd.Series:
+    return pd.Series(np.isclose(a.astype(float), b, rtol=1e-6, atol=1e-9), index=a.index)
+
+
+def _designated(t: pd.DataFrame) -> pd.DataFrame:
+    """Cases started at the study's designated speed (not the start-pair probes nor the arrest
+    realisations, which start at 1 m/s), when the table says (column ``designated``)."""
+    return t[t["designated"].fillna(True).astype(bool)] if "designated" in t.columns else t
+
+
+def _std(t: pd.DataFrame) -> pd.DataFrame:
+    """Cases at 17 deg with the default stiffness and friction above tan(theta), designated starts."""
+    t = _designated(t)
+    return t[_close(t["angle"], 17.0) & _close(t["k_factor"], 1.0) & (t["mu"] > math.tan(math.radians(17.0)))]
+
+
+def _base(t: pd.DataFrame) -> pd.DataFrame:
+    """The depth series: e = 0.85, mu = 0.4 (spheres and plane), 17 deg, default stiffness."""
+    s = _std(t)
+    return s[_close(s["e"], 0.85) & _close(s["mu"], 0.4) & _close(s["mu_base"], 0.4)]
+
+
+def _steady(t: pd.DataFrame) -> pd.DataFrame:
+    return t[t["regime"] == "steady"]
+
+
+def _g(x: float) -> str:
+    return f"{x:.3g}" if isinstance(x, float | int | np.floating) and math.isfinite(x) else "n/a"
+
+
+def spearman(x: Sequence[float], y: Sequence[float]) -> float:
+    """Spearman's rank correlation (nan with fewer than 3 points or a constant series)."""
+    x, y = pd.Series(list(x), dtype=float), pd.Series(list(y), dtype=float)
+    if len(x) < 3 or x.nunique() < 2 or y.nunique() < 2:
+        return math.nan
+    return float(np.corrcoef(x.rank(), y.rank())[0, 1])
+
+
+def _interval(r, name: str) -> tuple[float, float]:
+    """(low, high) of a table column with its ``_lo``/``_hi`` columns (velocity: v_lo, v_hi)."""
+    if name == "v":
+        return _num(getattr(r, "v_lo", math.nan)), _num(getattr(r, "v_hi", math.nan))
+    return _num(getattr(r, f"{name}_lo", math.nan)), _num(getattr(r, f"{name}_hi", math.nan))
+
+
+def _iv(r, name: str, scale: float = 1.0, unit: str = "") -> str:
+    lo, hi = _interval(r, name)
+    mid = _num(getattr(r, name, math.nan))
+    if math.isfinite(lo) and math.isfinite(hi):
+        return f"{_g(mid * scale)} [{_g(lo * scale)}, {_g(hi * scale)}]{unit}"
+    return f"{_g(mid * scale)}{unit}"
+
+
+def _undecided_note(rows: pd.DataFrame) -> str:
+    n = int((rows["regime"] == "undecided").sum()) if len(rows) else 0
+    failed = int((rows["status"] != "done").sum()) if len(rows) else 0
+    parts = []
+    if n:
+        und = rows[rows["regime"] == "undecided"]
+        tau = und["tau_v"].astype(float) if "tau_v" in und.columns else pd.Series(dtype=float)
+        why = ""
+        if tau.notna().any():
+            why = (f"; their mean velocity's correlation time is {_g(float(tau.min()))}-{_g(float(tau.max()))} s, "
+                   f"so their windows of {_g(float(und['test_window'].min()))}-"
+                   f"{_g(float(und['test_window'].max()))} s hold {_g(float(und['n_eff'].min()))}-"
+                   f"{_g(float(und['n_eff'].max()))} effective samples (the test needs 10)")
+        parts.append(f"{n} of the {len(rows)} cases concerned reached no verdict within run.duration "
+                     f"(undecided): longer runs would decide them{why}")
+    if failed:
+        parts.append(f"{failed} failed or did not finish")
+    return "; ".join(parts)
+
+
+#: verdicts of a case that say nothing yet about a claim (a longer run, or the finished study, decides)
+OPEN = ("undecided", "pending", "failed", "interrupted")
+
+
+def _unresolved(regime: str) -> str:
+    """The claim's verdict when a case it needs steady is not: inconclusive if the case has no verdict yet,
+    does not hold if it is accelerating or arrested."""
+    return INCONCLUSIVE if regime in OPEN else FAILS
+
+
+def _no_steady(t: pd.DataFrame, measured: str) -> Outcome:
+    """No steady case to judge: inconclusive while the study has cases without a verdict (longer runs may
+    give steady ones), not tested otherwise."""
+    open_ = int(t["regime"].isin(OPEN).sum()) if "regime" in t.columns and len(t) else 0
+    if open_:
+        return Outcome(INCONCLUSIVE, measured, f"{open_} cases of the study have no verdict yet (undecided or "
+                       "pending)")
+    return Outcome(UNTESTED, measured)
+
+
+def _all_regime(rows: pd.DataFrame, regime: str, what: str) -> Outcome:
+    """Every case in ``rows`` has ``regime``: holds; one has another verdict: does not hold; some undecided
+    (and none contradicting): inconclusive."""
+    if not len(rows):
+        return Outcome(UNTESTED, f"no {what} case in this study")
+    got = ", ".join(f"N={r.N:g} mu={r.mu:g} theta={r.angle:g}: {r.regime}" for r in rows.itertuples())
+    decided = rows[rows["regime"].isin(["steady", "accelerating", "arrested"])]
+    if (decided["regime"] != regime).any():
+        return Outcome(FAILS, got, _undecided_note(rows))
+    if len(decided) < len(rows):
+        return Outcome(INCONCLUSIVE, got, _undecided_note(rows))
+    return Outcome(HOLDS, got)
+
+
+def c_low_friction(t: pd.DataFrame) -> Outcome:
+    tan = np.tan(np.radians(t["angle"].astype(float)))
+    return _all_regime(t[(t["mu"] < tan) & (t["mu_base"] < tan)], "accelerating", "mu < tan(theta)")
+
+
+def c_sparse(t: pd.DataFrame) -> Outcome:
+    return _all_regime(t[(t["N"] <= 0.5 + 1e-9) & (t["mu"] > np.tan(np.radians(t["angle"].astype(float))))],
+                       "accelerating", "N/d^2 <= 0.5")
+
+
+def c_high_friction(t: pd.DataFrame) -> Outcome:
+    """Arrest on the flat plane is a rare event: the fraction of realisations (mu > 2 tan theta, every seed)
+    that arrest within their run, with Wilson's interval; holds when its lower bound exceeds 1/2 (most beds
+    arrest), does not hold when its upper bound is below 1/2."""
+    tan = np.tan(np.radians(t["angle"].astype(float)))
+    every = t[(t["mu"] > 2 * tan - 1e-9) & (t["mu_base"] > 2 * tan - 1e-9)]
+    rows = every[every["status"] == "done"]
+    if not len(every):
+        return Outcome(UNTESTED, "no case with mu >= 2 tan(theta) in this study")
+    if not len(rows):
+        return Outcome(INCONCLUSIVE, f"none of the {len(every)} realisations with mu >= 2 tan(theta) has finished",
+                       _undecided_note(every))
+    parts = []
+    for mu, g in rows.groupby("mu"):
+        k, n = int((g["regime"] == "arrested").sum()), len(g)
+        p, lo, hi = wilson(k, n)
+        when = g.loc[g["regime"] == "arrested", "simulated_time"]
+        flowing = g.loc[g["regime"] != "arrested", "v_final"]
+        parts.append(f"mu={mu:g} ({mu / math.tan(math.radians(float(g['angle'].iloc[0]))):.2f} tan theta): "
+                     f"{k} of {n} arrested within {_g(float(g['simulated_time'].max()))} s, fraction {_g(p)} "
+                     f"[{_g(lo)}, {_g(hi)}]" + (f", at {', '.join(f'{x:.2g}' for x in when)} s" if len(when) else "")
+                     + (f"; the others end at {_g(float(flowing.min()))}-{_g(float(flowing.max()))} m/s"
+                        if len(flowing) else ""))
+    strict = rows[rows["mu"] > 2 * np.tan(np.radians(rows["angle"].astype(float))) + 1e-3]
+    k, n = int((strict["regime"] == "arrested").sum()), len(strict)
+    p, lo, hi = wilson(k, n)
+    verdict = HOLDS if lo > 0.5 else FAILS if hi < 0.5 else INCONCLUSIVE
+    return Outcome(verdict, "; ".join(parts) + f" -- pooled over mu > 2 tan theta: {k} of {n}, {_g(p)} "
+                   f"[{_g(lo)}, {_g(hi)}]")
+
+
+def c_one_two(t: pd.DataFrame) -> Outcome:
+    s = _std(t)
+    rows = s[(s["N"] >= 1.0) & (s["N"] <= 2.0)]
+    if not len(rows):
+        return Outcome(UNTESTED, "no case with 1-2 spheres per d^2")
+    parts, votes = [], []
+    for r in rows.itertuples():
+        deeper = _steady(s[_close(s["e"], r.e) & _close(s["mu"], r.mu) & (s["N"] >= 2.5)])
+        if r.regime != "steady":
+            parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {r.regime}")
+            votes.append(0 if r.regime in OPEN else -1)
+            continue
+        if not len(deeper):
+            parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_iv(r, 'v')} (no deeper steady case)")
+            continue
+        o = [order(r.v_lo, r.v_hi, d.v_lo, d.v_hi) for d in deeper.itertuples()]
+        votes.append(1 if all(x == -1 for x in o) else -1 if any(x == 1 for x in o) else 0)
+        parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: v={_iv(r, 'v')} m/s vs deeper lowest "
+                     f"{_iv(deeper.loc[deeper['v'].idxmin()], 'v')}")
+    if not votes:
+        return Outcome(UNTESTED, "; ".join(parts))
+    verdict = HOLDS if all(v == 1 for v in votes) else FAILS if any(v == -1 for v in votes) else INCONCLUSIVE
+    return Outcome(verdict, "; ".join(parts), _undecided_note(rows) if verdict != HOLDS else "")
+
+
+def _monotone_pairs(g: pd.DataFrame, x: str, y: str, sign: int) -> tuple[int, int, int]:
+    """Consecutive pairs (sorted by x) of y: resolved in the direction ``sign``, resolved against it,
+    unresolved."""
+    g = g.sort_values(x)
+    good = bad = open_ = 0
+    rows = list(g.itertuples())
+    for a, b in zip(rows[:-1], rows[1:], strict=True):
+        lo_a, hi_a = _interval(a, y)
+        lo_b, hi_b = _interval(b, y)
+        o = order(lo_b, hi_b, lo_a, hi_a)
+        if o == sign:
+            good += 1
+        elif o == -sign:
+            bad += 1
+        else:
+            open_ += 1
+    return good, bad, open_
+
+
+def _trend_verdict(good: int, bad: int, open_: int, need: float = 0.75) -> str:
+    total = good + bad + open_
+    if not total:
+        return UNTESTED
+    if bad == 0 and good / total >= need - 1e-12:
+        return HOLDS
+    if bad > good or (good + open_) / total < need - 1e-12:
+        return FAILS
+    return INCONCLUSIVE
+
+
+def c_depth_speed(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    s = s[s["N"] >= 1.0]
+    parts, g_all, b_all, o_all = [], 0, 0, 0
+    for (e, mu), g in s.groupby(["e", "mu"]):
+        if g["N"].nunique() < 3:
+            continue
+        g = g.sort_values("N")
+        good, bad, open_ = _monotone_pairs(g, "N", "v", +1)
+        g_all, b_all, o_all = g_all + good, b_all + bad, o_all + open_
+        parts.append(f"e={e:g} mu={mu:g}: rho={_g(spearman(g['N'], g['v']))}, faster/slower/unresolved "
+                     f"{good}/{bad}/{open_} (v = " + ", ".join(_iv(r, "v") for r in g.itertuples()) +
+                     f" m/s at N = {', '.join(f'{n:g}' for n in g['N'])})")
+    if not parts:
+        return _no_steady(t, "no series with 3 or more steady depths")
+    return Outcome(_trend_verdict(g_all, b_all, o_all), "; ".join(parts))
+
+
+def _robust_share(rows: pd.DataFrame, prop: str, need: float, what: str, t: pd.DataFrame) -> Outcome:
+    if not len(rows):
+        return _no_steady(t, f"no steady {what} case with a profile")
+    res = [robust(getattr(r, prop, None), _num(getattr(r, f"{prop}_blocks", math.nan))) for r in rows.itertuples()]
+    verdict, yes, no, unresolved = share(res, need)
+    def one(r, x) -> str:
+        frac = _num(getattr(r, f"{prop}_blocks", math.nan))
+        return (f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {'yes' if x else 'no' if x is False else 'unresolved'} "
+                f"(average {'yes' if getattr(r, prop, None) else 'no'}, {_g(100 * frac)} % of blocks)")
+
+    parts = [one(r, x) for r, x in zip(rows.itertuples(), res, strict=True)]
+    return Outcome(verdict, f"{yes} of {len(rows)} robustly, {no} robustly not, {unresolved} unresolved "
+                   f"(need {100 * need:g} %): " + "; ".join(parts))
+
+
+def c_shallow_monotonic(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    return _robust_share(s[s["N"] < 5], "velocity_monotonic", 0.75, "N < 5", t)
+
+
+def c_deep_plug(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    rows = s[s["N"] >= 10]
+    out = _robust_share(rows, "plug", 0.5, "N >= 10", t)
+    if len(rows) and "shear_thickness_d" in rows:
+        detail = "; ".join(f"N={r.N:g} e={r.e:g}: delta={_iv(r, 'shear_thickness_d')} d of {_g(r.top_d)} d, "
+                           f"spread above {_g(r.plug_spread)}" for r in rows.itertuples())
+        out = Outcome(out.verdict, out.measured + " -- " + detail, out.note)
+    return out
+
+
+def c_shallow_density(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    return _robust_share(s[s["N"] < 2.5], "density_decreasing", 0.75, "N < 2.5", t)
+
+
+def c_intermediate_density(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    return _robust_share(s[(s["N"] >= 2.5) & (s["N"] < 10)], "density_interior_maximum", 0.75, "2.5 <= N < 10",
+                         t)
+
+
+def c_deepest_density(t: pd.DataFrame) -> Outcome:
+    b = _base(t)
+    b = b[b["N"] >= 10]
+    if not len(b):
+        return Outcome(UNTESTED, "no case with N >= 10 in the depth series")
+    r = b.loc[b["N"].idxmax()]
+    if r["regime"] != "steady":
+        return Outcome(_unresolved(r["regime"]), f"N={r['N']:g}: {r['regime']}", _undecided_note(b.loc[[r.name]]))
+    x = robust(r.get("uniform_plug"), _num(r.get("uniform_plug_blocks")))
+    verdict = HOLDS if x else FAILS if x is False else INCONCLUSIVE
+    cr = r.get("crystalline_plug", math.nan)
+    rr = next(b.loc[[r.name]].itertuples())
+    return Outcome(verdict, f"N={r['N']:g}: plug {'yes' if r.get('plug') else 'no'}, solids fraction "
+                   f"{_iv(rr, 'plug_phi')} (variation {_g(100 * _num(r.get('plug_phi_cv')))} %) above delta = "
+                   f"{_iv(rr, 'shear_thickness_d')} d, {_iv(rr, 'shear_phi')} below; uniform plug in "
+                   f"{_g(100 * _num(r.get('uniform_plug_blocks')))} % of blocks" +
+                   (f"; crystal-like fraction in the plug {_g(cr)}" if isinstance(cr, float) and math.isfinite(cr)
+                    else ""))
+
+
+def _pairs(t: pd.DataFrame, column: str, sign: int) -> Outcome:
+    """Neighbouring restitutions at the same (N, mu): the more elastic's ``column`` is larger (sign +1) or
+    smaller (-1), resolved by the 95 % intervals."""
+    s = _steady(_std(t))
+    s = s[s["N"] >= 1.0]
+    good = bad = open_ = 0
+    parts = []
+    for (n, mu), g in s.groupby(["N", "mu"]):
+        if len(g) < 2 or column not in g:
+            continue
+        a, b, c = _monotone_pairs(g, "e", column, sign)
+        good, bad, open_ = good + a, bad + b, open_ + c
+        parts.append(f"N={n:g} mu={mu:g}: " + ", ".join(f"e={r.e:g}: {_iv(r, column)}"
+                                                        for r in g.sort_values("e").itertuples()))
+    if not good + bad + open_:
+        return _no_steady(t, "no depth with steady cases of two or more restitutions")
+    return Outcome(_trend_verdict(good, bad, open_),
+                   f"as claimed/against/unresolved: {good}/{bad}/{open_} neighbouring pairs ({'; '.join(parts)})")
+
+
+def c_elastic_slower(t: pd.DataFrame) -> Outcome:
+    return _pairs(t, "v", -1)
+
+
+def c_elastic_shear(t: pd.DataFrame) -> Outcome:
+    return _pairs(t, "shear_thickness_d", +1)
+
+
+def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
+    s = _steady(_base(t))
+    s = s[s["upper_shear"].notna()] if "upper_shear" in s else s.iloc[0:0]
+    if not len(s):
+        return _no_steady(t, "no steady case in the depth series")
+    r = next(s.loc[[s["v"].idxmin()]].itertuples())
+    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(*_interval(r, "upper_shear"), low=0.1)]
+    base = _base(t)
+    open_ = base[base["regime"].isin(OPEN) & (base["N"] >= 1.0)]
+    note = ""
+    if len(open_):  # an undecided or pending depth may be the slowest steady flow
+        verdict = INCONCLUSIVE
+        note = (f"the slowest flow is not known yet: {len(open_)} depth(s) of the series without a verdict "
+                f"(N = {', '.join(f'{n:g}' for n in sorted(open_['N']))})")
+    return Outcome(verdict, f"slowest steady: N={r.N:g}, v={_iv(r, 'v')} m/s; v_x grows by "
+                   f"{_iv(r, 'upper_shear', 100, ' %')} of the surface speed across the upper half of its "
+                   f"{_g(r.top_d)} d (shearing throughout: > 10 %)", note)
+
+
+def c_shear_thinner(t: pd.DataFrame) -> Outcome:
+    s = _steady(_base(t))
+    s = s[(s["N"] >= 1.0) & s["shear_fraction"].notna()] if "shear_fraction" in s else s.iloc[0:0]
+    if len(s) < 3:
+        return _no_steady(t, f"{len(s)} steady depths in the depth series (need 3)")
+    s = s.sort_values("N")
+    good, bad, open_ = _monotone_pairs(s, "N", "shear_fraction", -1)
+    return Outcome(_trend_verdict(good, bad, open_),
+                   f"thinner/thicker/unresolved {good}/{bad}/{open_}; rho = {_g(spearman(s['N'], s['shear_fraction']))}"
+                   "; delta/top = " + ", ".join(_iv(r, "shear_fraction") for r in s.itertuples()) + " at N = " +
+                   ", ".join(f"{n:g}" for n in s["N"]))
+
+
+def c_angle_range(t: pd.DataFrame) -> Outcome:
+    b = t[_close(t["e"], 0.85) & _close(t["mu"], 0.4) & _close(t["mu_base"], 0.4) & _close(t["k_factor"], 1.0)]
+    b = _designated(b)
+    if not len(b):
+        return Outcome(UNTESTED, "no mu = 0.4 case")
+    counts = b.groupby("N")["angle"].nunique()
+    n = counts.idxmax()
+    rows = b[_close(b["N"], n)].sort_values("angle")
+    if rows["angle"].nunique() < 2:
+        return Outcome(UNTESTED, "no angle series")
+    steady = rows[rows["regime"] == "steady"]["angle"]
+    maybe = rows[rows["regime"].isin(["steady", *OPEN])]["angle"]
+    got = ", ".join(f"{a:g} deg: {r}" for a, r in zip(rows["angle"], rows["regime"], strict=True))
+    ok = steady.nunique() >= 2 and float(steady.max() - steady.min()) >= 3.0
+    could = maybe.nunique() >= 2 and float(maybe.max() - maybe.min()) >= 3.0
+    span = f"steady from {steady.min():g} to {steady.max():g} deg" if len(steady) else "no steady angle"
+    verdict = HOLDS if ok else INCONCLUSIVE if could else FAILS
+    return Outcome(verdict, f"N={n:g}: {got} ({span})", "" if ok else _undecided_note(rows))
+
+
+def c_energy_split(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    s = s[s["normal_fraction"].notna() & s["tangential_fraction"].notna()]
+    if not len(s):
+        return _no_steady(t, "no steady case with an energy balance")
+    res = [min(place(*_interval(r, "normal_fraction"), low=0.1), place(*_interval(r, "tangential_fraction"), low=0.1))
+           for r in s.itertuples()]
+    verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
+    lo = s["normal_fraction_lo"].min()
+    hi = s["normal_fraction_hi"].max()
+    return Outcome(verdict, f"collisional (normal) share of the dissipation {_g(100 * s['normal_fraction'].min())}-"
+                   f"{_g(100 * s['normal_fraction'].max())} % (95 % intervals within {_g(100 * lo)}-{_g(100 * hi)} %), "
+                   f"frictional (tangential) the rest, over {len(s)} steady cases")
+
+
+def _stiffness(t: pd.DataFrame, deep: bool) -> tuple[float | None, pd.DataFrame]:
+    b = t[_close(t["e"], 0.85) & _close(t["mu"], 0.4) & _close(t["mu_base"], 0.4) & _close(t["angle"], 17.0)]
+    b = _designated(b)
+    depths = sorted(set(b.loc[b["k_factor"] > 1.0 + 1e-9, "N"]))
+    depths = [n for n in depths if (n >= 10 if deep else n < 5)]
+    if not depths:
+        return None, b.iloc[0:0]
+    n = depths[-1] if deep else depths[0]
+    return n, b[_close(b["N"], n)].sort_values("k_factor")
+
+
+def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any, Any], int],
+                   unit: str) -> Outcome:
+    n, rows = _stiffness(t, deep)
+    if n is None:
+        return Outcome(UNTESTED, f"no stiffness series at a {'deep (>= 10)' if deep else 'shallow (< 5)'} depth")
+    ref = rows[_close(rows["k_factor"], 1.0)]
+    got = ", ".join(f"K1x{r.k_factor:g}: {r.regime}, {_iv(r, column)}{unit}" for r in rows.itertuples())
+    if not len(ref):
+        return Outcome(UNTESTED, f"N={n:g}: {got}, no K1 x 1 case")
+    if not (rows["regime"] == "steady").all():
+        verdict = INCONCLUSIVE if rows["regime"].isin(["steady", *OPEN]).all() else FAILS
+        return Outcome(verdict, f"N={n:g}: {got}", "needs every case of the series steady: " +
+                       (_undecided_note(rows) or "they are not"))
+    a = next(ref.itertuples())
+    res = [test(a, b) for b in rows[rows["k_factor"] > 1.0 + 1e-9].itertuples()]
+    verdict = HOLDS if res and all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
+    return Outcome(verdict, f"N={n:g}: {got}")
+
+
+def c_stiff_deep_slower(t: pd.DataFrame) -> Outcome:
+    # slower by >= 5 %: the stiffer's interval below 0.95 x K1 x 1's
+    return _stiff_compare(t, True, "v", lambda a, b: order(b.v_lo, b.v_hi, 0.95 * a.v_lo, 0.95 * a.v_hi) * -1,
+                          " m/s")
+
+
+def c_stiff_deep_shear(t: pd.DataFrame) -> Outcome:
+    return _stiff_compare(t, True, "shear_thickness_d",
+                          lambda a, b: order(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d")),
+                          " d")
+
+
+def c_stiff_shallow(t: pd.DataFrame) -> Outcome:
+    # within 10 %: the stiffer's interval inside [0.9, 1.1] x the K1 x 1 mean (whose own interval widens it)
+    def test(a, b) -> int:
+        lo = 0.9 * a.v_hi
+        hi = 1.1 * a.v_lo
+        return place(b.v_lo, b.v_hi, lo, hi)
+
+    return _stiff_compare(t, False, "v", test, " m/s")
+
+
+def c_overlap_deep(t: pd.DataFrame) -> Outcome:
+    b = _base(t)
+    rows = b[b["N"] >= 40]
+    if not len(rows):
+        return Outcome(UNTESTED, "no case with 40 spheres per d^2 in this study")
+    r = next(rows.itertuples())
+    if r.regime != "steady":
+        return Outcome(_unresolved(r.regime), f"N={r.N:g} ({r.regime})")
+    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(r.overlap_lo_d, r.overlap_hi_d, 0.02, 0.1)]
+    return Outcome(verdict, f"N={r.N:g} ({r.regime}): {_iv(r, 'overlap', 100, ' % of d')} "
+                   f"(mean over the averaging window of the largest overlap)".replace("overlap'", "overlap"))
+
+
+def c_overlap_shallow(t: pd.DataFrame) -> Outcome:
+    s = _steady(_std(t))
+    s = s[(s["N"] < 5) & s["overlap_d"].notna()]
+    if not len(s):
+        return _no_steady(t, "no steady case with N < 5")
+    res = [place(r.overlap_lo_d, r.overlap_hi_d, high=0.01) for r in s.itertuples()]
+    verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
+    return Outcome(verdict, f"largest overlap {_g(100 * s['overlap_d'].min())}-{_g(100 * s['overlap_d'].max())} % "
+                   f"of d (95 % upper bounds up to {_g(100 * s['overlap_hi_d'].max())} %) over {len(s)} steady "
+                   "cases with N < 5")
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("low-friction", "when mu is less than the tangent of the angle of inclination, the entire assembly "
+          "simply accelerates unboundedly", "every case with mu (spheres and plane) < tan(theta) is "
+          "'accelerating' (a steady verdict: does not hold; undecided: inconclusive)", c_low_friction),
+    Claim("sparse", "very sparse flows (0.5 particles per d^2) also accelerated unboundedly",
+          "every case with N/d^2 <= 0.5 (mu > tan theta) is 'accelerating'", c_sparse,
+          "spheres rolling on a flat frictional plane lose energy only in occasional collisions, so a sparse "
+          "layer accelerates slowly; a short run may end before the detector sees a persistent growth"),
+    Claim("one-two", "flows with between one and two particles per unit area arrive at steady-state "
+          "velocities that are slower than other flow depths", "each case with 1 <= N/d^2 <= 2 (17 deg, "
+          "default K1) is steady and its 95 % interval of mean velocity lies below that of every steady deeper "
+          "case (N/d^2 >= 2.5) of its (e, mu)",
+          c_one_two),
+    Claim("depth-speed", "the mean velocities of the simulated flows tended to increase as the number of "
+          "particles per unit area increases (deep assemblies flow faster than shallow ones)",
+          "consecutive depths of each (e, mu) series of >= 3 steady depths: "
+          ">= 75 % of the pairs faster with disjoint 95 % intervals and none slower", c_depth_speed),
+    Claim("shallow-velocity", "shallow flows (fewer than 5 particles per d^2) usually exhibit monotonically "
+          "increasing velocity profiles", "in >= 75 % of the steady cases with N/d^2 < 5, robustly (the "
+          "average and >= 75 % of the blocks), the v_x of d/2 slabs never drops by more than 5 % of its maximum "
+          "going up", c_shallow_monotonic),
+    Claim("deep-plug", "deeper flows often exhibit a non-shearing region riding over the top of a relatively "
+          "thin shearing layer", "in >= 50 % of the steady cases with N/d^2 >= 10: shear layer delta (height "
+          "where v_x reaches 95 % of the surface speed, that of the top 1 d of the bed) <= half the flow height "
+          "(99 % of the solids below it), >= 2 d of bed above it, v_x above it within 10 %", c_deep_plug,
+          "a thicker shear layer than Walton's would follow from stiffer effective contacts or a shorter "
+          "averaging time"),
+    Claim("shallow-density", "the shallowest flows (fewer than 2.5 per d^2) exhibit monotonically decreasing "
+          "density profiles with height above the incline", "in >= 75 % of the steady cases with N/d^2 < 2.5, "
+          "robustly, the solids fraction in 1 d slabs from the plane never rises by more than 0.02 going up",
+          c_shallow_density),
+    Claim("intermediate-density", "intermediate depth flows exhibit a maximum solids fraction somewhere "
+          "inside the flow region", "in >= 75 % of the steady cases with 2.5 <= N/d^2 < 10, robustly, "
+          "the largest solids fraction of the 1 d slabs is in neither the lowest nor the highest slab",
+          c_intermediate_density),
+    Claim("deepest-density", "the deepest flows exhibit an essentially uniform (random close packed or "
+          "crystal) non-shearing region above a lower density shearing region", "deepest case of the depth "
+          "series: a plug (as above) whose 1 d slabs vary by <= 10 % in solids fraction and are denser than "
+          "the slabs of the shear layer", c_deepest_density),
+    Claim("elastic-slower", "more elastic particles flow slower", "for neighbouring restitutions at the same "
+          "(N/d^2, mu), steady cases: the more elastic slower (disjoint 95 % intervals) in >= 75 % of the pairs, "
+          "faster in none", c_elastic_slower),
+    Claim("elastic-shear", "more elastic particles have a deeper shearing layer at the bottom",
+          "same pairs: the more elastic has the thicker shear layer delta (block intervals) in >= 75 % of them, "
+          "the thinner in none", c_elastic_shear),
+    Claim("slowest-shear", "the slowest flows exhibit shearing throughout their height", "slowest steady case "
+          "of the depth series: still shearing in its upper half, v_x growing there by > 10 % of the surface "
+          "speed (no non-shearing region)", c_slowest_shear_throughout),
+    Claim("shear-thinner", "as the flows get deeper, the thickness of the shearing layer tends to decrease "
+          "(a smaller fraction of the bed is shearing)", "consecutive steady depths of the depth series: "
+          "delta / flow height smaller (disjoint block intervals) in >= 75 % of the pairs, larger in none",
+          c_shear_thinner),
+    Claim("high-friction", "arrested flow for coefficients of friction greatly exceeding the inclination angle "
+          "tangent (e.g., by more than a factor of 2)", "arrest is a rare event on a flat plane: the fraction "
+          "of realisations (seeds) with mu (spheres and plane) > 2 tan(theta) that arrest within their run, with "
+          "Wilson's 95 % interval, exceeds 1/2 (holds) or stays below it (does not hold); mu = 2 tan(theta) "
+          "reported beside", c_high_friction,
+          "on a flat frictional plane a bed stops only when the spheres touching the plane jam into a dense "
+          "monolayer (a rare event: 1 of 21 realisations within ~4 s, and none of 3 in LAMMPS, at mu = 1, 5 per "
+          "d^2); until then its bottom layer rolls, which the plane's friction does not resist, and the bed "
+          "flows slowly (0.10-0.13 m/s); on a rough base of frozen spheres the same bed stops within 0.4 s "
+          "(README, 'What we found'; tests/test_runner.py)"),
+    Claim("angle-range", "a significant range of inclination angles that will result in steady flows for a "
+          "given set of assembly properties is expected to exist (mu = 0.4)", "mu = 0.4 angle series: steady "
+          "at >= 2 angles spanning >= 3 deg", c_angle_range),
+    Claim("energy-split", "the total energy loss is a result of a combination of both frictional sliding and "
+          "collisional losses", "every steady case (17 deg, default K1): the 95 % intervals of the normal "
+          "(collisional) and tangential (frictional) shares of the dissipation each above 10 %", c_energy_split),
+    Claim("stiff-deep-slower", "increasing the stiffness by 1 or 2 orders of magnitude produced lower mean flow "
+          "velocities for the flows deeper than 10 per unit area", "deep stiffness series: every steady "
+          "K1 x 10 / x 100 case's velocity interval below 0.95 x that of K1 x 1", c_stiff_deep_slower),
+    Claim("stiff-deep-shear", "increasing the stiffness significantly increased the depth of the shearing "
+          "layer (deep flows)", "deep stiffness series: the delta interval of every stiffer case above that of K1 x 1",
+          c_stiff_deep_shear),
+    Claim("stiff-shallow", "the shallow flows (less than 5 per d^2) were relatively insensitive to the stiffness",
+          "shallow stiffness series: the velocity interval of every stiffer case inside 0.9-1.1 x K1 x 1's",
+          c_stiff_shallow),
+    Claim("overlap-deep", "relatively soft particles produce dynamic loads in the rapid shearing lower layer "
+          "with up to 5 % of a diameter overlap (40 per d^2)", "N/d^2 = 40, K1 x 1: the 95 % interval of the mean "
+          "over the averaging window of the largest overlap inside 2-10 % of d", c_overlap_deep),
+    Claim("overlap-shallow", "even the softest particles (shallow flows, < 5 per d^2) only experienced dynamic "
+          "overlaps of one half of one percent of a particle diameter", "steady cases with N/d^2 < 5 at K1 x 1: "
+          "the 95 % interval of the largest overlap (mean over the averaging window) below 1 % of d",
+          c_overlap_shallow),
+)
+
+
+def evaluate_claims(table: pd.DataFrame, claims: Sequence[Claim] = CLAIMS) -> list[tuple[Claim, Outcome]]:
+    """Each claim with its outcome on the study table (a claim whose test raises is reported, not fatal)."""
+    out = []
+    for c in claims:
+        try:
+            o = c.evaluate(table)
+        except Exception as exc:  # a broken test must not hide the others
+            o = Outcome(UNTESTED, f"the test failed: {type(exc).__name__}: {exc}")
+        if o.verdict == FAILS and c.if_fails:
+            o = Outcome(o.verdict, o.measured, "; ".join(x for x in (o.note, "possible reason: " + c.if_fails) if x))
+        out.append((c, o))
+    return out

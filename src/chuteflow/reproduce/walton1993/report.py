@@ -1,0 +1,198 @@
+"""The report (report.md, report.html) and ``reproduce``: run the study, evaluate the claims, write."""
+
+from __future__ import annotations
+
+import base64
+import html
+import math
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from rich.console import Console
+
+from ... import __version__
+from ...errors import ChuteflowError
+from ...io.atomic import write_text
+from ...sweep import (
+    available_cores,
+    gather,
+    run_sweep,
+)
+from ..evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED
+from .claims import Claim, Outcome, _g, _iv, evaluate_claims
+from .figures import figures
+from .study import FULL, PAPER, QUICK, Settings, estimate, study_spec
+from .table import study_table
+
+
+def _md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
+    def cell(x: str) -> str:
+        return str(x).replace("|", "\\|").replace("\n", " ")
+
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(cell(x) for x in r) + " |" for r in rows]
+    return "\n".join(lines)
+
+
+def _html_table(header: Sequence[str], rows: Sequence[Sequence[str]], verdict_col: int | None = None) -> str:
+    h = "<tr>" + "".join(f"<th>{html.escape(x)}</th>" for x in header) + "</tr>"
+    body = []
+    for r in rows:
+        cells = []
+        for i, x in enumerate(r):
+            cls = ""
+            if i == verdict_col:
+                cls = {HOLDS: "holds", FAILS: "fails", INCONCLUSIVE: "inconclusive"}.get(x, "untested")
+            cells.append(f'<td class="{cls}">{html.escape(str(x))}</td>' if cls else f"<td>{html.escape(str(x))}</td>")
+        body.append("<tr>" + "".join(cells) + "</tr>")
+    return "<table>" + h + "".join(body) + "</table>"
+
+
+def claims_rows(results: Sequence[tuple[Claim, Outcome]]) -> list[list[str]]:
+    return [[str(i + 1), c.paper, c.test, o.measured, o.verdict, o.note] for i, (c, o) in enumerate(results)]
+
+
+CLAIM_HEADER = ("#", "claim (Walton 1993, section 3)", "test", "measured", "verdict", "note")
+CASE_HEADER = ("case", "N/d^2", "e", "mu", "theta", "K1 x", "cell (d)", "v0 (m/s)", "seed", "regime",
+               "v (m/s) [95 %]", "final v (m/s)", "base traction / tan(theta) - 1", "steady from (s)", "t end (s)",
+               "tau_v (s)", "n_eff", "delta (d) [95 %]", "delta/top", "v profile", "density", "wall (s)")
+
+
+def case_rows(t: pd.DataFrame) -> list[list[str]]:
+    rows = []
+    for r in t.sort_values(["angle", "k_factor", "mu", "e", "N"]).itertuples():
+        mono = getattr(r, "velocity_monotonic", None)
+        rows.append([r.case, _g(r.N), _g(r.e), _g(r.mu), _g(r.angle), _g(r.k_factor),
+                     _g(getattr(r, "cell", math.nan)), _g(getattr(r, "v0", math.nan)),
+                     _g(getattr(r, "seed", math.nan)),
+                     r.regime if r.status == "done" else f"{r.status}: {r.error}", _iv(r, "v"), _g(r.v_final),
+                     _g(getattr(r, "traction_deviation", math.nan)), _g(r.steady_from),
+                     _g(r.simulated_time), _g(getattr(r, "tau_v", math.nan)), _g(getattr(r, "n_eff", math.nan)),
+                     _iv(r, "shear_thickness_d") if hasattr(r, "shear_thickness_d") else "n/a",
+                     _g(getattr(r, "shear_fraction", math.nan)),
+                     "" if mono is None or (isinstance(mono, float) and math.isnan(mono)) else
+                     ("monotonic" if mono else "not monotonic"),
+                     str(getattr(r, "density_shape", "") or "") if isinstance(getattr(r, "density_shape", ""), str)
+                     else "", _g(r.wall_time)])
+    return rows
+
+
+def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequence[tuple[Claim, Outcome]],
+                 figs: Sequence[tuple[str, Path]], wall: float | None = None) -> tuple[Path, Path]:
+    """``report.md`` and ``report.html`` (figures embedded) in ``out``."""
+    counts = {v: sum(o.verdict == v for _, o in results) for v in (HOLDS, FAILS, INCONCLUSIVE, UNTESTED)}
+    done = t[t["status"] == "done"]
+    intro = [
+        f"Reproduction of {PAPER}, section 3, with chuteflow {__version__} "
+        f"({time.strftime('%Y-%m-%d %H:%M')}), study '{settings.name}'.",
+        f"{len(t)} cases ({len(done)} finished; regimes: " +
+        ", ".join(f"{k} {v}" for k, v in done["regime"].value_counts().items()) + "); "
+        f"case run time {_g(float(np.nansum(done['wall_time'])))} s in total" +
+        (f", this invocation {wall:.0f} s wall" if wall is not None else "") + ".",
+        f"Claims: {counts[HOLDS]} hold, {counts[FAILS]} do not hold, {counts[INCONCLUSIVE]} inconclusive, "
+        f"{counts[UNTESTED]} not tested.",
+        "A verdict rests on 95 % intervals (block means over each case's averaging window; Wilson's interval "
+        "for fractions of realisations): a comparison holds or fails only when the intervals are disjoint, "
+        "else it is inconclusive, as it could flip between two realisations (chuteflow.reproduce.evidence).",
+        "Spheres of d = 1 mm, m = 1.492e-6 kg, Walton-Braun normal force, Walton's tangential force, "
+        "a flat frictional plane with the spheres' friction, g = 9.8 m/s^2; " + (
+            "each case starts at 1.25 x its expected speed (a power law through the measured 5 and 20 per d^2 "
+            "speeds), at least 1 m/s, as Walton's section 1 does; the start-pair and arrest cases at 1 m/s. "
+            if settings.name == "full" else "initial mean velocity 1 m/s. ") +
+        "Every verdict below is computed from the measured summaries and time-averaged profiles "
+        "(chuteflow.reproduce.walton1993); thresholds are given with each test.",
+        *settings.notes,
+    ]
+    claims = claims_rows(results)
+    cases = case_rows(t)
+    md = ["# Walton (1993), section 3, reproduced", "", *[p + "\n" for p in intro], "## Claims", "",
+          _md_table(CLAIM_HEADER, claims), "", "## Figures", ""]
+    for cap, p in figs:
+        md += [f"![{cap}]({p.relative_to(out).as_posix()})", "", f"*{cap}*", ""]
+    md += ["## Cases", "", _md_table(CASE_HEADER, cases), "",
+           "Per-case data: `cases/<case>/` (summary.json, profiles.nc, timeseries.nc); all cases: sweep.csv, "
+           "sweep.nc.", ""]
+    md_path = out / "report.md"
+    write_text(md_path, "\n".join(md))
+    style = ("body{font-family:sans-serif;max-width:1200px;margin:2em auto;font-size:14px}"
+             "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #bbb;padding:3px 6px;"
+             "vertical-align:top}th{background:#eee}td.holds{background:#d4f4d4}td.fails{background:#f8d0d0}"
+             "td.inconclusive{background:#fbeec8}td.untested{background:#eee}img{max-width:100%}figure{margin:1.5em 0}")
+    body = ["<h1>Walton (1993), section 3, reproduced</h1>", *[f"<p>{html.escape(p)}</p>" for p in intro],
+            "<h2>Claims</h2>", _html_table(CLAIM_HEADER, claims, verdict_col=4), "<h2>Figures</h2>"]
+    for cap, p in figs:
+        data = base64.b64encode(p.read_bytes()).decode()
+        body.append(f'<figure><img src="data:image/png;base64,{data}" alt="{html.escape(cap)}">'
+                    f"<figcaption>{html.escape(cap)}</figcaption></figure>")
+    body += ["<h2>Cases</h2>", _html_table(CASE_HEADER, cases)]
+    html_path = out / "report.html"
+    html_path.write_text(f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>Walton 1993 reproduced"
+                         f"</title><style>{style}</style></head><body>{''.join(body)}</body></html>")
+    return md_path, html_path
+
+
+def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float | None = None,
+           console: Console | None = None) -> Path:
+    """Evaluate the claims on a finished sweep in ``out`` and write the report (``report.md``, ``report.html``,
+    ``figures/``, and the case table ``cases.csv``: one row per case, every measure with its interval);
+    returns report.md."""
+    t = study_table(sweep_table, out, settings)
+    results = evaluate_claims(t)
+    if settings.name != "full":
+        results = [(c, o if o.verdict != FAILS else Outcome(o.verdict, o.measured, "; ".join(
+            x for x in (o.note, f"{settings.name} study: small cell and short runs, see above") if x)))
+            for c, o in results]
+    figs = figures(t, out)
+    md, _ = write_report(out, settings, t, results, figs, wall)
+    write_text(out / "cases.csv", t.drop(columns=[c for c in ("dir",) if c in t.columns]).to_csv(index=False))
+    if console is not None:
+        from rich.table import Table
+
+        table = Table(title="Walton (1993) section 3: claims", show_lines=True)
+        for col, kw in (("#", {}), ("claim", {"max_width": 50}), ("measured", {"max_width": 60}), ("verdict", {})):
+            table.add_column(col, overflow="fold", **kw)
+        for i, (c, o) in enumerate(results):
+            color = {HOLDS: "green", FAILS: "red", INCONCLUSIVE: "yellow"}.get(o.verdict, "white")
+            table.add_row(str(i + 1), c.paper, o.measured, f"[{color}]{o.verdict}[/]")
+        console.print(table)
+        console.print(f"report: {md} and {md.with_suffix('.html')}", highlight=False)
+    return md
+
+
+def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = None, workers: int | None = None,
+              console: Console | None = None, quiet: bool = False, report_only: bool = False) -> Path:
+    """Run the study (resuming what is there) into ``out``, then write report.md and report.html.
+
+    ``report_only``: run nothing; report on the cases finished so far (the others are listed as pending and
+    their claims are inconclusive or not tested), e.g. while the study runs elsewhere."""
+    console = console or Console(stderr=True, quiet=quiet)
+    settings = QUICK if quick else FULL
+    out = Path(out)
+    spec = study_spec(settings)
+    if report_only:
+        if not (out / "cases").is_dir():
+            raise ChuteflowError(f"--report-only: {str(out)!r} holds no study (no cases/ directory)")
+        cases = spec.expand()
+        table = gather(cases, out, spec.parameters)
+        done = int((table["status"] == "done").sum())
+        console.print(f"Walton (1993) {settings.name} study in {out}: reporting on {done} of {len(cases)} cases "
+                      "finished", highlight=False)
+        return report(out, settings, table, None, console)
+    left, seconds, rate, source = estimate(spec, out)
+    cores = available_cores()
+    where = f"; about {_hours(seconds / cores)} on this machine's {cores} cores" if scheduler is None else ""
+    console.print(f"Walton (1993) {settings.name} study: {len(spec.expand())} cases, {left} to run, expected at most "
+                  f"{_hours(seconds)} of one core{where} (upper bound: every case to run.duration at "
+                  f"{rate:.2g} particle-steps/s per core, {source}; steady, accelerating and arrested cases "
+                  "stop earlier)", highlight=False)
+    t0 = time.time()
+    result = run_sweep(spec, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
+                       figures=False, show_table=False)
+    return report(out, settings, result.table, time.time() - t0, console)
+
+
+def _hours(s: float) -> str:
+    return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min"

@@ -1,0 +1,132 @@
+"""The study table: one row per case with its measures and the 95 % intervals they carry."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ...config import DEFAULT_K_LOAD, Config
+from ...measure.steady import interval_of_blocks
+from ...sweep import (
+    Profile,
+    read_profile,
+    read_profile_blocks,
+)
+from .profiles import profile_metrics
+from .study import Settings, start_velocity
+
+COLUMNS = ("case", "dir", "label", "status", "regime", "error", "N", "e", "mu", "mu_base", "angle", "k_factor",
+           "v0", "seed", "v", "v_lo", "v_hi", "v_final", "steady_from", "simulated_time", "wall_time", "particles",
+           "overlap_d", "overlap_lo_d", "overlap_hi_d", "normal_fraction", "normal_fraction_lo",
+           "normal_fraction_hi", "tangential_fraction", "tangential_fraction_lo", "tangential_fraction_hi",
+           "traction_ratio", "traction_deviation", "steady_confirmed", "cell", "tau_v", "n_eff", "test_window")
+#: profile measures that get a 95 % interval from the averaging window's blocks (<name>_lo, <name>_hi)
+BLOCK_NUMBERS = ("shear_thickness_d", "shear_fraction", "upper_shear", "plug_phi", "plug_phi_cv", "shear_phi",
+                 "top_d")
+#: profile properties whose share of the blocks is recorded (<name>_blocks)
+BLOCK_PROPERTIES = {
+    "velocity_monotonic": lambda m: m.get("velocity_monotonic"),
+    "plug": lambda m: m.get("plug"),
+    "density_decreasing": lambda m: m.get("density_shape") == "decreasing",
+    "density_interior_maximum": lambda m: m.get("density_shape") == "interior maximum",
+    "uniform_plug": lambda m: _uniform_plug(m),
+}
+
+
+def _uniform_plug(m: dict) -> bool | None:
+    """Walton's deepest-flow profile: a plug whose 1 d slabs vary by <= 10 % and are denser than the shear
+    layer's."""
+    if m.get("plug") is None:
+        return None
+    cv, pp, sp = (_num(m.get(k)) for k in ("plug_phi_cv", "plug_phi", "shear_phi"))
+    return bool(m.get("plug") and cv <= 0.1 and pp > sp)
+
+
+def block_measures(blocks: Sequence[Profile]) -> dict[str, Any]:
+    """Intervals of the profile measures and shares of the profile properties over the blocks."""
+    out: dict[str, Any] = {"profile_blocks": len(blocks)}
+    if not blocks:
+        return out
+    ms = [profile_metrics(b) for b in blocks]
+    for name in BLOCK_NUMBERS:
+        iv = interval_of_blocks([_num(m.get(name)) for m in ms])
+        out[f"{name}_lo"], out[f"{name}_hi"] = iv["low"], iv["high"]
+    for name, get in BLOCK_PROPERTIES.items():
+        vals = [get(m) for m in ms]
+        vals = [bool(v) for v in vals if v is not None]
+        out[f"{name}_blocks"] = float(np.mean(vals)) if vals else math.nan
+    return out
+
+
+def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None) -> pd.DataFrame:
+    """One row per case with the study's variables (N, e, mu, theta, K1 factor, start, seed), the summary
+    numbers with their 95 % intervals (NaN where a case has no steady average), and the profile measures
+    (:func:`profile_metrics`) of the average with their block intervals (:func:`block_measures`)."""
+    import json
+
+    rows = []
+    for _, r in sweep.iterrows():
+        row: dict[str, Any] = {k: r.get(k) for k in ("case", "dir", "label", "status", "regime", "error",
+                                                     "steady_from", "simulated_time", "wall_time", "particles",
+                                                     "steady_confirmed")}
+        if row["regime"] == "steady" and row["steady_confirmed"] is False:
+            row["regime"] = "undecided"  # a summary written before unconfirmed verdicts were made undecided
+        try:
+            info = json.loads((out / r["dir"] / "case.json").read_text())
+            cfg = Config.from_dict(info["config"])
+        except (OSError, KeyError, ValueError):
+            rows.append(row)
+            continue
+        res = cfg.resolved()
+        d = res.diameter
+
+        def g(key: str, r=r) -> float:
+            return _num(r.get(key))
+
+        tan = math.tan(math.radians(cfg.chute.angle))
+        row.update(N=cfg.particles.per_area, e=cfg.contact.restitution, mu=cfg.contact.friction,
+                   mu_base=cfg.base.friction, angle=cfg.chute.angle, k_factor=res.pair.k_load / DEFAULT_K_LOAD,
+                   v0=cfg.init.mean_velocity, seed=cfg.init.seed, cell=res.length / d,
+                   designated=settings is None or settings.name != "full"
+                   or abs(cfg.init.mean_velocity - start_velocity(cfg.particles.per_area)) < 1e-6,
+                   v=g("intervals.mean_velocity.mean"), v_lo=g("intervals.mean_velocity.low"),
+                   v_hi=g("intervals.mean_velocity.high"), v_final=g("final_mean_velocity"),
+                   overlap_d=g("intervals.max_overlap.mean") / d, overlap_lo_d=g("intervals.max_overlap.low") / d,
+                   overlap_hi_d=g("intervals.max_overlap.high") / d,
+                   traction_ratio=g("base_traction.ratio"),
+                   traction_deviation=g("base_traction.ratio") / tan - 1.0 if tan > 0 else math.nan)
+        try:  # the steady test's own statistics: why a case is undecided
+            ev = json.loads((out / r["dir"] / "summary.json").read_text())["evidence"]["steady"]
+            row.update(tau_v=_num(ev.get("correlation_time")), n_eff=_num(ev.get("n_eff")),
+                       test_window=_num(ev.get("window")))
+        except (OSError, KeyError, ValueError, TypeError):
+            pass
+        for part in ("normal_fraction", "tangential_fraction"):
+            row[part] = g(f"intervals.{part}.mean")
+            row[f"{part}_lo"], row[f"{part}_hi"] = g(f"intervals.{part}.low"), g(f"intervals.{part}.high")
+        if r["status"] == "done" and r.get("regime") == "steady":
+            prof = read_profile(out / r["dir"])
+            if prof is not None:
+                row.update(profile_metrics(prof))
+                row["uniform_plug"] = _uniform_plug(row)
+                row["density_decreasing"] = row["density_shape"] == "decreasing"
+                row["density_interior_maximum"] = row["density_shape"] == "interior maximum"
+            row.update(block_measures(read_profile_blocks(out / r["dir"])))
+        rows.append(row)
+    t = pd.DataFrame(rows)
+    for c in COLUMNS:
+        if c not in t.columns:
+            t[c] = np.nan
+    return t
+
+
+def _num(x: Any) -> float:
+    try:
+        return float(x) if x is not None else math.nan
+    except (TypeError, ValueError):
+        return math.nan

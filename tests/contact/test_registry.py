@@ -1,0 +1,118 @@
+"""Every registered law, and every (normal, tangential) pair of them, through the real engine.
+
+Parametrised over ``contact.registry`` (the one list of laws): a law added there gets these tests without a
+line written here.  A head-on-and-oblique collision of two spheres in free space (no gravity, no base)
+must conserve linear momentum to round-off and angular momentum (orbital + spin, torques r k x T) to
+round-off, book its losses so that the energy balance closes, and never pull the spheres together
+(F_N >= 0 at every step) where the law declares itself repulsive; head on, it rebounds at the e it was
+configured with.
+"""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from chuteflow import Config, Simulation
+from chuteflow.contact import registry
+from chuteflow.errors import ChuteflowError
+
+from ..conftest import box_config
+
+PAIRS = list(itertools.product(sorted(registry.NORMAL), sorted(registry.TANGENTIAL)))
+D = 1e-3
+
+
+@pytest.mark.parametrize("table", [registry.NORMAL, registry.TANGENTIAL], ids=["normal", "tangential"])
+def test_each_law_declares_its_name_dispatch_id_history_and_parameters(table):
+    ids = [law.id for law in table.values()]
+    assert len(set(ids)) == len(ids)
+    species = Config().resolved().pair
+    for name, law in table.items():
+        assert law.name == name and law.history >= 0
+        assert all(0 <= c < law.history for c in law.vector_columns)
+        p = np.asarray(law.parameters(species), dtype=float)
+        assert p.shape == (4,) and np.isfinite(p).all()
+
+
+@pytest.mark.parametrize("field, table", [("normal", registry.NORMAL), ("tangential", registry.TANGENTIAL)])
+def test_config_accepts_exactly_the_registered_names(field, table):
+    for name in table:
+        assert getattr(Config.from_dict({"contact": {field: name}}).contact, field) == name
+    with pytest.raises(ChuteflowError) as err:
+        Config.from_dict({"contact": {field: "no-such-law"}})
+    assert f"contact.{field}" in str(err.value) and all(repr(n) in str(err.value) for n in table)
+
+
+def _collide(normal, tangential, friction=0.5, e=0.85, speed=0.2, offset=0.35):
+    cfg = box_config(contact={"normal": normal, "tangential": tangential, "friction": friction, "restitution": e})
+    pos = np.array([[0.004, 0.005, 0.005], [0.004 + 1.05 * D, 0.005 + offset * D, 0.005]])
+    vel = np.array([[speed, 0.0, 0.01], [-speed, 0.0, -0.01]])
+    omg = np.array([[0.0, 0.0, 30.0], [0.0, -20.0, 0.0]])
+    return cfg, Simulation.from_arrays(cfg, pos, vel, omg)
+
+
+def _momenta(sim):
+    v, w = sim.synchronous_velocities()
+    p = (sim.mass[:, None] * v).sum(axis=0)
+    spin = (sim.inertia[:, None] * w).sum(axis=0)
+    orbital = np.cross(sim.pos, sim.mass[:, None] * v).sum(axis=0)
+    return p, orbital + spin
+
+
+@pytest.mark.parametrize("normal, tangential", PAIRS)
+def test_binary_collision_conserves_momenta_books_its_losses_and_rebounds_at_e(normal, tangential):
+    cfg, sim = _collide(normal, tangential)
+    p0, l0 = _momenta(sim)
+    k0 = sum(sim.kinetic_energy())
+    touched, pulled = 0, 0
+    unbalanced = np.zeros(3)  # dt sum of alpha k x T: the total torque the r k x T convention leaves (see below)
+    for _ in range(3000):
+        sim.run(steps=1)
+        f = sim.force[0]  # F^(n+1) at x^(n+1), applied by the next kick
+        if np.any(f):
+            touched += 1
+            d = sim.pos[1] - sim.pos[0]
+            dist = np.linalg.norm(d)
+            k = d / dist
+            pulled += bool(f @ k > 1e-12 * np.abs(f).max())  # F_N < 0 would pull i towards j
+            t = f - (f @ k) * k
+            unbalanced += sim.dt * (2 * sim.radius[0] - dist) * np.cross(k, t)
+    assert touched > 20 and (pulled == 0 or not registry.NORMAL[normal].repulsive)
+    assert sim.contact_count() == 0, "still in contact at the end"
+    p1, l1 = _momenta(sim)
+    scale_p = 2 * sim.mass[0] * 0.2
+    np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-12 * scale_p)
+    # orbital + spin: x_i x F - x_j x F + r_i k x T + r_j k x T = (r_i + r_j - |x_j - x_i|) k x T = alpha k x T,
+    # the torque that the convention r k x T (r the radius, not the distance to the contact point, as LAMMPS)
+    # leaves; leap-frog changes L = sum x^(n+1) x m v^(n+1/2) + I w^(n+1/2) by exactly dt times it per step.
+    # A torque of the wrong sign or size would change L by O(mu) of m v d
+    np.testing.assert_allclose(l1 - l0, unbalanced, rtol=0, atol=1e-6 * np.abs(unbalanced).max() + 1e-14 *
+                               scale_p * D)
+    assert np.abs(unbalanced).max() < 1e-2 * scale_p * D
+    # the energy balance: kinetic energy lost = normal + tangential dissipation booked (no stored energy left)
+    lost = k0 - sum(sim.kinetic_energy())
+    booked = sim.energy[:, 1].sum() + sim.energy[:, 2].sum()
+    # to the leap-frog's O(dt/t_c) at the contact's ends (tests/contact/test_energy_balance.py: <= 0.47 dt/t_c)
+    assert lost > 0 and booked == pytest.approx(lost, rel=0.5 * sim.dt / sim.params.contact_time)
+    assert sim.energy[:, 2].sum() > 0  # an oblique contact with friction rubs
+
+
+@pytest.mark.parametrize("normal, tangential", PAIRS)
+@pytest.mark.parametrize("e", [0.5, 0.85, 1.0])
+def test_head_on_rebound_is_the_configured_restitution(normal, tangential, e):
+    """Head on, no spin: v_n' = -e v_n (walton-braun: e = sqrt(K1/K2); linear: its dashpot for e), to the
+    O(dt/t_c) of resolving the contact's end in whole steps (1 % at the default dt = t_c/100; e = 0.5 with
+    walton-braun, whose unloading lasts a third of t_c, is 0.7 % off)."""
+    cfg, sim = _collide(normal, tangential, friction=0.5, e=e, offset=0.0)
+    sim.omg[:] = 0.0
+    sim.vel[:, 2] = 0.0
+    v0, _ = sim.synchronous_velocities()
+    k0 = sum(sim.kinetic_energy())
+    for _ in range(3000):
+        sim.run(steps=1)
+    # no rubbing head on (round-off leaves ~1e-40 J of tangential motion)
+    assert sim.contact_count() == 0 and sim.energy[:, 2].sum() < 1e-12 * k0
+    v1, _ = sim.synchronous_velocities()
+    rel = sim.dt / sim.params.contact_time
+    assert (v1[1, 0] - v1[0, 0]) / (v0[1, 0] - v0[0, 0]) == pytest.approx(-e, rel=rel, abs=1e-12)
