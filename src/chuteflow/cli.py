@@ -1,4 +1,4 @@
-"""Command line: ``chuteflow run | resume | plot | verify | sweep | reproduce``."""
+"""Command line: ``chuteflow run | resume | plot | contacts | rheology | verify | sweep | reproduce``."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ app = typer.Typer(add_completion=False, no_args_is_help=False, invoke_without_co
                   context_settings={"help_option_names": ["-h", "--help"]},
                   help="Discrete-element simulation of granular flow down inclined chutes.")
 console = Console(stderr=True)
-USAGE = "chuteflow [--version] [-h] COMMAND [ARGS]...  (commands: run, resume, plot, verify, sweep, reproduce)"
+USAGE = ("chuteflow [--version] [-h] COMMAND [ARGS]...  (commands: run, resume, plot, contacts, rheology, verify, "
+         "sweep, reproduce)")
 
 
 def _version(value: bool) -> None:
@@ -121,6 +122,43 @@ def plot(directory: Annotated[Path, typer.Argument(help="run directory")]) -> No
 
     for path in plot_run(directory):
         console.print(f"wrote {path}", highlight=False, soft_wrap=True)
+
+
+@app.command()
+def rheology(
+    directories: Annotated[list[Path], typer.Argument(help="steady run directories (e.g. a sweep's cases/*)")],
+    out: Annotated[Path, typer.Option(help="netCDF file of the bulk points and the fits")] = Path("rheology.nc"),
+    figure: Annotated[Path | None, typer.Option(help="figure of mu(I) and phi(I) (default: OUT with .png)")] = None,
+    base_margin: Annotated[float, typer.Option(help="bulk starts this many diameters above the base")] = 2.0,
+    top_margin: Annotated[float, typer.Option(help="bulk ends this many diameters below the flow top")] = 2.0,
+) -> None:
+    """mu(I) and phi(I) in the bulk of steady runs: local friction -sigma_xz/sigma_zz, inertial number
+    gamma_dot d / sqrt(P/rho_p) and solids fraction with 95 % block intervals, fitted to Jop et al. (2006)."""
+    from .io.atomic import atomic_path
+    from .io.netcdf import write_dataset
+    from .measure.rheology import gather
+    from .plots import plot_rheology
+
+    ds, skipped = gather(directories, base_margin=base_margin, top_margin=top_margin)
+    for line in skipped:
+        console.print(f"left out: {line}", highlight=False, markup=False, soft_wrap=True)
+    write_dataset(ds, out)
+    png = figure or out.with_suffix(".png")
+    with atomic_path(png) as tmp:
+        plot_rheology(ds).savefig(tmp, dpi=150, format="png")
+    runs = len(set(ds["run"].values.tolist()))
+    a = ds.attrs
+    console.print(f"{ds.sizes['point']} bulk points from {runs} runs", highlight=False)
+    for prefix, names in (("mu_fit_", ("mu_s", "mu_2", "I_0")), ("phi_fit_", ("phi_max", "b"))):
+        if prefix + "error" in a:
+            console.print(f"{prefix[:-5]}(I) not fitted: {a[prefix + 'error']}", highlight=False, markup=False)
+            continue
+        text = ", ".join(f"{n} = {a[prefix + n]:.4g} [{a[prefix + n + '_low']:.4g}, {a[prefix + n + '_high']:.4g}]"
+                         for n in names)
+        bound = f"; at a bound of the fit: {a[prefix + 'at_bound']}" if a.get(prefix + "at_bound") else ""
+        console.print(f"{prefix[:-5]}(I): {text} (chi2/dof {a[prefix + 'chi2_reduced']:.3g}{bound})",
+                      highlight=False, markup=False, soft_wrap=True)
+    console.print(f"wrote {out} and {png}", highlight=False, soft_wrap=True)
 
 
 @app.command()

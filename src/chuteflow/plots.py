@@ -524,3 +524,39 @@ def _from_summary(path: Path) -> tuple[float | None, float | None]:
     cfg = summary.get("config") if isinstance(summary.get("config"), dict) else {}
     particles = cfg.get("particles") if isinstance(cfg.get("particles"), dict) else {}
     return num(summary.get("steady_from")), num(particles.get("diameter"))
+
+
+def plot_rheology(ds: xr.Dataset) -> Figure:
+    """mu against I (log scale) and phi against I from a :func:`chuteflow.measure.rheology.gather` dataset,
+    each run's bulk points with their 95 % block intervals, and the fits of its attributes."""
+    from .measure.rheology import mu_of_i, phi_of_i
+
+    fig = Figure(figsize=(7.5, 3.2), layout="constrained")
+    ax_mu, ax_phi = fig.subplots(1, 2)
+    runs = list(dict.fromkeys(ds["run"].values.tolist()))
+    i_all = ds["inertial_number"].values
+    for k, run in enumerate(runs):
+        sel = ds["run"].values == run
+        i = ds["inertial_number"].values[sel]
+        xerr = [i - ds["inertial_number_low"].values[sel], ds["inertial_number_high"].values[sel] - i]
+        label = Path(run).name if len(runs) <= 10 else None
+        for ax, y in ((ax_mu, "mu"), (ax_phi, "solids_fraction")):
+            v = ds[y].values[sel]
+            ax.errorbar(i, v, xerr=np.clip(xerr, 0, None),
+                        yerr=np.clip([v - ds[y + "_low"].values[sel], ds[y + "_high"].values[sel] - v], 0, None),
+                        fmt="o", ms=3, lw=0.8, color=f"C{k % 10}", label=label)
+    grid = np.geomspace(max(i_all.min() * 0.5, 1e-6), i_all.max() * 2.0, 200)
+    a = ds.attrs
+    if "mu_fit_mu_s" in a:
+        ax_mu.plot(grid, mu_of_i(grid, a["mu_fit_mu_s"], a["mu_fit_mu_2"], a["mu_fit_I_0"]), "k-", lw=1,
+                   label=(f"mu_s = {a['mu_fit_mu_s']:.3f}, mu_2 = {a['mu_fit_mu_2']:.3f}, "
+                          f"I_0 = {a['mu_fit_I_0']:.3g}"))
+    if "phi_fit_phi_max" in a:
+        ax_phi.plot(grid, phi_of_i(grid, a["phi_fit_phi_max"], a["phi_fit_b"]), "k-", lw=1,
+                    label=f"phi_max = {a['phi_fit_phi_max']:.3f}, b = {a['phi_fit_b']:.3g}")
+    for ax, ylabel in ((ax_mu, r"$\mu = -\sigma_{xz}/\sigma_{zz}$"), (ax_phi, r"solids fraction $\phi$")):
+        ax.set_xscale("log")
+        ax.set_xlabel(r"inertial number $I = \dot\gamma d / \sqrt{P/\rho_p}$")
+        ax.set_ylabel(ylabel)
+        ax.legend(fontsize=6, frameon=False)
+    return fig
