@@ -109,12 +109,63 @@ class Base(_Section):
 
 
 class Chute(_Section):
-    """Inclination (degrees), periodic cell size (m; default 10 d each) and gravity (m/s^2)."""
+    """Inclination (degrees), periodic cell size (m; default 10 d each) and gravity (m/s^2).
+
+    A tilt protocol changes the angle with time from ``angle`` towards ``tilt_to`` (degrees), then holds it:
+    a ramp at ``tilt_rate`` (deg/s), or steps of ``tilt_step`` (deg) every ``tilt_every`` (s).  The angle is
+    set at the start of every time-series interval (piecewise constant over ``output.timeseries_interval``).
+    Lowering it finds theta_stop (the angle at which the flow stops), raising it from a bed at rest finds
+    theta_start (the runner records the angle of the change: :mod:`chuteflow.tilt`).
+    """
 
     angle: float = Field(17.0, ge=0, lt=90)
     length: Positive | None = None
     width: Positive | None = None
     gravity: float = Field(9.8, ge=0, allow_inf_nan=False)
+    tilt_rate: float | None = Field(None, allow_inf_nan=False)
+    tilt_step: float | None = Field(None, allow_inf_nan=False)
+    tilt_every: Positive | None = None
+    tilt_to: float | None = Field(None, ge=0, lt=90)
+
+    @model_validator(mode="after")
+    def _check_tilt(self) -> Chute:
+        rate, step = self.tilt_rate, self.tilt_step
+        if rate is None and step is None:
+            for name in ("tilt_every", "tilt_to"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"chute.{name} = {getattr(self, name)!r}: needs chute.tilt_rate or "
+                                     "chute.tilt_step")
+            return self
+        if rate is not None and step is not None:
+            raise ValueError("chute.tilt_rate and chute.tilt_step: give one of them (a ramp or steps)")
+        if step is not None and self.tilt_every is None:
+            raise ValueError(f"chute.tilt_step = {step!r}: needs chute.tilt_every (s between steps)")
+        if rate is not None and self.tilt_every is not None:
+            raise ValueError("chute.tilt_every: only with chute.tilt_step (a ramp has a rate)")
+        change = rate if rate is not None else step
+        if change == 0:
+            raise ValueError(f"chute.tilt_{'rate' if rate is not None else 'step'} = 0: must be non-zero")
+        if self.tilt_to is None:
+            raise ValueError("chute.tilt_to: a tilt needs the angle it ends at (degrees, 0 <= angle < 90)")
+        if (self.tilt_to - self.angle) * change <= 0:
+            raise ValueError(f"chute.tilt_to = {self.tilt_to!r}: a tilt of sign {change:+g} from chute.angle = "
+                             f"{self.angle!r} never reaches it")
+        return self
+
+    @property
+    def tilted(self) -> bool:
+        return self.tilt_rate is not None or self.tilt_step is not None
+
+    def angle_at(self, t: float) -> float:
+        """The inclination (degrees) at time ``t`` (s)."""
+        if not self.tilted:
+            return self.angle
+        if self.tilt_rate is not None:
+            a = self.angle + self.tilt_rate * t
+        else:
+            a = self.angle + self.tilt_step * math.floor(t / self.tilt_every + 1e-9)
+        lo, hi = sorted((self.angle, self.tilt_to))
+        return min(max(a, lo), hi)
 
 
 class Init(_Section):

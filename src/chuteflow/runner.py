@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, NonNegativeInt, ValidationError
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from . import __version__, resources
+from . import __version__, resources, tilt
 from .config import Config
 from .errors import ChuteflowError
 from .io import checkpoint
@@ -66,6 +66,7 @@ class RunState(BaseModel):
     finished: bool
     stop_reason: str | None
     revoked: list[dict[str, Any]] = []
+    tilt: dict[str, Any] = {}
 
 
 _ARRAY_STATE = ("series", "accumulator", "profile_blocks")
@@ -143,6 +144,11 @@ class Runner:
         o = cfg.output
         dt = sim.dt
         self.chunk = max(1, int(round(o.timeseries_interval / dt)))
+        # the inclination over the current interval (deg; see run: on a grid of one interval's steps)
+        self.angle = cfg.chute.angle_at(sim.step // self.chunk * self.chunk * sim.dt) if cfg.chute.tilted \
+            else cfg.chute.angle
+        if cfg.chute.tilted:
+            sim.set_angle(self.angle)
         self.profile_every = max(1, int(round(o.profile_interval / (self.chunk * dt))))
         self.snapshot_every = None if o.snapshot_interval is None else \
             max(1, int(round(o.snapshot_interval / (self.chunk * dt))))
@@ -167,9 +173,11 @@ class Runner:
                 "evidence": {},
                 "finished": False,
                 "stop_reason": None,
+                "tilt": {},
             }
         else:
             self.state = state
+            self.state.setdefault("tilt", {})
         self.profiles = Profiles(self.state["z_top"], o.bin_width, diameter=p.diameter, order=o.order)
         self.block_length = cfg.run.averaging / PROFILE_BLOCKS
         self.detector = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass,
@@ -191,6 +199,12 @@ class Runner:
                     st["finished"] = True
                     st["stop_reason"] = "duration"
                     break
+                if sim.config.chute.tilted:
+                    # the angle changes on a fixed grid of steps (multiples of one time-series interval from
+                    # step 0), so a resumed or re-chunked run sees it change at the same steps
+                    n = min(n, self.chunk - sim.step % self.chunk)
+                    self.angle = sim.config.chute.angle_at(sim.step // self.chunk * self.chunk * sim.dt)
+                    sim.set_angle(self.angle)
                 sim.run(steps=n)
                 st["chunks"] += 1
                 if not np.isfinite(sim.pos).all():
@@ -249,6 +263,9 @@ class Runner:
     def _decide(self) -> None:
         sim, st, cfg = self.sim, self.state, self.sim.config
         ts = st["series"]
+        if cfg.chute.tilted:
+            self._decide_tilt()
+            return
         if st["steady_from"] is None:
             det = self.detector.compute(ts.times, ts["mean_velocity"], ts["kinetic"], sim.n_mobile,
                                         layer_arrays(ts))
@@ -278,6 +295,18 @@ class Runner:
                 st["regime"] = "undecided"
                 st["accumulator"].reset()
                 st["profile_blocks"] = []
+
+    def _decide_tilt(self) -> None:
+        """A tilted run has no steady state to find: it ends when the flow stops or starts (chuteflow.tilt)."""
+        sim, st, cfg = self.sim, self.state, self.sim.config
+        p, ch = sim.params, cfg.chute
+        t = tilt.watch(st["tilt"], time=sim.time, angle=self.angle, kinetic=st["series"].latest["kinetic"],
+                       n=sim.n_mobile, mass=p.mass, diameter=p.diameter, gravity=ch.gravity,
+                       lowering=ch.tilt_to < ch.angle)
+        if t.get("event"):
+            st["finished"] = True
+            st["stop_reason"] = f"tilt: the flow {t['event']} at {t['angle']:.4g} deg (t = {t['time']:.4g} s)"
+            st["regime"] = "arrested" if t["event"] == "stopped" else "undecided"
 
     def _confirm(self) -> dict:
         """The steady test over the whole steady span [steady_from, now]."""
@@ -471,6 +500,13 @@ class Runner:
                          "declared_steady": None if not declared else
                          {"steady_from": st["steady_from"], "detected_at": st["detected_at"],
                           "confirmed": steady}},
+            "tilt": None if not cfg.chute.tilted else {
+                "protocol": {k: getattr(cfg.chute, k) for k in ("angle", "tilt_rate", "tilt_step", "tilt_every",
+                                                               "tilt_to")},
+                "event": st["tilt"].get("event"), "angle": st["tilt"].get("angle"),
+                "time": st["tilt"].get("time"), "final_angle": cfg.chute.angle_at(sim.time),
+                "criterion": f"kinetic energy per sphere below (stopped) / above (started) {tilt.REST:g} m g d "
+                             f"for {tilt.HOLD:g} sqrt(d/g); the angle at the first record of that state"},
             "config": cfg.model_dump(mode="json"),
             "provenance": provenance(),
         }
@@ -496,6 +532,12 @@ def _banner(sim: Simulation, console: Console, what: str) -> None:
         f"{cfg.chute.angle:g} deg, {cfg.contact.normal}/{cfg.contact.tangential}, dt = {p.dt:.3g} s = "
         f"{p.dt / p.contact_time:.3g} t_c (t_c = {p.contact_time:.3g} s), up to {until}, "
         f"{numba.get_num_threads()} thread{'s' if numba.get_num_threads() > 1 else ''}", highlight=False)
+    ch = cfg.chute
+    if ch.tilted:
+        how = f"at {ch.tilt_rate:+g} deg/s" if ch.tilt_rate is not None else \
+            f"in steps of {ch.tilt_step:+g} deg every {ch.tilt_every:g} s"
+        console.print(f"tilt: from {ch.angle:g} to {ch.tilt_to:g} deg {how}; the run ends when the flow "
+                      f"{'stops' if ch.tilt_to < ch.angle else 'starts'} (chuteflow.tilt)", highlight=False)
     if cfg.run.threads is not None and cfg.run.threads > numba.config.NUMBA_NUM_THREADS:
         console.print(f"run.threads = {cfg.run.threads} clamped to {numba.config.NUMBA_NUM_THREADS} (the cores numba "
                       "may use: NUMBA_NUM_THREADS)", highlight=False, markup=False)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -351,6 +352,12 @@ class Simulation:
         unwrapped[:, 1] += self.image[order, 1] * p.width
         return StateView(pos, v[order], w[order], self.quat[order], self.radius[order], self.mass[order],
                          self.frozen[order], self.ids[order], unwrapped, images)
+
+    def set_angle(self, angle: float) -> None:
+        """Incline the chute to ``angle`` (degrees) from the next step on: g = |g| (sin, 0, -cos)."""
+        th = math.radians(angle)
+        g = self.config.chute.gravity
+        self.params = dataclasses.replace(self.params, gravity=(g * math.sin(th), 0.0, -g * math.cos(th)))
 
     def contact_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Per sphere, in particle-id order: the summed contact force (N, 3) and torque (N m, 3) at the current
