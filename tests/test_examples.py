@@ -19,3 +19,15 @@ def test_example_config_is_valid(path):
 def test_base_case_example_is_the_default():
     base = Config.from_toml(Path(__file__).parent.parent / "examples" / "base_case.toml")
     assert base.resolved() == Config().resolved()
+
+
+SWEEPS = sorted((Path(__file__).parent.parent / "examples" / "sweeps").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SWEEPS, ids=[p.name for p in SWEEPS])
+def test_example_sweeps_expand_to_valid_cases(path):
+    from chuteflow.sweep import SweepSpec
+
+    cases = SweepSpec.from_toml(path).expand()
+    assert len(cases) > 1 and all(c.ok for c in cases)
+    assert len({c.key for c in cases}) == len(cases)

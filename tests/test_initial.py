@@ -53,3 +53,41 @@ def test_sparse_beds_start(per_area):
     assert 0.8 * 0.05 < v0[:, 1:].std() < 1.2 * 0.05
     sim.run(steps=10)
     assert np.isfinite(sim.pos).all() and (sim.pos[:, 2] > 0).all()
+
+
+@pytest.mark.parametrize("layout", ["random", "ordered"])
+@pytest.mark.parametrize("ratio", [0.5, 1.0, 2.0])
+def test_base_roughness_by_size_ratio_and_coverage(layout, ratio):
+    """base.diameter sets d_base/d, base.coverage keeps that fraction of the monolayer (at random); coverage 1
+    draws nothing more from the generator, so the default rough base and the bed above it are unchanged."""
+    d, lx, ly = 1e-3, 1e-2, 1e-2
+    full = initial.frozen_base(ratio * d, lx, ly, layout, np.random.default_rng(5))
+    same = initial.frozen_base(ratio * d, lx, ly, layout, np.random.default_rng(5), coverage=1.0)
+    assert np.array_equal(full, same)
+    half = initial.frozen_base(ratio * d, lx, ly, layout, np.random.default_rng(5), coverage=0.5)
+    assert len(half) == round(0.5 * len(full))
+    # a subset of the full layer's sites, spread over the cell (each quarter of the cell keeps some)
+    assert {tuple(p) for p in half.tolist()} <= {tuple(p) for p in full.tolist()}
+    quarters = np.histogram2d(half[:, 0], half[:, 1], bins=2, range=[[0, lx], [0, ly]])[0]
+    assert (quarters > 0).all()
+    areal = len(full) * np.pi * (0.5 * ratio * d) ** 2 / (lx * ly)
+    # saturated random sequential addition of discs: ~0.547 (Feder 1980); the ordered layer's rows must fit
+    # the periodic cell (0.79 at d_base = d in a 10 d cell), never denser than hexagonal, pi / (2 sqrt 3)
+    assert (0.5 < areal < 0.6) if layout == "random" else (0.6 < areal <= np.pi / (2 * np.sqrt(3)))
+
+
+def test_summary_states_the_base_roughness(tmp_path):
+    from chuteflow.runner import run_case
+
+    cfg = Config.from_dict({"particles": {"per_area": 2.0}, "chute": {"length": 0.005, "width": 0.005},
+                            "base": {"kind": "frozen", "diameter": 0.5e-3, "coverage": 0.6},
+                            "run": {"duration": 0.02},
+                            "output": {"plots": False, "order": False, "snapshot_interval": None}})
+    s = run_case(cfg, tmp_path / "r", quiet=True)
+    b = s["base"]
+    full = initial.frozen_base(0.5e-3, 0.005, 0.005, "random", np.random.default_rng(0))
+    assert b["kind"] == "frozen" and b["diameter_ratio"] == 0.5 and b["coverage"] == 0.6
+    assert b["spheres"] == s["frozen_particles"] == round(0.6 * len(full))
+    assert b["areal_fraction"] == pytest.approx(b["spheres"] * np.pi * 0.25e-3**2 / 0.005**2, rel=1e-12)
+    flat = run_case(Config.from_dict({**cfg.model_dump(), "base": {"kind": "flat"}}), tmp_path / "f", quiet=True)
+    assert flat["base"]["areal_fraction"] == 0.0 and flat["base"]["spheres"] == 0

@@ -95,6 +95,12 @@ class Base(_Section):
     spheres glued onto that plane (``frozen``, the rough base of Silbert et al. 2001; ``layout`` random or
     ordered hexagonal).  Contacts with the plane and with frozen spheres use these parameters; unset
     stiffness, restitution and gamma values are taken from [contact].
+
+    Roughness: ``diameter`` (m; default d) sets the size ratio d_base / d, and ``coverage`` keeps that
+    fraction of the monolayer's spheres (chosen at random; 1 = the saturated monolayer, towards 0 the flat
+    plane shows through the holes).  The summary states the measure: d_base / d and the areal fraction
+    N_base pi (d_base/2)^2 / (L W) of the plane covered (0 flat; ~0.55 a saturated random layer; the ordered
+    layer's rows fit the periodic cell: 0.79 at d_base = d in a 10 d cell, at most 0.907, hexagonal).
     """
 
     kind: Literal["flat", "frozen"] = "flat"
@@ -106,6 +112,7 @@ class Base(_Section):
     gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
     layout: Literal["random", "ordered"] = "random"
     diameter: Positive | None = None
+    coverage: float = Field(1.0, gt=0, le=1)
 
 
 class Chute(_Section):

@@ -131,12 +131,22 @@ def random_packing(n: int, diameter: float, lx: float, ly: float, z_floor: float
     return pos
 
 
-def frozen_base(diameter: float, lx: float, ly: float, layout: str, rng: np.random.Generator) -> np.ndarray:
+def frozen_base(diameter: float, lx: float, ly: float, layout: str, rng: np.random.Generator,
+                coverage: float = 1.0) -> np.ndarray:
     """Centres (m) of a monolayer of frozen spheres resting on z = 0 (Silbert et al. 2001 rough base).
 
     ``ordered``: a hexagonal layer; ``random``: random sequential addition of discs to saturation, which
-    leaves no hole a sphere of the same size can pass.
+    leaves no hole a sphere of the same size can pass.  ``coverage`` < 1 keeps round(coverage N) of them,
+    chosen at random (in their order of placement); 1 draws nothing more from ``rng``.
     """
+    full = _monolayer(diameter, lx, ly, layout, rng)
+    if coverage >= 1.0:
+        return full
+    keep = max(1, int(round(coverage * full.shape[0])))
+    return full[np.sort(rng.choice(full.shape[0], size=keep, replace=False))]
+
+
+def _monolayer(diameter: float, lx: float, ly: float, layout: str, rng: np.random.Generator) -> np.ndarray:
     r = 0.5 * diameter
     if layout == "ordered":
         nx = max(1, int(lx / diameter))

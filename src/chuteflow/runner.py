@@ -296,6 +296,28 @@ class Runner:
                 st["accumulator"].reset()
                 st["profile_blocks"] = []
 
+    def _base_measures(self) -> dict:
+        """The base's roughness (d_base / d, the areal fraction of the plane its spheres cover) and what the
+        flow does at it: the basal slip velocity (mass-weighted u_x of the 1 d slab above the base's top) and
+        that slab's solids fraction, from the cumulative profile (the averaging window if steady)."""
+        sim, p, cfg = self.sim, self.sim.params, self.sim.config
+        n_base = int(sim.frozen.sum())
+        top = p.base_diameter if n_base else 0.0
+        out = {"kind": cfg.base.kind, "diameter_ratio": p.base_diameter / p.diameter if n_base else None,
+               "coverage": cfg.base.coverage if n_base else None, "spheres": n_base,
+               "areal_fraction": n_base * math.pi * (0.5 * p.base_diameter) ** 2 / (p.length * p.width),
+               "slip_velocity": None, "basal_solids_fraction": None, "basal_slab": [top, top + p.diameter]}
+        acc = self.state["accumulator"]
+        if acc.samples:
+            prof = acc.average
+            z = np.asarray(prof.z)
+            sel = (z >= top) & (z < top + p.diameter)
+            w = np.asarray(prof.density)[sel]
+            if sel.any() and w.sum() > 0:
+                out["slip_velocity"] = float((np.nan_to_num(np.asarray(prof.velocity)[sel, 0]) * w).sum() / w.sum())
+                out["basal_solids_fraction"] = float(np.asarray(prof.solids_fraction)[sel].mean())
+        return out
+
     def _decide_tilt(self) -> None:
         """A tilted run has no steady state to find: it ends when the flow stops or starts (chuteflow.tilt)."""
         sim, st, cfg = self.sim, self.state, self.sim.config
@@ -500,6 +522,7 @@ class Runner:
                          "declared_steady": None if not declared else
                          {"steady_from": st["steady_from"], "detected_at": st["detected_at"],
                           "confirmed": steady}},
+            "base": self._base_measures(),
             "tilt": None if not cfg.chute.tilted else {
                 "protocol": {k: getattr(cfg.chute, k) for k in ("angle", "tilt_rate", "tilt_step", "tilt_every",
                                                                "tilt_to")},

@@ -160,7 +160,8 @@ class Simulation:
     def _initial_arrays(self) -> dict:
         p, cfg = self.params, self.config
         if cfg.base.kind == "frozen":
-            base = initial.frozen_base(p.base_diameter, p.length, p.width, cfg.base.layout, self.rng)
+            base = initial.frozen_base(p.base_diameter, p.length, p.width, cfg.base.layout, self.rng,
+                                       cfg.base.coverage)
             floor = p.base_diameter
         else:
             base = np.zeros((0, 3))
