@@ -89,6 +89,13 @@ def test_sweep_file_base_path_and_structure_errors(tmp_path):
             SweepSpec.from_dict(data)
     with pytest.raises(ChuteflowError, match="does not exist"):
         SweepSpec.from_toml(tmp_path / "missing.toml")
+    (tmp_path / "latin1.toml").write_bytes('name = "caf\xe9"\n'.encode("latin-1"))
+    (tmp_path / "broken.toml").write_text("[grid\n")
+    (tmp_path / "base_missing.toml").write_text('base = "nope.toml"\n')
+    for name, match in (("latin1.toml", "not UTF-8"), ("broken.toml", "not valid TOML"),
+                        ("base_missing.toml", "sweep base = 'nope.toml': config file .* does not exist")):
+        with pytest.raises(ChuteflowError, match=match):
+            SweepSpec.from_toml(tmp_path / name)
 
 
 def test_cli_reports_a_missing_sweep_file_in_one_line(tmp_path):

@@ -48,6 +48,18 @@ def case_hash(cfg: Config) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
+def _load_toml(path: Path, what: str) -> dict[str, Any]:
+    """A TOML file's tables, or one clear line naming ``what`` and the file."""
+    if not path.is_file():
+        raise ChuteflowError(f"{what} {str(path)!r} does not exist (or is not a file)")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise ChuteflowError(f"{what} {str(path)!r} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ChuteflowError(f"{what} {str(path)!r} is not valid TOML: {exc}") from None
+
+
 @dataclass
 class Case:
     """One case: its overrides of the base, the validated config (None if invalid) and its error."""
@@ -101,12 +113,7 @@ class SweepSpec:
     def from_toml(cls, path: str | os.PathLike) -> SweepSpec:
         """Read a sweep file (see the module docstring)."""
         p = Path(path)
-        if not p.is_file():
-            raise ChuteflowError(f"sweep file {str(p)!r} does not exist")
-        try:
-            data = tomllib.loads(p.read_text())
-        except tomllib.TOMLDecodeError as exc:
-            raise ChuteflowError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
+        data = _load_toml(p, "sweep file")
         data.setdefault("name", p.stem)
         return cls.from_dict(data, root=p.parent)
 
@@ -120,12 +127,7 @@ class SweepSpec:
         base = data.get("base", {})
         if isinstance(base, str):
             bp = Path(base) if root is None or Path(base).is_absolute() else Path(root) / base
-            if not bp.is_file():
-                raise ChuteflowError(f"sweep base = {base!r}: config file {str(bp)!r} does not exist")
-            try:
-                base = tomllib.loads(bp.read_text())
-            except tomllib.TOMLDecodeError as exc:
-                raise ChuteflowError(f"sweep base {str(bp)!r} is not valid TOML: {exc}") from None
+            base = _load_toml(bp, f"sweep base = {base!r}: config file")
         if not isinstance(base, dict):
             raise ChuteflowError("sweep base: give a config file name or tables of config sections")
         try:
