@@ -11,7 +11,7 @@ import xarray as xr
 
 from chuteflow import Config
 from chuteflow.errors import ChuteflowError
-from chuteflow.measure.rheology import Rheology, fit_mu_of_i, fit_phi_of_i, mu_of_i, phi_of_i
+from chuteflow.measure.rheology import Rheology, fit_mu_of_i, fit_phi_of_i, gather, mu_of_i, phi_of_i
 
 D = 1e-3
 RHO_P = 2850.0  # kg/m^3 (Walton's mass and diameter: 1.492e-6 kg / (pi/6 1e-9 m^3))
@@ -115,6 +115,8 @@ def test_margins_and_plugs_leave_the_bulk():
         Rheology().compute(prof, _blocks(n=2), D, RHO_P)
     with pytest.raises(ChuteflowError, match="compute"):
         Rheology().points  # noqa: B018
+    with pytest.raises(ChuteflowError, match="margins must be >= 0"):
+        gather(["/nonexistent"], base_margin=-1.0)
 
 
 def _run_dir(path, regime="steady", noise=0.03, seed=0, scale=1.0):

@@ -241,6 +241,7 @@ def gather(run_dirs, **settings) -> tuple[xr.Dataset, list[str]]:
     """The bulk points of many runs in one dataset (dim ``point``; coordinate ``run``), with the fits of
     mu(I) and phi(I) over all of them as attributes (``mu_s``, ``mu_s_low``, ..., NaN where too few points).
     Returns the dataset and one line per run that was left out, saying why."""
+    Rheology(**settings)  # bad settings: one error, before any run is read
     rows: dict[str, list] = {}
     skipped: list[str] = []
     for d in run_dirs:
