@@ -34,7 +34,10 @@ def test_start_independence_of_the_20_per_d2_bed(tmp_path):
     steady, with mean velocities whose 95 % intervals overlap (issue 11 measured 2.2-2.4 m/s approached from
     both sides; the old detector called the start from 1 m/s accelerating at 1.06 s).  In the full study's
     5 d cell the same pair ends in two different states after 14 s (2.9 and 2.3 m/s, docs/walton1993): a cell
-    5 spheres across crystallises, and which crystal forms depends on the start."""
+    5 spheres across crystallises, and which crystal forms depends on the start.  Measured in this 10 d cell
+    (2026-12-17, 7-8 s of 40 s runs, docs/walton1993/README.md): the two starts settle near 3.25 and 2.5 m/s,
+    plugs whose basal layers are 75 % and 37 % crystal-like; this test states the issue's requirement and is
+    expected to fail until (if ever) one state decays into the other within the run."""
     out = {}
     for v0 in (1.0, 3.0):
         cfg = Config.from_dict({"particles": {"per_area": 20.0}, "init": {"mean_velocity": v0},
