@@ -18,7 +18,7 @@ def test_idle_cores_counts_the_cores_that_were_idle(monkeypatch):
 
 
 def test_default_threads_follow_the_idle_cores(monkeypatch):
-    cfg = Config.from_dict({"particles": {"per_area": 10.0}})  # 1,000 spheres: 4 threads' worth
+    cfg = Config.from_dict({"particles": {"per_area": 40.0}})  # 4,000 spheres: 4 threads' worth
     try:
         monkeypatch.setattr(simulation, "idle_cores", lambda: 1)
         Simulation(cfg)
@@ -27,7 +27,10 @@ def test_default_threads_follow_the_idle_cores(monkeypatch):
             monkeypatch.setattr(simulation, "idle_cores", lambda: 2)
             Simulation(cfg)
             assert numba.get_num_threads() == 2
-            Simulation(Config.from_dict({"particles": {"per_area": 10.0}, "run": {"threads": 1}}))
+            Simulation(Config.from_dict({"particles": {"per_area": 40.0}, "run": {"threads": 1}}))
             assert numba.get_num_threads() == 1  # run.threads decides
+            monkeypatch.setattr(simulation, "idle_cores", lambda: 2)
+            Simulation(Config.from_dict({"particles": {"per_area": 10.0}}))
+            assert numba.get_num_threads() == 1  # 1,000 spheres: one thread's worth (threads.SPHERES_PER_THREAD)
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)

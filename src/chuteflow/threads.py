@@ -14,9 +14,11 @@ import os
 import time
 
 #: at most one numba thread per this many spheres, for a run without run.threads and for a sweep's cases: the
-#: parallel loops of a small cell cost more in synchronisation than they gain (50 spheres: 1.2e6 particle-steps/s
-#: on 1 thread, 4e4 on 2 of a busy 2-core machine)
-SPHERES_PER_THREAD = 250
+#: parallel loops of a small cell cost more in synchronisation than they gain.  Measured on the idle 2-core
+#: machine (2026-12-17, Walton's default cell, 1.5e8 particle-steps, two runs each, 1 / 2 threads): 500
+#: spheres 9.4-11.0 / 8.1-12.6e6 particle-steps/s (no gain), 1,000 spheres 6.3-6.7 / 5.6-5.7e6 (2 threads
+#: slower), 2,000 spheres 4.4-4.5 / 7.2-7.6e6 (1.65x); 50 spheres: 1.2e6 on 1 thread, 4e4 on 2 of a busy machine
+SPHERES_PER_THREAD = 1000
 #: seconds over which the cores' idle time is sampled
 SAMPLE_S = 0.1
 #: a core counts as idle when at least this share of the sample was idle

@@ -25,7 +25,7 @@ one with a checkpoint but no summary is resumed; a sweep killed half-way and sta
 that finished.  A case whose overrides are invalid, or whose run fails, gets ``error.txt`` (one line) and is
 reported; the others go on.  Each case runs in its own Python process (``python -m chuteflow.sweep DIR``,
 output in ``process.log``, where and how in ``run.json``) started by a Dask task, with ``NUMBA_NUM_THREADS`` set
-so that workers x threads = cores (a small case, under 250 spheres per thread, gets fewer).
+so that workers x threads = cores (a small case, under 1,000 spheres per thread, gets fewer).
 
 Results: ``sweep.csv`` and ``sweep.nc`` (every summary metric, each case's status and regime; over the swept
 parameters as dimensions when they form a full product, else over a ``case`` dimension with the parameters
