@@ -120,7 +120,8 @@ class Chute(_Section):
 
     A tilt protocol changes the angle with time from ``angle`` towards ``tilt_to`` (degrees), then holds it:
     a ramp at ``tilt_rate`` (deg/s), or steps of ``tilt_step`` (deg) every ``tilt_every`` (s).  The angle is
-    set at the start of every time-series interval (piecewise constant over ``output.timeseries_interval``).
+    piecewise constant over ``output.timeseries_interval``: on the steps [k c, (k + 1) c) it is
+    ``angle_at(k c dt)``, c the interval's steps (the same steps on a resumed run).
     Lowering it finds theta_stop (the angle at which the flow stops), raising it from a bed at rest finds
     theta_start (the runner records the angle of the change: :mod:`chuteflow.tilt`).
     """
@@ -162,6 +163,11 @@ class Chute(_Section):
     @property
     def tilted(self) -> bool:
         return self.tilt_rate is not None or self.tilt_step is not None
+
+    @property
+    def lowering(self) -> bool:
+        """A tilt towards a lower angle (it looks for theta_stop)."""
+        return self.tilted and self.tilt_to < self.angle
 
     def angle_at(self, t: float) -> float:
         """The inclination (degrees) at time ``t`` (s)."""

@@ -30,6 +30,7 @@ from .config import Config
 from .errors import ChuteflowError
 from .io import checkpoint
 from .io.atomic import write_text
+from .io.dump import EXTRA_COLUMNS
 from .io.netcdf import write_dataset
 from .io.snapshots import SnapshotWriter
 from .jsonable import default as json_default
@@ -144,11 +145,8 @@ class Runner:
         o = cfg.output
         dt = sim.dt
         self.chunk = max(1, int(round(o.timeseries_interval / dt)))
-        # the inclination over the current interval (deg; see run: on a grid of one interval's steps)
-        self.angle = cfg.chute.angle_at(sim.step // self.chunk * self.chunk * sim.dt) if cfg.chute.tilted \
-            else cfg.chute.angle
-        if cfg.chute.tilted:
-            sim.set_angle(self.angle)
+        self.angle = cfg.chute.angle  # the inclination over the current interval (deg)
+        self._tilt()
         self.profile_every = max(1, int(round(o.profile_interval / (self.chunk * dt))))
         self.snapshot_every = None if o.snapshot_interval is None else \
             max(1, int(round(o.snapshot_interval / (self.chunk * dt))))
@@ -200,11 +198,8 @@ class Runner:
                     st["stop_reason"] = "duration"
                     break
                 if sim.config.chute.tilted:
-                    # the angle changes on a fixed grid of steps (multiples of one time-series interval from
-                    # step 0), so a resumed or re-chunked run sees it change at the same steps
-                    n = min(n, self.chunk - sim.step % self.chunk)
-                    self.angle = sim.config.chute.angle_at(sim.step // self.chunk * self.chunk * sim.dt)
-                    sim.set_angle(self.angle)
+                    n = min(n, self.chunk - sim.step % self.chunk)  # up to the next step of the angle grid
+                    self._tilt()
                 sim.run(steps=n)
                 st["chunks"] += 1
                 if not np.isfinite(sim.pos).all():
@@ -254,10 +249,9 @@ class Runner:
         sim, o = self.sim, self.sim.config.output
         state = sim.state
         if o.dump_columns:
-            f, t, z = sim.contact_state()
-            state = dataclasses.replace(state, forces=f if "force" in o.dump_columns else None,
-                                        torques=t if "torque" in o.dump_columns else None,
-                                        coordination=z if "coordination" in o.dump_columns else None)
+            values = sim.contact_state()
+            state = dataclasses.replace(state, **{EXTRA_COLUMNS[c][0]: values[EXTRA_COLUMNS[c][0]]
+                                                  for c in o.dump_columns})
         self.writer.write(state, sim.step, sim.time, sim.contact_table() if o.contact_dump else None)
 
     def _decide(self) -> None:
@@ -318,13 +312,22 @@ class Runner:
                 out["basal_solids_fraction"] = float(np.asarray(prof.solids_fraction)[sel].mean())
         return out
 
+    def _tilt(self) -> None:
+        """Set the tilt protocol's angle for the interval that holds the current step.  The angle changes on a
+        fixed grid of steps (multiples of one time-series interval from step 0), so a resumed or re-chunked
+        run sees it change at the same steps."""
+        sim = self.sim
+        if sim.config.chute.tilted:
+            self.angle = sim.config.chute.angle_at(sim.step // self.chunk * self.chunk * sim.dt)
+            sim.set_angle(self.angle)
+
     def _decide_tilt(self) -> None:
         """A tilted run has no steady state to find: it ends when the flow stops or starts (chuteflow.tilt)."""
         sim, st, cfg = self.sim, self.state, self.sim.config
         p, ch = sim.params, cfg.chute
         t = tilt.watch(st["tilt"], time=sim.time, angle=self.angle, kinetic=st["series"].latest["kinetic"],
                        n=sim.n_mobile, mass=p.mass, diameter=p.diameter, gravity=ch.gravity,
-                       lowering=ch.tilt_to < ch.angle)
+                       lowering=ch.lowering)
         if t.get("event"):
             st["finished"] = True
             st["stop_reason"] = f"tilt: the flow {t['event']} at {t['angle']:.4g} deg (t = {t['time']:.4g} s)"
@@ -560,7 +563,7 @@ def _banner(sim: Simulation, console: Console, what: str) -> None:
         how = f"at {ch.tilt_rate:+g} deg/s" if ch.tilt_rate is not None else \
             f"in steps of {ch.tilt_step:+g} deg every {ch.tilt_every:g} s"
         console.print(f"tilt: from {ch.angle:g} to {ch.tilt_to:g} deg {how}; the run ends when the flow "
-                      f"{'stops' if ch.tilt_to < ch.angle else 'starts'} (chuteflow.tilt)", highlight=False)
+                      f"{'stops' if ch.lowering else 'starts'} (chuteflow.tilt)", highlight=False)
     if cfg.run.threads is not None and cfg.run.threads > numba.config.NUMBA_NUM_THREADS:
         console.print(f"run.threads = {cfg.run.threads} clamped to {numba.config.NUMBA_NUM_THREADS} (the cores numba "
                       "may use: NUMBA_NUM_THREADS)", highlight=False, markup=False)

@@ -360,10 +360,11 @@ class Simulation:
         g = self.config.chute.gravity
         self.params = dataclasses.replace(self.params, gravity=(g * math.sin(th), 0.0, -g * math.cos(th)))
 
-    def contact_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Per sphere, in particle-id order: the summed contact force (N, 3) and torque (N m, 3) at the current
-        step (other spheres, frozen spheres and the plane; gravity excluded, as ``self.force`` holds it for the
-        kick) and the coordination number (touching partners, the plane counting as one)."""
+    def contact_state(self) -> dict[str, np.ndarray]:
+        """Per sphere, in particle-id order, under the names of :class:`StateView`: ``forces``, the summed
+        contact force (N, 3) at the current step (other spheres, frozen spheres and the plane; gravity excluded,
+        as ``self.force`` holds it for the kick), ``torques`` (N m, 3) and ``coordination`` (touching partners,
+        the plane counting as one)."""
         pl = self.pairs
         n = self.pos.shape[0]
         on = np.any(pl.pair_force != 0.0, axis=1)
@@ -371,7 +372,7 @@ class Simulation:
         if self.base_plane:
             z += ((self.radius - self.pos[:, 2] > 0.0) & ~self.frozen).astype(np.int64)
         order = np.argsort(self.ids, kind="stable")
-        return self.force[order].copy(), self.torque[order].copy(), z[order]
+        return {"forces": self.force[order], "torques": self.torque[order], "coordination": z[order]}
 
     def contact_table(self) -> np.ndarray:
         """The touching sphere pairs at the current step as rows of :data:`chuteflow.io.contacts_dump.COLUMNS`

@@ -43,10 +43,12 @@ from .atomic import write_text
 
 COLUMNS = ("id", "type", "radius", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz", "omegax", "omegay",
            "omegaz", "quatw", "quati", "quatj", "quatk")
-#: optional per-atom columns (``output.dump_columns``), named as LAMMPS dumps them (OVITO maps ``fx`` to Force,
-#: ``tqx`` to Torque): the summed contact force (N; gravity excluded), its torque (N m) and the coordination
-#: number (touching partners, the base plane counting as one), from :meth:`Simulation.contact_state`
-EXTRA_COLUMNS = {"force": ("fx", "fy", "fz"), "torque": ("tqx", "tqy", "tqz"), "coordination": ("coordination",)}
+#: optional per-atom columns (``output.dump_columns`` name -> the state attribute that holds them and their dump
+#: columns), named as LAMMPS dumps them (OVITO maps ``fx`` to Force, ``tqx`` to Torque): the summed contact force
+#: (N; gravity excluded), its torque (N m) and the coordination number (touching partners, the base plane
+#: counting as one), from :meth:`Simulation.contact_state`; the one list (dump, VTU, runner)
+EXTRA_COLUMNS = {"force": ("forces", ("fx", "fy", "fz")), "torque": ("torques", ("tqx", "tqy", "tqz")),
+                 "coordination": ("coordination", ("coordination",))}
 BOUNDARY = ("pp", "pp", "fm")
 FREE, FROZEN = 1, 2
 SNAPSHOT_DIR = "snapshots"
@@ -176,8 +178,7 @@ def latest_dump(run_dir: str | os.PathLike) -> Path | None:
 def _extras(state: ParticleState, n: int) -> tuple[list[str], list[np.ndarray]]:
     """The optional columns ``state`` carries (:data:`EXTRA_COLUMNS`), names and (N, k) arrays."""
     names, arrays = [], []
-    for attr, cols in (("forces", EXTRA_COLUMNS["force"]), ("torques", EXTRA_COLUMNS["torque"]),
-                       ("coordination", EXTRA_COLUMNS["coordination"])):
+    for attr, cols in EXTRA_COLUMNS.values():
         value = getattr(state, attr, None)
         if value is not None:
             names += list(cols)

@@ -18,7 +18,7 @@ import meshio
 import numpy as np
 
 from .atomic import atomic_path
-from .dump import FREE, FROZEN, SNAPSHOT_DIR, ParticleState
+from .dump import EXTRA_COLUMNS, FREE, FROZEN, SNAPSHOT_DIR, ParticleState
 
 PVD_NAME = "particles.pvd"
 
@@ -40,7 +40,7 @@ def particle_mesh(state: ParticleState) -> meshio.Mesh:
         "id": np.asarray(state.ids, dtype=np.int64),
         "type": np.where(np.asarray(state.frozen, dtype=bool), FROZEN, FREE).astype(np.int32),
     }
-    for name, attr in (("force", "forces"), ("torque", "torques"), ("coordination", "coordination")):
+    for name, (attr, _) in EXTRA_COLUMNS.items():
         value = getattr(state, attr, None)
         if value is not None:
             data[name] = np.asarray(value)
