@@ -92,8 +92,6 @@ def _slabs(ds: xr.Dataset, slab: float) -> dict[str, np.ndarray]:
     w = m.sum(axis=1)
     return {
         "z": merged(z).mean(axis=1),
-        "phi_bins": phi,
-        "z_bins": z,
         "solids_fraction": merged(phi).mean(axis=1),
         "ux": np.where(w > 0, (merged(ux) * m).sum(axis=1) / np.where(w > 0, w, 1.0), np.nan),
         "sxz": merged(stress[:, 0, 2]).mean(axis=1),
@@ -138,13 +136,12 @@ class Rheology:
         slab = self.slab or diameter
         if "block" not in blocks.dims or blocks.sizes["block"] < 3:
             raise ChuteflowError("rheology: need the averaging window in >= 3 blocks (profile_blocks.nc)")
-        mean = _local(_slabs(profiles, slab), diameter, particle_density)
         per_block = [_local(_slabs(blocks.isel(block=b), slab), diameter, particle_density)
                      for b in range(blocks.sizes["block"])]
         nb = len(per_block)
         t = float(stats.t.ppf(0.975, nb - 1))
         top = flow_top(profiles["z"].values, profiles["solids_fraction"].values)
-        z = mean["z"]
+        z = per_block[0]["z"]  # the slab centres (every block has the run's bins)
         out: dict[str, np.ndarray] = {}
         for name in POINT_FIELDS[1:]:
             vals = np.stack([b[name] for b in per_block])
