@@ -15,8 +15,10 @@ from __future__ import annotations
 import math
 from typing import Any
 
-#: kinetic energy per sphere (in m g d) below which a bed is at rest
-REST = 1e-3
+from .measure.steady import ARREST_ENERGY
+
+#: kinetic energy per sphere (in m g d) below which a bed is at rest: the regime detector's arrest threshold
+REST = ARREST_ENERGY
 #: how long (in sqrt(d/g)) a state must last to count
 HOLD = 20.0
 

@@ -75,6 +75,9 @@ from ..jsonable import strict
 from .timeseries import sliding_acceleration
 
 REGIMES = ("steady", "accelerating", "arrested", "undecided")
+#: kinetic energy per sphere (in m g d) below which a bed counts as at rest (the detector's default, the tilt
+#: protocol's threshold)
+ARREST_ENERGY = 1e-3
 LAYERS = 4  # the coarse profiles of the steady test: v_x and phi in four layers of the flow height
 
 
@@ -278,7 +281,7 @@ class RegimeDetector:
                  angle: float | None = None, friction: float | None = None,
                  early_window: float | None = None, alpha: float = 0.05, acceleration_tol: float = 0.015,
                  rel_tol: float = 0.1, rel_tol_energy: float | None = None, phi_tol: float = 0.03,
-                 arrest_energy: float = 1e-3, speed_factor: float = 2.0, persistence: float = 0.7,
+                 arrest_energy: float = ARREST_ENERGY, speed_factor: float = 2.0, persistence: float = 0.7,
                  min_samples: int = 10, min_eff: float = 10.0, accelerating_span: float | None = None):
         if not (window > 0 and math.isfinite(window)):
             raise ValueError(f"window = {window!r}: must be a finite time > 0 (s)")
