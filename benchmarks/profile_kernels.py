@@ -119,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--steps", type=int, default=1000, help="steps of the real run (rebuild frequency)")
     ap.add_argument("--no-orientations", action="store_true", help="run.orientations = false")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--checkpoint", type=Path, default=None,
+                    help="profile the state of a run's checkpoint.h5 (e.g. a study case) instead of the bench bed")
     args = ap.parse_args(argv)
 
     import _beds
@@ -129,11 +131,17 @@ def main(argv: list[str] | None = None) -> int:
 
     numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     info = machine()
-    unit = _beds.developed_tile(threads=1)
-    tx, ty = _beds.grid_for(args.size, unit)
-    bed = _beds.tile(unit, tx, ty, order="random")
-    cfg = _beds.bed_config(bed, model=args.model, threads=args.threads, orientations=not args.no_orientations)
-    sim = _beds.start(cfg, bed)
+    if args.checkpoint is not None:
+        from chuteflow.io import checkpoint
+
+        sim = checkpoint.load(args.checkpoint)[0]
+        args.model = f"{sim.config.contact.normal} + {sim.config.contact.tangential}, {args.checkpoint}"
+    else:
+        unit = _beds.developed_tile(threads=1)
+        tx, ty = _beds.grid_for(args.size, unit)
+        bed = _beds.tile(unit, tx, ty, order="random")
+        cfg = _beds.bed_config(bed, model=args.model, threads=args.threads, orientations=not args.no_orientations)
+        sim = _beds.start(cfg, bed)
     sim.run(steps=20)
     n = sim.pos.shape[0]
     print(f"chuteflow kernel profile: {n} spheres ({args.model}), {args.threads} thread(s), "

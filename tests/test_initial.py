@@ -21,7 +21,7 @@ def test_random_packing_never_overlaps(per_area, solids_fraction):
     """1 sphere per d^2 in a 10 d cell fills a 10 x 10 lattice layer exactly: its sites must still be apart."""
     d, lx, ly = 1e-3, 1e-2, 1e-2
     n = int(per_area * 100)
-    pos = initial.random_packing(n, d, lx, ly, 0.0, solids_fraction, np.random.default_rng(1))
+    pos = initial.random_packing(np.full(n, d), lx, ly, 0.0, solids_fraction, np.random.default_rng(1))
     assert pos.shape == (n, 3)
     assert _min_distance(pos, lx, ly) >= d
     assert np.all(pos[:, 2] >= 0.5 * d) and np.all((pos[:, :2] >= 0) & (pos[:, :2] < [lx, ly]))

@@ -83,22 +83,28 @@ def test_high_friction_arrests(tmp_path):
     assert s["final_mean_velocity"] < 1e-3
 
 
-@pytest.mark.parametrize("blocks", [False, True])
-def test_resume_is_bit_identical(tmp_path, monkeypatch, blocks):
+#: a polydisperse bed (uniform diameters in [0.7 d, 1.3 d]): its radii and masses must survive the checkpoint
+POLY = {"distribution": "uniform", "spread": 0.3}
+
+
+@pytest.mark.parametrize("blocks, sizes", [(False, "mono"), (True, "mono"), (True, "poly")])
+def test_resume_is_bit_identical(tmp_path, monkeypatch, blocks, sizes):
     if blocks:  # many particle blocks, so the saved blocks and cross slots matter
         monkeypatch.setattr(neighbors, "BLOCK_MIN", 8)
         monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
         monkeypatch.setattr(Simulation, "SORT_MIN", 0)
-    cfg = small(run={"duration": 0.06})
+    part = POLY if sizes == "poly" else {}
+    cfg = small(run={"duration": 0.06}, particles=part)
     run_case(cfg, tmp_path / "full", quiet=True)
     # the same run stopped at 0.03 s, then resumed to 0.06 s
-    run_case(small(run={"duration": 0.03}), tmp_path / "part", quiet=True)
+    run_case(small(run={"duration": 0.03}, particles=part), tmp_path / "part", quiet=True)
     resume_case(tmp_path / "part", ["run.duration=0.06"], quiet=True)
     a, _, _ = checkpoint.load(tmp_path / "full" / "checkpoint.h5")
     b, _, _ = checkpoint.load(tmp_path / "part" / "checkpoint.h5")
     assert a.step == b.step > 0
-    for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist"):
+    for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist", "radius", "mass"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert (np.ptp(a.radius) > 0.1 * a.params.radius) == (sizes == "poly")
     assert np.array_equal(a.pairs.history, b.pairs.history)
     assert np.array_equal(a.pairs.block_start, b.pairs.block_start)
     assert (a.pairs.block_start.size > 3) == blocks

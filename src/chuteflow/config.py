@@ -58,11 +58,65 @@ class _Section(BaseModel):
 
 
 class Particles(_Section):
-    """Monodisperse spheres: diameter (m), mass (kg), number per d^2 of base (``per_area``, N/d^2)."""
+    """The spheres: diameter d (m), mass (kg) of a sphere of diameter d, number per d^2 of base (``per_area``).
+
+    ``diameter`` is the reference size: per_area, the cell (10 d), the reduced units (K* = K d/(m g),
+    v / sqrt(g d)) and the skin use it.  A size distribution (:mod:`chuteflow.sizes`) draws each sphere's
+    diameter d_i: ``monodisperse`` (d_i = d, the paper's case), ``uniform`` in [d (1 - spread), d (1 + spread)],
+    ``lognormal`` with ln(d_i / d) ~ N(0, spread^2) truncated at 3 spread, or a ``mixture`` of ``sizes`` (m)
+    in ``fractions`` by number or by volume (``by``).  Masses: rho pi d_i^3 / 6 with ``density`` (kg/m^3),
+    else ``mass`` (d_i / d)^3 (one material; set one of the two).
+    """
 
     diameter: Positive = 1e-3
     mass: Positive = 1.492e-6
+    density: Positive | None = None
     per_area: Positive = 5.0
+    distribution: Literal["monodisperse", "uniform", "lognormal", "mixture"] = "monodisperse"
+    spread: float = Field(0.0, ge=0, allow_inf_nan=False)
+    sizes: list[Positive] = Field(default_factory=list)
+    fractions: list[Positive] = Field(default_factory=list)
+    by: Literal["number", "volume"] = "number"
+
+    @model_validator(mode="after")
+    def _check_sizes(self) -> Particles:
+        if self.density is not None and "mass" in self.model_fields_set:
+            raise ValueError(f"particles.density = {self.density!r}: give particles.mass or particles.density, "
+                             "not both (the mass of a sphere of diameter d follows from the density)")
+        kind, w = self.distribution, self.spread
+        if kind == "uniform" and not 0 < w < 1:
+            raise ValueError(f"particles.spread = {w!r}: a uniform distribution needs 0 < spread < 1 "
+                             "(diameters in [d (1 - spread), d (1 + spread)])")
+        if kind == "lognormal" and not 0 < w <= 1:
+            raise ValueError(f"particles.spread = {w!r}: a lognormal distribution needs 0 < spread <= 1 "
+                             "(the standard deviation of ln(d_i / d))")
+        if kind in ("monodisperse", "mixture") and w != 0:
+            raise ValueError(f"particles.spread = {w!r}: only for a uniform or lognormal distribution")
+        if kind == "mixture":
+            if not self.sizes or len(self.sizes) != len(self.fractions):
+                raise ValueError(f"particles.sizes = {self.sizes!r}, particles.fractions = {self.fractions!r}: a "
+                                 "mixture needs one fraction per size (at least one size)")
+            if abs(sum(self.fractions) - 1.0) > 1e-9:
+                raise ValueError(f"particles.fractions = {self.fractions!r}: must add up to 1 "
+                                 f"(they add up to {sum(self.fractions)!r})")
+            if len(set(self.sizes)) != len(self.sizes):
+                raise ValueError(f"particles.sizes = {self.sizes!r}: each size at most once")
+        elif self.sizes or self.fractions:
+            raise ValueError(f"particles.sizes = {self.sizes!r}: only for distribution = 'mixture'")
+        elif self.by != "number":
+            raise ValueError(f"particles.by = {self.by!r}: only for distribution = 'mixture'")
+        return self
+
+    @property
+    def polydisperse(self) -> bool:
+        return self.distribution != "monodisperse"
+
+    @property
+    def reference_mass(self) -> float:
+        """Mass (kg) of a sphere of diameter d."""
+        if self.density is not None:
+            return self.density * math.pi / 6.0 * self.diameter**3
+        return self.mass
 
 
 class Contact(_Section):
@@ -269,12 +323,14 @@ class Config(_Section):
 
     @model_validator(mode="after")
     def _check_cell(self) -> Config:
-        d = self.particles.diameter
+        from .sizes import extremes
+
+        d = extremes(self.particles)[1]
         for name in ("length", "width"):
             value = getattr(self.chute, name)
             if value is not None and value < 2 * d:
                 raise ValueError(
-                    f"chute.{name} = {value!r}: the periodic cell must be at least 2 diameters "
+                    f"chute.{name} = {value!r}: the periodic cell must be at least 2 of the largest diameters "
                     f"({2 * d!r} m) wide"
                 )
         return self
@@ -453,7 +509,7 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
     def stiff(name):
         v = pick(name)
         field = f"{prefix}.{name}" if getattr(c, name, None) is not None else f"contact.{name}"
-        return None if v is None else _parse_stiffness(v, field, p.mass, p.diameter, max(g, 1e-300))
+        return None if v is None else _parse_stiffness(v, field, p.reference_mass, p.diameter, max(g, 1e-300))
 
     e = pick("restitution")
     k1 = stiff("k_load")
@@ -489,10 +545,15 @@ def resolve(cfg: Config) -> Resolved:
     th = math.radians(ch.angle)
     g = ch.gravity
     gvec = (g * math.sin(th), 0.0, -g * math.cos(th))
-    pair = _species(cfg.contact, None, cfg.contact, p, g, "contact", 0.5 * p.mass)
-    base = _species(cfg.base, cfg.contact, cfg.contact, p, g, "base", p.mass)
-    tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * p.mass),
-             contact_duration(cfg.contact.normal, base, p.mass))
+    from .sizes import extremes
+
+    m = p.reference_mass
+    pair = _species(cfg.contact, None, cfg.contact, p, g, "contact", 0.5 * m)
+    base = _species(cfg.base, cfg.contact, cfg.contact, p, g, "base", m)
+    # the shortest contact is that of the two smallest spheres (t_c grows as sqrt(m*)), or of one on the base
+    m_min = m * (extremes(p)[0] / d) ** 3 if p.polydisperse else m
+    tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * m_min),
+             contact_duration(cfg.contact.normal, base, m_min))
     if cfg.run.dt == "auto":
         dt = DT_FRACTION * tc
     else:
@@ -503,7 +564,7 @@ def resolve(cfg: Config) -> Resolved:
     skin = cfg.neighbors.skin if cfg.neighbors.skin is not None else 0.1 * d
     bd = cfg.base.diameter if cfg.base.diameter is not None else d
     return Resolved(
-        diameter=d, radius=r, mass=p.mass, inertia=0.4 * p.mass * r * r, count=count,
+        diameter=d, radius=r, mass=m, inertia=0.4 * m * r * r, count=count,
         length=length, width=width, gravity=gvec, skin=skin, pair=pair, base=base,
         contact_time=tc, dt=dt, base_diameter=bd,
     )

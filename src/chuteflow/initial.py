@@ -14,27 +14,29 @@ from .errors import ChuteflowError
 
 
 @njit(cache=True)
-def _rsa(candidates, n_target, diameter, lx, ly, z_lo, z_hi, dims):
-    """Random sequential addition of equal spheres (dims=3) or discs in a plane (dims=2).
+def _rsa(candidates, radii, lx, ly, z_lo, z_hi, dims, cap):
+    """Random sequential addition of spheres (dims=3) or discs in a plane (dims=2) of ``radii`` (m), placed
+    in that order: the k-th accepted candidate gets radius ``radii[k]``.
 
-    ``candidates`` holds uniform numbers in [0, 1); returns the accepted centres (m).
+    ``candidates`` holds uniform numbers in [0, 1); returns the accepted centres (m).  Cells are one largest
+    diameter wide and hold up to ``cap`` centres (a candidate in a full cell is rejected).
     """
-    cs = diameter
+    n_target = radii.shape[0]
+    cs = 2.0 * radii.max()
     ncx = max(1, int(lx / cs))
     ncy = max(1, int(ly / cs))
     ncz = max(1, int((z_hi - z_lo) / cs) + 1) if dims == 3 else 1
     wx = lx / ncx
     wy = ly / ncy
-    cap = 8
     grid = -np.ones((ncx, ncy, ncz, cap), dtype=np.int64)
     out = np.empty((n_target, 3))
     count = 0
-    d2 = diameter * diameter
     sx = np.array([-1, 0, 1]) if ncx >= 3 else (np.array([0, 1]) if ncx == 2 else np.array([0]))
     sy = np.array([-1, 0, 1]) if ncy >= 3 else (np.array([0, 1]) if ncy == 2 else np.array([0]))
     for t in range(candidates.shape[0]):
         if count == n_target:
             break
+        rc = radii[count]
         x = candidates[t, 0] * lx
         y = candidates[t, 1] * ly
         z = z_lo + candidates[t, 2] * (z_hi - z_lo) if dims == 3 else z_lo
@@ -59,7 +61,8 @@ def _rsa(candidates, n_target, diameter, lx, ly, z_lo, z_hi, dims):
                         dy = out[b, 1] - y
                         dy -= ly * np.rint(dy / ly)
                         dz = out[b, 2] - z
-                        if dx * dx + dy * dy + dz * dz < d2:
+                        reach = rc + radii[b]
+                        if dx * dx + dy * dy + dz * dz < reach * reach:
                             ok = False
                             break
                     if not ok:
@@ -110,25 +113,43 @@ def _lattice(n, diameter, lx, ly, z_lo, z_hi, rng):
     return pos
 
 
-def random_packing(n: int, diameter: float, lx: float, ly: float, z_floor: float, solids_fraction: float,
+def random_packing(diameters: np.ndarray, lx: float, ly: float, z_floor: float, solids_fraction: float,
                    rng: np.random.Generator) -> np.ndarray:
-    """n non-overlapping sphere centres (m) above ``z_floor`` filling a layer at ``solids_fraction``."""
-    volume = n * math.pi / 6.0 * diameter**3
-    height = max(volume / (lx * ly * solids_fraction), diameter)
-    z_lo = z_floor + 0.5 * diameter
-    z_hi = z_floor + height - 0.5 * diameter
+    """Centres (m) of spheres of these ``diameters`` (m), without overlap, above ``z_floor``, filling a
+    layer at ``solids_fraction``; row k is the centre of the sphere of ``diameters[k]``.
+
+    Random sequential addition, largest spheres first (small ones fill the gaps between them); a dense
+    start, or one that does not fit, falls back to jittered lattice sites one largest diameter apart.
+    """
+    diam = np.asarray(diameters, dtype=float)
+    n = diam.shape[0]
+    dmax = float(diam.max())
+    order = np.argsort(-diam, kind="stable")  # the identity for equal spheres
+    radii = 0.5 * diam[order]
+    equal = float(diam.min()) == dmax
+    volume = n * math.pi / 6.0 * dmax**3 if equal else math.pi / 6.0 * float(np.sum(diam**3))
+    height = max(volume / (lx * ly * solids_fraction), dmax)
+    z_lo = z_floor + 0.5 * dmax
+    z_hi = z_floor + height - 0.5 * dmax
     if z_hi < z_lo:
         z_hi = z_lo
+    # centres per cell of one largest diameter: 8 for equal spheres, more for small ones among large
+    cap = int(min(64, max(8, math.ceil(8 * (dmax / float(diam.min())) ** 3))))
+    placed = None
     if solids_fraction <= 0.3:
         for _ in range(5):
             cand = rng.random((20 * n + 10000, 3))
-            pos = _rsa(cand, n, diameter, lx, ly, z_lo, z_hi, 3)
+            pos = _rsa(cand, radii, lx, ly, z_lo, z_hi, 3, cap)
             if pos.shape[0] == n:
-                return pos
-    pos = _lattice(n, diameter, lx, ly, z_lo, z_hi, rng)
-    if pos.shape[0] != n:
-        raise ChuteflowError(f"init.solids_fraction = {solids_fraction}: could not place {n} spheres")
-    return pos
+                placed = pos
+                break
+    if placed is None:
+        placed = _lattice(n, dmax, lx, ly, z_lo, z_hi, rng)
+        if placed.shape[0] != n:
+            raise ChuteflowError(f"init.solids_fraction = {solids_fraction}: could not place {n} spheres")
+    out = np.empty_like(placed)
+    out[order] = placed
+    return out
 
 
 def frozen_base(diameter: float, lx: float, ly: float, layout: str, rng: np.random.Generator,
@@ -161,7 +182,7 @@ def _monolayer(diameter: float, lx: float, ly: float, layout: str, rng: np.rando
     grid = np.stack(np.meshgrid((np.arange(nx) + 0.5) / nx, (np.arange(ny) + 0.5) / ny, [0.0],
                                 indexing="ij"), -1).reshape(-1, 3)
     cand = np.concatenate([rng.random((50 * target, 3)), grid[rng.permutation(grid.shape[0])]])
-    return _rsa(cand, target, diameter, lx, ly, r, r, 2)
+    return _rsa(cand, np.full(target, r), lx, ly, r, r, 2, 8)
 
 
 def velocities(n: int, mean: float, spread: float, rng: np.random.Generator) -> np.ndarray:

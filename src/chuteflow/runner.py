@@ -25,7 +25,7 @@ from pydantic import BaseModel, ConfigDict, NonNegativeInt, ValidationError
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from . import __version__, resources, tilt
+from . import __version__, resources, sizes, tilt
 from .config import Config
 from .errors import ChuteflowError
 from .io import checkpoint
@@ -234,7 +234,7 @@ class Runner:
         st["series"].record(**snap.series_args())
         c = st["chunks"]
         if st["steady_from"] is not None and c % self.profile_every == 0:
-            self.profiles.compute(**snap.profile_args())
+            self._profile(snap)
             st["accumulator"].add(self.profiles, sim.time)
             blocks = st.setdefault("profile_blocks", [])
             b = int((sim.time - st["detected_at"]) / self.block_length * (1 - 1e-9))
@@ -244,6 +244,15 @@ class Runner:
             blocks[b].add(self.profiles, sim.time)
         if self.snapshot_every and (initial or c % self.snapshot_every == 0):
             self._snapshot()
+
+    def _profile(self, snap: Snapshot) -> None:
+        """The instantaneous profiles of a snapshot (per-size concentrations for a polydisperse bed)."""
+        part = self.sim.config.particles
+        extra = {}
+        if part.polydisperse:
+            index, names = sizes.species(part, 2.0 * snap.radii)
+            extra = dict(species=index, species_count=len(names))
+        self.profiles.compute(**snap.profile_args(), **extra)
 
     def _snapshot(self) -> None:
         sim, o = self.sim, self.sim.config.output
@@ -412,10 +421,12 @@ class Runner:
         acc = st["accumulator"]
         if acc.samples == 0:
             snap = Snapshot.from_simulation(sim)
-            self.profiles.compute(**snap.profile_args())
+            self._profile(snap)
             acc.add(self.profiles, sim.time)
         pds = acc.to_dataset()
         pds.attrs.update(diameter=p.diameter, steady_from=_nan(st["steady_from"]), regime=st["regime"])
+        if "species" in pds.coords:
+            pds = pds.assign_coords(species=sizes.species(cfg.particles, np.zeros(0))[1])
         write_dataset(pds, self.out / "profiles.nc")
         blocks = [b for b in st.get("profile_blocks", []) if b.samples]
         if blocks:
@@ -490,6 +501,7 @@ class Runner:
             "steady_detected_at": st["detected_at"] if steady else None,
             "particles": sim.n_mobile,
             "frozen_particles": int(sim.frozen.sum()),
+            "sizes": sizes.summary(cfg.particles, 2.0 * sim.radius[~sim.frozen]),
             "steps": sim.step,
             "dt": sim.dt,
             "dt_over_contact_time": sim.dt / p.contact_time,

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import initial, integrate, neighbors, resources
-from .config import Config, Resolved
+from . import initial, integrate, neighbors, resources, sizes
+from .config import DT_SAFE_FRACTION, Config, Resolved, contact_duration
 from .contact.registry import ContactModel, get_model
 from .engine import engine
 from .errors import ChuteflowError
@@ -84,8 +84,9 @@ class Simulation:
     # ---- construction ----------------------------------------------------------------------------
     @classmethod
     def from_arrays(cls, config: Config, positions, velocities, angular_velocities=None,
-                    frozen=None) -> Simulation:
-        """Start from hand-made positions (m), velocities (m/s) and angular velocities (rad/s).
+                    frozen=None, radii=None) -> Simulation:
+        """Start from hand-made positions (m), velocities (m/s), angular velocities (rad/s) and radii (m;
+        default d/2 each; masses follow from them, see :mod:`chuteflow.sizes`).
 
         The state is checked: finite values, every sphere inside the cell and above the base plane, and
         no two spheres overlapping.
@@ -104,7 +105,18 @@ class Simulation:
             if not np.all(np.isfinite(arr)):
                 raise ChuteflowError(f"{name}: contains non-finite values; all must be finite")
         p = config.resolved()
-        r = p.radius
+        r = np.full(n, p.radius) if radii is None else np.array(radii, dtype=float, copy=True)
+        if r.shape != (n,) or not np.all(np.isfinite(r) & (r > 0)):
+            raise ChuteflowError(f"radii: need ({n},) finite radii > 0 (m); got shape {r.shape}")
+        dmax = 2.0 * float(r.max())
+        if dmax > 0.5 * min(p.length, p.width):
+            raise ChuteflowError(f"radii: the largest diameter {dmax!r} m exceeds half the periodic cell "
+                                 f"({p.length} x {p.width} m)")
+        m_min = float(sizes.masses(config.particles, 2.0 * r[~frz]).min()) if (~frz).any() else p.mass
+        tc = contact_duration(config.contact.normal, p.pair, 0.5 * m_min)
+        if p.dt > DT_SAFE_FRACTION * tc:
+            raise ChuteflowError(f"radii: the smallest spheres' contact lasts t_c = {tc:.4g} s, shorter than "
+                                 f"10 dt = {10 * p.dt:.4g} s; set run.dt <= {DT_SAFE_FRACTION * tc:.4g} s")
         bad = np.nonzero((pos[:, 0] < 0) | (pos[:, 0] >= p.length) | (pos[:, 1] < 0) | (pos[:, 1] >= p.width))[0]
         if bad.size:
             a = int(bad[0])
@@ -115,10 +127,10 @@ class Simulation:
         if low.size:
             a = int(low[0])
             raise ChuteflowError(
-                f"positions[{a}] = {pos[a].tolist()}: overlaps the base plane; z must be >= the radius {r} m")
+                f"positions[{a}] = {pos[a].tolist()}: overlaps the base plane; z must be >= the radius {r[a]} m")
         vel[frz] = 0.0
         omg[frz] = 0.0
-        arrays = dict(pos=pos, vel=vel, omg=omg, frozen=frz)
+        arrays = dict(pos=pos, vel=vel, omg=omg, frozen=frz, radius=r)
         return cls(config, _arrays=arrays)
 
     @classmethod
@@ -166,16 +178,17 @@ class Simulation:
         else:
             base = np.zeros((0, 3))
             floor = 0.0
-        mobile = initial.random_packing(p.count, p.diameter, p.length, p.width, floor,
-                                        cfg.init.solids_fraction, self.rng)
+        diameters = sizes.draw(cfg.particles, p.count, self.rng)
+        mobile = initial.random_packing(diameters, p.length, p.width, floor, cfg.init.solids_fraction, self.rng)
         pos = np.concatenate([base, mobile])
         n = pos.shape[0]
         frozen = np.zeros(n, dtype=np.bool_)
         frozen[: base.shape[0]] = True
         vel = np.zeros((n, 3))
         vel[~frozen] = initial.velocities(p.count, cfg.init.mean_velocity, cfg.init.velocity_spread, self.rng)
-        radius = np.full(n, p.radius)
+        radius = np.empty(n)
         radius[frozen] = 0.5 * p.base_diameter
+        radius[~frozen] = 0.5 * diameters
         return dict(pos=pos, vel=vel, omg=np.zeros((n, 3)), frozen=frozen, radius=radius)
 
     def _set_arrays(self, pos, vel, omg, frozen, radius=None, quat=None, ids=None):
@@ -186,7 +199,7 @@ class Simulation:
         self.omg = np.ascontiguousarray(omg, dtype=float)
         self.frozen = np.ascontiguousarray(frozen, dtype=np.bool_)
         self.radius = np.full(n, p.radius) if radius is None else np.ascontiguousarray(radius, dtype=float)
-        self.mass = np.full(n, p.mass)
+        self.mass = sizes.masses(self.config.particles, 2.0 * self.radius)
         self.inertia = 0.4 * self.mass * self.radius**2
         self._reciprocals()
         if quat is None:

@@ -57,13 +57,17 @@ PAIRED_NORMAL = "walton-braun"
 STEPS = 50_000  # ~0.13 s of a 125-sphere bed at t_c/100: ~500 contact durations, ~1 s on one core
 
 
-def _bed(normal, tangential, friction, dt="auto", **contact):
+#: the bed's sizes: equal spheres, and a polydisperse bed (uniform in [0.7 d, 1.3 d], masses as d^3)
+SIZES = {"mono": {}, "poly": {"distribution": "uniform", "spread": 0.3}}
+
+
+def _bed(normal, tangential, friction, dt="auto", sizes="mono", **contact):
     """125 spheres (5 per d^2) on a 5 d x 5 d flat base at 17 degrees, pairs and base of friction mu."""
     return Config.from_dict({
         "contact": {"normal": normal, "tangential": tangential, "friction": friction, **contact},
         "base": {"friction": friction},
         "chute": {"angle": 17.0, "length": 5e-3, "width": 5e-3},
-        "particles": {"per_area": 5.0},
+        "particles": {"per_area": 5.0, **SIZES[sizes]},
         "init": {"seed": 0},
         "run": {"dt": dt},
     })
@@ -83,10 +87,11 @@ def balance(cfg, steps=STEPS):
     return (w - dn - dt - dk - ds) / max(w, dn + dt), parts
 
 
+@pytest.mark.parametrize("sizes", sorted(SIZES))
 @pytest.mark.parametrize("friction", [1.0, 0.4])
 @pytest.mark.parametrize("tangential", sorted(TANGENTIAL))
-def test_booked_dissipation_closes_the_energy_balance(tangential, friction):
-    rel, parts = balance(_bed(PAIRED_NORMAL, tangential, friction))
+def test_booked_dissipation_closes_the_energy_balance(tangential, friction, sizes):
+    rel, parts = balance(_bed(PAIRED_NORMAL, tangential, friction, sizes=sizes))
     # the bed really flows, collides and rubs: gravity's work goes mostly into friction
     assert parts["W"] > 0 and parts["D_n"] > 0 and parts["D_t"] > 0.3 * parts["W"]
     assert abs(rel) < TOLERANCE, f"{tangential}, mu = {friction}: residual {rel:+.3e} of the throughput, {parts}"

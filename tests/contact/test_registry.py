@@ -44,12 +44,29 @@ def test_config_accepts_exactly_the_registered_names(field, table):
     assert f"contact.{field}" in str(err.value) and all(repr(n) in str(err.value) for n in table)
 
 
-def _collide(normal, tangential, friction=0.5, e=0.85, speed=0.2, offset=0.35):
+#: the two spheres' radii (m): equal, and unequal (a polydisperse pair: masses 1 : 0.216, as (r_j / r_i)^3)
+RADII = {"equal": (0.5 * D, 0.5 * D), "unequal": (0.5 * D, 0.3 * D)}
+
+
+def _collide(normal, tangential, friction=0.5, e=0.85, speed=0.2, offset=0.35, radii=RADII["equal"]):
     cfg = box_config(contact={"normal": normal, "tangential": tangential, "friction": friction, "restitution": e})
-    pos = np.array([[0.004, 0.005, 0.005], [0.004 + 1.05 * D, 0.005 + offset * D, 0.005]])
+    reach = radii[0] + radii[1]
+    pos = np.array([[0.004, 0.005, 0.005], [0.004 + reach + 0.05 * D, 0.005 + offset * reach, 0.005]])
     vel = np.array([[speed, 0.0, 0.01], [-speed, 0.0, -0.01]])
     omg = np.array([[0.0, 0.0, 30.0], [0.0, -20.0, 0.0]])
-    return cfg, Simulation.from_arrays(cfg, pos, vel, omg)
+    return cfg, Simulation.from_arrays(cfg, pos, vel, omg, radii=radii)
+
+
+def _restitution(normal, sim):
+    """The head-on e of this pair: walton-braun sqrt(K1/K2) whatever the masses; linear (LAMMPS hooke, a
+    dashpot m* gamma_n v_n with gamma_n set for e at m* = m/2): e = exp(-pi gamma_n / (2 w)),
+    w = sqrt(k/m* - gamma_n^2/4), with this pair's m* = m_i m_j / (m_i + m_j)."""
+    sp = sim.params.pair
+    if normal != "linear":
+        return sp.restitution
+    m_eff = sim.mass[0] * sim.mass[1] / (sim.mass[0] + sim.mass[1])
+    w = np.sqrt(sp.k_load / m_eff - 0.25 * sp.damping_normal**2)
+    return float(np.exp(-np.pi * sp.damping_normal / (2 * w)))
 
 
 def _momenta(sim):
@@ -60,9 +77,10 @@ def _momenta(sim):
     return p, orbital + spin
 
 
+@pytest.mark.parametrize("sizes", sorted(RADII))
 @pytest.mark.parametrize("normal, tangential", PAIRS)
-def test_binary_collision_conserves_momenta_books_its_losses_and_rebounds_at_e(normal, tangential):
-    cfg, sim = _collide(normal, tangential)
+def test_binary_collision_conserves_momenta_books_its_losses_and_rebounds_at_e(normal, tangential, sizes):
+    cfg, sim = _collide(normal, tangential, radii=RADII[sizes])
     p0, l0 = _momenta(sim)
     k0 = sum(sim.kinetic_energy())
     touched, pulled = 0, 0
@@ -77,11 +95,11 @@ def test_binary_collision_conserves_momenta_books_its_losses_and_rebounds_at_e(n
             k = d / dist
             pulled += bool(f @ k > 1e-12 * np.abs(f).max())  # F_N < 0 would pull i towards j
             t = f - (f @ k) * k
-            unbalanced += sim.dt * (2 * sim.radius[0] - dist) * np.cross(k, t)
+            unbalanced += sim.dt * (sim.radius[0] + sim.radius[1] - dist) * np.cross(k, t)
     assert touched > 20 and (pulled == 0 or not registry.NORMAL[normal].repulsive)
     assert sim.contact_count() == 0, "still in contact at the end"
     p1, l1 = _momenta(sim)
-    scale_p = 2 * sim.mass[0] * 0.2
+    scale_p = (sim.mass[0] + sim.mass[1]) * 0.2
     np.testing.assert_allclose(p1, p0, rtol=0, atol=1e-12 * scale_p)
     # orbital + spin: x_i x F - x_j x F + r_i k x T + r_j k x T = (r_i + r_j - |x_j - x_i|) k x T = alpha k x T,
     # the torque that the convention r k x T (r the radius, not the distance to the contact point, as LAMMPS)
@@ -98,13 +116,14 @@ def test_binary_collision_conserves_momenta_books_its_losses_and_rebounds_at_e(n
     assert sim.energy[:, 2].sum() > 0  # an oblique contact with friction rubs
 
 
+@pytest.mark.parametrize("sizes", sorted(RADII))
 @pytest.mark.parametrize("normal, tangential", PAIRS)
 @pytest.mark.parametrize("e", [0.5, 0.85, 1.0])
-def test_head_on_rebound_is_the_configured_restitution(normal, tangential, e):
+def test_head_on_rebound_is_the_configured_restitution(normal, tangential, e, sizes):
     """Head on, no spin: v_n' = -e v_n (walton-braun: e = sqrt(K1/K2); linear: its dashpot for e), to the
     O(dt/t_c) of resolving the contact's end in whole steps (1 % at the default dt = t_c/100; e = 0.5 with
     walton-braun, whose unloading lasts a third of t_c, is 0.7 % off)."""
-    cfg, sim = _collide(normal, tangential, friction=0.5, e=e, offset=0.0)
+    cfg, sim = _collide(normal, tangential, friction=0.5, e=e, offset=0.0, radii=RADII[sizes])
     sim.omg[:] = 0.0
     sim.vel[:, 2] = 0.0
     v0, _ = sim.synchronous_velocities()
@@ -115,4 +134,9 @@ def test_head_on_rebound_is_the_configured_restitution(normal, tangential, e):
     assert sim.contact_count() == 0 and sim.energy[:, 2].sum() < 1e-12 * k0
     v1, _ = sim.synchronous_velocities()
     rel = sim.dt / sim.params.contact_time
-    assert (v1[1, 0] - v1[0, 0]) / (v0[1, 0] - v0[0, 0]) == pytest.approx(-e, rel=rel, abs=1e-12)
+    e_pair = _restitution(normal, sim)
+    assert sizes == "unequal" or e_pair == pytest.approx(e, rel=1e-12)
+    assert (v1[1, 0] - v1[0, 0]) / (v0[1, 0] - v0[0, 0]) == pytest.approx(-e_pair, rel=rel, abs=1e-12)
+    # momentum of unequal masses: m_i v_i + m_j v_j unchanged
+    p0, p1 = sim.mass @ v0[:, 0], sim.mass @ v1[:, 0]
+    assert p1 == pytest.approx(p0, abs=1e-12 * sim.mass.sum() * 0.2)

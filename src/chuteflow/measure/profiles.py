@@ -69,6 +69,13 @@ FIELDS: dict[str, tuple[str, str]] = {
     "mass_outside": ("kg", "sphere mass outside [0, z_top], e.g. overlap into the base, spheres flung high"),
 }
 
+#: fields of a polydisperse bed (``compute(..., species=...)``): segregation by size
+SPECIES_FIELDS: dict[str, tuple[str, str]] = {
+    "concentration": ("1", "volume share of each species among the mobile spheres in the slab "
+                           "(sum over species = 1 where there are mobile spheres)"),
+    "mean_diameter": ("m", "volume-weighted mean diameter sum V_ik d_i / sum V_ik of the mobile spheres"),
+}
+
 
 # ---- kernels ------------------------------------------------------------------------------------------
 @njit(cache=True)
@@ -293,6 +300,25 @@ class _ProfileFields:
         return _ro(np.stack([0.5 * (s[:, a, b] + s[:, b, a]) for a, b in _VOIGT_IDX], axis=1))
 
     @property
+    def concentration(self) -> np.ndarray:
+        """(nbins, K): volume share of each species among the mobile spheres (NaN where there are none)."""
+        v = self._s("species_volume")
+        tot = v.sum(axis=1, keepdims=True)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = v / tot
+        out[tot[:, 0] <= 0] = np.nan
+        return _ro(out)
+
+    @property
+    def mean_diameter(self) -> np.ndarray:
+        """(nbins,) m: volume-weighted mean diameter of the mobile spheres (NaN where there are none)."""
+        v = self._s("species_volume").sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out = self._s("diameter_w") / v
+        out[v <= 0] = np.nan
+        return _ro(out)
+
+    @property
     def mass_outside(self) -> float:
         """Mass (kg) of sphere volume outside [0, z_top] (spheres flung above the profiled range)."""
         return float(self._s("outside"))
@@ -302,9 +328,13 @@ class _ProfileFields:
         z = xr.DataArray(self.z, dims="z", attrs={"units": "m", "long_name": "slab centre height above base"})
         coords = {"z": z, "axis": ("axis", list(AXES)), "i": ("i", list(AXES)), "j": ("j", list(AXES))}
         data = {}
-        for name, (units, desc) in FIELDS.items():
+        fields = dict(FIELDS)
+        if "species_volume" in self._sums:
+            fields.update(SPECIES_FIELDS)
+            coords["species"] = ("species", np.arange(self._sums["species_volume"].shape[1]))
+        for name, (units, desc) in fields.items():
             v = np.asarray(getattr(self, name))
-            dims = ((), ("z",), ("z", "axis"), ("z", "i", "j"))[v.ndim]
+            dims = ((), ("z",), ("z", "species" if name == "concentration" else "axis"), ("z", "i", "j"))[v.ndim]
             data[name] = xr.Variable(dims, np.asarray(v), {"units": units, "description": desc})
         ds = xr.Dataset(data, coords=coords)
         ds.attrs.update(bin_width_m=self.bin_width, z_top_m=float(self._edges[-1]),
@@ -361,7 +391,8 @@ class Profiles(_ProfileFields):
                     q6_cutoff=None if self._steinhardt is None else self._steinhardt.r_max, order=self.order)
 
     def compute(self, positions, velocities, angular_velocities, radii, masses, frozen, box,
-                pair_i=None, pair_j=None, pair_force=None, base_force=None, inertia=None) -> Profiles:
+                pair_i=None, pair_j=None, pair_force=None, base_force=None, inertia=None,
+                species=None, species_count=None) -> Profiles:
         """Profiles of one state.
 
         positions (N, 3) m (x, y wrapped or not; z above the base plane); velocities (N, 3) m/s and
@@ -369,7 +400,8 @@ class Profiles(_ProfileFields):
         frozen (N,) bool; box = (L_x, L_y) m; pair_i, pair_j (P,) int and pair_force (P, 3) N = force on
         i, zero where not in contact (the engine's contact table); base_force (N, 3) N = force of the base
         plane on each sphere (``contacts.plane_forces``; None: no plane contacts); inertia (N,) kg m^2,
-        default 2/5 m r^2.
+        default 2/5 m r^2; species (N,) int in [0, species_count): per-species ``concentration`` and the
+        ``mean_diameter`` (polydisperse beds; None leaves them out).
         """
         pos = np.ascontiguousarray(positions, dtype=float)
         n = pos.shape[0]
@@ -451,6 +483,16 @@ class Profiles(_ProfileFields):
             rot_kin=out2[:, 9], contact=contact,
             outside=np.array(float(mass.sum() - out1[:, 1].sum())),
         )
+        if species is not None:
+            k = int(species_count) if species_count is not None else int(np.max(species)) + 1
+            sp = np.asarray(species, dtype=np.int64)
+            cols3 = np.zeros((n, k + 1))
+            vol_m = np.where(mob, cols[:, 0], 0.0)
+            cols3[np.arange(n), sp] = vol_m
+            cols3[:, k] = vol_m * 2.0 * rad
+            out3 = np.zeros((nb, k + 1))
+            _deposit(zc, rad, 0.0, dz, nb, cols3, out3)
+            self._sums.update(species_volume=out3[:, :k], diameter_w=out3[:, k])
         self._particle = dict(q6=_ro(q6), crystalline=_ro(cryst.astype(bool)), coordination=_ro(coord))
         return self
 
