@@ -1,9 +1,11 @@
 """Normal-force checks: head-on impacts through the full engine (``Simulation.from_arrays`` + ``run``).
 
-Two equal spheres (sphere-sphere, m* = m/2) or one sphere and the base plane (m* = m) approach at a
-relative speed v with gravity off.  Every step the overlap alpha^n, the engine's contact force F_N^n (from
-``sim.force``) and its history alpha_max are recorded; velocities are read from ``sim.state`` well before
-and after the contact.  Measured quantities (Walton 1993, section 2.1):
+Two equal spheres (sphere-sphere, m* = m/2), two unequal ones (diameters d and 0.6 d, m* = m m_s/(m + m_s)
+with m_s = 0.216 m: a polydisperse pair, in a bed whose auto dt is set by its smallest spheres) or one
+sphere and the base plane (m* = m) approach at a relative speed v with gravity off.  Every step the overlap
+alpha^n, the engine's contact force F_N^n (from ``sim.force``) and its history alpha_max are recorded;
+velocities are read from ``sim.state`` well before and after the contact.  Measured quantities (Walton 1993,
+section 2.1):
 
 * restitution e = (separation speed after) / v;
 * contact duration: from the time the (piecewise-linear, leap-frog) overlap crosses 0 to the time it
@@ -44,6 +46,9 @@ TOL_RESTITUTION = 0.002
 TOL_DURATION = 0.01
 TOL_OVERLAP = 0.005
 TOL_ENERGY = 0.005
+
+#: diameter of the smaller sphere of the unequal pair, in units of d
+UNEQUAL = 0.6
 
 REF_WB = "Walton 1993 sec. 2.1"
 REF_LIN = "Chung & Ooi 2011 test 1; damped linear oscillator"
@@ -100,35 +105,45 @@ class Impact:
         return self.speed_out / self.speed_in
 
 
-def impact_config(normal: str, tangential: str = "walton", dt: float | str = "auto") -> Config:
+def impact_config(normal: str, tangential: str = "walton", dt: float | str = "auto",
+                  unequal: bool = False) -> Config:
+    """Gravity off; ``unequal``: a mixture of diameters d and UNEQUAL d (the auto dt follows the smaller)."""
+    sizes = {"distribution": "mixture", "sizes": [1e-3, UNEQUAL * 1e-3], "fractions": [0.5, 0.5]} \
+        if unequal else {}
     return Config(
         chute={"angle": 0.0, "gravity": 0.0},
         contact={"normal": normal, "tangential": tangential},
         run={"dt": dt, "threads": 1},
+        particles=sizes,
     )
 
 
 def run_impact(cfg: Config, geometry: str, speed: float, phase: float, max_steps: int = 20000) -> Impact:
     """Drive one head-on impact at relative approach speed ``speed`` (m/s) through the engine.
 
-    ``geometry`` is "pair" (two spheres along x, high above the base) or "plane" (one sphere falling on the
-    base plane).  ``phase`` sets the fraction of a step at which the overlap first becomes positive.
+    ``geometry`` is "pair" (two equal spheres along x, high above the base), "unequal" (spheres of
+    diameters d and UNEQUAL d) or "plane" (one sphere falling on the base plane).  ``phase`` sets the
+    fraction of a step at which the overlap first becomes positive.
     """
     p = cfg.resolved()
     r, d = p.radius, p.diameter
     gap = (APPROACH_STEPS + phase) * speed * p.dt
     xm, ym = 0.5 * p.length, 0.5 * p.width
-    if geometry == "pair":
-        pos = [[xm - r - 0.5 * gap, ym, 5 * d], [xm + r + 0.5 * gap, ym, 5 * d]]
+    radii = None
+    if geometry in ("pair", "unequal"):
+        r2 = r if geometry == "pair" else UNEQUAL * r
+        radii = [r, r2]
+        pos = [[xm - r - 0.5 * gap, ym, 5 * d], [xm + r2 + 0.5 * gap, ym, 5 * d]]
         vel = [[0.5 * speed, 0.0, 0.0], [-0.5 * speed, 0.0, 0.0]]
-        m_eff = 0.5 * p.mass
+        m2 = p.mass * (r2 / r) ** 3
+        m_eff = 0.5 * p.mass if geometry == "pair" else p.mass * m2 / (p.mass + m2)
     elif geometry == "plane":
         pos = [[xm, ym, r + gap]]
         vel = [[0.0, 0.0, -speed]]
         m_eff = p.mass
     else:
         raise ValueError(geometry)
-    sim = Simulation.from_arrays(cfg, pos, vel)
+    sim = Simulation.from_arrays(cfg, pos, vel, radii=radii)
     keeps_peak = cfg.contact.normal == "walton-braun"  # history column 0 is alpha_max
     ke_in = sum(sim.kinetic_energy())
     t, ov, fn, amax = [], [], [], []
@@ -136,10 +151,10 @@ def run_impact(cfg: Config, geometry: str, speed: float, phase: float, max_steps
     quiet = 0
     for _ in range(max_steps):
         sim.run(steps=1)
-        if geometry == "pair":
+        if geometry != "plane":
             dx = sim.pos[1, 0] - sim.pos[0, 0]
             dx -= p.length * round(dx / p.length)
-            alpha = 2 * r - math.sqrt(
+            alpha = sim.radius[0] + sim.radius[1] - math.sqrt(
                 dx * dx + (sim.pos[1, 1] - sim.pos[0, 1]) ** 2 + (sim.pos[1, 2] - sim.pos[0, 2]) ** 2
             )
             f = -sim.force[0, 0] * math.copysign(1.0, dx)  # F on i = -F_N k
@@ -164,7 +179,7 @@ def run_impact(cfg: Config, geometry: str, speed: float, phase: float, max_steps
     else:
         raise RuntimeError(f"{geometry} impact at {speed} m/s did not end within {max_steps} steps")
     st = sim.state
-    if geometry == "pair":
+    if geometry != "plane":
         out = st.velocities[1, 0] - st.velocities[0, 0]
     else:
         out = st.velocities[0, 2]
@@ -185,16 +200,16 @@ def run_impact(cfg: Config, geometry: str, speed: float, phase: float, max_steps
 
 
 def _label(geometry: str) -> str:
-    return "sphere-sphere" if geometry == "pair" else "sphere-plane"
+    return {"pair": "sphere-sphere", "unequal": f"unequal spheres (d, {UNEQUAL:g} d)"}.get(geometry, "sphere-plane")
 
 
 def walton_braun_checks() -> list[Check]:
     """Restitution, duration, peak and zero-force overlaps, energy of walton-braun head-on impacts."""
-    cfg = impact_config("walton-braun")
-    p = cfg.resolved()
     checks: list[Check] = []
-    for geometry in ("pair", "plane"):
-        sp = p.pair if geometry == "pair" else p.base
+    for geometry in ("pair", "plane", "unequal"):
+        cfg = impact_config("walton-braun", unequal=geometry == "unequal")
+        p = cfg.resolved()
+        sp = p.base if geometry == "plane" else p.pair
         rows: dict[str, list[dict]] = {"e": [], "tc": [], "peak": [], "zero": []}
         energy: dict[str, dict] = {}
         for speed, phase in zip(SPEEDS, PHASES, strict=True):
@@ -248,16 +263,16 @@ def walton_braun_checks() -> list[Check]:
 
 def linear_checks() -> list[Check]:
     """Closed-form restitution and duration of the linear spring-dashpot (head-on impacts)."""
-    auto = impact_config("linear", "linear-history")
-    p_auto = auto.resolved()
-    dt = min(p_auto.dt, p_auto.contact_time / LINEAR_DT_DIVISOR)
-    cfg = impact_config("linear", "linear-history", dt=dt)
-    fine = f"t_c/{p_auto.contact_time / dt:.0f}"
-    coarse = f"t_c/{p_auto.contact_time / p_auto.dt:.0f}"
-    p = cfg.resolved()
     checks: list[Check] = []
-    for geometry in ("pair", "plane"):
-        sp = p.pair if geometry == "pair" else p.base
+    for geometry in ("pair", "plane", "unequal"):
+        auto = impact_config("linear", "linear-history", unequal=geometry == "unequal")
+        p_auto = auto.resolved()
+        dt = min(p_auto.dt, p_auto.contact_time / LINEAR_DT_DIVISOR)
+        cfg = impact_config("linear", "linear-history", dt=dt, unequal=geometry == "unequal")
+        fine = f"t_c/{p_auto.contact_time / dt:.0f}"
+        coarse = f"t_c/{p_auto.contact_time / p_auto.dt:.0f}"
+        p = cfg.resolved()
+        sp = p.base if geometry == "plane" else p.pair
         rows: dict[str, list[dict]] = {"e": [], "tc": [], "e_auto": []}
         for speed, phase in zip(SPEEDS, PHASES, strict=True):
             imp = run_impact(cfg, geometry, speed, phase)
