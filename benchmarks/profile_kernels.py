@@ -52,7 +52,7 @@ def kernel_args(sim):
     """Argument tuples of the engine's kernels for this simulation's current arrays."""
     p, pl = sim.params, sim.pairs
     m = sim.model
-    ids = (m.normal.id, m.tangential.id, m.normal.history, m.history)
+    ids = (m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id)
     gx, gy, gz = p.gravity
     turn = 1 if sim.config.run.orientations else 0
     kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.reciprocal, sim.frozen, gx, gy, gz,

@@ -132,16 +132,33 @@ class Contact(_Section):
     gamma: float = Field(1.0 / 3.0, ge=0, allow_inf_nan=False)
     damping_normal: float | None = Field(None, ge=0, allow_inf_nan=False)
     damping_tangential: float | None = Field(None, ge=0, allow_inf_nan=False)
+    #: rolling resistance (LAMMPS ``rolling sds``, :mod:`chuteflow.contact.rolling`): "none" or "sds", with
+    #: k_rolling (N/m; default k_tangential), damping_rolling (N s/m; default 0), rolling_friction (mu_r)
+    rolling: str = "none"
+    k_rolling: Stiffness | None = None
+    damping_rolling: float | None = Field(None, ge=0, allow_inf_nan=False)
+    rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
 
-    @field_validator("normal", "tangential")
+    @field_validator("normal", "tangential", "rolling")
     @classmethod
     def _registered(cls, v: str, info) -> str:
         from .contact import registry
 
-        laws = registry.NORMAL if info.field_name == "normal" else registry.TANGENTIAL
+        laws = {"normal": registry.NORMAL, "tangential": registry.TANGENTIAL,
+                "rolling": registry.ROLLING}[info.field_name]
         if v not in laws:
             raise ValueError(f"must be one of {', '.join(repr(k) for k in laws)} (the registered laws)")
         return v
+
+    @model_validator(mode="after")
+    def _check_rolling(self) -> Contact:
+        given = [n for n in ("k_rolling", "damping_rolling", "rolling_friction") if getattr(self, n) is not None]
+        if self.rolling == "none" and given:
+            raise ValueError(f"contact.{given[0]} = {getattr(self, given[0])!r}: only with contact.rolling = 'sds'")
+        if self.rolling != "none" and self.rolling_friction is None:
+            raise ValueError(f"contact.rolling = {self.rolling!r}: needs contact.rolling_friction (mu_r >= 0, the "
+                             "rolling torque's cap mu_r |F_N| R*)")
+        return self
 
 
 class Base(_Section):
@@ -167,6 +184,8 @@ class Base(_Section):
     layout: Literal["random", "ordered"] = "random"
     diameter: Positive | None = None
     coverage: float = Field(1.0, gt=0, le=1)
+    #: the plane's rolling friction (with contact.rolling = "sds"; default contact.rolling_friction)
+    rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
 
 
 class Chute(_Section):
@@ -322,6 +341,13 @@ class Config(_Section):
         return self
 
     @model_validator(mode="after")
+    def _check_base_rolling(self) -> Config:
+        if self.base.rolling_friction is not None and self.contact.rolling == "none":
+            raise ValueError(f"base.rolling_friction = {self.base.rolling_friction!r}: only with "
+                             "contact.rolling = 'sds'")
+        return self
+
+    @model_validator(mode="after")
     def _check_cell(self) -> Config:
         from .sizes import extremes
 
@@ -455,6 +481,9 @@ class Species:
     damping_normal: float
     damping_tangential: float
     restitution: float
+    k_rolling: float = 0.0
+    rolling_friction: float = 0.0
+    damping_rolling: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -529,8 +558,14 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
     dtan = model.damping_tangential
     if dtan is None:
         dtan = 0.5 * dn if model.tangential == "linear-history" else 0.0
+    if model.rolling == "none":
+        kr = mur = gr = 0.0
+    else:
+        kr = stiff("k_rolling") or kt
+        mur = float(pick("rolling_friction"))
+        gr = float(model.damping_rolling or 0.0)
     return Species(k1, k2, kt, float(c.friction), float(gamma), dn, dtan,
-                   e_eff if model.normal == "walton-braun" else e)
+                   e_eff if model.normal == "walton-braun" else e, kr, mur, gr)
 
 
 def resolve(cfg: Config) -> Resolved:

@@ -20,27 +20,27 @@ from .integrate import kick_drift, turn_mode
 
 def engine(model: ContactModel) -> SimpleNamespace:
     """``run_steps``, ``compute_forces``, ``stored_energy`` and ``contact`` bound to this model's laws."""
-    ids = (model.normal.id, model.tangential.id, model.normal.history, model.history)
+    ids = (model.normal.id, model.tangential.id, model.normal.history, model.history, model.rolling.id)
     return SimpleNamespace(run_steps=partial(run_steps, *ids), compute_forces=partial(compute_forces, *ids),
-                           stored_energy=partial(stored_energy, *ids[:3]), contact=partial(contact, *ids[:3]))
+                           stored_energy=partial(stored_energy, *ids), contact=partial(contact, *ids[:3]))
 
 
 @njit(cache=True)
-def compute_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                   touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
+def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
+                   hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
                    base_plane, base_hist, pn, pt, lx, ly, dt, dt_disp, force, torque, energy, record, pf, turn):
     """F^n at the current positions into ``force`` and ``torque`` (no kick); ``turn``: the pending turn of
     the orientations (``integrate.turn_mode``; 0 if no drift came before)."""
-    pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, record, pf, turn)
-    gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, pos, frozen, acc, cross_target_start,
+    pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
+                hist, touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, record, pf, turn)
+    gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, pos, frozen, acc, cross_target_start,
            base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy, False, 0.0, 0.0,
            0.0, pos, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
-def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, reciprocal, frozen, row_start, pair_i,
-              pair_j, hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
+def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, pos, vel, omg, quat, rad, mass, reciprocal, frozen, row_start,
+              pair_i, pair_j, hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
               base_plane, base_hist, pn, pt, lx, ly, gx, gy, gz, dt, x_ref, drift, since, half_skin2, force, torque,
               energy, record, pf, orientations, step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
@@ -64,12 +64,13 @@ def run_steps(nlaw, tlaw, tcol, nhist, nsteps, pos, vel, omg, quat, rad, mass, r
         last = s == nsteps - 1
         rec = record and last
         turn = turn_mode(orientations, step + s)
-        pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
+        pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
                     hist, touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt, acc, rec, pf, turn)
         if not last:
             since[0] += 1
         t = since[0] * dt
-        d2 = gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
+        d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc,
+                    cross_target_start,
                     base_plane, base_hist, pn, pt, dt, dt, force, torque, energy, not last, gx, gy,
                     gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
     return nsteps, False

@@ -23,13 +23,13 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .contact.dispatch import contact, normal_energy, tangential_energy
+from .contact.dispatch import ROLLING_NONE, contact, normal_energy, rolling_contact, rolling_energy, tangential_energy
 from .geometry import minimum_image, separation
 from .integrate import advance, store_advanced, turn_block
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
+def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
                 touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, record, pf, turn):
     """Evaluate every listed pair, block by block, and add its force into ``acc``.
 
@@ -100,7 +100,10 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
                 # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
                 fi = frozen[i]
                 fj = frozen[j]
-                e = tangential_energy(tlaw, pt[1 if (fi or fj) else 0], hist, p, tcol)
+                sp = 1 if (fi or fj) else 0
+                e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
+                if rlaw != ROLLING_NONE:
+                    e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
                 if fi:
                     acc[np.uint64(pair_dest[p]), 7] += e
                 elif fj:
@@ -154,6 +157,25 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
                 nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
                 (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, dt,
                 dt_disp, hist, p)
+            if rlaw != ROLLING_NONE:
+                # rolling torques M on i, -M on j (contact.rolling); the accumulators hold torques divided
+                # by each sphere's radius (the gather multiplies them back)
+                mx, my, mz, lr = rolling_contact(
+                    rlaw, pt[s], kx, ky, kz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1], omg[i, 2] - omg[j, 2],
+                    ri * rj / rs, -(fx * kx + fy * ky + fz * kz), dt_disp, hist, p, nhist - 3)
+                dtan += lr
+                ai = 1.0 / ri
+                aj = 1.0 / rj
+                cx_j = cx - mx * aj
+                cy_j = cy - my * aj
+                cz_j = cz - mz * aj
+                cx += mx * ai
+                cy += my * ai
+                cz += mz * ai
+            else:
+                cx_j = cx
+                cy_j = cy
+                cz_j = cz
             acc[i, 0] += fx
             acc[i, 1] += fy
             acc[i, 2] += fz
@@ -166,9 +188,9 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
             acc[d, 0] -= fx
             acc[d, 1] -= fy
             acc[d, 2] -= fz
-            acc[d, 3] += cx
-            acc[d, 4] += cy
-            acc[d, 5] += cz
+            acc[d, 3] += cx_j
+            acc[d, 4] += cy_j
+            acc[d, 5] += cz_j
             acc[d, 6] += share_j * dn
             acc[d, 7] += share_j * dtan
             if record:
@@ -178,7 +200,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, pos, vel, omg, quat, rad, mass, frozen,
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
+def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
            base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
@@ -198,7 +220,7 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
     """
     n = pos.shape[0]
     pn1 = (pn[1, 0], pn[1, 1], pn[1, 2], pn[1, 3])
-    pt1 = (pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3])
+    pt1 = (pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3], pt[1, 4], pt[1, 5], pt[1, 6], pt[1, 7])
     dmax = 0.0
     for a in prange(n):
         fx = acc[a, 0]
@@ -253,12 +275,21 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
                     tz += ra * cz
                     dn += bdn
                     dtan += bdt
+                    if rlaw != ROLLING_NONE:  # the plane at rest: omega_j = 0, R* = r_a, F_N = -F . k = F_z
+                        mx, my, mz, lr = rolling_contact(rlaw, pt1, 0.0, 0.0, -1.0, omg[a, 0], omg[a, 1], omg[a, 2],
+                                                         ra, bfz, dt_disp, base_hist, a, nhist - 3)
+                        tx += mx
+                        ty += my
+                        tz += mz
+                        dtan += lr
                 else:
                     # off the plane: the history goes.  A tangential spring still in it (the contact ended
                     # since the last step, rare) takes its energy along: booked as dissipation (docstring)
                     if ((base_hist[a, tcol] != 0.0) | (base_hist[a, tcol + 1] != 0.0)
                             | (base_hist[a, tcol + 2] != 0.0)):
                         dtan += tangential_energy(tlaw, pt1, base_hist, a, tcol)
+                    if rlaw != ROLLING_NONE:
+                        dtan += rolling_energy(rlaw, pt1[4], base_hist, a, nhist - 3)
                     for c in range(nhist):
                         base_hist[a, c] = 0.0
             energy[a, 1] += dn
@@ -281,8 +312,9 @@ def gather(nlaw, tlaw, tcol, nhist, pos, vel, omg, rad, mass, reciprocal, frozen
 
 
 @njit(cache=True)
-def stored_energy(nlaw, tlaw, tcol, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, base_plane, base_hist):
-    """Elastic energy held in all contacts (J): normal and tangential parts."""
+def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, base_plane,
+                  base_hist):
+    """Elastic energy held in all contacts (J): normal and tangential (sliding and rolling springs) parts."""
     en = 0.0
     et = 0.0
     for p in range(pair_i.shape[0]):
@@ -294,11 +326,12 @@ def stored_energy(nlaw, tlaw, tcol, pos, rad, frozen, pair_i, pair_j, hist, pn, 
         if r < rs:
             s = 1 if (frozen[i] or frozen[j]) else 0
             en += normal_energy(nlaw, pn[s], rs - r, hist, p)
-            et += tangential_energy(tlaw, pt[s], hist, p, tcol)
+            et += tangential_energy(tlaw, pt[s], hist, p, tcol) + rolling_energy(rlaw, pt[s, 4], hist, p, nhist - 3)
     if base_plane:
         for a in range(pos.shape[0]):
             overlap = rad[a] - pos[a, 2]
             if overlap > 0.0 and not frozen[a]:
                 en += normal_energy(nlaw, pn[1], overlap, base_hist, a)
-                et += tangential_energy(tlaw, pt[1], base_hist, a, tcol)
+                et += tangential_energy(tlaw, pt[1], base_hist, a, tcol) + rolling_energy(rlaw, pt[1, 4], base_hist,
+                                                                                          a, nhist - 3)
     return en, et

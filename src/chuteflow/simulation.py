@@ -59,7 +59,7 @@ class Simulation:
         if _arrays is None:
             resources.check_simulation(self.config)  # before the arrays are allocated
         c = self.config.contact
-        self.model: ContactModel = get_model(c.normal, c.tangential)
+        self.model: ContactModel = get_model(c.normal, c.tangential, c.rolling)
         self._eng = engine(self.model)
         p = self.params
         self.dt = p.dt
@@ -72,8 +72,8 @@ class Simulation:
         self._set_arrays(**_arrays)
         self._threads(self.config.run.threads, self.pos.shape[0])
         self.block_axis = neighbors.block_axis(p.length, p.width, self.n_mobile, p.diameter)
-        self.pn = np.stack([self.model.normal.parameters(p.pair), self.model.normal.parameters(p.base)])
-        self.pt = np.stack([self.model.tangential.parameters(p.pair), self.model.tangential.parameters(p.base)])
+        self.pn, self.pt = (np.stack(rows) for rows in zip(self.model.parameters(p.pair),
+                                                           self.model.parameters(p.base), strict=True))
         self.pairs: neighbors.PairList | None = None
         self.rebuilds = 0
         self.wall_time = 0.0
@@ -140,7 +140,7 @@ class Simulation:
         sim.config = config
         sim.params = config.resolved()
         c = config.contact
-        sim.model = get_model(c.normal, c.tangential)
+        sim.model = get_model(c.normal, c.tangential, c.rolling)
         sim._eng = engine(sim.model)
         sim._threads(config.run.threads, particles["pos"].shape[0])
         sim.dt = state["dt"]
@@ -155,8 +155,8 @@ class Simulation:
         sim.frozen = sim.frozen.astype(np.bool_)
         sim._reciprocals()
         p = sim.params
-        sim.pn = np.stack([sim.model.normal.parameters(p.pair), sim.model.normal.parameters(p.base)])
-        sim.pt = np.stack([sim.model.tangential.parameters(p.pair), sim.model.tangential.parameters(p.base)])
+        sim.pn, sim.pt = (np.stack(rows) for rows in zip(sim.model.parameters(p.pair), sim.model.parameters(p.base),
+                                                         strict=True))
         n = sim.pos.shape[0]
         sim.block_axis = neighbors.block_axis(p.length, p.width, sim.n_mobile, p.diameter)
         pl = neighbors.from_table(n, contacts["pair_i"], contacts["pair_j"], contacts["history"],

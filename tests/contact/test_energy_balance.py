@@ -87,11 +87,18 @@ def balance(cfg, steps=STEPS):
     return (w - dn - dt - dk - ds) / max(w, dn + dt), parts
 
 
+#: rolling resistance (contact.rolling = "sds", pairs and base): its losses go to D_t, its spring to E_s.
+#: Without its dashpot the balance closes as for the other laws (measured +5e-6, +9e-6 with the two
+#: tangential laws at mu = 1); the dashpot's booking is first order in dt, as every dashpot's (below)
+ROLLING = {"none": {}, "sds": {"rolling": "sds", "rolling_friction": 0.1, "damping_rolling": 0.0}}
+
+
+@pytest.mark.parametrize("rolling", sorted(ROLLING))
 @pytest.mark.parametrize("sizes", sorted(SIZES))
 @pytest.mark.parametrize("friction", [1.0, 0.4])
 @pytest.mark.parametrize("tangential", sorted(TANGENTIAL))
-def test_booked_dissipation_closes_the_energy_balance(tangential, friction, sizes):
-    rel, parts = balance(_bed(PAIRED_NORMAL, tangential, friction, sizes=sizes))
+def test_booked_dissipation_closes_the_energy_balance(tangential, friction, sizes, rolling):
+    rel, parts = balance(_bed(PAIRED_NORMAL, tangential, friction, sizes=sizes, **ROLLING[rolling]))
     # the bed really flows, collides and rubs: gravity's work goes mostly into friction
     assert parts["W"] > 0 and parts["D_n"] > 0 and parts["D_t"] > 0.3 * parts["W"]
     assert abs(rel) < TOLERANCE, f"{tangential}, mu = {friction}: residual {rel:+.3e} of the throughput, {parts}"
@@ -117,6 +124,23 @@ def test_linear_normal_law_closes_the_balance_to_first_order(tangential, frictio
     where = f"{tangential}, mu = {friction}: residual {coarse:+.3e} at t_c/100, {fine:+.3e} at t_c/400"
     assert abs(fine) < LINEAR_TOLERANCE, where
     # first order predicts a quarter; TOLERANCE is the noise floor of a balance that closes
+    assert abs(fine) < 0.5 * abs(coarse) + TOLERANCE, f"does not fall with dt: {where}"
+
+
+@pytest.mark.parametrize("tangential", sorted(TANGENTIAL))
+def test_rolling_dashpot_closes_the_balance_to_first_order(tangential):
+    """Rolling sds with a dashpot gamma_r = 2e-3 N s/m (mu_r = 0.1, mu = 1), at t_c/100 and t_c/400: the
+    dashpot's loss is booked with u^(n+1/2) paired with itself, as the tangential dashpot's, so the residual
+    is first order in dt (measured -3.1e-3, -3.2e-3 at t_c/100; -4.7e-4, -7.1e-4 at t_c/400)."""
+    rolling = dict(ROLLING["sds"], damping_rolling=2e-3)
+    tc = Simulation(_bed(PAIRED_NORMAL, tangential, 1.0, **rolling)).params.contact_time
+    rel = {}
+    for f in (LINEAR_DT_COARSE, LINEAR_DT_FINE):
+        rel[f], parts = balance(_bed(PAIRED_NORMAL, tangential, 1.0, dt=tc / f, **rolling), steps=STEPS * f // 100)
+        assert parts["W"] > 0 and parts["D_t"] > 0.3 * parts["W"]
+    coarse, fine = rel[LINEAR_DT_COARSE], rel[LINEAR_DT_FINE]
+    where = f"{tangential}: residual {coarse:+.3e} at t_c/100, {fine:+.3e} at t_c/400"
+    assert abs(fine) < LINEAR_TOLERANCE, where
     assert abs(fine) < 0.5 * abs(coarse) + TOLERANCE, f"does not fall with dt: {where}"
 
 

@@ -20,14 +20,18 @@ from chuteflow.errors import ChuteflowError
 from ..conftest import box_config
 
 PAIRS = list(itertools.product(sorted(registry.NORMAL), sorted(registry.TANGENTIAL)))
+#: every rolling law, with its parameters for these collisions (mu_r, and a dashpot well below critical)
+ROLLING = {name: ({} if name == "none" else {"rolling": name, "rolling_friction": 0.2, "damping_rolling": 2e-3})
+           for name in registry.ROLLING}
 D = 1e-3
 
 
-@pytest.mark.parametrize("table", [registry.NORMAL, registry.TANGENTIAL], ids=["normal", "tangential"])
+@pytest.mark.parametrize("table", [registry.NORMAL, registry.TANGENTIAL, registry.ROLLING],
+                         ids=["normal", "tangential", "rolling"])
 def test_each_law_declares_its_name_dispatch_id_history_and_parameters(table):
     ids = [law.id for law in table.values()]
     assert len(set(ids)) == len(ids)
-    species = Config().resolved().pair
+    species = Config.from_dict({"contact": ROLLING["sds"]}).resolved().pair
     for name, law in table.items():
         assert law.name == name and law.history >= 0
         assert all(0 <= c < law.history for c in law.vector_columns)
@@ -35,10 +39,12 @@ def test_each_law_declares_its_name_dispatch_id_history_and_parameters(table):
         assert p.shape == (4,) and np.isfinite(p).all()
 
 
-@pytest.mark.parametrize("field, table", [("normal", registry.NORMAL), ("tangential", registry.TANGENTIAL)])
+@pytest.mark.parametrize("field, table", [("normal", registry.NORMAL), ("tangential", registry.TANGENTIAL),
+                                          ("rolling", registry.ROLLING)])
 def test_config_accepts_exactly_the_registered_names(field, table):
     for name in table:
-        assert getattr(Config.from_dict({"contact": {field: name}}).contact, field) == name
+        extra = ROLLING[name] if field == "rolling" else {}
+        assert getattr(Config.from_dict({"contact": {field: name, **extra}}).contact, field) == name
     with pytest.raises(ChuteflowError) as err:
         Config.from_dict({"contact": {field: "no-such-law"}})
     assert f"contact.{field}" in str(err.value) and all(repr(n) in str(err.value) for n in table)
@@ -48,8 +54,10 @@ def test_config_accepts_exactly_the_registered_names(field, table):
 RADII = {"equal": (0.5 * D, 0.5 * D), "unequal": (0.5 * D, 0.3 * D)}
 
 
-def _collide(normal, tangential, friction=0.5, e=0.85, speed=0.2, offset=0.35, radii=RADII["equal"]):
-    cfg = box_config(contact={"normal": normal, "tangential": tangential, "friction": friction, "restitution": e})
+def _collide(normal, tangential, friction=0.5, e=0.85, speed=0.2, offset=0.35, radii=RADII["equal"],
+             rolling="none"):
+    cfg = box_config(contact={"normal": normal, "tangential": tangential, "friction": friction, "restitution": e,
+                              **ROLLING[rolling]})
     reach = radii[0] + radii[1]
     pos = np.array([[0.004, 0.005, 0.005], [0.004 + reach + 0.05 * D, 0.005 + offset * reach, 0.005]])
     vel = np.array([[speed, 0.0, 0.01], [-speed, 0.0, -0.01]])
@@ -77,10 +85,12 @@ def _momenta(sim):
     return p, orbital + spin
 
 
+@pytest.mark.parametrize("rolling", sorted(registry.ROLLING))
 @pytest.mark.parametrize("sizes", sorted(RADII))
 @pytest.mark.parametrize("normal, tangential", PAIRS)
-def test_binary_collision_conserves_momenta_books_its_losses_and_rebounds_at_e(normal, tangential, sizes):
-    cfg, sim = _collide(normal, tangential, radii=RADII[sizes])
+def test_binary_collision_conserves_momenta_books_its_losses_and_rebounds_at_e(normal, tangential, sizes, rolling):
+    """... and a rolling law's torques (M on i, -M on j) leave the angular momentum as it is."""
+    cfg, sim = _collide(normal, tangential, radii=RADII[sizes], rolling=rolling)
     p0, l0 = _momenta(sim)
     k0 = sum(sim.kinetic_energy())
     touched, pulled = 0, 0

@@ -12,12 +12,14 @@ other files, the compiled kernels are cached by a hash of all sources (:mod:`chu
 
 from numba import njit
 
-from . import linear, walton, walton_braun
+from . import linear, rolling, walton, walton_braun
 
 WALTON_BRAUN = 0
 LINEAR = 1
 WALTON = 0
 LINEAR_HISTORY = 1
+ROLLING_NONE = 0
+ROLLING_SDS = 1
 
 
 @njit(cache=True, inline="always")
@@ -79,3 +81,27 @@ def tangential_energy(law, params, hist, row, col):
     if law == WALTON:
         return walton.energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
     return linear.tangential_energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
+
+
+@njit(cache=True, inline="always")
+def rolling_contact(rlaw, pt, kx, ky, kz, dwx, dwy, dwz, r_eff, fn, dt_disp, hist, row, col):
+    """Rolling resistance of one contact: returns the torque on i (3, N m) and the dissipated energy (J).
+
+    ``pt[4:8]`` are the rolling law's parameters, ``hist[row, col:col + 3]`` its history; dw =
+    omega_i - omega_j (rad/s), r_eff = R* (m), fn = F_N (N).  Called only when ``rlaw`` is not ROLLING_NONE.
+    """
+    mx, my, mz, loss, hx, hy, hz = rolling.sds_torque(pt[4], pt[5], pt[6], pt[7], kx, ky, kz, dwx, dwy, dwz,
+                                                      r_eff, fn, dt_disp, hist[row, col], hist[row, col + 1],
+                                                      hist[row, col + 2])
+    hist[row, col] = hx
+    hist[row, col + 1] = hy
+    hist[row, col + 2] = hz
+    return mx, my, mz, loss
+
+
+@njit(cache=True)
+def rolling_energy(rlaw, k_r, hist, row, col):
+    """Elastic energy of the rolling spring (J); 0 without rolling resistance."""
+    if rlaw == ROLLING_NONE:
+        return 0.0
+    return rolling.sds_energy(k_r, hist[row, col], hist[row, col + 1], hist[row, col + 2])

@@ -11,7 +11,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from . import dispatch, linear, walton, walton_braun
+import numpy as np
+
+from . import dispatch, linear, rolling, walton, walton_braun
 
 
 @dataclass(frozen=True)
@@ -45,16 +47,27 @@ TANGENTIAL: dict[str, Law] = {
 }
 
 
+#: rolling resistance (torque-only sub-models, as LAMMPS's ``rolling``); its history columns come last
+ROLLING: dict[str, Law] = {
+    rolling.NONE_NAME: Law(dispatch.ROLLING_NONE, rolling.NONE_NAME, None, None, 0, (), rolling.none_parameters),
+    rolling.SDS_NAME: Law(dispatch.ROLLING_SDS, rolling.SDS_NAME, rolling.sds_torque, rolling.sds_energy,
+                          rolling.HISTORY, rolling.VECTOR_COLUMNS, rolling.sds_parameters),
+}
+
+
 @dataclass(frozen=True)
 class ContactModel:
-    """A (normal, tangential) pair of laws and the layout of their history columns."""
+    """A (normal, tangential, rolling) set of laws and the layout of their history columns: the normal
+    law's, then the tangential law's (from ``normal.history``), then the rolling law's (the last
+    ``rolling.history``)."""
 
     normal: Law
     tangential: Law
+    rolling: Law = ROLLING[rolling.NONE_NAME]
 
     @property
     def history(self) -> int:
-        return self.normal.history + self.tangential.history
+        return self.normal.history + self.tangential.history + self.rolling.history
 
     @property
     def vector_columns(self) -> tuple[int, ...]:
@@ -62,9 +75,14 @@ class ContactModel:
         return tuple(self.normal.vector_columns) + tuple(off + c for c in self.tangential.vector_columns)
 
     @property
-    def key(self) -> tuple[str, str]:
-        return (self.normal.name, self.tangential.name)
+    def key(self) -> tuple[str, str, str]:
+        return (self.normal.name, self.tangential.name, self.rolling.name)
+
+    def parameters(self, species) -> tuple[np.ndarray, np.ndarray]:
+        """The kernels' parameter rows of one species: normal (4), tangential (4) + rolling (4)."""
+        return (np.asarray(self.normal.parameters(species), dtype=float),
+                np.concatenate([self.tangential.parameters(species), self.rolling.parameters(species)]))
 
 
-def get_model(normal: str, tangential: str) -> ContactModel:
-    return ContactModel(NORMAL[normal], TANGENTIAL[tangential])
+def get_model(normal: str, tangential: str, rolling_law: str = rolling.NONE_NAME) -> ContactModel:
+    return ContactModel(NORMAL[normal], TANGENTIAL[tangential], ROLLING[rolling_law])

@@ -33,7 +33,8 @@ def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 #: a sweep begun before they existed keeps its keys (and resumes) under a newer chuteflow
 LATER_FIELDS = {"output": {"dump_columns": [], "contact_dump": False},
                 "chute": {"tilt_rate": None, "tilt_step": None, "tilt_every": None, "tilt_to": None},
-                "base": {"coverage": 1.0},
+                "base": {"coverage": 1.0, "rolling_friction": None},
+                "contact": {"rolling": "none", "k_rolling": None, "damping_rolling": None, "rolling_friction": None},
                 "particles": {"density": None, "distribution": "monodisperse", "spread": 0.0, "sizes": [],
                               "fractions": [], "by": "number"}}
 

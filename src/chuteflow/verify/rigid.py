@@ -55,10 +55,11 @@ REF_RB = "rigid sphere, I = 2/5 m r^2"
 REF_OBL = "Chung & Ooi 2011 tests 6-7 (sliding solution)"
 
 
-def incline_config(theta_deg: float, gamma: float = 1.0 / 3.0) -> Config:
+def incline_config(theta_deg: float, gamma: float = 1.0 / 3.0, rolling_friction: float | None = None) -> Config:
+    rolling = {} if rolling_friction is None else {"rolling": "sds", "rolling_friction": rolling_friction}
     return Config(
         chute={"angle": theta_deg, "gravity": G},
-        contact={"gamma": gamma, "friction": MU},
+        contact={"gamma": gamma, "friction": MU, **rolling},
         base={"friction": MU},
         run={"threads": 1},
     )
@@ -90,9 +91,10 @@ class Track:
     fn: np.ndarray  # N, normal force from the plane
 
 
-def run_incline(cfg: Config, duration: float, v0: float = 0.0) -> tuple[Track, Simulation]:
-    """Run the settled sphere for ``duration`` (s), recording every step."""
-    sim = resting_sphere(cfg, v0)
+def run_incline(cfg: Config, duration: float, v0: float = 0.0, w0: float = 0.0) -> tuple[Track, Simulation]:
+    """Run the settled sphere (down-slope speed v0, spin w0 about +y) for ``duration`` (s), recording every
+    step."""
+    sim = resting_sphere(cfg, v0, w0)
     steps = int(round(duration / sim.dt))
     r = sim.params.radius
     t, v, wr, e2, fn = [], [], [], [], []
@@ -557,5 +559,38 @@ def oblique_pair_checks() -> list[Check]:
     return checks
 
 
+#: rolling friction of the rolling-resistance rows (LAMMPS rolling sds, contact.rolling = "sds")
+MU_ROLL = 0.05
+REF_ROLL = "rolling sds (LAMMPS pair granular); torque balance, rolling without slip"
+
+
+def rolling_resistance_checks() -> list[Check]:
+    """A sphere rolling without slip under a saturated rolling slider, torque mu_r F_N r (contact.rolling):
+    level, it decelerates at (5/7) mu_r g; on an incline it is held while tan(theta) <= mu_r, else it rolls
+    down at (5/7) g (sin theta - mu_r cos theta)."""
+    group = "rigid body: rolling resistance (sds) on the plane"
+    out = []
+    v0 = 0.1
+    for theta_deg, start in ((0.0, v0), (10.0, 0.0), (2.0, 0.0)):
+        th = math.radians(theta_deg)
+        cfg = incline_config(theta_deg, rolling_friction=MU_ROLL)
+        tr, _ = run_incline(cfg, ROLL_DURATION, v0=start, w0=start / cfg.resolved().radius)
+        w = tr.t >= ROLL_FIT_FROM
+        if start > 0:
+            w &= tr.v > 0.2 * v0  # while it still rolls
+        measured = slope(tr.t[w], tr.v[w])
+        if theta_deg == 0.0:
+            a, name = -5.0 / 7.0 * MU_ROLL * G, f"level, from {v0:g} m/s: a = -(5/7) mu_r g"
+        elif math.tan(th) > MU_ROLL:
+            a, name = 5.0 / 7.0 * G * (math.sin(th) - MU_ROLL * math.cos(th)), \
+                f"theta = {theta_deg:g} deg: a = (5/7) g (sin theta - mu_r cos theta)"
+        else:
+            a, name = 0.0, f"theta = {theta_deg:g} deg (tan theta < mu_r): held, a = 0 (scale: 5/7 g sin theta)"
+        scale = None if a != 0.0 else 5.0 / 7.0 * G * math.sin(th)
+        out.append(Check(group, f"{name}, mu_r = {MU_ROLL:g}", a, measured, TOL_ACCEL, "m/s^2", scale=scale,
+                         reference=REF_ROLL))
+    return out
+
+
 def checks(curves: dict) -> list[Check]:
-    return incline_checks() + oblique_checks(curves) + oblique_pair_checks()
+    return incline_checks() + rolling_resistance_checks() + oblique_checks(curves) + oblique_pair_checks()

@@ -61,7 +61,7 @@ class DrivenContact:
             contact["damping_tangential"] = damping_tangential
         cfg = Config(chute={"angle": 0.0, "gravity": 0.0}, contact=contact)
         p = cfg.resolved()
-        model = get_model(cfg.contact.normal, cfg.contact.tangential)
+        model = get_model(cfg.contact.normal, cfg.contact.tangential, cfg.contact.rolling)
         self.kernel = engine(model).contact
         self.pn = model.normal.parameters(p.pair)
         self.pt = model.tangential.parameters(p.pair)
