@@ -52,8 +52,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("runs", nargs=2, type=Path)
     ap.add_argument("--from", dest="t_from", type=float, default=4.0, help="start of the compared window (s)")
     ap.add_argument("--label", default="")
+    ap.add_argument("--trace", type=float, default=None, help="also list U(t) of both runs every TRACE s")
     args = ap.parse_args(argv)
     rows = [measure(r, args.t_from) for r in args.runs]
+    if args.trace:
+        traces = []
+        for r in args.runs:
+            with xr.open_dataset(r / "timeseries.nc") as ds:
+                traces.append((ds["time"].values, ds["mean_velocity"].values))
+        end = min(t[-1] for t, _ in traces)
+        grid = [k * args.trace for k in range(1, int(end / args.trace + 1e-9) + 1)]
+        print("| t (s) | " + " | ".join(f"U from {r['start']:g} m/s" for r in rows) + " |")
+        print("|---|" + "---|" * len(rows))
+        for g in grid:
+            vals = [float(u[min(int(round(g / (t[1] - t[0]))) - 1, len(u) - 1)]) for t, u in traces]
+            print(f"| {g:g} | " + " | ".join(f"{v:.3f}" for v in vals) + " |")
+        print()
     print(f"**{args.label or 'start independence'}**, window [{args.t_from:g} s, end]\n")
     print("| start | run to | U (m/s), 95 % | trend dU/dt (m/s^2), 95 % | traction ratio (tan theta) | implied "
           "accel. (m/s^2) | flow height / d | layer velocities, bottom to top (m/s) | regime |")

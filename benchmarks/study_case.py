@@ -1,0 +1,116 @@
+"""Issue 15, item 1: a Walton study case against the benchmark bed, and the full study's wall time.
+
+    python benchmarks/study_case.py                    # depths 5, 10, 20 per d^2 (500, 1,000, 2,000 spheres)
+    python benchmarks/study_case.py --depths 5,40 --duration 0.2 --workers 2
+
+For each depth, one process runs (1) the study's own case (``reproduce.walton1993.study_spec(FULL)`` settings
+in Walton's 10 d cell: walton-braun + walton, its start velocity, skin, dt = t_c/100, every default
+measurement: time series every 0.01 s, profiles with q6 every 0.02 s, checkpoints) for ``--duration`` s of
+simulated time from its random start, through ``runner.run_case`` as ``chuteflow reproduce`` runs it, and
+(2) the benchmark bed of the same model and about the same count (``_beds``: the settled in.chute tile of
+``throughput.py``, walton laws), for the same number of steps.  Printed: each one's particle-steps/s of
+stepping, the case's rate over its whole wall time, the share of that wall time outside the stepping
+(measurements, output, rebuild bookkeeping in Python), the case's rebuild interval, and the ratio case /
+bench (issue 15's target: >= 0.8, with measurements <= 10 %).  Then the full study's upper-bound wall time
+on ``--workers`` cores, each of its cases at the measured whole-run rate of the nearest measured count
+(every case to its run.duration; cases that end early take less).
+
+The case's start is a loose column collapsing onto the plane, where rebuilds are most frequent, so a short
+``--duration`` understates its steady rate; the bench bed is a settled flow at 1 sqrt(g d), slower in d per
+step than a study case (2-4 m/s is 20-40 sqrt(g d)), so its rebuilds are ~10x rarer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+
+def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
+    from chuteflow.reproduce.walton1993.study import FULL, start_velocity, study_spec
+    from chuteflow.runner import run_case
+
+    spec = study_spec(FULL)
+    from chuteflow.io import checkpoint
+
+    case = next(c for c in spec.expand() if c.ok and c.overrides.get("particles.per_area") == depth
+                and c.overrides.get("init.mean_velocity") == start_velocity(depth) and "seed=" not in c.label)
+    # Walton's 10 d cell at every depth (the study runs its deepest beds in a 5 d cell)
+    cfg = case.config.with_overrides([f"run.duration={duration}", "run.stop_early=false", "run.threads=1",
+                                      "chute.length=0.01", "chute.width=0.01"])
+    out = tmp / f"case-{depth:g}"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    t = time.perf_counter()
+    s = run_case(cfg, out, quiet=True)
+    wall = time.perf_counter() - t
+    n, steps = s["particles"], s["steps"]
+    rebuilds = checkpoint.load(out / "checkpoint.h5")[0].rebuilds
+    return dict(label=case.label, n=n, steps=steps, stepping=s["wall_time"], wall=wall,
+                rate_stepping=n * steps / s["wall_time"], rate_total=n * steps / wall,
+                outside=1.0 - s["wall_time"] / wall, rebuild_every=steps / max(rebuilds, 1))
+
+
+def bench_rate(n: int, steps: int) -> dict:
+    import _beds
+
+    unit = _beds.developed_tile(threads=1)
+    tx, ty = _beds.grid_for(n, unit)
+    bed = _beds.tile(unit, tx, ty, order="random")
+    sim = _beds.start(_beds.bed_config(bed, model="walton", threads=1), bed)
+    sim.run(steps=20)
+    r0 = sim.rebuilds
+    t = time.perf_counter()
+    sim.run(steps=steps)
+    wall = time.perf_counter() - t
+    return dict(n=sim.n_mobile, rate=sim.n_mobile * steps / wall, rebuild_every=steps / max(sim.rebuilds - r0, 1))
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--depths", type=lambda s: [float(x) for x in s.split(",")], default=[5.0, 10.0, 20.0])
+    ap.add_argument("--duration", type=float, default=0.3, help="simulated seconds of each study case")
+    ap.add_argument("--workers", type=int, default=2)
+    args = ap.parse_args(argv)
+
+    import numba
+
+    numba.set_num_threads(1)
+    from chuteflow.reproduce.walton1993.study import FULL, study_spec
+    from chuteflow.sweep import estimate_seconds
+
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        study_case_rate(args.depths[0], 0.005, Path(tmp) / "warm")  # loads every kernel once (not timed)
+        for depth in args.depths:
+            c = study_case_rate(depth, args.duration, Path(tmp))
+            b = bench_rate(c["n"], c["steps"])
+            rows.append((depth, c, b))
+            print(f"N/d^2 = {depth:g} ({c['n']} spheres, {c['steps']} steps): study case {c['rate_stepping']:.3g} "
+                  f"particle-steps/s stepping, {c['rate_total']:.3g} over its whole run ({100 * c['outside']:.1f} % "
+                  f"outside the stepping; a rebuild every {c['rebuild_every']:.0f} steps); bench bed "
+                  f"({b['n']} spheres) {b['rate']:.3g} (a rebuild every {b['rebuild_every']:.0f} steps): "
+                  f"case / bench = {c['rate_total'] / b['rate']:.2f} (target >= 0.8), measurements "
+                  f"{100 * c['outside']:.1f} % (target <= 10 %)", flush=True)
+    measured = sorted((c["n"], c["rate_total"]) for _, c, _ in rows)
+    total, cases = 0.0, 0
+    for case in study_spec(FULL).expand():
+        if not case.ok:
+            continue
+        n = case.config.resolved().count
+        rate = min(measured, key=lambda m: abs(m[0] - n))[1]
+        total += estimate_seconds(case.config, rate)
+        cases += 1
+    print(f"\nfull Walton study (FULL settings, {cases} cases, every case to its run.duration): "
+          f"{total / 3600:.1f} core-hours, {total / 3600 / args.workers:.1f} h on {args.workers} workers "
+          f"at the measured whole-run rates (nearest measured count)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
