@@ -9,7 +9,8 @@ relative to i's at the contact point is
 (the paper prints the rotational terms with the opposite sign; this form is the one that makes a sphere
 roll at a = 5/7 g sin(theta), see tests).  Its tangential part, times dt, is the surface displacement ds
 fed to the tangential law.  The force on i is F = -F_N k + T, on j it is -F; the torques are
-r_i k x T on i and r_j k x T on j.  The base plane is a contact partner of infinite mass and radius at
+r_i k x T on i and r_j k x T on j, plus a rolling law's pair M, -M (``contact.rolling``: R* k x F_r,
+R* = r_i r_j / (r_i + r_j), r_a on the plane).  The base plane is a contact partner of infinite mass and radius at
 rest (k = -z), using the same laws with the base's own parameters.
 
 Determinism: each pair is evaluated once (a half list) and each particle's force is summed in one fixed
