@@ -28,14 +28,34 @@ from pathlib import Path
 
 import numpy as np
 
-INPUT = """\
-# chuteflow benchmark bed ({what}), after LAMMPS bench/in.chute
+#: the set-up shared by every input here (reduced units, spheres, periodic x y, a free top)
+PREAMBLE = """\
 units           lj
 atom_style      sphere
 atom_modify     map array
 boundary        p p fs
 newton          off
 comm_modify     vel yes
+"""
+
+#: the thermo output ``parse_log`` reads (kinetic energies, mean vx of the group ``{mobile}``, contacts), then
+#: the run
+THERMO = """\
+compute         ket all ke
+compute         erot all erotate/sphere
+compute         cpa all contact/atom
+compute         ncon all reduce sum c_cpa
+compute         vxa {mobile} reduce ave vx
+variable        contacts equal c_ncon/2
+thermo_style    custom step atoms c_ket c_erot c_vxa v_contacts
+thermo_modify   norm no format float %.15g
+thermo          {steps}
+run             {steps}
+"""
+
+INPUT = """\
+# chuteflow benchmark bed ({what}), after LAMMPS bench/in.chute
+""" + PREAMBLE + """\
 read_data       {data}
 pair_style      gran/hooke/history {kn!r} NULL {gn!r} NULL {mu!r} 1
 pair_coeff      * *
@@ -47,17 +67,7 @@ fix             1 all gravity 1.0 chute {angle!r}
 {freeze}fix             3 active nve/sphere
 fix             4 active wall/gran granular hooke {kn!r} {gn!r} tangential linear_history {kt!r} 0.5 {mu!r} &
                 damping mass_velocity zplane 0.0 NULL
-compute         ket all ke
-compute         erot all erotate/sphere
-compute         cpa all contact/atom
-compute         ncon all reduce sum c_cpa
-compute         vxa active reduce ave vx
-variable        contacts equal c_ncon/2
-thermo_style    custom step atoms c_ket c_erot c_vxa v_contacts
-thermo_modify   norm no format float %.15g
-thermo          {steps}
-run             {steps}
-"""
+""" + THERMO.replace("{mobile}", "active")
 
 FROZEN_GROUPS = """\
 group           bottom type 2

@@ -30,14 +30,7 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-INPUT = """\
-# chuteflow rolling-resistance cross-check: spheres on a granular wall with rolling sds
-units           lj
-atom_style      sphere
-atom_modify     map array
-boundary        p p fs
-newton          off
-comm_modify     vel yes
+INPUT_TAIL = """\
 read_data       data.rolling
 pair_style      gran/hooke/history {kn!r} NULL {gn!r} NULL {mu!r} 1
 pair_coeff      * *
@@ -48,18 +41,8 @@ fix             1 all gravity 1.0 chute {angle!r}
 fix             3 all nve/sphere
 fix             4 all wall/gran granular hooke {kn!r} {gn!r} tangential linear_history {kt!r} 0.5 {mu!r} &
                 damping mass_velocity rolling sds {kr!r} {gr!r} {mur!r} zplane 0.0 NULL
-compute         ket all ke
-compute         erot all erotate/sphere
-compute         cpa all contact/atom
-compute         ncon all reduce sum c_cpa
-compute         vxa all reduce ave vx
-variable        contacts equal c_ncon/2
-thermo_style    custom step atoms c_ket c_erot c_vxa v_contacts
-thermo_modify   norm no format float %.15g
-thermo          {steps}
-run             {steps}
-write_dump      all custom final.dump id x y z vx vy vz omegax omegay omegaz modify format float %.17g
 """
+DUMP = "write_dump      all custom final.dump id x y z vx vy vz omegax omegay omegaz modify format float %.17g\n"
 
 
 def start(n: int, seed: int) -> dict:
@@ -121,9 +104,11 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         _lammps.write_data(work / "data.rolling", bed)
-        (work / "in.rolling").write_text(INPUT.format(kn=kn, gn=gn, mu=mu, kt=kn * 2 / 7, dt=dt, angle=angle,
-                                                      kr=args.k_roll, gr=args.gamma_roll, mur=args.mu_roll,
-                                                      steps=args.steps))
+        head = "# chuteflow rolling-resistance cross-check: spheres on a granular wall with rolling sds\n"
+        body = INPUT_TAIL.format(kn=kn, gn=gn, mu=mu, kt=kn * 2 / 7, dt=dt, angle=angle, kr=args.k_roll,
+                                 gr=args.gamma_roll, mur=args.mu_roll)
+        thermo = _lammps.THERMO.replace("{mobile}", "all").format(steps=args.steps)
+        (work / "in.rolling").write_text(head + _lammps.PREAMBLE + body + thermo + DUMP)
         _lammps.run(work, work / "in.rolling", lmp=lmp)
         theirs = read_dump(work / "final.dump")
     # LAMMPS wraps x, y into the box: compare positions modulo the periodic cell
