@@ -31,8 +31,8 @@ def test_quick_reproduction_of_walton1993(tmp_path):
 #: the 20 per d^2 bed's sizes: Walton's equal spheres, and uniform diameters in [0.8 d, 1.2 d]
 START_SIZES = {
     "equal": pytest.param({}, marks=pytest.mark.xfail(strict=True, reason=(
-        "two long-lived states: from 1 and 3 m/s equal spheres settle near 3.1 and 2.45 m/s for 10 s and more "
-        "(docs/walton1993/start-independence.md), plugs whose basal layers are 75 % and 37 % crystal-like"))),
+        "two long-lived states: from 1 and 3 m/s equal spheres settle near 3.1 and 2.45 m/s for 10 s and more, "
+        "both crystalline plugs (docs/walton1993/start-independence.md)"))),
     "polydisperse": pytest.param({"distribution": "uniform", "spread": 0.2}),
 }
 
@@ -46,8 +46,9 @@ def test_start_independence_of_the_20_per_d2_bed(tmp_path, sizes):
     Equal spheres fail it (strict xfail: a pass would mean the bistability went away): the two starts
     crystallise into different plugs, as Walton (section 3) warns equal sizes do.  With a spread of sizes
     (uniform in [0.8 d, 1.2 d], 11.5 % standard deviation, beyond the few per cent that let hard spheres
-    crystallise) the two starts approach one state from both sides (1.03 -> 1.31 and 2.79 -> 1.54 m/s by
-    4.3 s, docs/walton1993/start-independence.md); this variant is the issue's test."""
+    crystallise) nothing is crystal-like and the two starts close in from both sides: 1.38 [1.32, 1.44] and
+    1.51 [1.40, 1.63] m/s over 6-12 s, both undecided at 12 s (docs/walton1993/start-independence.md); this
+    variant is the issue's test, not yet run to its end."""
     out = {}
     for v0 in (1.0, 3.0):
         cfg = Config.from_dict({"particles": {"per_area": 20.0, **sizes}, "init": {"mean_velocity": v0},

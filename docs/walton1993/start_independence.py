@@ -44,7 +44,7 @@ def measure(run: Path, t_from: float) -> dict:
             "U": avg["intervals"]["mean_velocity"], "blocks": avg["blocks"], "n_eff": avg["n_eff_velocity"],
             "slope": tr["slope"], "slope_hw": slope_hw, "traction": avg["base_traction"],
             "height": avg["intervals"]["flow_height"]["mean"] / cfg.particles.diameter, "layers": layers,
-            "regime": json.loads(summary.read_text())["regime"] if summary.is_file() else "(running)"}
+            "regime": json.loads(summary.read_text())["regime"] if summary.is_file() else "(stopped early, no summary)"}
 
 
 def main(argv: list[str] | None = None) -> int:
