@@ -35,7 +35,7 @@ cross in [4 s, end]. Start independence is not shown for equal spheres: the verd
 through the crystal the start lets form. Walton (section 3): "all of the spheres ... are exactly the same
 size", which makes such crystals "more pronounced than would be typical".
 
-## A spread of sizes: one state, approached from both sides
+## A spread of sizes: the two starts close in from both sides
 
 MID
 python docs/walton1993/start_independence.py $S/poly-start/v1 $S/poly-start/v3 --from ${POLY_FROM:-6} --trace 1 --label "20 per d^2, uniform sizes in [0.8 d, 1.2 d], 10 d cell"
@@ -45,13 +45,13 @@ Over [6 s, 12 s] the two means are 1.377 [1.318, 1.435] and 1.514 [1.403, 1.626]
 overlap, as the issue asks, but the difference, -0.14 +- 0.13 m/s, still excludes 0, both runs are undecided
 at 12 s (n_eff ~ 1: the window holds about one correlation time, where the equivalence test needs ten), and
 both still drift up (+0.01 and +0.03 m/s^2 fitted). What the spread of sizes changed: the gap between the
-starts shrank from 1.3 m/s at 1 s to 0.1-0.15 m/s after 6 s (equal spheres: 0.6-0.8 m/s throughout, and
-opening, not closing); both beds are at momentum balance (traction ratios within 0.8 % of tan 17 deg,
+starts shrank from 1.3 m/s at 1 s to 0.1-0.15 m/s after 6 s (equal spheres: 0.6-1.1 m/s from 2 s on, never
+closing); both beds are at momentum balance (traction ratios within 0.8 % of tan 17 deg,
 implied accelerations -0.006 and +0.022 m/s^2); no sphere is crystal-like at 4 s or at 12 s (the same q6
 test, cutoff 1.2 d and 1.35 d), where equal spheres were 78-83 %; and they flow at 1.4-1.5 m/s, not 2.4-3.1:
 without the crystalline plug the deep bed is about half as fast (the same shape: the bottom layer slides,
-1.24 and 1.37 m/s, and the three above move together 0.15-0.2 m/s faster). So start independence is approached from both sides
-but not yet shown at 12 s; the pair is being resumed to 24 s (`~/chuteflow-studies/poly-start/run.sh`).
+1.24 and 1.37 m/s, and the three above move together 0.15-0.2 m/s faster). So start independence is
+approached from both sides but not yet shown at 12 s; the pair is being resumed to 24 s (`~/chuteflow-studies/poly-start/run.sh`).
 `tests/test_slow.py::test_start_independence_of_the_20_per_d2_bed[polydisperse]` (16 s, stop_early) is the
 issue's test on this bed; it has not been run to its end.
 TAIL
