@@ -580,13 +580,13 @@ def resolve(cfg: Config) -> Resolved:
     th = math.radians(ch.angle)
     g = ch.gravity
     gvec = (g * math.sin(th), 0.0, -g * math.cos(th))
-    from .sizes import extremes
+    from .sizes import extremes, masses
 
     m = p.reference_mass
     pair = _species(cfg.contact, None, cfg.contact, p, g, "contact", 0.5 * m)
     base = _species(cfg.base, cfg.contact, cfg.contact, p, g, "base", m)
     # the shortest contact is that of the two smallest spheres (t_c grows as sqrt(m*)), or of one on the base
-    m_min = m * (extremes(p)[0] / d) ** 3 if p.polydisperse else m
+    m_min = float(masses(p, extremes(p)[0]))
     tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * m_min),
              contact_duration(cfg.contact.normal, base, m_min))
     if cfg.run.dt == "auto":

@@ -426,7 +426,7 @@ class Runner:
         pds = acc.to_dataset()
         pds.attrs.update(diameter=p.diameter, steady_from=_nan(st["steady_from"]), regime=st["regime"])
         if "species" in pds.coords:
-            pds = pds.assign_coords(species=sizes.species(cfg.particles, np.zeros(0))[1])
+            pds = pds.assign_coords(species=sizes.species_names(cfg.particles))
         write_dataset(pds, self.out / "profiles.nc")
         blocks = [b for b in st.get("profile_blocks", []) if b.samples]
         if blocks:

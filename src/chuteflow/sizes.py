@@ -81,16 +81,26 @@ def masses(p: Particles, diameters: np.ndarray) -> np.ndarray:
     return p.mass * (d / p.diameter) ** 3
 
 
+def species_names(p: Particles) -> list[str]:
+    """The names of the species of per-size profiles (module docstring), in index order."""
+    if p.distribution == "mixture":
+        return [f"d={s:.4g}" for s in p.sizes]
+    if p.distribution == "monodisperse":
+        return ["all"]
+    return ["small", "large"]
+
+
 def species(p: Particles, diameters: np.ndarray) -> tuple[np.ndarray, list[str]]:
     """A species index per sphere (int, (N,)) and the species' names, for per-size profiles."""
     d = np.asarray(diameters, dtype=float)
     if p.distribution == "mixture":
         sizes = np.asarray(p.sizes, dtype=float)
-        index = np.argmin(np.abs(d[:, None] - sizes[None, :]), axis=1)
-        return index.astype(np.int64), [f"d={s:.4g}" for s in sizes]
-    if p.distribution == "monodisperse":
-        return np.zeros(d.shape[0], dtype=np.int64), ["all"]
-    return (d >= p.diameter).astype(np.int64), ["small", "large"]
+        index = np.argmin(np.abs(d[:, None] - sizes[None, :]), axis=1).astype(np.int64)
+    elif p.distribution == "monodisperse":
+        index = np.zeros(d.shape[0], dtype=np.int64)
+    else:
+        index = (d >= p.diameter).astype(np.int64)
+    return index, species_names(p)
 
 
 def summary(p: Particles, diameters: np.ndarray) -> dict:

@@ -29,44 +29,36 @@ def test_without_rolling_resistance_a_rolling_sphere_keeps_rolling():
     assert abs(rigid.slope(tr.t[w], tr.v[w])) < 1e-3 * 5 / 7 * rigid.MU_ROLL * rigid.G
 
 
-def _spin_pair(rolling):
-    """Two spheres pressed together head on (no gravity) spinning against each other about y."""
-    cfg = box_config(contact={"friction": 0.5, "restitution": 0.85, **rolling})
+def _spin_pair(rolling, friction, spin_j):
+    """Two spheres pressed together head on (no gravity), spinning about y at 50 and ``spin_j`` rad/s, run
+    through their contact; returns the simulation and the total spin sum I w (kg m^2/s) at the start."""
+    cfg = box_config(contact={"friction": friction, "restitution": 0.85, **rolling})
     pos = np.array([[0.004, 0.005, 0.005], [0.004 + 1.02 * D, 0.005, 0.005]])
-    sim = Simulation.from_arrays(cfg, pos, [[0.05, 0, 0], [-0.05, 0, 0]], [[0, 50.0, 0], [0, 50.0, 0]])
-    w0 = sim.omg.copy()
+    sim = Simulation.from_arrays(cfg, pos, [[0.05, 0, 0], [-0.05, 0, 0]], [[0, 50.0, 0], [0, spin_j, 0]])
+    spin0 = (sim.inertia[:, None] * sim.synchronous_velocities()[1]).sum(axis=0)
     for _ in range(3000):
         sim.run(steps=1)
-    return sim, w0
+    return sim, spin0
 
 
 def test_rolling_torques_resist_relative_rolling_and_keep_the_total_spin():
-    """Equal spins about y roll the surfaces over each other (u = R* k x (w_i - w_j) = 0 here: no rolling;
-    the tangential slip v_t = -(r_i w_i + r_j w_j) x k is what they feel) - so spin them oppositely instead:
-    the rolling law brakes the relative rotation, keeps I (w_i + w_j), and books a loss."""
-    plain, _ = _spin_pair({})
+    """Equal spins about y give no rolling velocity (u = R* k x (w_i - w_j) = 0; the surfaces slip instead, a
+    tangential matter), so the rolling law changes nothing.  Opposite spins roll the surfaces over each
+    other: without friction and rolling resistance the spins pass through the contact unchanged; with rolling
+    resistance the relative rotation is braked, the total spin sum I w is kept and the loss is booked."""
     cfg_roll = {"rolling": "sds", "rolling_friction": 0.5, "damping_rolling": 0.0}
-    roll, _ = _spin_pair(cfg_roll)
-    # equal spins: the rolling velocity is zero, so the rolling law changes nothing at all
+    plain, _ = _spin_pair({}, 0.5, 50.0)
+    roll, _ = _spin_pair(cfg_roll, 0.5, 50.0)
     assert np.array_equal(plain.omg, roll.omg) and np.array_equal(plain.vel, roll.vel)
 
-    def opposite(rolling):
-        cfg = box_config(contact={"friction": 0.0, "restitution": 0.85, **rolling})
-        pos = np.array([[0.004, 0.005, 0.005], [0.004 + 1.02 * D, 0.005, 0.005]])
-        sim = Simulation.from_arrays(cfg, pos, [[0.05, 0, 0], [-0.05, 0, 0]], [[0, 50.0, 0], [0, -50.0, 0]])
-        spin0 = (sim.inertia[:, None] * sim.synchronous_velocities()[1]).sum(axis=0)
-        for _ in range(3000):
-            sim.run(steps=1)
-        w = sim.synchronous_velocities()[1]
-        return sim, spin0, (sim.inertia[:, None] * w).sum(axis=0), w
-
-    free, s0, s1, w_free = opposite({})
-    braked, r0, r1, w_braked = opposite(cfg_roll)
-    # no friction: without rolling resistance the spins pass through the contact unchanged
+    free, _ = _spin_pair({}, 0.0, -50.0)
+    braked, r0 = _spin_pair(cfg_roll, 0.0, -50.0)
+    w_free = free.synchronous_velocities()[1]
+    w_braked = braked.synchronous_velocities()[1]
     np.testing.assert_allclose(w_free[:, 1], [50.0, -50.0], rtol=1e-12)
-    # with it, the relative rotation is braked, the total spin (zero) is kept, and energy is booked
     assert abs(w_braked[0, 1] - w_braked[1, 1]) < 0.999 * 100.0
-    np.testing.assert_allclose(r1, r0, atol=1e-12 * braked.inertia[0] * 50.0)
+    np.testing.assert_allclose((braked.inertia[:, None] * w_braked).sum(axis=0), r0,
+                               atol=1e-12 * braked.inertia[0] * 50.0)
     assert braked.energy[:, 2].sum() > 0 and free.energy[:, 2].sum() == 0.0
 
 
