@@ -138,6 +138,16 @@ class Contact(_Section):
     k_rolling: Stiffness | None = None
     damping_rolling: float | None = Field(None, ge=0, allow_inf_nan=False)
     rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    #: Hertz-Mindlin (contact.normal = "hertz", contact.tangential = "mindlin", :mod:`chuteflow.contact.hertz`):
+    #: the spheres' Young's modulus (Pa) and Poisson ratio (default 0.3); the dashpot "tsuji" (eta =
+    #: c sqrt(m* k_h a), c from contact.restitution unless damping_normal gives it) or "viscoelastic" (eta =
+    #: eta_0 m* a, eta_0 = damping_normal in 1/(m s)); damping_tangential is x_t, the tangential dashpot as a
+    #: fraction of the normal one (default 0); impact_speed (m/s, default 10 sqrt(g d)) is the collision
+    #: speed whose Hertz contact time sets the auto dt (t_c ~ v^(-1/5): faster impacts are shorter)
+    youngs_modulus: Positive | None = None
+    poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
+    damping_model: Literal["tsuji", "viscoelastic"] | None = None
+    impact_speed: Positive | None = None
 
     @field_validator("normal", "tangential", "rolling")
     @classmethod
@@ -158,6 +168,38 @@ class Contact(_Section):
         if self.rolling != "none" and self.rolling_friction is None:
             raise ValueError(f"contact.rolling = {self.rolling!r}: needs contact.rolling_friction (mu_r >= 0, the "
                              "rolling torque's cap mu_r |F_N| R*)")
+        return self
+
+    @model_validator(mode="after")
+    def _check_hertz(self) -> Contact:
+        from .contact import registry
+
+        if not registry.compatible(self.normal, self.tangential):
+            n, t = registry.NORMAL[self.normal], registry.TANGENTIAL[self.tangential]
+            law = n if n.partner not in (None, t.name) else t
+            other = "tangential" if law is n else "normal"
+            raise ValueError(f"contact.{other} = {getattr(self, other)!r}: the law {law.name!r} works only with "
+                             f"contact.{other} = {law.partner!r}")
+        material = ("youngs_modulus", "poisson", "damping_model", "impact_speed")
+        if self.normal != "hertz":
+            given = [n for n in material if getattr(self, n) is not None]
+            if given:
+                raise ValueError(f"contact.{given[0]} = {getattr(self, given[0])!r}: only with contact.normal = "
+                                 "'hertz'")
+            return self
+        if self.youngs_modulus is None:
+            raise ValueError("contact.normal = 'hertz': needs contact.youngs_modulus (Pa), the spheres' Young's "
+                             "modulus (k_h = 4/3 E*, k_t = 8 G* follow from it and contact.poisson)")
+        unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if n in self.model_fields_set]
+        if unused:
+            raise ValueError(f"contact.{unused[0]} = {getattr(self, unused[0])!r}: not used by contact.normal = "
+                             "'hertz' (its stiffnesses follow from contact.youngs_modulus and contact.poisson)")
+        if self.damping_model == "viscoelastic" and self.damping_normal is None:
+            raise ValueError("contact.damping_model = 'viscoelastic': needs contact.damping_normal (eta_0, "
+                             "1/(m s): eta = eta_0 m* a)")
+        if self.rolling != "none" and self.k_rolling is None:
+            raise ValueError(f"contact.rolling = {self.rolling!r} with contact.normal = 'hertz': needs "
+                             "contact.k_rolling (N/m; the default k_tangential is a Mindlin modulus in Pa)")
         return self
 
 
@@ -186,6 +228,9 @@ class Base(_Section):
     coverage: float = Field(1.0, gt=0, le=1)
     #: the plane's rolling friction (with contact.rolling = "sds"; default contact.rolling_friction)
     rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    #: the base's material with contact.normal = "hertz" (Pa, and its Poisson ratio; default the spheres')
+    youngs_modulus: Positive | None = None
+    poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
 
 
 class Chute(_Section):
@@ -341,6 +386,18 @@ class Config(_Section):
         return self
 
     @model_validator(mode="after")
+    def _check_base_material(self) -> Config:
+        for name in ("youngs_modulus", "poisson"):
+            if getattr(self.base, name) is not None and self.contact.normal != "hertz":
+                raise ValueError(f"base.{name} = {getattr(self.base, name)!r}: only with contact.normal = 'hertz'")
+        if self.contact.normal == "hertz":
+            unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if getattr(self.base, n) is not None]
+            if unused:
+                raise ValueError(f"base.{unused[0]} = {getattr(self.base, unused[0])!r}: not used by contact.normal "
+                                 "= 'hertz' (set base.youngs_modulus and base.poisson)")
+        return self
+
+    @model_validator(mode="after")
     def _check_base_rolling(self) -> Config:
         if self.base.rolling_friction is not None and self.contact.rolling == "none":
             raise ValueError(f"base.rolling_friction = {self.base.rolling_friction!r}: only with "
@@ -484,6 +541,8 @@ class Species:
     k_rolling: float = 0.0
     rolling_friction: float = 0.0
     damping_rolling: float = 0.0
+    #: hertz: the normal dashpot, "tsuji" (damping_normal = c) or "viscoelastic" (damping_normal = eta_0)
+    damping_kind: str = "tsuji"
 
 
 @dataclass(frozen=True)
@@ -502,6 +561,8 @@ class Resolved:
     contact_time: float
     dt: float
     base_diameter: float
+    #: hertz: the collision speed (m/s) whose contact time set contact_time; 0 for the other laws
+    impact_speed: float = 0.0
 
 
 def linear_damping_for_restitution(e: float, k: float, m_eff: float) -> float:
@@ -513,14 +574,19 @@ def linear_damping_for_restitution(e: float, k: float, m_eff: float) -> float:
     return 2.0 * w0 * ln / math.sqrt(math.pi**2 + ln**2)
 
 
-def contact_duration(model: str, sp: Species, m_eff: float) -> float:
+def contact_duration(model: str, sp: Species, m_eff: float, r_eff: float = 0.0, speed: float = 0.0) -> float:
     """Binary contact duration t_c (s).
 
     walton-braun: t_c = (pi/2)(sqrt(m*/K1) + sqrt(m*/K2)) (half periods of loading and unloading);
-    linear: t_c = pi / sqrt(k/m* - gamma_n^2/4).
+    linear: t_c = pi / sqrt(k/m* - gamma_n^2/4); hertz: the undamped impact at ``speed`` (m/s) with R* =
+    ``r_eff`` (m), 2.9432 delta_max / v (``contact.hertz.elastic_impact``; a dashpot lengthens it).
     """
     if model == "walton-braun":
         return 0.5 * math.pi * (math.sqrt(m_eff / sp.k_load) + math.sqrt(m_eff / sp.k_unload))
+    if model == "hertz":
+        from .contact.hertz import elastic_impact
+
+        return elastic_impact(sp.k_load, r_eff, m_eff, speed)[1]
     w2 = sp.k_load / m_eff - 0.25 * sp.damping_normal**2
     if w2 <= 0:
         raise ConfigError("contact.damping_normal", sp.damping_normal, "overdamped: the contact never ends")
@@ -534,6 +600,9 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
         if v is None and parent is not None:
             v = getattr(parent, name)
         return v
+
+    if model.normal == "hertz":
+        return _hertz_species(c, model, pick)
 
     def stiff(name):
         v = pick(name)
@@ -568,6 +637,34 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
                    e_eff if model.normal == "walton-braun" else e, kr, mur, gr)
 
 
+def _hertz_species(c: Contact | Base, model: Contact, pick) -> Species:
+    """Hertz-Mindlin parameters of a pair of materials (:mod:`chuteflow.contact.hertz`): the spheres'
+    (contact.youngs_modulus, contact.poisson) with themselves, or with the base's ([base], default the
+    spheres'): k_h = 4/3 E*, k_t = 8 G* (Pa), mixed as LAMMPS's mix_stiffnessE / mix_stiffnessG."""
+    from .contact import hertz
+
+    e1 = float(model.youngs_modulus)
+    nu1 = 0.3 if model.poisson is None else float(model.poisson)
+    e2 = float(pick("youngs_modulus"))
+    nu2 = pick("poisson")
+    nu2 = 0.3 if nu2 is None else float(nu2)
+    k_h = 4.0 / 3.0 * hertz.effective_modulus(e1, nu1, e2, nu2)
+    k_t = 8.0 * hertz.effective_shear_modulus(e1, nu1, e2, nu2)
+    e = float(pick("restitution"))
+    kind = model.damping_model or "tsuji"
+    dn = model.damping_normal
+    if dn is None:
+        dn = hertz.restitution_damping(e)
+    dtan = float(model.damping_tangential or 0.0)
+    if model.rolling == "none":
+        kr = mur = gr = 0.0
+    else:
+        kr = float(model.k_rolling)
+        mur = float(pick("rolling_friction"))
+        gr = float(model.damping_rolling or 0.0)
+    return Species(k_h, k_h, k_t, float(c.friction), 0.0, float(dn), dtan, e, kr, mur, gr, kind)
+
+
 def resolve(cfg: Config) -> Resolved:
     p, ch = cfg.particles, cfg.chute
     d = p.diameter
@@ -586,9 +683,11 @@ def resolve(cfg: Config) -> Resolved:
     pair = _species(cfg.contact, None, cfg.contact, p, g, "contact", 0.5 * m)
     base = _species(cfg.base, cfg.contact, cfg.contact, p, g, "base", m)
     # the shortest contact is that of the two smallest spheres (t_c grows as sqrt(m*)), or of one on the base
-    m_min = float(masses(p, extremes(p)[0]))
-    tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * m_min),
-             contact_duration(cfg.contact.normal, base, m_min))
+    d_min = extremes(p)[0]
+    m_min = float(masses(p, d_min))
+    speed = impact_speed(cfg)
+    tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * m_min, 0.25 * d_min, speed),
+             contact_duration(cfg.contact.normal, base, m_min, 0.5 * d_min, speed))
     if cfg.run.dt == "auto":
         dt = DT_FRACTION * tc
     else:
@@ -601,5 +700,19 @@ def resolve(cfg: Config) -> Resolved:
     return Resolved(
         diameter=d, radius=r, mass=m, inertia=0.4 * m * r * r, count=count,
         length=length, width=width, gravity=gvec, skin=skin, pair=pair, base=base,
-        contact_time=tc, dt=dt, base_diameter=bd,
+        contact_time=tc, dt=dt, base_diameter=bd, impact_speed=speed,
     )
+
+
+def impact_speed(cfg: Config) -> float:
+    """The collision speed (m/s) of a Hertz law's contact time: contact.impact_speed, else 10 sqrt(g d) (a
+    fall of 50 d; 0 for the other laws, whose contact time does not depend on it)."""
+    c = cfg.contact
+    if c.normal != "hertz":
+        return 0.0
+    if c.impact_speed is not None:
+        return float(c.impact_speed)
+    if cfg.chute.gravity <= 0:
+        raise ConfigError("contact.impact_speed", None, "needed with contact.normal = 'hertz' and no gravity (the "
+                          "default is 10 sqrt(g d))")
+    return 10.0 * math.sqrt(cfg.chute.gravity * cfg.particles.diameter)

@@ -156,8 +156,8 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
                 share_j = 0.5
             fx, fy, fz, cx, cy, cz, dn, dtan = contact(
                 nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
-                (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, dt,
-                dt_disp, hist, p)
+                (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, ri, rj,
+                dt, dt_disp, hist, p)
             if rlaw != ROLLING_NONE:
                 # rolling torques M on i, -M on j (contact.rolling); the accumulators hold torques divided
                 # by each sphere's radius (the gather multiplies them back)
@@ -266,8 +266,8 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                     vry = -vel[a, 1] - ra * omg[a, 0]
                     vrz = -vel[a, 2]
                     bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn1, pt1, overlap, 0.0, 0.0,
-                                                                  -1.0, vrx, vry, vrz, mass[a], dt, dt_disp,
-                                                                  base_hist, a)
+                                                                  -1.0, vrx, vry, vrz, mass[a], ra, 0.0, dt,
+                                                                  dt_disp, base_hist, a)
                     fx += bfx
                     fy += bfy
                     fz += bfz
@@ -326,13 +326,13 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
         if r < rs:
             s = 1 if (frozen[i] or frozen[j]) else 0
-            en += normal_energy(nlaw, pn[s], rs - r, hist, p)
+            en += normal_energy(nlaw, pn[s], rs - r, rad[i], rad[j], hist, p)
             et += tangential_energy(tlaw, pt[s], hist, p, tcol) + rolling_energy(rlaw, pt[s, 4], hist, p, nhist - 3)
     if base_plane:
         for a in range(pos.shape[0]):
             overlap = rad[a] - pos[a, 2]
             if overlap > 0.0 and not frozen[a]:
-                en += normal_energy(nlaw, pn[1], overlap, base_hist, a)
+                en += normal_energy(nlaw, pn[1], overlap, rad[a], 0.0, base_hist, a)
                 et += tangential_energy(tlaw, pt[1], base_hist, a, tcol) + rolling_energy(rlaw, pt[1, 4], base_hist,
                                                                                           a, nhist - 3)
     return en, et

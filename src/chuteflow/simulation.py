@@ -113,7 +113,8 @@ class Simulation:
             raise ChuteflowError(f"radii: the largest diameter {dmax!r} m exceeds half the periodic cell "
                                  f"({p.length} x {p.width} m)")
         m_min = float(sizes.masses(config.particles, 2.0 * r[~frz]).min()) if (~frz).any() else p.mass
-        tc = contact_duration(config.contact.normal, p.pair, 0.5 * m_min)
+        r_min = float(r[~frz].min()) if (~frz).any() else p.radius
+        tc = contact_duration(config.contact.normal, p.pair, 0.5 * m_min, 0.5 * r_min, p.impact_speed)
         if p.dt > DT_SAFE_FRACTION * tc:
             raise ChuteflowError(f"radii: the smallest spheres' contact lasts t_c = {tc:.4g} s, shorter than "
                                  f"10 dt = {10 * p.dt:.4g} s; set run.dt <= {DT_SAFE_FRACTION * tc:.4g} s")

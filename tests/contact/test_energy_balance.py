@@ -15,7 +15,9 @@ former booking, which over-counted (1/2) k_t |ds|^2 per sliding step, gave -1.7e
 
 The normal law paired with each tangential law is ``walton-braun``: its own booking is exact (the loop area
 when alpha_max grows), and its F_N is zero before the spheres part, so hardly any energy is left in a
-tangential spring when a contact opens.
+tangential spring when a contact opens.  ``mindlin`` works only with ``hertz`` (its k_t a needs the contact
+radius); there the bed is elastic in the normal direction (restitution 1, no dashpot: D_n = 0 exactly), and
+the dashpot of ``hertz`` is tested with the ``linear`` law's first-order test below.
 
 With the ``linear`` normal law that is not so: its dashpot makes F_N attractive as the spheres part, the cap
 |T| <= mu |F_N| then leaves the tangential spring loaded when the contact opens.  ``forces.pair_forces`` and
@@ -49,11 +51,18 @@ import pytest
 
 from chuteflow import Config, Simulation
 from chuteflow.contact import linear
-from chuteflow.contact.registry import TANGENTIAL
+from chuteflow.contact.registry import PAIRS, TANGENTIAL
 
 TOLERANCE = 1e-4
 #: the normal law each tangential law is paired with (see the module docstring)
 PAIRED_NORMAL = "walton-braun"
+#: the Hertz material of these beds: E = 1e7 Pa (peak overlaps ~1 % of d at 1 m/s)
+HERTZ = {"youngs_modulus": 1e7}
+
+
+def paired_normal(tangential):
+    """The normal law a tangential law is tested with: its partner if it names one, else walton-braun."""
+    return TANGENTIAL[tangential].partner or PAIRED_NORMAL
 STEPS = 50_000  # ~0.13 s of a 125-sphere bed at t_c/100: ~500 contact durations, ~1 s on one core
 
 
@@ -63,6 +72,10 @@ SIZES = {"mono": {}, "poly": {"distribution": "uniform", "spread": 0.3}}
 
 def _bed(normal, tangential, friction, dt="auto", sizes="mono", **contact):
     """125 spheres (5 per d^2) on a 5 d x 5 d flat base at 17 degrees, pairs and base of friction mu."""
+    if normal == "hertz":
+        contact = {**HERTZ, **contact}
+        if contact.get("rolling", "none") != "none":
+            contact.setdefault("k_rolling", 28.6)  # N/m, the other laws' default 2/7 K1
     return Config.from_dict({
         "contact": {"normal": normal, "tangential": tangential, "friction": friction, **contact},
         "base": {"friction": friction},
@@ -98,9 +111,12 @@ ROLLING = {"none": {}, "sds": {"rolling": "sds", "rolling_friction": 0.1, "dampi
 @pytest.mark.parametrize("friction", [1.0, 0.4])
 @pytest.mark.parametrize("tangential", sorted(TANGENTIAL))
 def test_booked_dissipation_closes_the_energy_balance(tangential, friction, sizes, rolling):
-    rel, parts = balance(_bed(PAIRED_NORMAL, tangential, friction, sizes=sizes, **ROLLING[rolling]))
+    normal = paired_normal(tangential)
+    elastic = {"restitution": 1.0} if normal == "hertz" else {}
+    rel, parts = balance(_bed(normal, tangential, friction, sizes=sizes, **ROLLING[rolling], **elastic))
     # the bed really flows, collides and rubs: gravity's work goes mostly into friction
-    assert parts["W"] > 0 and parts["D_n"] > 0 and parts["D_t"] > 0.3 * parts["W"]
+    assert parts["W"] > 0 and parts["D_t"] > 0.3 * parts["W"]
+    assert parts["D_n"] > 0 if not elastic else parts["D_n"] == 0.0
     assert abs(rel) < TOLERANCE, f"{tangential}, mu = {friction}: residual {rel:+.3e} of the throughput, {parts}"
 
 
@@ -111,14 +127,19 @@ LINEAR_DT_COARSE, LINEAR_DT_FINE = 100, 400
 LINEAR_TOLERANCE = 2e-3
 
 
+#: the normal laws with a dashpot, with each tangential law they work with
+DASHPOT_PAIRS = [(n, t) for n, t in PAIRS if n in ("linear", "hertz")]
+
+
 @pytest.mark.parametrize("friction", [1.0, 0.4])
-@pytest.mark.parametrize("tangential", sorted(TANGENTIAL))
-def test_linear_normal_law_closes_the_balance_to_first_order(tangential, friction):
-    """The same bed with the ``linear`` normal law, 0.13 s of flow at t_c/100 and at t_c/400 (~4 s)."""
-    tc = Simulation(_bed("linear", tangential, friction)).params.contact_time
+@pytest.mark.parametrize("normal, tangential", DASHPOT_PAIRS)
+def test_linear_normal_law_closes_the_balance_to_first_order(normal, tangential, friction):
+    """The same bed with the ``linear`` normal law (or ``hertz``, whose tsuji dashpot is booked the same way),
+    0.13 s of flow at t_c/100 and at t_c/400 (~4 s)."""
+    tc = Simulation(_bed(normal, tangential, friction)).params.contact_time
     rel = {}
     for f in (LINEAR_DT_COARSE, LINEAR_DT_FINE):
-        rel[f], parts = balance(_bed("linear", tangential, friction, dt=tc / f), steps=STEPS * f // 100)
+        rel[f], parts = balance(_bed(normal, tangential, friction, dt=tc / f), steps=STEPS * f // 100)
         assert parts["W"] > 0 and parts["D_n"] > 0 and parts["D_t"] > 0.3 * parts["W"]
     coarse, fine = rel[LINEAR_DT_COARSE], rel[LINEAR_DT_FINE]
     where = f"{tangential}, mu = {friction}: residual {coarse:+.3e} at t_c/100, {fine:+.3e} at t_c/400"
@@ -133,10 +154,11 @@ def test_rolling_dashpot_closes_the_balance_to_first_order(tangential):
     dashpot's loss is booked with u^(n+1/2) paired with itself, as the tangential dashpot's, so the residual
     is first order in dt (measured -3.1e-3, -3.2e-3 at t_c/100; -4.7e-4, -7.1e-4 at t_c/400)."""
     rolling = dict(ROLLING["sds"], damping_rolling=2e-3)
-    tc = Simulation(_bed(PAIRED_NORMAL, tangential, 1.0, **rolling)).params.contact_time
+    normal = paired_normal(tangential)
+    tc = Simulation(_bed(normal, tangential, 1.0, **rolling)).params.contact_time
     rel = {}
     for f in (LINEAR_DT_COARSE, LINEAR_DT_FINE):
-        rel[f], parts = balance(_bed(PAIRED_NORMAL, tangential, 1.0, dt=tc / f, **rolling), steps=STEPS * f // 100)
+        rel[f], parts = balance(_bed(normal, tangential, 1.0, dt=tc / f, **rolling), steps=STEPS * f // 100)
         assert parts["W"] > 0 and parts["D_t"] > 0.3 * parts["W"]
     coarse, fine = rel[LINEAR_DT_COARSE], rel[LINEAR_DT_FINE]
     where = f"{tangential}: residual {coarse:+.3e} at t_c/100, {fine:+.3e} at t_c/400"

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from chuteflow.contact import dispatch, linear, walton, walton_braun
+from chuteflow.contact import dispatch, hertz, linear, walton, walton_braun
 
 K1, K2 = 100.0, 100.0 / 0.81  # N/m, e = sqrt(K1/K2) = 0.9
 A0 = 2e-5 * (1 - K1 / K2)  # alpha_0 (m) after loading to alpha_max = 2e-5 m
@@ -143,16 +143,22 @@ def test_walton_reversal_sets_the_turning_point():
 
 
 # --- dispatch.contact: the composition used by the engine --------------------------------------------
+#: Hertz-Mindlin's parameters here: k_h (Pa), c (tsuji), kind; k_t (Pa), mu, x_t; radii (m)
+HERTZ_PN, HERTZ_PT, RI, RJ = (1e7, 0.3, hertz.TSUJI, 0.0), (1.2e7, MU, 0.5, 0.0), 5e-4, 3e-4
+
+
 @pytest.mark.parametrize("nlaw, tlaw, nh, th", [(dispatch.WALTON_BRAUN, dispatch.WALTON, 1, 6),
-                                                (dispatch.LINEAR, dispatch.LINEAR_HISTORY, 0, 3)])
+                                                (dispatch.LINEAR, dispatch.LINEAR_HISTORY, 0, 3),
+                                                (dispatch.HERTZ, dispatch.MINDLIN, 0, 4)])
 def test_contact_force_is_minus_fn_k_plus_t_and_couple_is_k_cross_t(nlaw, tlaw, nh, th):
-    pn = (K1, K2, 0.0, 0.0) if nlaw == dispatch.WALTON_BRAUN else (K1, 10.0, 0.0, 0.0)
-    pt = (K0, MU, 1.0 / 3.0, 0.0) if tlaw == dispatch.WALTON else (K0, MU, 5.0, 0.0)
+    pn = {dispatch.WALTON_BRAUN: (K1, K2, 0.0, 0.0), dispatch.LINEAR: (K1, 10.0, 0.0, 0.0)}.get(nlaw, HERTZ_PN)
+    pt = {dispatch.WALTON: (K0, MU, 1.0 / 3.0, 0.0), dispatch.LINEAR_HISTORY: (K0, MU, 5.0, 0.0)}.get(tlaw, HERTZ_PT)
     k = np.array([0.6, 0.0, 0.8])
     vr = np.array([0.01, 0.02, -0.02])  # approaching: v_r . k < 0
     hist = np.zeros((1, nh + th))
     dt, m = 1e-4, 0.5
-    fx, fy, fz, cx, cy, cz, dn, dtan = dispatch.contact(nlaw, tlaw, nh, pn, pt, 1e-5, *k, *vr, m, dt, dt, hist, 0)
+    fx, fy, fz, cx, cy, cz, dn, dtan = dispatch.contact(nlaw, tlaw, nh, pn, pt, 1e-5, *k, *vr, m, RI, RJ, dt, dt,
+                                                        hist, 0)
     f = np.array([fx, fy, fz])
     fn = -(f @ k)
     t = f + fn * k
@@ -170,17 +176,23 @@ def test_contact_force_is_minus_fn_k_plus_t_and_couple_is_k_cross_t(nlaw, tlaw, 
     if nlaw == dispatch.WALTON_BRAUN:
         fn_law, dn_law, a_max = walton_braun.force(K1, K2, 0.0, 1e-5, 0.0)
         assert hist[0, 0] == a_max == 1e-5
-    else:
+    elif nlaw == dispatch.LINEAR:
         fn_law, dn_law = linear.normal_force(K1, 10.0, 1e-5, -vn, dt, m)
+    else:  # R* = r_i r_j / (r_i + r_j)
+        fn_law, dn_law, a, eta = hertz.normal_force(*HERTZ_PN[:3], 1e-5, -vn, dt, m, RI * RJ / (RI + RJ))
     assert fn == pytest.approx(fn_law, rel=1e-14) and dn == dn_law
     if tlaw == dispatch.WALTON:
         tx, ty, tz, dt_law, t_star, f_prev, direction = walton.force(K0, MU, 1.0 / 3.0, *k, *ds, fn_law, 0.0, 0.0,
                                                                      0.0, 0.0, 0.0, 0.0)
         spring = np.array([tx, ty, tz])
         np.testing.assert_array_equal(hist[0, nh + 3:], [t_star, f_prev, direction])
-    else:
+    elif tlaw == dispatch.LINEAR_HISTORY:
         tx, ty, tz, dt_law, *spring = linear.tangential_force(K0, MU, 5.0, 0.0, *k, *ds, *(vr - vn * k), fn_law, m,
                                                               0.0, 0.0, 0.0)
+    else:  # the history keeps this step's contact radius
+        tx, ty, tz, dt_law, *spring = hertz.tangential_force(*HERTZ_PT[:3], *k, *ds, *(vr - vn * k), fn_law, a, eta,
+                                                             0.0, 0.0, 0.0, 0.0)
+        assert hist[0, nh + 3] == a
     np.testing.assert_allclose(t, [tx, ty, tz], rtol=1e-12, atol=1e-12 * np.linalg.norm(t))
     np.testing.assert_array_equal(hist[0, nh:nh + 3], spring)
     assert np.any(hist[0, nh:nh + 3] != 0.0) and dtan == dt_law

@@ -8,8 +8,6 @@ round-off, book its losses so that the energy balance closes, and never pull the
 configured with.
 """
 
-import itertools
-
 import numpy as np
 import pytest
 
@@ -19,7 +17,11 @@ from chuteflow.errors import ChuteflowError
 
 from ..conftest import box_config
 
-PAIRS = list(itertools.product(sorted(registry.NORMAL), sorted(registry.TANGENTIAL)))
+#: every pair of laws that works together (a law that names a partner is tested with it only)
+PAIRS = registry.PAIRS
+#: the settings a law needs beyond its name, for these collisions (Hertz: a soft material, overlaps ~1 % of
+#: d at 0.4 m/s, and the contact time taken at the collisions' relative speed)
+NEEDS = {"hertz": {"youngs_modulus": 1e7, "impact_speed": 0.4}}
 #: every rolling law, with its parameters for these collisions (mu_r, and a dashpot well below critical)
 ROLLING = {name: ({} if name == "none" else {"rolling": name, "rolling_friction": 0.2, "damping_rolling": 2e-3})
            for name in registry.ROLLING}
@@ -44,6 +46,10 @@ def test_each_law_declares_its_name_dispatch_id_history_and_parameters(table):
 def test_config_accepts_exactly_the_registered_names(field, table):
     for name in table:
         extra = ROLLING[name] if field == "rolling" else {}
+        law = table[name]
+        if law.partner is not None:  # a law that works with one partner only: named with it
+            other = "tangential" if field == "normal" else "normal"
+            extra = {other: law.partner, **NEEDS.get(name, {}), **NEEDS.get(law.partner, {})}
         assert getattr(Config.from_dict({"contact": {field: name, **extra}}).contact, field) == name
     with pytest.raises(ChuteflowError) as err:
         Config.from_dict({"contact": {field: "no-such-law"}})
@@ -56,8 +62,11 @@ RADII = {"equal": (0.5 * D, 0.5 * D), "unequal": (0.5 * D, 0.3 * D)}
 
 def _collide(normal, tangential, friction=0.5, e=0.85, speed=0.2, offset=0.35, radii=RADII["equal"],
              rolling="none"):
+    extra = dict(NEEDS.get(normal, {}))
+    if rolling != "none" and normal == "hertz":
+        extra["k_rolling"] = 1e2  # N/m (the default k_tangential is a modulus with hertz)
     cfg = box_config(contact={"normal": normal, "tangential": tangential, "friction": friction, "restitution": e,
-                              **ROLLING[rolling]})
+                              **ROLLING[rolling], **extra})
     reach = radii[0] + radii[1]
     pos = np.array([[0.004, 0.005, 0.005], [0.004 + reach + 0.05 * D, 0.005 + offset * reach, 0.005]])
     vel = np.array([[speed, 0.0, 0.01], [-speed, 0.0, -0.01]])
@@ -66,7 +75,8 @@ def _collide(normal, tangential, friction=0.5, e=0.85, speed=0.2, offset=0.35, r
 
 
 def _restitution(normal, sim):
-    """The head-on e of this pair: walton-braun sqrt(K1/K2) whatever the masses; linear (LAMMPS hooke, a
+    """The head-on e of this pair: walton-braun sqrt(K1/K2) and hertz (its tsuji dashpot: exact at every speed
+    and size, :mod:`chuteflow.contact.hertz`) whatever the masses; linear (LAMMPS hooke, a
     dashpot m* gamma_n v_n with gamma_n set for e at m* = m/2): e = exp(-pi gamma_n / (2 w)),
     w = sqrt(k/m* - gamma_n^2/4), with this pair's m* = m_i m_j / (m_i + m_j)."""
     sp = sim.params.pair

@@ -12,31 +12,39 @@ other files, the compiled kernels are cached by a hash of all sources (:mod:`chu
 
 from numba import njit
 
-from . import linear, rolling, walton, walton_braun
+from . import hertz, linear, rolling, walton, walton_braun
 
 WALTON_BRAUN = 0
 LINEAR = 1
+HERTZ = 2
 WALTON = 0
 LINEAR_HISTORY = 1
+MINDLIN = 2
 ROLLING_NONE = 0
 ROLLING_SDS = 1
 
 
 @njit(cache=True, inline="always")
-def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff, dt, dt_disp, hist, row):
+def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff, ri, rj, dt, dt_disp, hist, row):
     """One contact: returns force on i (3), k x T (3), normal and tangential dissipation (J).
 
     Geometry (Walton 1993, section 2.2): k the unit vector from i to j, ``overlap`` alpha (m), v_r the
     velocity of j's surface relative to i's at the contact (m/s); the surface displacement fed to the
-    tangential law is v_t dt_disp (m).  ``pn`` and ``pt`` are the laws' parameters (4 floats each);
-    ``hist[row, :tcol]`` is the normal law's history, ``hist[row, tcol:]`` the tangential law's.
+    tangential law is v_t dt_disp (m).  ``ri``, ``rj`` the radii (m; rj = 0 for the base plane), from which
+    a law that needs it takes R* = ri rj / (ri + rj) (R* = ri on the plane).  ``pn`` and ``pt`` are the
+    laws' parameters (4 floats each); ``hist[row, :tcol]`` is the normal law's history, ``hist[row, tcol:]``
+    the tangential law's.
     """
     vn = vrx * kx + vry * ky + vrz * kz
+    a = 0.0  # the contact radius and the normal dashpot's coefficient (hertz), for mindlin
+    eta = 0.0
     if nlaw == WALTON_BRAUN:
         fn, dn, a_max = walton_braun.force(pn[0], pn[1], pn[2], overlap, hist[row, 0])
         hist[row, 0] = a_max
-    else:
+    elif nlaw == LINEAR:
         fn, dn = linear.normal_force(pn[0], pn[1], overlap, -vn, dt, m_eff)
+    else:
+        fn, dn, a, eta = hertz.normal_force(pn[0], pn[1], pn[2], overlap, -vn, dt, m_eff, reduced_radius(ri, rj))
     vtx = vrx - vn * kx
     vty = vry - vn * ky
     vtz = vrz - vn * kz
@@ -54,6 +62,11 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
         sx = tx
         sy = ty
         sz = tz
+    elif tlaw == MINDLIN:
+        tx, ty, tz, dtan, sx, sy, sz = hertz.tangential_force(
+            pt[0], pt[1], pt[2], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, a, eta, hist[row, c], hist[row, c + 1],
+            hist[row, c + 2], hist[row, c + 3])
+        hist[row, c + 3] = a
     else:
         tx, ty, tz, dtan, sx, sy, sz = linear.tangential_force(
             pt[0], pt[1], pt[2], pt[3], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist[row, c],
@@ -67,12 +80,22 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
     return (tx - fn * kx, ty - fn * ky, tz - fn * kz, cx, cy, cz, dn, dtan)
 
 
+@njit(cache=True, inline="always")
+def reduced_radius(ri, rj):
+    """R* = ri rj / (ri + rj) (m); ri against the base plane (rj = 0)."""
+    if rj == 0.0:
+        return ri
+    return ri * rj / (ri + rj)
+
+
 @njit(cache=True)
-def normal_energy(law, params, overlap, hist, row):
-    """Elastic energy of the normal spring (J) at ``overlap`` (m)."""
+def normal_energy(law, params, overlap, ri, rj, hist, row):
+    """Elastic energy of the normal spring (J) at ``overlap`` (m), radii ri, rj (m; rj = 0: the plane)."""
     if law == WALTON_BRAUN:
         return walton_braun.energy(params[0], params[1], overlap, hist[row, 0])
-    return linear.normal_energy(params[0], overlap)
+    if law == LINEAR:
+        return linear.normal_energy(params[0], overlap)
+    return hertz.normal_energy(params[0], overlap, reduced_radius(ri, rj))
 
 
 @njit(cache=True)
@@ -80,6 +103,9 @@ def tangential_energy(law, params, hist, row, col):
     """Elastic energy of the tangential spring (J)."""
     if law == WALTON:
         return walton.energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
+    if law == MINDLIN:
+        return hertz.tangential_energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2],
+                                       hist[row, col + 3])
     return linear.tangential_energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
 
 

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import dispatch, linear, rolling, walton, walton_braun
+from . import dispatch, hertz, linear, rolling, walton, walton_braun
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,9 @@ class Law:
     parameters: Callable
     #: normal laws: whether F_N >= 0 at every step (no cohesion, no pulling dashpot)
     repulsive: bool = True
+    #: the one law of the other kind this law works with (Mindlin's k_t a needs Hertz's contact radius, and
+    #: Hertz's stiffness in Pa has no meaning for a tangential spring in N/m); None: any law without one
+    partner: str | None = None
 
 
 NORMAL: dict[str, Law] = {
@@ -35,6 +38,9 @@ NORMAL: dict[str, Law] = {
                            walton_braun.REPULSIVE),
     linear.NORMAL_NAME: Law(dispatch.LINEAR, linear.NORMAL_NAME, linear.normal_force, linear.normal_energy,
                             linear.NORMAL_HISTORY, (), linear.normal_parameters, linear.NORMAL_REPULSIVE),
+    hertz.NORMAL_NAME: Law(dispatch.HERTZ, hertz.NORMAL_NAME, hertz.normal_force, hertz.normal_energy,
+                           hertz.NORMAL_HISTORY, (), hertz.normal_parameters, hertz.NORMAL_REPULSIVE,
+                           partner=hertz.TANGENTIAL_NAME),
 }
 
 TANGENTIAL: dict[str, Law] = {
@@ -44,7 +50,20 @@ TANGENTIAL: dict[str, Law] = {
                                 linear.tangential_energy,
                                 linear.TANGENTIAL_HISTORY, linear.TANGENTIAL_VECTOR_COLUMNS,
                                 linear.tangential_parameters),
+    hertz.TANGENTIAL_NAME: Law(dispatch.MINDLIN, hertz.TANGENTIAL_NAME, hertz.tangential_force,
+                               hertz.tangential_energy, hertz.TANGENTIAL_HISTORY, hertz.TANGENTIAL_VECTOR_COLUMNS,
+                               hertz.tangential_parameters, partner=hertz.NORMAL_NAME),
 }
+
+
+def compatible(normal: str, tangential: str) -> bool:
+    """Whether a normal and a tangential law work together (each law's ``partner``, if it names one)."""
+    n, t = NORMAL[normal], TANGENTIAL[tangential]
+    return n.partner in (None, t.name) and t.partner in (None, n.name)
+
+
+#: every (normal, tangential) pair of laws that works together, sorted
+PAIRS: list[tuple[str, str]] = sorted((n, t) for n in NORMAL for t in TANGENTIAL if compatible(n, t))
 
 
 #: rolling resistance (torque-only sub-models, as LAMMPS's ``rolling``); its history columns come last
