@@ -106,13 +106,13 @@ class Impact:
 
 
 def impact_config(normal: str, tangential: str = "walton", dt: float | str = "auto",
-                  unequal: bool = False) -> Config:
+                  unequal: bool = False, **contact) -> Config:
     """Gravity off; ``unequal``: a mixture of diameters d and UNEQUAL d (the auto dt follows the smaller)."""
     sizes = {"distribution": "mixture", "sizes": [1e-3, UNEQUAL * 1e-3], "fractions": [0.5, 0.5]} \
         if unequal else {}
     return Config(
         chute={"angle": 0.0, "gravity": 0.0},
-        contact={"normal": normal, "tangential": tangential},
+        contact={"normal": normal, "tangential": tangential, **contact},
         run={"dt": dt, "threads": 1},
         particles=sizes,
     )
@@ -312,5 +312,51 @@ def linear_checks() -> list[Check]:
     return checks
 
 
+#: Hertz's material here: soda-lime glass (E = 63 GPa, nu = 0.22): peak overlaps 2e-6 ... 4e-4 of d
+HERTZ_MATERIAL = {"youngs_modulus": 63e9, "poisson": 0.22}
+REF_HERTZ = "Johnson 1985 sec. 11.1; Antypov & Elliott 2011"
+
+
+def hertz_checks() -> list[Check]:
+    """Hertz's elastic impact (peak overlap, duration, e = 1) and the tsuji dashpot's e at every speed."""
+    from ..contact.hertz import elastic_impact
+
+    checks: list[Check] = []
+    for geometry in ("pair", "plane", "unequal"):
+        rows: dict[str, list[dict]] = {"peak": [], "tc": [], "e1": [], "e": [], "energy": []}
+        for speed, phase in zip(SPEEDS, PHASES, strict=True):
+            # the auto dt = t_c / 100 of an impact at this speed (t_c ~ v^(-1/5))
+            common = dict(unequal=geometry == "unequal", impact_speed=speed, **HERTZ_MATERIAL)
+            cfg = impact_config("hertz", "mindlin", restitution=1.0, **common)
+            p = cfg.resolved()
+            sp = p.base if geometry == "plane" else p.pair
+            imp = run_impact(cfg, geometry, speed, phase)
+            r_eff = {"pair": 0.25 * p.diameter, "plane": p.radius,
+                     "unequal": UNEQUAL * p.radius / (1 + UNEQUAL)}[geometry]
+            peak, tc = elastic_impact(sp.k_load, r_eff, imp.m_eff, speed)
+            base = {"speed": speed, "dt": imp.dt, "rebuilds": imp.rebuilds}
+            rows["peak"].append(base | {"expected": peak, "measured": float(imp.overlap.max())})
+            rows["tc"].append(base | {"expected": tc, "measured": imp.exit_time(0.0) - imp.entry_time()})
+            rows["e1"].append(base | {"expected": 1.0, "measured": imp.restitution})
+            damped = impact_config("hertz", "mindlin", restitution=0.85, **common)
+            imp = run_impact(damped, geometry, speed, phase)
+            rows["e"].append(base | {"expected": 0.85, "measured": imp.restitution})
+            rows["energy"].append(base | {"expected": imp.ke_in - imp.ke_out, "measured": imp.booked_normal})
+        g = f"normal: hertz {_label(geometry)}"
+        span = "v = 1e-3..1 m/s, dt = t_c(v)/100"
+        checks += [
+            worst_case(g, f"elastic peak overlap (5 m* v^2 / (4 k_h sqrt(R*)))^(2/5), {span}", rows["peak"],
+                       TOL_OVERLAP, "m", REF_HERTZ),
+            worst_case(g, f"elastic contact duration 2.9432 delta_max / v, {span}", rows["tc"], TOL_DURATION, "s",
+                       REF_HERTZ),
+            worst_case(g, f"elastic restitution 1, {span}", rows["e1"], TOL_RESTITUTION, "", REF_HERTZ),
+            worst_case(g, f"tsuji dashpot: restitution 0.85 at every speed, {span}", rows["e"], TOL_RESTITUTION, "",
+                       REF_HERTZ),
+            worst_case(g, f"booked normal dissipation = kinetic energy lost (e = 0.85), {span}", rows["energy"],
+                       TOL_ENERGY, "J", REF_HERTZ),
+        ]
+    return checks
+
+
 def checks() -> list[Check]:
-    return walton_braun_checks() + linear_checks()
+    return walton_braun_checks() + linear_checks() + hertz_checks()

@@ -55,10 +55,12 @@ def _gamma_label(gamma: float) -> str:
 class DrivenContact:
     """One sphere-sphere contact (species row 0) evaluated by the engine's per-contact kernel."""
 
-    def __init__(self, gamma: float, tangential: str = "walton", damping_tangential: float | None = None):
-        contact = {"gamma": gamma, "tangential": tangential}
+    def __init__(self, gamma: float | None, tangential: str = "walton", damping_tangential: float | None = None,
+                 **extra):
+        contact = {"tangential": tangential} | ({} if gamma is None else {"gamma": gamma})
         if damping_tangential is not None:
             contact["damping_tangential"] = damping_tangential
+        contact.update(extra)
         cfg = Config(chute={"angle": 0.0, "gravity": 0.0}, contact=contact)
         p = cfg.resolved()
         model = get_model(cfg.contact.normal, cfg.contact.tangential, cfg.contact.rolling)
@@ -73,9 +75,12 @@ class DrivenContact:
         self.mu = p.pair.friction
         self.k1 = p.pair.k_load
         self.k2 = p.pair.k_unload
+        self.radius = p.radius
         self.overlap = OVERLAP_FRACTION * p.diameter
-        self.limit = self.mu * self.k1 * self.overlap  # L = mu F_N (N)
-        self.unit = self.limit / self.k0  # L / K0 (m)
+        # the contact radius a = sqrt(R* alpha) of a Hertz law (R* = r/2), whose stiffnesses act as k a
+        self.a = math.sqrt(0.5 * p.radius * self.overlap) if cfg.contact.normal == "hertz" else 1.0
+        self.limit = self.mu * self.k1 * self.a * self.overlap  # L = mu F_N (N)
+        self.unit = self.limit / (self.k0 * self.a)  # L / K0 (m)
         self.fn = math.nan
         self.dissipated = 0.0
 
@@ -93,6 +98,8 @@ class DrivenContact:
             dy / self.dt,
             0.0,
             self.m_eff,
+            self.radius,
+            self.radius,
             self.dt,
             self.dt,
             self.hist,
@@ -455,6 +462,43 @@ def gamma0_2d_check(curves: dict) -> list[Check]:
     ]
 
 
+GROUP_MINDLIN = "tangential: mindlin"
+REF_MINDLIN = "Mindlin 1949; Johnson 1985 sec. 7.2; LAMMPS pair granular mindlin"
+
+
+def mindlin_checks(curves: dict) -> list[Check]:
+    """Mindlin at a held overlap: T = 8 G* a s up to mu F_N, F_N = (4/3) E* a alpha, along the 1-D cycle; and
+    the loss of full sliding, mu F_N per unit slip."""
+    c = DrivenContact(None, tangential="mindlin", normal="hertz", youngs_modulus=63e9, poisson=0.22,
+                      impact_speed=1.0)
+    path = drive_1d(c, CYCLE)
+    # the closed form of a linear spring with a cap, in units of L and L/K0 (k = K0 a here): the elastic
+    # displacement follows the drive until |T| = L, then slides
+    expected, elastic = [], 0.0
+    for k, y in enumerate(path.y):
+        if k:
+            elastic += y - path.y[k - 1]
+            elastic = max(-1.0, min(1.0, elastic))
+        expected.append(elastic)
+    err = np.abs(np.array(path.t) - np.array(expected))
+    curves["mindlin"] = {"y": path.y, "t": path.t}
+    fn_expected = c.k1 * c.a * c.overlap
+    slip = 1.0  # L/K0 of full sliding after the loop
+    before = c.dissipated
+    sliding_steps = int(round(slip / STEP))
+    for _ in range(sliding_steps):
+        c.step(STEP * c.unit, 0.0)
+    loss = c.dissipated - before
+    return [
+        Check(GROUP_MINDLIN, "F_N = (4/3) E* sqrt(R* alpha) alpha at the held overlap", fn_expected, c.fn, TOL_EXACT,
+              "N", reference=REF_MINDLIN),
+        Check(GROUP_MINDLIN, "cycle: |T - min(8 G* a s, mu F_N)| / (mu F_N), worst point", 0.0, float(err.max()),
+              TOL_EXACT, "", scale=1.0, reference=REF_MINDLIN, note=f"{len(err) - 1} steps, a reversal, sliding"),
+        Check(GROUP_MINDLIN, "full sliding dissipates mu F_N per unit slip", c.limit * slip * c.unit, loss, TOL_EXACT,
+              "J", reference=REF_MINDLIN),
+    ]
+
+
 def checks(curves: dict) -> list[Check]:
     rows = (
         first_loading_checks(curves)
@@ -462,6 +506,7 @@ def checks(curves: dict) -> list[Check]:
         + turn_checks(curves)
         + normal_change_checks(curves)
         + gamma0_2d_check(curves)
+        + mindlin_checks(curves)
     )
     # list the gamma = 0 rows (from the cycle and the 2-D path) together, last
     return [c for c in rows if c.group != GROUP_GAMMA0] + [c for c in rows if c.group == GROUP_GAMMA0]
