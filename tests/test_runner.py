@@ -85,26 +85,30 @@ def test_high_friction_arrests(tmp_path):
 
 #: a polydisperse bed (uniform diameters in [0.7 d, 1.3 d]): its radii and masses must survive the checkpoint
 POLY = {"distribution": "uniform", "spread": 0.3}
+#: Hertz-Mindlin on unequal spheres: the Mindlin history's contact-radius column must survive it too
+HERTZ = {"normal": "hertz", "tangential": "mindlin", "youngs_modulus": 1e7, "damping_tangential": 0.5}
 
 
-@pytest.mark.parametrize("blocks, sizes", [(False, "mono"), (True, "mono"), (True, "poly")])
+@pytest.mark.parametrize("blocks, sizes", [(False, "mono"), (True, "mono"), (True, "poly"), (True, "hertz")])
 def test_resume_is_bit_identical(tmp_path, monkeypatch, blocks, sizes):
     if blocks:  # many particle blocks, so the saved blocks and cross slots matter
         monkeypatch.setattr(neighbors, "BLOCK_MIN", 8)
         monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
         monkeypatch.setattr(Simulation, "SORT_MIN", 0)
-    part = POLY if sizes == "poly" else {}
-    cfg = small(run={"duration": 0.06}, particles=part)
+    part = POLY if sizes in ("poly", "hertz") else {}
+    law = HERTZ if sizes == "hertz" else {}
+    cfg = small(run={"duration": 0.06}, particles=part, contact=law)
     run_case(cfg, tmp_path / "full", quiet=True)
     # the same run stopped at 0.03 s, then resumed to 0.06 s
-    run_case(small(run={"duration": 0.03}, particles=part), tmp_path / "part", quiet=True)
+    run_case(small(run={"duration": 0.03}, particles=part, contact=law), tmp_path / "part", quiet=True)
     resume_case(tmp_path / "part", ["run.duration=0.06"], quiet=True)
     a, _, _ = checkpoint.load(tmp_path / "full" / "checkpoint.h5")
     b, _, _ = checkpoint.load(tmp_path / "part" / "checkpoint.h5")
     assert a.step == b.step > 0
     for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist", "radius", "mass"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
-    assert (np.ptp(a.radius) > 0.1 * a.params.radius) == (sizes == "poly")
+    assert (np.ptp(a.radius) > 0.1 * a.params.radius) == (sizes != "mono")
+    assert (a.pairs.history.shape[1] == 4) == (sizes == "hertz") and np.any(a.pairs.history)
     assert np.array_equal(a.pairs.history, b.pairs.history)
     assert np.array_equal(a.pairs.block_start, b.pairs.block_start)
     assert (a.pairs.block_start.size > 3) == blocks

@@ -143,26 +143,33 @@ def test_history_survives_rebuilds_and_wraps():
     np.testing.assert_allclose(f_often, f_never, rtol=1e-7, atol=1e-9 * np.abs(f_never).max())
 
 
-def _chute_run(threads, seed=3, steps=1500):
-    cfg = Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": seed}, "run": {"threads": threads}})
+#: the laws of the thread test: the default (walton-braun + walton) and Hertz-Mindlin
+LAWS = {"walton": {}, "hertz": {"normal": "hertz", "tangential": "mindlin", "youngs_modulus": 1e7,
+                               "damping_tangential": 0.5}}
+
+
+def _chute_run(threads, seed=3, steps=1500, law="walton"):
+    cfg = Config.from_dict({"particles": {"per_area": 3.0}, "init": {"seed": seed}, "run": {"threads": threads},
+                            "contact": LAWS[law]})
     sim = Simulation(cfg)
     sim.run(steps=steps)
     return sim
 
 
-def test_bit_identical_with_1_and_2_threads_and_same_seed():
+@pytest.mark.parametrize("law", sorted(LAWS))
+def test_bit_identical_with_1_and_2_threads_and_same_seed(law):
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.skip("needs 2 numba threads")
-    a = _chute_run(1)
-    b = _chute_run(2)
-    c = _chute_run(2)
+    a = _chute_run(1, law=law)
+    b = _chute_run(2, law=law)
+    c = _chute_run(2, law=law)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     assert a.contact_count() > 0
     for name in ("pos", "vel", "omg", "quat", "force", "torque"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
         assert np.array_equal(getattr(b, name), getattr(c, name)), name
     assert np.array_equal(a.pairs.history, b.pairs.history)
-    d = _chute_run(2, seed=4)
+    d = _chute_run(2, seed=4, law=law)
     assert not np.array_equal(d.pos, c.pos)
 
 

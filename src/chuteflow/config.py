@@ -190,7 +190,9 @@ class Contact(_Section):
         if self.youngs_modulus is None:
             raise ValueError("contact.normal = 'hertz': needs contact.youngs_modulus (Pa), the spheres' Young's "
                              "modulus (k_h = 4/3 E*, k_t = 8 G* follow from it and contact.poisson)")
-        unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if n in self.model_fields_set]
+        # (against the defaults, not the fields set: a run's config.toml writes every field out)
+        unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma")
+                  if getattr(self, n) != type(self).model_fields[n].default]
         if unused:
             raise ValueError(f"contact.{unused[0]} = {getattr(self, unused[0])!r}: not used by contact.normal = "
                              "'hertz' (its stiffnesses follow from contact.youngs_modulus and contact.poisson)")
