@@ -198,7 +198,8 @@ def main(argv: list[str] | None = None) -> int:
                     f"e = {E_REST} (coeff_restitution)")
         elif part == "pairs":
             bed, steps = pair_start(args.n, rng), args.steps or 20_000
-            what = f"{args.n} oblique pair collisions in free space, viscoelastic gamma_n = {GAMMA_N:g} (gran/hertz/history)"
+            what = (f"{args.n} oblique pair collisions in free space, viscoelastic gamma_n = {GAMMA_N:g} "
+                    "(gran/hertz/history)")
         else:
             unit = _beds.developed_tile(10.0, 10.0, args.per_area, base="frozen", threads=1, log=lambda *a: None)
             bed, steps = _beds.tile(unit, 2, 1, order="random"), args.steps or 2_000
