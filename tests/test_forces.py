@@ -38,7 +38,8 @@ def _reference(sim, hist, touch):
         s = 1 if (fi or fj) else 0
         m_eff = sim.mass[j] if fi else sim.mass[i] if fj else sim.mass[i] * sim.mass[j] / (sim.mass[i] + sim.mass[j])
         share_i = 0.0 if fi else 1.0 if fj else 0.5
-        out = sim._eng.contact(tuple(sim.pn[s]), tuple(sim.pt[s]), rs - r, *k, *vr, m_eff, sim.dt, sim.dt, hist, q)
+        out = sim._eng.contact(tuple(sim.pn[s]), tuple(sim.pt[s]), rs - r, *k, *vr, m_eff, sim.radius[i],
+                               sim.radius[j], sim.dt, sim.dt, hist, q)
         f, c, dn, dt = np.array(out[:3]), np.array(out[3:6]), out[6], out[7]
         pf[q] = f
         total[i, :3] += f

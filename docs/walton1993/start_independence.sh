@@ -38,20 +38,26 @@ size", which makes such crystals "more pronounced than would be typical".
 ## A spread of sizes: the two starts close in from both sides
 
 MID
-python docs/walton1993/start_independence.py $S/poly-start/v1 $S/poly-start/v3 --from ${POLY_FROM:-6} --trace 1 --label "20 per d^2, uniform sizes in [0.8 d, 1.2 d], 10 d cell"
+python docs/walton1993/start_independence.py $S/poly-start/v1 $S/poly-start/v3 --from ${POLY_FROM:-12} --trace 1 --label "20 per d^2, uniform sizes in [0.8 d, 1.2 d], 10 d cell"
 cat <<'TAIL'
 
-Over [6 s, 12 s] the two means are 1.377 [1.318, 1.435] and 1.514 [1.403, 1.626] m/s: the 95 % intervals
-overlap, as the issue asks, but the difference, -0.14 +- 0.13 m/s, still excludes 0, both runs are undecided
-at 12 s (n_eff ~ 1: the window holds about one correlation time, where the equivalence test needs ten), and
-both still drift up (+0.01 and +0.03 m/s^2 fitted). What the spread of sizes changed: the gap between the
-starts shrank from 1.3 m/s at 1 s to 0.1-0.15 m/s after 6 s (equal spheres: 0.6-1.1 m/s from 2 s on, never
-closing); both beds are at momentum balance (traction ratios within 0.8 % of tan 17 deg,
-implied accelerations -0.006 and +0.022 m/s^2); no sphere is crystal-like at 4 s or at 12 s (the same q6
-test, cutoff 1.2 d and 1.35 d), where equal spheres were 78-83 %; and they flow at 1.4-1.5 m/s, not 2.4-3.1:
-without the crystalline plug the deep bed is about half as fast (the same shape: the bottom layer slides,
-1.24 and 1.37 m/s, and the three above move together 0.15-0.2 m/s faster). So start independence is
-approached from both sides but not yet shown at 12 s; the pair is being resumed to 24 s (`~/chuteflow-studies/poly-start/run.sh`).
+Over [12 s, 24 s] the two means are 1.412 [1.317, 1.506] and 1.489 [1.464, 1.514] m/s: the 95 % intervals
+overlap and their difference, -0.077 +- 0.098 m/s, holds 0 (over [6 s, 12 s] it was -0.14 +- 0.13 m/s and
+excluded 0); the two series cross and end together (1.489 and 1.490 m/s at 24 s). Both beds are at momentum
+balance: traction ratios 0.3040 and 0.3054 against tan 17 deg = 0.3057 (implied accelerations +0.016 and
++0.003 m/s^2). What is still not shown is the regime: both runs are "undecided" at 24 s, not "steady". Their
+mean velocity wanders by 0.05-0.1 m/s on a time scale of seconds, so a 12 s window holds about one
+correlation time (n_eff ~ 1) where the equivalence test asks for ten, and the block intervals above, from four
+blocks with n_eff ~ 1, are no valid 95 % statement about each run's long-time mean either (the fitted trends,
++0.009 and -0.005 m/s^2, have no interval for the same reason). A steady verdict for this bed needs a window
+of about ten correlation times, ~100 s of flow: ~6 h per run on one core of this machine (2.4e6
+particle-steps/s). What the spread of sizes changed against equal spheres: the gap between the starts fell
+from 1.3 m/s at 1 s to below the runs' resolution (equal spheres: 0.6-1.1 m/s from 2 s on, never closing);
+no sphere is crystal-like at 4 s or at 12 s (the same q6 test, cutoff 1.2 d and 1.35 d), where equal spheres
+were 78-83 %; and the bed flows at 1.4-1.5 m/s, not 2.4-3.1: without the crystalline plug the deep bed is
+about half as fast (the same shape: the bottom layer slides, 1.27 and 1.34 m/s, and the three above move
+together 0.15-0.2 m/s faster). So with a spread of sizes the two starts reach one state within the runs'
+resolution (what item 2 asks of the means), but "the same regime" is "undecided" for both.
 `tests/test_slow.py::test_start_independence_of_the_20_per_d2_bed[polydisperse]` (16 s, stop_early) is the
 issue's test on this bed; it has not been run to its end.
 TAIL

@@ -235,6 +235,27 @@ class Base(_Section):
     poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
 
 
+class Walls(_Section):
+    """Side walls: flat frictional planes at y = 0 and y = W (W = chute.width), the cell then periodic in x
+    only (Walton 1993, sec. 1: his model was validated against chute flows "between two vertical walls,
+    one particle diameter apart", Drake 1988, 1992).  The spheres touch them through the same contact laws
+    as the base plane (a partner at rest, of infinite mass and radius), with these parameters; unset ones
+    are taken from [contact].  Each sphere keeps one contact history per wall; the walls' forces are
+    recorded directly (``timeseries.nc``: wall_force_x, wall_force_y, wall_force_z).
+    """
+
+    kind: Literal["none", "flat"] = "none"
+    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    restitution: float | None = Field(None, gt=0, le=1)
+    k_load: Stiffness | None = None
+    k_unload: Stiffness | None = None
+    k_tangential: Stiffness | None = None
+    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
+    rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    youngs_modulus: Positive | None = None
+    poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
+
+
 class Chute(_Section):
     """Inclination (degrees), periodic cell size (m; default 10 d each) and gravity (m/s^2).
 
@@ -372,6 +393,7 @@ class Config(_Section):
     particles: Particles = Field(default_factory=Particles)
     contact: Contact = Field(default_factory=Contact)
     base: Base = Field(default_factory=Base)
+    walls: Walls = Field(default_factory=Walls)
     chute: Chute = Field(default_factory=Chute)
     init: Init = Field(default_factory=Init)
     run: Run = Field(default_factory=Run)
@@ -411,13 +433,30 @@ class Config(_Section):
         from .sizes import extremes
 
         d = extremes(self.particles)[1]
+        walls = self.walls.kind != "none"
         for name in ("length", "width"):
             value = getattr(self.chute, name)
-            if value is not None and value < 2 * d:
+            if name == "width" and walls:
+                if value is not None and value <= d:
+                    raise ValueError(f"chute.width = {value!r}: the side walls must stand more than the largest "
+                                     f"diameter ({d!r} m) apart")
+            elif value is not None and value < 2 * d:
                 raise ValueError(
                     f"chute.{name} = {value!r}: the periodic cell must be at least 2 of the largest diameters "
                     f"({2 * d!r} m) wide"
                 )
+        if not walls:
+            given = [n for n in type(self.walls).model_fields if n != "kind" and getattr(self.walls, n) is not None]
+            if given:
+                raise ValueError(f"walls.{given[0]} = {getattr(self.walls, given[0])!r}: only with walls.kind = "
+                                 "'flat'")
+        elif self.contact.normal != "hertz":
+            for n in ("youngs_modulus", "poisson"):
+                if getattr(self.walls, n) is not None:
+                    raise ValueError(f"walls.{n} = {getattr(self.walls, n)!r}: only with contact.normal = 'hertz'")
+        if walls and self.walls.rolling_friction is not None and self.contact.rolling == "none":
+            raise ValueError(f"walls.rolling_friction = {self.walls.rolling_friction!r}: only with contact.rolling "
+                             "= 'sds'")
         return self
 
     # ---- construction -------------------------------------------------------------------------
@@ -565,6 +604,11 @@ class Resolved:
     base_diameter: float
     #: hertz: the collision speed (m/s) whose contact time set contact_time; 0 for the other laws
     impact_speed: float = 0.0
+    #: the side walls' contact parameters ([walls]); None without side walls
+    walls: Species | None = None
+    #: the period in y of the neighbour cells and of every minimum image (m): the width, or with side walls
+    #: the width plus a gap of 2 (d_max + skin) where no sphere is, so that no pair reaches across the seam
+    period_y: float = 0.0
 
 
 def linear_damping_for_restitution(e: float, k: float, m_eff: float) -> float:
@@ -635,7 +679,7 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
         kr = stiff("k_rolling") or kt
         mur = float(pick("rolling_friction"))
         gr = float(model.damping_rolling or 0.0)
-    return Species(k1, k2, kt, float(c.friction), float(gamma), dn, dtan,
+    return Species(k1, k2, kt, float(pick("friction")), float(gamma), dn, dtan,
                    e_eff if model.normal == "walton-braun" else e, kr, mur, gr)
 
 
@@ -664,7 +708,7 @@ def _hertz_species(c: Contact | Base, model: Contact, pick) -> Species:
         kr = float(model.k_rolling)
         mur = float(pick("rolling_friction"))
         gr = float(model.damping_rolling or 0.0)
-    return Species(k_h, k_h, k_t, float(c.friction), 0.0, float(dn), dtan, e, kr, mur, gr, kind)
+    return Species(k_h, k_h, k_t, float(pick("friction")), 0.0, float(dn), dtan, e, kr, mur, gr, kind)
 
 
 def resolve(cfg: Config) -> Resolved:
@@ -690,6 +734,13 @@ def resolve(cfg: Config) -> Resolved:
     speed = impact_speed(cfg)
     tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * m_min, 0.25 * d_min, speed),
              contact_duration(cfg.contact.normal, base, m_min, 0.5 * d_min, speed))
+    skin = cfg.neighbors.skin if cfg.neighbors.skin is not None else 0.1 * d
+    walls = None
+    period_y = width
+    if cfg.walls.kind != "none":
+        walls = _species(cfg.walls, cfg.contact, cfg.contact, p, g, "walls", m)
+        tc = min(tc, contact_duration(cfg.contact.normal, walls, m_min, 0.5 * d_min, speed))
+        period_y = width + 2.0 * (extremes(p)[1] + skin)
     if cfg.run.dt == "auto":
         dt = DT_FRACTION * tc
     else:
@@ -697,12 +748,11 @@ def resolve(cfg: Config) -> Resolved:
         bound = DT_SAFE_FRACTION * tc
         if dt > bound:
             raise ConfigError("run.dt", dt, f"exceeds the safe bound t_c/10 = {bound:.4g} s (t_c = {tc:.4g} s)")
-    skin = cfg.neighbors.skin if cfg.neighbors.skin is not None else 0.1 * d
     bd = cfg.base.diameter if cfg.base.diameter is not None else d
     return Resolved(
         diameter=d, radius=r, mass=m, inertia=0.4 * m * r * r, count=count,
         length=length, width=width, gravity=gvec, skin=skin, pair=pair, base=base,
-        contact_time=tc, dt=dt, base_diameter=bd, impact_speed=speed,
+        contact_time=tc, dt=dt, base_diameter=bd, impact_speed=speed, walls=walls, period_y=period_y,
     )
 
 

@@ -200,9 +200,44 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
                 pf[p, 2] = fz
 
 
+@njit(cache=True, fastmath={"contract"})  # not inlined into gather: see contact/hertz.py on compile cost
+def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, side, overlap, a, ra, vel, omg, mass, dt, dt_disp, hist):
+    """The contact of sphere ``a`` with the side wall whose outward normal from the sphere is k = (0, side, 0)
+    (side = -1: the wall y = 0; +1: y = W), a partner at rest like the base plane: v_rel = -v_a - r_a omega_a
+    x k = (-v_x + side r omega_z, -v_y, -v_z - side r omega_x).  Returns the force on the sphere (3), its
+    torque (3, N m), normal and tangential dissipation (J); with ``overlap`` <= 0 it clears the history and
+    books the tangential spring energy it held (as ``gather`` does for the plane), force zero."""
+    if overlap > 0.0:
+        vrx = -vel[a, 0] + side * ra * omg[a, 2]
+        vry = -vel[a, 1]
+        vrz = -vel[a, 2] - side * ra * omg[a, 0]
+        fx, fy, fz, cx, cy, cz, dn, dt_ = contact(nlaw, tlaw, tcol, pn2, pt2, overlap, 0.0, side, 0.0, vrx, vry,
+                                                  vrz, mass[a], ra, 0.0, dt, dt_disp, hist, a)
+        tx = ra * cx
+        ty = ra * cy
+        tz = ra * cz
+        if rlaw != ROLLING_NONE:  # F_N = -F . k = -side F_y; R* = r_a
+            mx, my, mz, lr = rolling_contact(rlaw, pt2, 0.0, side, 0.0, omg[a, 0], omg[a, 1], omg[a, 2], ra,
+                                             -side * fy, dt_disp, hist, a, nhist - 3)
+            tx += mx
+            ty += my
+            tz += mz
+            dt_ += lr
+        return fx, fy, fz, tx, ty, tz, dn, dt_
+    e = 0.0
+    if (hist[a, tcol] != 0.0) | (hist[a, tcol + 1] != 0.0) | (hist[a, tcol + 2] != 0.0):
+        e += tangential_energy(tlaw, pt2, hist, a, tcol)
+    if rlaw != ROLLING_NONE:
+        e += rolling_energy(rlaw, pt2[4], hist, a, nhist - 3)
+    for c in range(nhist):
+        hist[a, c] = 0.0
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, e
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
-           base_plane, base_hist, pn, pt, dt, dt_disp, force, torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
+           base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, dt, dt_disp, force,
+           torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
     holds zeros, which add nothing).
@@ -218,10 +253,17 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
     next leap-frog step at once (as ``integrate.kick_drift``, whose arguments follow; ``force`` and
     ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is
     max |x - x_ref - u|^2 (m^2) for the skin check.
+
+    With ``side_walls``, each free sphere also meets the walls y = 0 and y = ``wall_w`` (species row 2 of
+    ``pn``/``pt``, histories ``wall_lo``/``wall_hi``, :func:`side_wall`), and ``wall_force[a]`` receives the
+    force of each wall on it (N; columns 0-2 the wall y = 0, 3-5 the wall y = W), written every step.
     """
     n = pos.shape[0]
     pn1 = (pn[1, 0], pn[1, 1], pn[1, 2], pn[1, 3])
     pt1 = (pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3], pt[1, 4], pt[1, 5], pt[1, 6], pt[1, 7])
+    w = 2 if side_walls else 1  # row 2 exists only with side walls
+    pn2 = (pn[w, 0], pn[w, 1], pn[w, 2], pn[w, 3])
+    pt2 = (pt[w, 0], pt[w, 1], pt[w, 2], pt[w, 3], pt[w, 4], pt[w, 5], pt[w, 6], pt[w, 7])
     dmax = 0.0
     for a in prange(n):
         fx = acc[a, 0]
@@ -293,6 +335,36 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                         dtan += rolling_energy(rlaw, pt1[4], base_hist, a, nhist - 3)
                     for c in range(nhist):
                         base_hist[a, c] = 0.0
+            if side_walls:
+                ya = pos[a, 1]
+                wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, -1.0,
+                                                                   ra - ya, a, ra, vel, omg, mass, dt, dt_disp,
+                                                                   wall_lo)
+                wall_force[a, 0] = wfx
+                wall_force[a, 1] = wfy
+                wall_force[a, 2] = wfz
+                fx += wfx
+                fy += wfy
+                fz += wfz
+                tx += wtx
+                ty += wty
+                tz += wtz
+                dn += wdn
+                dtan += wdt
+                wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, 1.0,
+                                                                   ya + ra - wall_w, a, ra, vel, omg, mass, dt,
+                                                                   dt_disp, wall_hi)
+                wall_force[a, 3] = wfx
+                wall_force[a, 4] = wfy
+                wall_force[a, 5] = wfz
+                fx += wfx
+                fy += wfy
+                fz += wfz
+                tx += wtx
+                ty += wty
+                tz += wtz
+                dn += wdn
+                dtan += wdt
             energy[a, 1] += dn
             energy[a, 2] += dtan
             if kick:
@@ -314,7 +386,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
 
 @njit(cache=True)
 def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, base_plane,
-                  base_hist):
+                  base_hist, side_walls, wall_w, wall_lo, wall_hi):
     """Elastic energy held in all contacts (J): normal and tangential (sliding and rolling springs) parts."""
     en = 0.0
     et = 0.0
@@ -335,4 +407,13 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_
                 en += normal_energy(nlaw, pn[1], overlap, rad[a], 0.0, base_hist, a)
                 et += tangential_energy(tlaw, pt[1], base_hist, a, tcol) + rolling_energy(rlaw, pt[1, 4], base_hist,
                                                                                           a, nhist - 3)
+    if side_walls:
+        for a in range(pos.shape[0]):
+            if frozen[a]:
+                continue
+            for overlap, wh in ((rad[a] - pos[a, 1], wall_lo), (pos[a, 1] + rad[a] - wall_w, wall_hi)):
+                if overlap > 0.0:
+                    en += normal_energy(nlaw, pn[2], overlap, rad[a], 0.0, wh, a)
+                    et += tangential_energy(tlaw, pt[2], wh, a, tcol) + rolling_energy(rlaw, pt[2, 4], wh, a,
+                                                                                       nhist - 3)
     return en, et

@@ -160,7 +160,8 @@ class Runner:
             top = float((sim.pos[mobile, 2] + sim.radius[mobile]).max()) if mobile.any() else p.diameter
             self.state = {
                 "chunks": 0,
-                "series": TimeSeries((p.length, p.width), o.timeseries_interval, sim.base_plane),
+                "series": TimeSeries((p.length, p.period_y), o.timeseries_interval, sim.base_plane,
+                                     area=p.length * p.width),
                 "accumulator": ProfileAccumulator(),
                 "profile_blocks": [],
                 "z_top": top + 2 * p.diameter,
@@ -405,8 +406,8 @@ class Runner:
         try:
             state = RunState.model_validate(scalars).model_dump()
             p, o = sim.params, sim.config.output
-            state["series"] = TimeSeries.from_state(arrays["series"], (p.length, p.width), o.timeseries_interval,
-                                                    sim.base_plane)
+            state["series"] = TimeSeries.from_state(arrays["series"], (p.length, p.period_y), o.timeseries_interval,
+                                                    sim.base_plane, area=p.length * p.width)
             state["accumulator"] = ProfileAccumulator.from_state(arrays.get("accumulator", {}))
             blocks = arrays.get("profile_blocks", {})
             state["profile_blocks"] = [ProfileAccumulator.from_state(blocks[str(i)]) for i in range(len(blocks))]

@@ -72,8 +72,7 @@ class Simulation:
         self._set_arrays(**_arrays)
         self._threads(self.config.run.threads, self.pos.shape[0])
         self.block_axis = neighbors.block_axis(p.length, p.width, self.n_mobile, p.diameter)
-        self.pn, self.pt = (np.stack(rows) for rows in zip(self.model.parameters(p.pair),
-                                                           self.model.parameters(p.base), strict=True))
+        self.pn, self.pt = self._parameter_rows(p)
         self.pairs: neighbors.PairList | None = None
         self.rebuilds = 0
         self.wall_time = 0.0
@@ -109,7 +108,13 @@ class Simulation:
         if r.shape != (n,) or not np.all(np.isfinite(r) & (r > 0)):
             raise ChuteflowError(f"radii: need ({n},) finite radii > 0 (m); got shape {r.shape}")
         dmax = 2.0 * float(r.max())
-        if dmax > 0.5 * min(p.length, p.width):
+        if p.walls is not None:
+            out = np.nonzero(~frz & ((pos[:, 1] < r) | (pos[:, 1] > p.width - r)))[0]
+            if out.size:
+                a = int(out[0])
+                raise ChuteflowError(f"positions[{a}] = {pos[a].tolist()}: overlaps a side wall; with walls.kind = "
+                                     f"'flat' y must be in [r, W - r] = [{r[a]}, {p.width - r[a]}] m")
+        if dmax > 0.5 * min(p.length, p.period_y):
             raise ChuteflowError(f"radii: the largest diameter {dmax!r} m exceeds half the periodic cell "
                                  f"({p.length} x {p.width} m)")
         m_min = float(sizes.masses(config.particles, 2.0 * r[~frz]).min()) if (~frz).any() else p.mass
@@ -156,15 +161,41 @@ class Simulation:
         sim.frozen = sim.frozen.astype(np.bool_)
         sim._reciprocals()
         p = sim.params
-        sim.pn, sim.pt = (np.stack(rows) for rows in zip(sim.model.parameters(p.pair), sim.model.parameters(p.base),
-                                                         strict=True))
+        sim.pn, sim.pt = sim._parameter_rows(p)
         n = sim.pos.shape[0]
+        sim._wall_arrays(n, keep=True)
         sim.block_axis = neighbors.block_axis(p.length, p.width, sim.n_mobile, p.diameter)
         pl = neighbors.from_table(n, contacts["pair_i"], contacts["pair_j"], contacts["history"],
                                   contacts.get("block_start"))
         pl.pair_force[:] = contacts["pair_force"]
         sim.pairs = pl
         return sim
+
+    def _parameter_rows(self, p: Resolved) -> tuple[np.ndarray, np.ndarray]:
+        """The kernels' species rows: 0 the sphere pairs, 1 the base (plane and frozen spheres), 2 the side
+        walls (present only with them)."""
+        species = [p.pair, p.base] + ([p.walls] if p.walls is not None else [])
+        return tuple(np.stack(rows) for rows in zip(*(self.model.parameters(sp) for sp in species), strict=True))
+
+    @property
+    def side_walls(self) -> bool:
+        return self.params.walls is not None
+
+    def _wall_arrays(self, n: int, keep: bool = False) -> None:
+        """Per-sphere histories of the contacts with the walls y = 0 and y = W, and their forces (N; columns
+        0-2 the wall y = 0, 3-5 the wall y = W); one row without side walls (never read).  ``keep``: those
+        restored from a checkpoint stay."""
+        rows = n if self.side_walls else 1
+        h = self.model.history
+        for name, shape in (("wall_lo", (rows, h)), ("wall_hi", (rows, h)), ("wall_force", (rows, 6))):
+            if not (keep and getattr(self, name, None) is not None and getattr(self, name).shape == shape):
+                setattr(self, name, np.zeros(shape))
+
+    def wall_forces(self) -> np.ndarray:
+        """The total force (N) of each side wall on the spheres at the current step: rows y = 0, y = W."""
+        if not self.side_walls:
+            return np.zeros((2, 3))
+        return self.wall_force.reshape(-1, 2, 3).sum(axis=0)
 
     def _reciprocals(self) -> None:
         """``reciprocal[a]`` = (1/m, 1/I) (1/kg, 1/(kg m^2)), for the kicks."""
@@ -180,7 +211,13 @@ class Simulation:
             base = np.zeros((0, 3))
             floor = 0.0
         diameters = sizes.draw(cfg.particles, p.count, self.rng)
-        mobile = initial.random_packing(diameters, p.length, p.width, floor, cfg.init.solids_fraction, self.rng)
+        if p.walls is None:
+            mobile = initial.random_packing(diameters, p.length, p.width, floor, cfg.init.solids_fraction, self.rng)
+        else:  # between the walls: centres in [d_max/2, W - d_max/2] (a packing periodic over W - d_max)
+            dmax = float(diameters.max())
+            mobile = initial.random_packing(diameters, p.length, p.width - dmax, floor, cfg.init.solids_fraction,
+                                            self.rng)
+            mobile[:, 1] += 0.5 * dmax
         pos = np.concatenate([base, mobile])
         n = pos.shape[0]
         frozen = np.zeros(n, dtype=np.bool_)
@@ -213,6 +250,7 @@ class Simulation:
         self.torque = np.zeros((n, 3))
         self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
         self.base_hist = np.zeros((n, self.model.history))
+        self._wall_arrays(n)
         self.x_ref = self.pos.copy()
         self.drift = np.zeros(3)
         self.since = np.zeros(1, dtype=np.int64)
@@ -233,27 +271,28 @@ class Simulation:
     SORT_MIN = 2 * neighbors.BLOCK_MIN
     _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "reciprocal",
                         "frozen", "ids", "image", "energy", "base_hist", "x_ref")
+    _WALL_ARRAYS = ("wall_lo", "wall_hi", "wall_force")
 
     def _sort(self) -> None:
         """Spatial re-ordering for memory locality; the contact table follows, history intact."""
         p = self.params
-        perm = neighbors.spatial_order(self.pos, self.radius, p.skin, p.length, p.width, self.block_axis)
+        perm = neighbors.spatial_order(self.pos, self.radius, p.skin, p.length, p.period_y, self.block_axis)
         inverse = np.empty_like(perm)
         inverse[perm] = np.arange(perm.shape[0])
-        for name in self._PARTICLE_ARRAYS:
+        for name in self._PARTICLE_ARRAYS + (self._WALL_ARRAYS if self.side_walls else ()):
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
         if self.pairs is not None:
             self.pairs = neighbors.reindexed(self.pairs, inverse, self.model.vector_columns)
 
     def _rebuild(self) -> None:
         p = self.params
-        neighbors.wrap_positions(self.pos, self.image, p.length, p.width)
+        neighbors.wrap_positions(self.pos, self.image, p.length, p.period_y)
         if self.pos.shape[0] >= self.SORT_MIN and self.rebuilds % self.SORT_EVERY == 0:
             self._sort()
         if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
             pl = self.pairs
             pl.pair_force = pl.pair_i = pl.acc = pl.pair_dest = pl.contact_pair = None
-        self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.width,
+        self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.period_y,
                                      self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
         mobile = ~self.frozen
@@ -267,7 +306,7 @@ class Simulation:
     def _check_overlaps(self) -> None:
         pl = self.pairs
         p = neighbors.first_overlap(self.pos, self.radius, pl.pair_i, pl.pair_j, self.params.length,
-                                    self.params.width, 0.0)
+                                    self.params.period_y, 0.0)
         if p >= 0:
             i, j = int(pl.pair_i[p]), int(pl.pair_j[p])
             raise ChuteflowError(f"positions[{i}] and positions[{j}] overlap: spheres must not overlap at the start")
@@ -277,7 +316,8 @@ class Simulation:
         self._eng.compute_forces(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.frozen,
                                  pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
                                  pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc, self.base_plane,
-                                 self.base_hist, self.pn, self.pt, p.length, p.width, self.dt, dt_disp, self.force,
+                                 self.base_hist, self.side_walls, p.width, self.wall_lo, self.wall_hi,
+                                 self.wall_force, self.pn, self.pt, p.length, p.period_y, self.dt, dt_disp, self.force,
                                  self.torque, self.energy, record, pl.pair_force, turn)
 
     def _start(self) -> None:
@@ -321,8 +361,9 @@ class Simulation:
                 left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal,
                 self.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
                 pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc,
-                self.base_plane, self.base_hist, self.pn, self.pt,
-                p.length, p.width, gx, gy, gz, self.dt, self.x_ref, self.drift, self.since, half_skin2, self.force,
+                self.base_plane, self.base_hist, self.side_walls, p.width, self.wall_lo, self.wall_hi,
+                self.wall_force, self.pn, self.pt, p.length, p.period_y, gx, gy, gz, self.dt, self.x_ref, self.drift,
+                self.since, half_skin2, self.force,
                 self.torque, self.energy, True, pl.pair_force, self.config.run.orientations,
                 self.step)
             left -= done
@@ -385,6 +426,9 @@ class Simulation:
         z = (np.bincount(pl.pair_i[on], minlength=n) + np.bincount(pl.pair_j[on], minlength=n)).astype(np.int64)
         if self.base_plane:
             z += ((self.radius - self.pos[:, 2] > 0.0) & ~self.frozen).astype(np.int64)
+        if self.side_walls:
+            z += (np.any(self.wall_force[:, :3] != 0.0, axis=1).astype(np.int64)
+                  + np.any(self.wall_force[:, 3:] != 0.0, axis=1).astype(np.int64))
         order = np.argsort(self.ids, kind="stable")
         return {"forces": self.force[order], "torques": self.torque[order], "coordination": z[order]}
 
@@ -398,7 +442,7 @@ class Simulation:
         rank[order] = np.arange(order.size)  # the engine's indices onto id order
         pl, p = self.pairs, self.params
         return contact_table(self.pos[order], self.radius[order], self.ids[order], rank[pl.pair_i],
-                             rank[pl.pair_j], pl.pair_force, p.length, p.width)
+                             rank[pl.pair_j], pl.pair_force, p.length, p.period_y)
 
     def mean_velocity(self) -> float:
         """Mean down-slope velocity of the free spheres (m/s)."""
@@ -419,7 +463,8 @@ class Simulation:
         """Elastic energy in normal and tangential contact springs (J)."""
         p, pl = self.params, self.pairs
         en, et = self._eng.stored_energy(self.pos, self.radius, self.frozen, pl.pair_i, pl.pair_j, pl.history,
-                                         self.pn, self.pt, p.length, p.width, self.base_plane, self.base_hist)
+                                         self.pn, self.pt, p.length, p.period_y, self.base_plane, self.base_hist,
+                                         self.side_walls, p.width, self.wall_lo, self.wall_hi)
         return float(en), float(et)
 
 

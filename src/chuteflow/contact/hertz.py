@@ -76,7 +76,11 @@ def tangential_parameters(species) -> np.ndarray:
     return np.array([species.k_tangential, species.friction, species.damping_tangential, 0.0])
 
 
-@njit(cache=True, inline="always")
+# Not inlined (unlike the other laws): the per-contact kernel is inlined into three kernels, and LLVM's time
+# and memory to compile them grow much faster than their size (measured: a fresh build of the default run
+# went from 82 s and 1.2 GB to 700 s and 10.5 GB with these and the side walls inlined); a Hertz run pays a
+# call per contact instead.
+@njit(cache=True)
 def normal_force(k_h, damp, kind, overlap, approach_speed, dt, m_eff, r_eff):
     """Return (F_N (N), dashpot loss eta v_n^2 dt (J), contact radius a (m), dashpot coefficient eta (kg/s)).
 
@@ -97,7 +101,7 @@ def normal_energy(k_h, overlap, r_eff):
     return 0.4 * k_h * math.sqrt(r_eff * overlap) * overlap * overlap
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def tangential_force(k_t, friction, x_t, kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, a, eta, sx, sy, sz, a_old):
     """Return (Tx, Ty, Tz, dissipated energy (J), sx', sy', sz') for the force T (N) on sphere i.
 

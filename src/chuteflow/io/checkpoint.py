@@ -35,6 +35,8 @@ _ROOT_ATTRS = ("format", "version", "config", "step", "rebuilds", "wall_time", "
 PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "frozen", "ids",
                    "image", "energy", "base_hist", "x_ref", "drift", "since")
 PAIR_ARRAYS = ("pair_i", "pair_j", "history", "pair_force", "block_start")
+#: the side walls' histories and forces (written when the run has side walls; older checkpoints have none)
+WALL_ARRAYS = ("wall_lo", "wall_hi", "wall_force")
 
 
 def _digest(a: np.ndarray) -> str:
@@ -92,7 +94,8 @@ def save(sim: Simulation, path: str | Path, observers: Mapping | None = None, me
         f.attrs["rng"] = json.dumps(sim.rng.bit_generator.state)
         f.attrs["meta"] = json.dumps(meta or {}, allow_nan=True)
         f.attrs["attrs_sha256"] = _attrs_digest(f.attrs)
-        _write_tree(f.create_group("particles"), {name: getattr(sim, name) for name in PARTICLE_ARRAYS})
+        names = PARTICLE_ARRAYS + (WALL_ARRAYS if sim.side_walls else ())
+        _write_tree(f.create_group("particles"), {name: getattr(sim, name) for name in names})
         _write_tree(f.create_group("contacts"), {name: getattr(sim.pairs, name) for name in PAIR_ARRAYS})
         _write_tree(f.create_group("observers"), observers or {})
         f.flush()
@@ -137,7 +140,8 @@ def load(path: str | Path, overrides: list[str] | None = None) -> tuple[Simulati
             particles = _read_tree(f["particles"], "/particles")
             contacts = _read_tree(f["contacts"], "/contacts")
             observers = _read_tree(f["observers"], "/observers")
-            missing = [n for n in PARTICLE_ARRAYS if n not in particles] + \
+            walls = config.walls.kind != "none"
+            missing = [n for n in PARTICLE_ARRAYS + (WALL_ARRAYS if walls else ()) if n not in particles] + \
                 [n for n in ("pair_i", "pair_j", "history") if n not in contacts]
             if missing:
                 raise ChuteflowError(f"checkpoint {str(path)!r} lacks {', '.join(missing)}")

@@ -392,8 +392,9 @@ class Profiles(_ProfileFields):
 
     def compute(self, positions, velocities, angular_velocities, radii, masses, frozen, box,
                 pair_i=None, pair_j=None, pair_force=None, base_force=None, inertia=None,
-                species=None, species_count=None) -> Profiles:
-        """Profiles of one state.
+                species=None, species_count=None, area=None) -> Profiles:
+        """Profiles of one state (``area``: the base's area in m^2, default L_x L_y; with side walls the
+        width times L_x, the y period being wider).
 
         positions (N, 3) m (x, y wrapped or not; z above the base plane); velocities (N, 3) m/s and
         angular_velocities (N, 3) rad/s synchronous with the positions; radii (N,) m; masses (N,) kg;
@@ -412,7 +413,7 @@ class Profiles(_ProfileFields):
         frz = np.asarray(frozen, dtype=np.bool_)
         inert = 0.4 * mass * rad**2 if inertia is None else np.asarray(inertia, dtype=float)
         lx, ly = float(box[0]), float(box[1])
-        self._area = lx * ly
+        self._area = lx * ly if area is None else float(area)
         nb, dz = self.nbins, self.bin_width
         mob = ~frz
         zc = pos[:, 2].copy()

@@ -25,7 +25,7 @@ class Snapshot:
     masses: np.ndarray  # (N,) kg
     inertia: np.ndarray  # (N,) kg m^2
     frozen: np.ndarray  # (N,) bool
-    box: tuple[float, float]  # (L_x, L_y) m
+    box: tuple[float, float]  # (L_x, L_y) m: the periods of the minimum image
     pair_i: np.ndarray  # (P,) int
     pair_j: np.ndarray  # (P,) int
     pair_force: np.ndarray  # (P, 3) N, force on i, zero out of contact
@@ -34,34 +34,42 @@ class Snapshot:
     energy: np.ndarray  # (N, 3) J cumulative: gravity work, normal, tangential dissipation
     stored_energy: tuple[float, float]  # J, normal and tangential springs
     base_plane: bool
+    #: the base's area (m^2): L_x times the width (with side walls less than the y period)
+    area: float | None = None
+    #: (2, 3) N, the side walls' total forces (rows y = 0, y = W); None without side walls
+    wall_force: np.ndarray | None = None
 
     @classmethod
     def from_simulation(cls, sim) -> Snapshot:
         """Arrays in the simulation's internal particle order, consistent with its contact table."""
         pl = sim.pairs
-        lx, ly = float(sim.params.length), float(sim.params.width)
+        lx, ly = float(sim.params.length), float(sim.params.period_y)
         pos = sim.pos.copy()
         pos[:, 0] %= lx
         pos[:, 1] %= ly
         vel, omg = sim.synchronous_velocities()
         pf = pl.pair_force.copy()
         base = None
+        walls = sim.wall_forces() if sim.side_walls else None
         if sim.base_plane:
-            base = plane_forces(sim.force, pl.pair_i, pl.pair_j, pf, sim.pos, sim.radius, sim.frozen)
+            # the plane's force: the total contact force less the pairs' (and the side walls', recorded)
+            total = sim.force - sim.wall_force[:, :3] - sim.wall_force[:, 3:] if sim.side_walls else sim.force
+            base = plane_forces(total, pl.pair_i, pl.pair_j, pf, sim.pos, sim.radius, sim.frozen)
         return cls(time=float(sim.time), positions=pos, velocities=vel, angular_velocities=omg,
                    radii=sim.radius.copy(), masses=sim.mass.copy(),
                    inertia=np.asarray(sim.inertia, dtype=float).copy(), frozen=sim.frozen.copy(), box=(lx, ly),
                    pair_i=pl.pair_i.copy(), pair_j=pl.pair_j.copy(), pair_force=pf, base_force=base,
                    contact_force=np.asarray(sim.force, dtype=float).copy(),
                    energy=np.asarray(sim.energy, dtype=float).copy(), stored_energy=sim.stored_energy(),
-                   base_plane=bool(sim.base_plane))
+                   base_plane=bool(sim.base_plane), area=float(sim.params.length * sim.params.width),
+                   wall_force=walls)
 
     def profile_args(self) -> dict:
         """Keyword arguments of ``Profiles.compute``."""
         return dict(positions=self.positions, velocities=self.velocities,
                     angular_velocities=self.angular_velocities, radii=self.radii, masses=self.masses,
                     frozen=self.frozen, box=self.box, pair_i=self.pair_i, pair_j=self.pair_j,
-                    pair_force=self.pair_force, base_force=self.base_force, inertia=self.inertia)
+                    pair_force=self.pair_force, base_force=self.base_force, inertia=self.inertia, area=self.area)
 
     def series_args(self) -> dict:
         """Keyword arguments of ``TimeSeries.record``."""
@@ -69,4 +77,4 @@ class Snapshot:
                     angular_velocities=self.angular_velocities, radii=self.radii, masses=self.masses,
                     frozen=self.frozen, pair_i=self.pair_i, pair_j=self.pair_j, pair_force=self.pair_force,
                     energy=self.energy, stored_energy=self.stored_energy, inertia=self.inertia,
-                    contact_force=self.contact_force)
+                    contact_force=self.contact_force, wall_force=self.wall_force)

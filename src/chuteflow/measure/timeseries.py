@@ -75,6 +75,14 @@ SERIES: dict[str, tuple[str, str]] = {
     "closure_residual_relative": ("1", "closure residual / max(|W|, D_n + D_t, |K| + |E_s|) from the first"),
 }
 
+#: the side walls' series (only in runs with side walls)
+WALL_SERIES: dict[str, tuple[str, str]] = {
+    "wall_force_x": ("N", "down-slope force of both side walls on the spheres (wall friction; recorded directly)"),
+    "wall_force_normal": ("N", "normal push of both side walls on the spheres (F_y of the wall y = 0 less F_y of "
+                          "the wall y = W)"),
+    "wall_force_z": ("N", "force of both side walls on the spheres normal to the base"),
+}
+
 
 def mass_flux(masses, velocities, frozen, box) -> float:
     """Q = sum m_i v_x,i / (L_x L_y) over mobile spheres (kg/(m s))."""
@@ -164,7 +172,9 @@ class TimeSeries:
 
     Parameters
     ----------
-    box : (L_x, L_y) of the periodic cell (m).
+    box : (L_x, L_y) of the periodic cell (m): the periods of the minimum image.
+    area : the base's area (m^2) for the per-area series; default L_x L_y (with side walls the width times
+        L_x, less than the y period).
     interval : intended time between records (s), stored as metadata; ``due(t)`` says whether a record
         is due (None: every call).
     base_plane : whether a flat base plane at z = 0 is present (for overlaps and base contacts).
@@ -173,8 +183,10 @@ class TimeSeries:
     record), ``to_dataset()``.
     """
 
-    def __init__(self, box: tuple[float, float], interval: float | None = None, base_plane: bool = True):
+    def __init__(self, box: tuple[float, float], interval: float | None = None, base_plane: bool = True,
+                 area: float | None = None):
         self.box = (float(box[0]), float(box[1]))
+        self.area = float(area) if area is not None else self.box[0] * self.box[1]
         self.interval = interval
         self.base_plane = bool(base_plane)
         self._rows: list[dict] = []
@@ -188,7 +200,7 @@ class TimeSeries:
         return time - self._rows[-1]["time"] >= self.interval * (1.0 - 1e-9)
 
     def record(self, time, positions, velocities, angular_velocities, radii, masses, frozen, pair_i, pair_j,
-               pair_force, energy, stored_energy, inertia=None, contact_force=None) -> dict:
+               pair_force, energy, stored_energy, inertia=None, contact_force=None, wall_force=None) -> dict:
         """Append one record and return it.
 
         time (s); positions (N, 3) m; velocities (N, 3) m/s and angular_velocities (N, 3) rad/s synchronous
@@ -196,7 +208,11 @@ class TimeSeries:
         pair_j (P,) and pair_force (P, 3) N (force on i, zero out of contact); energy (N, 3) J cumulative
         [gravity work, normal dissipation, tangential dissipation] (``sim.energy``); stored_energy
         (normal, tangential) J (``sim.stored_energy()``); inertia (N,) kg m^2, default 2/5 m r^2;
-        contact_force (N, 3) N, the engine's contact force on each sphere (``sim.force``; None: base force NaN).
+        contact_force (N, 3) N, the engine's contact force on each sphere (``sim.force``; None: base force NaN);
+        wall_force (2, 3) N, the side walls' total forces on the spheres (``sim.wall_forces()``; None without
+        side walls): recorded as wall_force_x (both walls' down-slope force), wall_force_normal (their
+        pushes, F_y of the wall y = 0 less F_y of the wall y = W) and wall_force_z, and taken out of the base
+        force (the total contact force on the spheres is the base's plus the walls').
         """
         pos = np.asarray(positions, dtype=float)
         vel = np.asarray(velocities, dtype=float)
@@ -208,7 +224,7 @@ class TimeSeries:
         mob = ~frz
         m = mass[mob]
         mtot = float(m.sum())
-        area = self.box[0] * self.box[1]
+        area = self.area
         mom = m @ vel[mob] if mob.any() else np.zeros(3)
         kt = float(0.5 * np.sum(m * np.sum(vel[mob] ** 2, axis=1)))
         kr = float(0.5 * np.sum(inert[mob] * np.sum(omg[mob] ** 2, axis=1)))
@@ -238,8 +254,14 @@ class TimeSeries:
             stored_normal=en,
             stored_tangential=et,
         )
+        walls = None if wall_force is None else np.asarray(wall_force, dtype=float)
+        if walls is not None:
+            row.update(wall_force_x=float(walls[:, 0].sum()), wall_force_normal=float(walls[0, 1] - walls[1, 1]),
+                       wall_force_z=float(walls[:, 2].sum()))
         if contact_force is not None and mob.any():
             fb = np.asarray(contact_force, dtype=float)[mob].sum(axis=0)
+            if walls is not None:
+                fb = fb - walls.sum(axis=0)
             row.update(base_force_x=float(fb[0]), base_force_z=float(fb[2]))
         else:
             row.update(base_force_x=math.nan, base_force_z=math.nan)
@@ -276,9 +298,9 @@ class TimeSeries:
 
     @classmethod
     def from_state(cls, arrays: dict[str, np.ndarray], box: tuple[float, float], interval: float | None,
-                   base_plane: bool) -> TimeSeries:
+                   base_plane: bool, area: float | None = None) -> TimeSeries:
         """The recorder that :meth:`state` saved, bit for bit (records continue after it)."""
-        ts = cls(box, interval, base_plane)
+        ts = cls(box, interval, base_plane, area)
         if "time" not in arrays:
             raise ValueError("saved time series has no 'time' column")
         n = len(arrays["time"])
@@ -299,7 +321,7 @@ class TimeSeries:
         return np.array([r["time"] for r in self._rows])
 
     def __getitem__(self, name: str) -> np.ndarray:
-        if name != "time" and name not in SERIES:
+        if name != "time" and name not in SERIES and name not in WALL_SERIES:
             raise KeyError(f"{name!r}: not a recorded series; known: {', '.join(SERIES)}")
         return np.array([r[name] for r in self._rows], dtype=float)
 
@@ -318,8 +340,11 @@ class TimeSeries:
         t = xr.DataArray(self.times, dims="time", attrs={"units": "s", "long_name": "simulated time"})
         data = {name: xr.Variable("time", self[name], {"units": u, "description": desc})
                 for name, (u, desc) in SERIES.items()}
+        if self._rows and "wall_force_x" in self._rows[0]:
+            data.update({name: xr.Variable("time", self[name], {"units": u, "description": desc})
+                         for name, (u, desc) in WALL_SERIES.items()})
         ds = xr.Dataset(data, coords={"time": t})
-        ds.attrs.update(box_length_m=self.box[0], box_width_m=self.box[1],
+        ds.attrs.update(box_length_m=self.box[0], box_width_m=self.area / self.box[0],
                         interval_s=math.nan if self.interval is None else float(self.interval),
                         base_plane=int(self.base_plane))
         return ds
