@@ -36,7 +36,11 @@ MU = 0.5
 DT = 1.0e-4
 SKIN = 0.1
 ANGLE = 26.0
-MODELS = {"linear": ("linear", "linear-history"), "walton": ("walton-braun", "walton")}
+MODELS = {"linear": ("linear", "linear-history"), "walton": ("walton-braun", "walton"), "hertz": ("hertz", "mindlin")}
+#: Hertz-Mindlin on the same bed: the modulus for which k_h = 4/3 E* equals kn (nu = 0.3), the linear model's
+#: restitution (tsuji dashpot), x_t = 0.5; dt = 1e-4 is t_c/150 of an impact at 10 sqrt(g d)
+HERTZ_POISSON = 0.3
+HERTZ_YOUNG = KN * 0.75 * 2.0 * (1.0 - HERTZ_POISSON**2)
 
 
 def linear_restitution(kn: float = KN, gamma_n: float = GAMMA_N, m_eff: float = 0.5) -> float:
@@ -51,7 +55,10 @@ def config(lx: float, ly: float, count: int, *, model: str = "linear", base: str
     """The benchmark chute: reduced units, in.chute parameters, ``count`` mobile spheres on lx x ly."""
     normal, tangential = MODELS[model]
     contact = dict(normal=normal, tangential=tangential, k_load=KN, k_tangential=KN * 2.0 / 7.0, friction=MU)
-    if model == "linear":
+    if model == "hertz":
+        contact = dict(normal=normal, tangential=tangential, youngs_modulus=HERTZ_YOUNG, poisson=HERTZ_POISSON,
+                       friction=MU, restitution=round(linear_restitution(), 4), damping_tangential=0.5)
+    elif model == "linear":
         contact.update(damping_normal=GAMMA_N, damping_tangential=0.5 * GAMMA_N)
     else:
         contact.update(restitution=round(linear_restitution(), 4))

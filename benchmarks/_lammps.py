@@ -87,6 +87,14 @@ def find_lmp(path: str | None = None) -> str | None:
     return shutil.which("lmp")
 
 
+def require_lmp(path: str | None = None) -> str | None:
+    """``find_lmp``, saying how to install LAMMPS when there is none (the caller then exits with 2)."""
+    lmp = find_lmp(path)
+    if lmp is None:
+        print("LAMMPS not found: pip install 'lammps[mpi]' (the bench extra)")
+    return lmp
+
+
 def find_mpiexec(lmp: str, path: str | None = None) -> str | None:
     if path:
         return path

@@ -33,7 +33,7 @@ sys.path.insert(0, str(HERE))
 
 import _child  # noqa: E402
 
-MODEL_NAMES = {"linear": "linear + linear-history", "walton": "walton-braun + walton"}
+MODEL_NAMES = {"linear": "linear + linear-history", "walton": "walton-braun + walton", "hertz": "hertz + mindlin"}
 
 
 def machine() -> dict:
@@ -147,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=lambda s: [int(x) for x in s.split(",")], default=[1, 2],
                     help="comma-separated numba thread counts (default 1,2)")
     ap.add_argument("--models", type=lambda s: s.split(","), default=["linear", "walton"],
-                    help="comma-separated: linear (linear + linear-history), walton (walton-braun + walton)")
+                    help="comma-separated: linear (linear + linear-history), walton (walton-braun + walton), "
+                         "hertz (hertz + mindlin)")
     ap.add_argument("--steps", type=int, default=None, help="timed steps per configuration (default 400)")
     ap.add_argument("--warm", type=int, default=20, help="steps run before the clock starts (default 20)")
     ap.add_argument("--base", choices=["frozen", "flat"], default="frozen")
@@ -160,7 +161,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     for m in args.models:
         if m not in MODEL_NAMES:
-            ap.error(f"--models: unknown model {m!r} (use linear, walton)")
+            ap.error(f"--models: unknown model {m!r} (use linear, walton, hertz)")
     sizes = args.sizes or ([1_000, 10_000] if args.quick else [1_000, 10_000, 100_000])
     if args.huge and 1_000_000 not in sizes:
         sizes.append(1_000_000)

@@ -184,9 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     import _beds
     import _lammps
 
-    lmp = _lammps.find_lmp(args.lmp)
+    lmp = _lammps.require_lmp(args.lmp)
     if lmp is None:
-        print("LAMMPS not found: pip install 'lammps[mpi]' (the bench extra)")
         return 2
     rng = np.random.default_rng(args.seed)
     print(f"Hertz-Mindlin vs LAMMPS ({lmp}): E = {YOUNG:.6g}, nu = {NU}, k_h = 4/3 E* = {K_H:g}, k_t = 8 G* = "

@@ -80,9 +80,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from chuteflow import Config
 
-    lmp = _lammps.find_lmp(args.lmp)
+    lmp = _lammps.require_lmp(args.lmp)
     if lmp is None:
-        print("LAMMPS not found: pip install 'lammps[mpi]' (the bench extra)")
         return 2
     kn, gn, mu, dt, angle = _beds.KN, _beds.GAMMA_N, _beds.MU, _beds.DT, _beds.ANGLE
     bed = start(args.n, args.seed)

@@ -337,34 +337,23 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                         base_hist[a, c] = 0.0
             if side_walls:
                 ya = pos[a, 1]
-                wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, -1.0,
-                                                                   ra - ya, a, ra, vel, omg, mass, dt, dt_disp,
-                                                                   wall_lo)
-                wall_force[a, 0] = wfx
-                wall_force[a, 1] = wfy
-                wall_force[a, 2] = wfz
-                fx += wfx
-                fy += wfy
-                fz += wfz
-                tx += wtx
-                ty += wty
-                tz += wtz
-                dn += wdn
-                dtan += wdt
-                wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, 1.0,
-                                                                   ya + ra - wall_w, a, ra, vel, omg, mass, dt,
-                                                                   dt_disp, wall_hi)
-                wall_force[a, 3] = wfx
-                wall_force[a, 4] = wfy
-                wall_force[a, 5] = wfz
-                fx += wfx
-                fy += wfy
-                fz += wfz
-                tx += wtx
-                ty += wty
-                tz += wtz
-                dn += wdn
-                dtan += wdt
+                for w in range(2):  # the wall y = 0 (k = -y), then y = W (k = +y)
+                    side = 2.0 * w - 1.0
+                    overlap = ra - ya if w == 0 else ya + ra - wall_w
+                    wh = wall_lo if w == 0 else wall_hi
+                    wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, side,
+                                                                       overlap, a, ra, vel, omg, mass, dt, dt_disp, wh)
+                    wall_force[a, 3 * w] = wfx
+                    wall_force[a, 3 * w + 1] = wfy
+                    wall_force[a, 3 * w + 2] = wfz
+                    fx += wfx
+                    fy += wfy
+                    fz += wfz
+                    tx += wtx
+                    ty += wty
+                    tz += wtz
+                    dn += wdn
+                    dtan += wdt
             energy[a, 1] += dn
             energy[a, 2] += dtan
             if kick:
