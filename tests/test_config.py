@@ -34,7 +34,10 @@ BAD = [
     ("gravity.g=1", "gravity", "unknown key"),
     ("contact.friction=abc", "contact.friction", "valid number"),
     ("init.seed=1.5", "init.seed", "valid integer"),
-    ("contact.normal=hertz", "contact.normal", "walton-braun"),
+    ("contact.normal=jkr", "contact.normal", "walton-braun"),  # not a registered law
+    ("contact.normal=hertz", "contact.tangential", "works only with contact.tangential = 'mindlin'"),
+    ("walls.friction=0.3", "walls.friction", "only with walls.kind = 'flat'"),
+
     ("contact.k_load=-5", "contact.k_load", "> 0"),
     ("contact.k_load=12Q", "contact.k_load", "K*"),
     ("run.dt=1e-3", "run.dt", "safe bound"),
