@@ -36,6 +36,8 @@ def test_walls_take_the_contact_parameters_and_widen_the_y_period():
     ({"walls": {"kind": "flat", "youngs_modulus": 1e7}}, "walls.youngs_modulus"),
     ({"walls": {"kind": "flat", "rolling_friction": 0.1}}, "walls.rolling_friction"),
     ({"walls": {"kind": "glass"}}, "walls.kind"),
+    ({"walls": {"kind": "flat", "k_load": 50.0}, "contact": {"normal": "hertz", "tangential": "mindlin",
+                                                           "youngs_modulus": 1e7}}, "walls.k_load"),
 ])
 def test_bad_wall_settings_name_the_field(data, field):
     with pytest.raises(ChuteflowError) as err:

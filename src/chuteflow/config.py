@@ -415,10 +415,11 @@ class Config(_Section):
             if getattr(self.base, name) is not None and self.contact.normal != "hertz":
                 raise ValueError(f"base.{name} = {getattr(self.base, name)!r}: only with contact.normal = 'hertz'")
         if self.contact.normal == "hertz":
-            unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if getattr(self.base, n) is not None]
-            if unused:
-                raise ValueError(f"base.{unused[0]} = {getattr(self.base, unused[0])!r}: not used by contact.normal "
-                                 "= 'hertz' (set base.youngs_modulus and base.poisson)")
+            for name, sec in (("base", self.base), ("walls", self.walls)):
+                unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if getattr(sec, n) is not None]
+                if unused:
+                    raise ValueError(f"{name}.{unused[0]} = {getattr(sec, unused[0])!r}: not used by contact.normal "
+                                     f"= 'hertz' (set {name}.youngs_modulus and {name}.poisson)")
         return self
 
     @model_validator(mode="after")
