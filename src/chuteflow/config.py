@@ -411,11 +411,14 @@ class Config(_Section):
 
     @model_validator(mode="after")
     def _check_base_material(self) -> Config:
-        for name in ("youngs_modulus", "poisson"):
-            if getattr(self.base, name) is not None and self.contact.normal != "hertz":
-                raise ValueError(f"base.{name} = {getattr(self.base, name)!r}: only with contact.normal = 'hertz'")
-        if self.contact.normal == "hertz":
-            for name, sec in (("base", self.base), ("walls", self.walls)):
+        """The base's and the walls' materials: Hertz's moduli only with hertz, the others' stiffnesses not."""
+        for name, sec in (("base", self.base), ("walls", self.walls)):
+            if self.contact.normal != "hertz":
+                for field in ("youngs_modulus", "poisson"):
+                    if getattr(sec, field) is not None:
+                        raise ValueError(f"{name}.{field} = {getattr(sec, field)!r}: only with contact.normal = "
+                                         "'hertz'")
+            else:
                 unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if getattr(sec, n) is not None]
                 if unused:
                     raise ValueError(f"{name}.{unused[0]} = {getattr(sec, unused[0])!r}: not used by contact.normal "
@@ -424,9 +427,10 @@ class Config(_Section):
 
     @model_validator(mode="after")
     def _check_base_rolling(self) -> Config:
-        if self.base.rolling_friction is not None and self.contact.rolling == "none":
-            raise ValueError(f"base.rolling_friction = {self.base.rolling_friction!r}: only with "
-                             "contact.rolling = 'sds'")
+        for name, sec in (("base", self.base), ("walls", self.walls)):
+            if sec.rolling_friction is not None and self.contact.rolling == "none":
+                raise ValueError(f"{name}.rolling_friction = {sec.rolling_friction!r}: only with "
+                                 "contact.rolling = 'sds'")
         return self
 
     @model_validator(mode="after")
@@ -451,13 +455,6 @@ class Config(_Section):
             if given:
                 raise ValueError(f"walls.{given[0]} = {getattr(self.walls, given[0])!r}: only with walls.kind = "
                                  "'flat'")
-        elif self.contact.normal != "hertz":
-            for n in ("youngs_modulus", "poisson"):
-                if getattr(self.walls, n) is not None:
-                    raise ValueError(f"walls.{n} = {getattr(self.walls, n)!r}: only with contact.normal = 'hertz'")
-        if walls and self.walls.rolling_friction is not None and self.contact.rolling == "none":
-            raise ValueError(f"walls.rolling_friction = {self.walls.rolling_friction!r}: only with contact.rolling "
-                             "= 'sds'")
         return self
 
     # ---- construction -------------------------------------------------------------------------
@@ -648,13 +645,19 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
             v = getattr(parent, name)
         return v
 
-    if model.normal == "hertz":
-        return _hertz_species(c, model, pick)
-
     def stiff(name):
         v = pick(name)
         field = f"{prefix}.{name}" if getattr(c, name, None) is not None else f"contact.{name}"
         return None if v is None else _parse_stiffness(v, field, p.reference_mass, p.diameter, max(g, 1e-300))
+
+    def rolling(k_default):
+        """(k_r, mu_r, gamma_r) of contact.rolling; k_rolling defaults to ``k_default``."""
+        if model.rolling == "none":
+            return 0.0, 0.0, 0.0
+        return stiff("k_rolling") or k_default, float(pick("rolling_friction")), float(model.damping_rolling or 0.0)
+
+    if model.normal == "hertz":  # (k_rolling is required there: Config refuses it unset)
+        return _hertz_species(model, pick, rolling(None))
 
     e = pick("restitution")
     k1 = stiff("k_load")
@@ -674,27 +677,25 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
     dtan = model.damping_tangential
     if dtan is None:
         dtan = 0.5 * dn if model.tangential == "linear-history" else 0.0
-    if model.rolling == "none":
-        kr = mur = gr = 0.0
-    else:
-        kr = stiff("k_rolling") or kt
-        mur = float(pick("rolling_friction"))
-        gr = float(model.damping_rolling or 0.0)
     return Species(k1, k2, kt, float(pick("friction")), float(gamma), dn, dtan,
-                   e_eff if model.normal == "walton-braun" else e, kr, mur, gr)
+                   e_eff if model.normal == "walton-braun" else e, *rolling(kt))
 
 
-def _hertz_species(c: Contact | Base, model: Contact, pick) -> Species:
+#: the Poisson ratio of a material that gives none
+DEFAULT_POISSON = 0.3
+
+
+def _hertz_species(model: Contact, pick, rolling: tuple[float, float, float]) -> Species:
     """Hertz-Mindlin parameters of a pair of materials (:mod:`chuteflow.contact.hertz`): the spheres'
-    (contact.youngs_modulus, contact.poisson) with themselves, or with the base's ([base], default the
-    spheres'): k_h = 4/3 E*, k_t = 8 G* (Pa), mixed as LAMMPS's mix_stiffnessE / mix_stiffnessG."""
+    (contact.youngs_modulus, contact.poisson) with themselves, or with the base's or the walls' (default
+    the spheres'): k_h = 4/3 E*, k_t = 8 G* (Pa), mixed as LAMMPS's mix_stiffnessE / mix_stiffnessG."""
     from .contact import hertz
 
-    e1 = float(model.youngs_modulus)
-    nu1 = 0.3 if model.poisson is None else float(model.poisson)
-    e2 = float(pick("youngs_modulus"))
-    nu2 = pick("poisson")
-    nu2 = 0.3 if nu2 is None else float(nu2)
+    def poisson(v):
+        return DEFAULT_POISSON if v is None else float(v)
+
+    e1, nu1 = float(model.youngs_modulus), poisson(model.poisson)
+    e2, nu2 = float(pick("youngs_modulus")), poisson(pick("poisson"))
     k_h = 4.0 / 3.0 * hertz.effective_modulus(e1, nu1, e2, nu2)
     k_t = 8.0 * hertz.effective_shear_modulus(e1, nu1, e2, nu2)
     e = float(pick("restitution"))
@@ -703,13 +704,7 @@ def _hertz_species(c: Contact | Base, model: Contact, pick) -> Species:
     if dn is None:
         dn = hertz.restitution_damping(e)
     dtan = float(model.damping_tangential or 0.0)
-    if model.rolling == "none":
-        kr = mur = gr = 0.0
-    else:
-        kr = float(model.k_rolling)
-        mur = float(pick("rolling_friction"))
-        gr = float(model.damping_rolling or 0.0)
-    return Species(k_h, k_h, k_t, float(pick("friction")), 0.0, float(dn), dtan, e, kr, mur, gr, kind)
+    return Species(k_h, k_h, k_t, float(pick("friction")), 0.0, float(dn), dtan, e, *rolling, kind)
 
 
 def resolve(cfg: Config) -> Resolved:

@@ -196,6 +196,14 @@ def test_bad_hertz_settings_name_the_field(contact, base, field):
     assert field in str(err.value)
 
 
+def test_hertz_rolling_stiffness_takes_the_reduced_form_like_the_other_laws():
+    cfg = Config.from_dict({"contact": {"normal": "hertz", "tangential": "mindlin", "youngs_modulus": E,
+                                        "rolling": "sds", "rolling_friction": 0.1, "k_rolling": "100 K*"}})
+    p = cfg.resolved()
+    m, d, g = cfg.particles.reference_mass, cfg.particles.diameter, cfg.chute.gravity
+    assert p.pair.k_rolling == pytest.approx(100 * m * g / d, rel=1e-12) and p.base.k_rolling == p.pair.k_rolling
+
+
 def test_hertz_without_gravity_needs_an_impact_speed():
     with pytest.raises(ChuteflowError) as err:
         box_config(contact={"normal": "hertz", "tangential": "mindlin", "youngs_modulus": E}).resolved()
