@@ -200,6 +200,21 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
                 pf[p, 2] = fz
 
 
+@njit(cache=True, inline="always")
+def release(tlaw, rlaw, tcol, nhist, pt, hist, a, dtan):
+    """Clear row ``a`` of a sphere-wall (or sphere-plane) history whose contact has ended, and return ``dtan``
+    plus the spring energy it still held (J: tangential, then rolling), booked as tangential dissipation (why:
+    ``gather``).  Every tangential law's spring energy is a function of its first three history columns that
+    vanishes with them, so a sphere whose history is already zero only tests those three."""
+    if (hist[a, tcol] != 0.0) | (hist[a, tcol + 1] != 0.0) | (hist[a, tcol + 2] != 0.0):
+        dtan += tangential_energy(tlaw, pt, hist, a, tcol)
+    if rlaw != ROLLING_NONE:
+        dtan += rolling_energy(rlaw, pt[4], hist, a, nhist - 3)
+    for c in range(nhist):
+        hist[a, c] = 0.0
+    return dtan
+
+
 @njit(cache=True, fastmath={"contract"})  # not inlined into gather: see contact/hertz.py on compile cost
 def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, side, overlap, a, ra, vel, omg, mass, dt, dt_disp, hist):
     """The contact of sphere ``a`` with the side wall whose outward normal from the sphere is k = (0, side, 0)
@@ -224,14 +239,7 @@ def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, side, overlap, a, ra, vel
             tz += mz
             dt_ += lr
         return fx, fy, fz, tx, ty, tz, dn, dt_
-    e = 0.0
-    if (hist[a, tcol] != 0.0) | (hist[a, tcol + 1] != 0.0) | (hist[a, tcol + 2] != 0.0):
-        e += tangential_energy(tlaw, pt2, hist, a, tcol)
-    if rlaw != ROLLING_NONE:
-        e += rolling_energy(rlaw, pt2[4], hist, a, nhist - 3)
-    for c in range(nhist):
-        hist[a, c] = 0.0
-    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, e
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, release(tlaw, rlaw, tcol, nhist, pt2, hist, a, 0.0)
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
@@ -328,13 +336,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                 else:
                     # off the plane: the history goes.  A tangential spring still in it (the contact ended
                     # since the last step, rare) takes its energy along: booked as dissipation (docstring)
-                    if ((base_hist[a, tcol] != 0.0) | (base_hist[a, tcol + 1] != 0.0)
-                            | (base_hist[a, tcol + 2] != 0.0)):
-                        dtan += tangential_energy(tlaw, pt1, base_hist, a, tcol)
-                    if rlaw != ROLLING_NONE:
-                        dtan += rolling_energy(rlaw, pt1[4], base_hist, a, nhist - 3)
-                    for c in range(nhist):
-                        base_hist[a, c] = 0.0
+                    dtan = release(tlaw, rlaw, tcol, nhist, pt1, base_hist, a, dtan)
             if side_walls:
                 ya = pos[a, 1]
                 for w in range(2):  # the wall y = 0 (k = -y), then y = W (k = +y)
