@@ -59,13 +59,13 @@ def kernel_args(sim):
           sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy)
     pf = ids + (sim.pos, sim.vel, sim.omg, sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i,
                 pl.pair_j, pl.history, pl.touch, pl.block_start, pl.pair_dest, pl.contact_pair, sim.pn, sim.pt,
-                p.length, p.period_y, sim.dt, sim.dt, pl.acc, False, pl.pair_force, turn)
+                sim.species, sim.mix, p.length, p.period_y, sim.dt, sim.dt, pl.acc, False, pl.pair_force, turn)
 
     def ga(kick):
         return ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.reciprocal, sim.frozen, pl.acc,
                       pl.cross_target_start, sim.base_plane, sim.base_hist, sim.side_walls, p.width, sim.wall_lo,
-                      sim.wall_hi, sim.wall_force, sim.pn, sim.pt, sim.dt, sim.dt, sim.force, sim.torque, sim.energy,
-                      kick, gx, gy, gz, sim.x_ref, 0.0, 0.0, 0.0)
+                      sim.wall_hi, sim.wall_force, sim.pn, sim.pt, sim.species, sim.mix, sim.dt, sim.dt, sim.force,
+                      sim.torque, sim.energy, kick, gx, gy, gz, sim.x_ref, 0.0, 0.0, 0.0)
 
     return ids, kd, pf, ga(False), ga(True)
 
@@ -190,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
                       pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.pair_dest,
                       pl.contact_pair, pl.cross_target_start, pl.acc, work.base_plane,
                       work.base_hist, work.side_walls, p.width, work.wall_lo, work.wall_hi, work.wall_force, work.pn,
-                      work.pt, p.length, p.period_y,
+                      work.pt, work.species, work.mix, p.length, p.period_y,
                       gx, gy, gz, work.dt, work.x_ref, work.drift, work.since, half_skin2, work.force, work.torque,
                       work.energy, False, pl.pair_force, work.config.run.orientations, work.step)
 

@@ -35,7 +35,7 @@ def _reference(sim, hist, touch):
         w = sim.radius[i] * sim.omg[i] + sim.radius[j] * sim.omg[j]
         vr = sim.vel[j] - sim.vel[i] - np.cross(w, k)
         fi, fj = sim.frozen[i], sim.frozen[j]
-        s = 1 if (fi or fj) else 0
+        s = sim.mix[sim.species[i], sim.species[j]]
         m_eff = sim.mass[j] if fi else sim.mass[i] if fj else sim.mass[i] * sim.mass[j] / (sim.mass[i] + sim.mass[j])
         share_i = 0.0 if fi else 1.0 if fj else 0.5
         out = sim._eng.contact(tuple(sim.pn[s]), tuple(sim.pt[s]), rs - r, *k, *vr, m_eff, sim.radius[i],
@@ -78,7 +78,8 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
     forces.pair_forces(m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id, sim.pos, sim.vel,
                        sim.omg, sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j,
                        pl.history, pl.touch, pl.block_start, pl.pair_dest, pl.contact_pair, sim.pn, sim.pt,
-                       sim.params.length, sim.params.width, sim.dt, sim.dt, pl.acc, True, pl.pair_force, 0)
+                       sim.species, sim.mix, sim.params.length, sim.params.width, sim.dt, sim.dt, pl.acc, True,
+                       pl.pair_force, 0)
     got = pl.acc[:n].copy()
     for a in range(n):  # cross slots, as gather adds them
         for s in range(n + pl.cross_target_start[a], n + pl.cross_target_start[a + 1]):

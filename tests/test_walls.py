@@ -138,6 +138,16 @@ def test_a_run_between_walls_resumes_bit_identically_and_records_the_wall_series
     for name in ("pos", "vel", "omg", "wall_lo", "wall_hi", "wall_force", "energy"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert np.any(a.wall_lo) or np.any(a.wall_hi)
+    # the snapshots say y is bounded, not periodic (OVITO then draws no periodic images across the walls)
+    from chuteflow.io.contacts_dump import write_contacts
+    from chuteflow.io.dump import latest_dump, read_dump
+
+    (frame,) = read_dump(latest_dump(tmp_path / "full"))
+    assert frame.boundary == ("pp", "ff", "fm") and not np.any(frame.images[:, 1])
+    table = a.contact_table()
+    text = write_contacts(tmp_path / "c.lammpstrj", table, a.step, 0.01, 3 * D, 0.003, a.params.periodic[1])
+    assert text.read_text().splitlines()[4] == "ITEM: BOX BOUNDS pp ff fm"
+    assert Config().resolved().periodic == (True, True, False) and a.params.periodic == (True, False, False)
     with xr.open_dataset(tmp_path / "full" / "timeseries.nc") as ds:
         assert {"wall_force_x", "wall_force_normal", "wall_force_z"} <= set(ds.data_vars)
         assert float(ds["wall_force_normal"].max()) > 0

@@ -77,6 +77,9 @@ class Particles(_Section):
     sizes: list[Positive] = Field(default_factory=list)
     fractions: list[Positive] = Field(default_factory=list)
     by: Literal["number", "volume"] = "number"
+    #: the material of the spheres (names of [materials] tables): one name for every sphere, or with a
+    #: mixture one per size (a name may repeat); empty: one material, [contact]'s
+    materials: list[str] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _check_sizes(self) -> Particles:
@@ -256,6 +259,59 @@ class Walls(_Section):
     poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
 
 
+class Material(_Section):
+    """A material of the spheres (MercuryDPM's species), ``[materials.NAME]``: contact parameters of two
+    spheres of it, and its density.  Unset fields are [contact]'s (and the mass rule of [particles]).
+
+    Two spheres of different materials a, b meet with mixed parameters, as LAMMPS ``pair granular`` mixes
+    its coefficients (its docs, "Mixing, shift, table, tail correction"): the geometric mean
+    x_ab = sqrt(x_a x_b) of every coefficient (k_load, k_unload, k_tangential, friction, gamma,
+    damping_normal, damping_tangential and the rolling ones; so walton-braun's e_ab = sqrt(K1/K2) =
+    sqrt(e_a e_b)), except Hertz's moduli, mixed as the contact of two elastic bodies (Johnson 1985):
+    1/E* = (1 - nu_a^2)/E_a + (1 - nu_b^2)/E_b, 1/G* = 2 (2 - nu_a)(1 + nu_a)/E_a + 2 (2 - nu_b)(1 + nu_b)/E_b.
+    A ``[[mixed]]`` entry sets a pair's values instead (LAMMPS ``pair_coeff a b``).  The base and the side
+    walls meet every material with the [base] and [walls] values given there, the rest the sphere's
+    material's (as LAMMPS ``fix wall/gran`` takes its own coefficients).
+    """
+
+    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    restitution: float | None = Field(None, gt=0, le=1)
+    k_load: Stiffness | None = None
+    k_unload: Stiffness | None = None
+    k_tangential: Stiffness | None = None
+    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
+    damping_normal: float | None = Field(None, ge=0, allow_inf_nan=False)
+    damping_tangential: float | None = Field(None, ge=0, allow_inf_nan=False)
+    k_rolling: Stiffness | None = None
+    damping_rolling: float | None = Field(None, ge=0, allow_inf_nan=False)
+    rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    youngs_modulus: Positive | None = None
+    poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
+    #: kg/m^3: spheres of this material weigh rho pi d_i^3 / 6 (default: [particles]' masses)
+    density: Positive | None = None
+
+
+class Mixed(_Section):
+    """``[[mixed]]``: the contact of two materials with values of its own (LAMMPS ``pair_coeff a b``); unset
+    fields are mixed from the two materials (:class:`Material`)."""
+
+    materials: list[str]
+    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    restitution: float | None = Field(None, gt=0, le=1)
+    k_load: Stiffness | None = None
+    k_unload: Stiffness | None = None
+    k_tangential: Stiffness | None = None
+    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
+    rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+
+    @field_validator("materials")
+    @classmethod
+    def _two(cls, v: list[str]) -> list[str]:
+        if len(v) != 2 or v[0] == v[1]:
+            raise ValueError(f"{v!r}: name two different materials")
+        return v
+
+
 class Chute(_Section):
     """Inclination (degrees), periodic cell size (m; default 10 d each) and gravity (m/s^2).
 
@@ -399,6 +455,8 @@ class Config(_Section):
     run: Run = Field(default_factory=Run)
     neighbors: Neighbors = Field(default_factory=Neighbors)
     output: Output = Field(default_factory=Output)
+    materials: dict[str, Material] = Field(default_factory=dict)
+    mixed: list[Mixed] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _check_window(self) -> Config:
@@ -430,6 +488,58 @@ class Config(_Section):
         for name, sec in (("base", self.base), ("walls", self.walls)):
             if sec.rolling_friction is not None and self.contact.rolling == "none":
                 raise ValueError(f"{name}.rolling_friction = {sec.rolling_friction!r}: only with "
+                                 "contact.rolling = 'sds'")
+        return self
+
+    @model_validator(mode="after")
+    def _check_materials(self) -> Config:
+        names, mats, part = self.particles.materials, self.materials, self.particles
+        if not names:
+            if mats or self.mixed:
+                what = f"materials.{next(iter(mats))}" if mats else "mixed"
+                raise ValueError(f"{what}: defined but unused; name the spheres' materials in particles.materials")
+            return self
+        want = len(part.sizes) if part.distribution == "mixture" else 1
+        if len(names) not in {1, want}:
+            raise ValueError(f"particles.materials = {names!r}: give one material for every sphere"
+                             + (f", or one per size ({want})" if want > 1 else ""))
+        for n in names:
+            if n not in mats:
+                raise ValueError(f"particles.materials = {names!r}: {n!r} is not defined (a [materials.{n}] table; "
+                                 f"defined: {', '.join(repr(k) for k in mats) or 'none'})")
+        unused = [k for k in mats if k not in names]
+        if unused:
+            raise ValueError(f"materials.{unused[0]}: defined but not in particles.materials = {names!r}")
+        hertz = self.contact.normal == "hertz"
+        for k, m in mats.items():
+            for field in ("youngs_modulus", "poisson") if not hertz else ("k_load", "k_unload", "k_tangential",
+                                                                            "gamma"):
+                if getattr(m, field) is not None:
+                    raise ValueError(f"materials.{k}.{field} = {getattr(m, field)!r}: "
+                                     + ("only with contact.normal = 'hertz'" if not hertz else
+                                        "not used by contact.normal = 'hertz' (set youngs_modulus and poisson)"))
+            if self.contact.rolling == "none":
+                for field in ("k_rolling", "damping_rolling", "rolling_friction"):
+                    if getattr(m, field) is not None:
+                        raise ValueError(f"materials.{k}.{field} = {getattr(m, field)!r}: only with contact.rolling "
+                                         "= 'sds'")
+        seen = set()
+        for i, mx in enumerate(self.mixed):
+            for n in mx.materials:
+                if n not in mats:
+                    raise ValueError(f"mixed[{i}].materials = {mx.materials!r}: {n!r} is not a material of "
+                                     f"particles.materials = {names!r}")
+            pair = frozenset(mx.materials)
+            if pair in seen:
+                raise ValueError(f"mixed[{i}].materials = {mx.materials!r}: that pair is given twice")
+            seen.add(pair)
+            if hertz:
+                for field in ("k_load", "k_unload", "k_tangential", "gamma"):
+                    if getattr(mx, field) is not None:
+                        raise ValueError(f"mixed[{i}].{field} = {getattr(mx, field)!r}: not used by contact.normal "
+                                         "= 'hertz' (its moduli mix from the materials')")
+            if mx.rolling_friction is not None and self.contact.rolling == "none":
+                raise ValueError(f"mixed[{i}].rolling_friction = {mx.rolling_friction!r}: only with "
                                  "contact.rolling = 'sds'")
         return self
 
@@ -498,11 +608,21 @@ class Config(_Section):
     def to_toml(self) -> str:
         """The config as TOML text (None values omitted), readable by :meth:`from_toml`."""
         lines = []
-        for section, values in self.model_dump(exclude_none=True).items():
-            lines.append(f"[{section}]")
-            for key, value in values.items():
-                lines.append(f"{key} = {_toml_value(value)}")
+
+        def table(header, values):
+            lines.append(header)
+            lines.extend(f"{key} = {_toml_value(value)}" for key, value in values.items())
             lines.append("")
+
+        for section, values in self.model_dump(exclude_none=True).items():
+            if section == "materials":
+                for name, fields in values.items():
+                    table(f"[materials.{_toml_value(name)}]", fields)
+            elif section == "mixed":
+                for fields in values:
+                    table("[[mixed]]", fields)
+            else:
+                table(f"[{section}]", values)
         return "\n".join(lines)
 
     def resolved(self) -> Resolved:
@@ -524,16 +644,20 @@ def apply_override(data: dict[str, Any], item: str) -> None:
         raise ChuteflowError(f"--set {item!r}: expected section.key=value")
     key, raw = item.split("=", 1)
     parts = key.strip().split(".")
-    if len(parts) != 2 or not all(parts):
-        raise ChuteflowError(f"--set {item!r}: expected section.key=value, e.g. contact.friction=0.5")
+    # section.key, or materials.NAME.key (a material's table)
+    if not all(parts) or len(parts) != (3 if parts[0] == "materials" else 2):
+        raise ChuteflowError(f"--set {item!r}: expected section.key=value (materials.NAME.key=value for a "
+                             "material), e.g. contact.friction=0.5")
     try:
         value = tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = raw.strip()
-    section = data.setdefault(parts[0], {})
-    if not isinstance(section, dict):
-        raise ChuteflowError(f"--set {item!r}: {parts[0]!r} is not a section")
-    section[parts[1]] = value
+    section = data
+    for name in parts[:-1]:
+        section = section.setdefault(name, {})
+        if not isinstance(section, dict):
+            raise ChuteflowError(f"--set {item!r}: {name!r} is not a section")
+    section[parts[-1]] = value
 
 
 def format_validation_error(exc: ValidationError) -> str:
@@ -607,6 +731,28 @@ class Resolved:
     #: the period in y of the neighbour cells and of every minimum image (m): the width, or with side walls
     #: the width plus a gap of 2 (d_max + skin) where no sphere is, so that no pair reaches across the seam
     period_y: float = 0.0
+    #: the spheres' materials (``particles.materials``, each name once, in order; ("contact",) without them)
+    material_names: tuple[str, ...] = ("contact",)
+    #: the kernels' parameter rows and their table: ``rows[mix[a][b]]`` are the parameters of a contact of
+    #: partners of species a and b, where a material is its index, the base (plane and frozen spheres) is
+    #: ``len(material_names)`` and the side walls that plus one.  One material: rows = (pair, base[, walls])
+    rows: tuple[Species, ...] = ()
+    mix: tuple[tuple[int, ...], ...] = ()
+    #: the material of each size of a mixture (else of every sphere), as an index of material_names
+    material_of_size: tuple[int, ...] = (0,)
+    #: each material's density (kg/m^3), None where [particles]' masses apply
+    densities: tuple[float | None, ...] = (None,)
+
+    @property
+    def periodic(self) -> tuple[bool, bool, bool]:
+        """Which axes of the cell are periodic: x always, y unless side walls bound it, z never (the free
+        surface); the dumps' boundary flags follow it."""
+        return True, self.walls is None, False
+
+    @property
+    def base_species(self) -> int:
+        """The species index of the base (frozen spheres, the plane) in :attr:`mix`."""
+        return len(self.material_names)
 
 
 def linear_damping_for_restitution(e: float, k: float, m_eff: float) -> float:
@@ -719,23 +865,16 @@ def resolve(cfg: Config) -> Resolved:
     th = math.radians(ch.angle)
     g = ch.gravity
     gvec = (g * math.sin(th), 0.0, -g * math.cos(th))
-    from .sizes import extremes, masses
+    from .sizes import extremes
 
     m = p.reference_mass
-    pair = _species(cfg.contact, None, cfg.contact, p, g, "contact", 0.5 * m)
-    base = _species(cfg.base, cfg.contact, cfg.contact, p, g, "base", m)
-    # the shortest contact is that of the two smallest spheres (t_c grows as sqrt(m*)), or of one on the base
-    d_min = extremes(p)[0]
-    m_min = float(masses(p, d_min))
     speed = impact_speed(cfg)
-    tc = min(contact_duration(cfg.contact.normal, pair, 0.5 * m_min, 0.25 * d_min, speed),
-             contact_duration(cfg.contact.normal, base, m_min, 0.5 * d_min, speed))
     skin = cfg.neighbors.skin if cfg.neighbors.skin is not None else 0.1 * d
-    walls = None
+    mats = _materials(cfg, g, speed)
+    pair, base, walls = mats.rows[0], mats.rows[1], (mats.rows[2] if cfg.walls.kind != "none" else None)
+    tc = mats.contact_time
     period_y = width
-    if cfg.walls.kind != "none":
-        walls = _species(cfg.walls, cfg.contact, cfg.contact, p, g, "walls", m)
-        tc = min(tc, contact_duration(cfg.contact.normal, walls, m_min, 0.5 * d_min, speed))
+    if walls is not None:
         period_y = width + 2.0 * (extremes(p)[1] + skin)
     if cfg.run.dt == "auto":
         dt = DT_FRACTION * tc
@@ -749,7 +888,145 @@ def resolve(cfg: Config) -> Resolved:
         diameter=d, radius=r, mass=m, inertia=0.4 * m * r * r, count=count,
         length=length, width=width, gravity=gvec, skin=skin, pair=pair, base=base,
         contact_time=tc, dt=dt, base_diameter=bd, impact_speed=speed, walls=walls, period_y=period_y,
+        material_names=mats.names, rows=mats.rows, mix=mats.mix, material_of_size=mats.of_size,
+        densities=mats.densities,
     )
+
+
+@dataclass(frozen=True)
+class _Materials:
+    names: tuple[str, ...]
+    rows: tuple[Species, ...]
+    mix: tuple[tuple[int, ...], ...]
+    of_size: tuple[int, ...]
+    densities: tuple[float | None, ...]
+    contact_time: float
+
+
+def _material_contact(cfg: Config, name: str) -> Contact:
+    """[contact] with material ``name``'s fields in place of its own (the laws and their settings stay)."""
+    fields = cfg.materials[name].model_dump(exclude_none=True)
+    fields.pop("density", None)
+    return cfg.contact.model_copy(update=fields)
+
+
+def _materials(cfg: Config, g: float, speed: float) -> _Materials:
+    """Every contact's parameters, by the partners' species (:class:`Material` states the mixing rules), and
+    the shortest contact duration t_c (s) among them: that of the two smallest spheres of each pair of
+    materials (t_c grows as sqrt(m*)), or of one on the base or a wall."""
+    from .sizes import extremes, masses
+
+    p, model = cfg.particles, cfg.contact
+    listed = p.materials
+    names = tuple(dict.fromkeys(listed)) if listed else ("contact",)
+    n = len(names)
+    if listed and len(listed) > 1:
+        of_size = tuple(names.index(k) for k in listed)
+        d_min = [min(s for s, k in zip(p.sizes, of_size, strict=True) if k == a) for a in range(n)]
+    else:
+        of_size = (0,) * max(1, len(p.sizes))
+        d_min = [extremes(p)[0]]
+    densities = tuple(cfg.materials[k].density if listed else None for k in names)
+
+    def mass(a, diameter):
+        rho = densities[a]
+        return float(masses(p, diameter)) if rho is None else rho * math.pi / 6.0 * diameter**3
+
+    sections = [cfg.contact if not listed else cfg.materials[k] for k in names]
+    merged = [cfg.contact if not listed else _material_contact(cfg, k) for k in names]
+    prefix = ["contact" if not listed else f"materials.{k}" for k in names]
+    m_ref = [mass(a, p.diameter) if densities[a] is not None else p.reference_mass for a in range(n)]
+    m_min = [mass(a, d_min[a]) for a in range(n)]
+    walls = cfg.walls.kind != "none"
+    nl = model.normal
+    rows: list[Species] = []
+    base_of, wall_of, pair_of = [], [], {}
+    tc = math.inf
+    for a in range(n):  # the default layout first: pair, base, walls of material 0
+        pair_of[a, a] = len(rows)
+        rows.append(_species(sections[a], None if not listed else cfg.contact, merged[a], p, g, prefix[a],
+                             0.5 * m_ref[a]))
+        tc = min(tc, contact_duration(nl, rows[-1], 0.5 * m_min[a], 0.25 * d_min[a], speed))
+        base_of.append(len(rows))
+        rows.append(_species(cfg.base, merged[a], merged[a], p, g, "base", m_ref[a]))
+        tc = min(tc, contact_duration(nl, rows[-1], m_min[a], 0.5 * d_min[a], speed))
+        if walls:
+            wall_of.append(len(rows))
+            rows.append(_species(cfg.walls, merged[a], merged[a], p, g, "walls", m_ref[a]))
+            tc = min(tc, contact_duration(nl, rows[-1], m_min[a], 0.5 * d_min[a], speed))
+        else:
+            wall_of.append(base_of[-1])  # never read: no sphere meets a wall
+    given = {frozenset(mx.materials): (i, mx) for i, mx in enumerate(cfg.mixed)}
+    for a in range(n):
+        for b in range(a + 1, n):
+            entry = given.get(frozenset((names[a], names[b])))
+            m_eff = m_ref[a] * m_ref[b] / (m_ref[a] + m_ref[b])
+            row = _mixed(rows[pair_of[a, a]], rows[pair_of[b, b]], merged[a], merged[b], entry, cfg, g, m_eff)
+            pair_of[a, b] = pair_of[b, a] = len(rows)
+            rows.append(row)
+            mm = m_min[a] * m_min[b] / (m_min[a] + m_min[b])
+            rr = 0.5 * d_min[a] * d_min[b] / (d_min[a] + d_min[b])
+            tc = min(tc, contact_duration(nl, row, mm, rr, speed))
+    base, wall = n, n + 1
+    mix = [[0] * (n + 2) for _ in range(n + 2)]
+    for a in range(n):
+        for b in range(n):
+            mix[a][b] = pair_of[a, b]
+        mix[a][base] = mix[base][a] = base_of[a]
+        mix[a][wall] = mix[wall][a] = wall_of[a]
+    mix[base][base] = mix[wall][wall] = mix[base][wall] = mix[wall][base] = base_of[0]  # never met
+    return _Materials(names, tuple(rows), tuple(tuple(r) for r in mix), of_size, densities, tc)
+
+
+#: the coefficients mixed by their geometric mean (LAMMPS pair granular; :class:`Material`)
+_GEOMETRIC = ("k_load", "k_unload", "k_tangential", "friction", "gamma", "damping_normal", "damping_tangential",
+              "k_rolling", "rolling_friction", "damping_rolling")
+
+
+def _mixed(sa: Species, sb: Species, ca: Contact, cb: Contact, entry, cfg: Config, g: float,
+           m_eff: float) -> Species:
+    """The parameters of a contact of materials a and b (rules: :class:`Material`); ``entry`` = (index, a
+    ``[[mixed]]`` table) sets values of its own; ``m_eff`` (kg) the reduced mass of two reference spheres,
+    for a linear dashpot from a given restitution."""
+    from .contact import hertz
+
+    v = {f: math.sqrt(getattr(sa, f) * getattr(sb, f)) for f in _GEOMETRIC}
+    model = cfg.contact
+    if model.normal == "hertz":
+        def poisson(x):
+            return DEFAULT_POISSON if x is None else float(x)
+
+        args = (float(ca.youngs_modulus), poisson(ca.poisson), float(cb.youngs_modulus), poisson(cb.poisson))
+        v["k_load"] = v["k_unload"] = 4.0 / 3.0 * hertz.effective_modulus(*args)
+        v["k_tangential"] = 8.0 * hertz.effective_shear_modulus(*args)
+    e = math.sqrt(sa.restitution * sb.restitution)
+    if entry is not None:
+        i, mx = entry
+        p = cfg.particles
+        for f in ("friction", "gamma", "rolling_friction"):
+            if getattr(mx, f) is not None:
+                v[f] = float(getattr(mx, f))
+        for f in ("k_load", "k_unload", "k_tangential"):
+            if getattr(mx, f) is not None:
+                v[f] = _parse_stiffness(getattr(mx, f), f"mixed[{i}].{f}", p.reference_mass, p.diameter,
+                                        max(g, 1e-300))
+        if mx.restitution is not None:
+            e = float(mx.restitution)
+            if model.normal == "walton-braun" and mx.k_unload is None:
+                v["k_unload"] = v["k_load"] / e**2
+            elif model.normal == "linear" and model.damping_normal is None:
+                v["damping_normal"] = linear_damping_for_restitution(e, v["k_load"], m_eff)
+                if model.tangential == "linear-history" and model.damping_tangential is None:
+                    v["damping_tangential"] = 0.5 * v["damping_normal"]
+            elif model.normal == "hertz" and model.damping_normal is None:
+                v["damping_normal"] = hertz.restitution_damping(e)
+        if v["k_unload"] < v["k_load"]:
+            raise ConfigError(f"mixed[{i}].k_unload", v["k_unload"], f"must be >= k_load ({v['k_load']} N/m)")
+    if model.normal == "walton-braun":
+        e = math.sqrt(v["k_load"] / v["k_unload"])
+    return Species(v["k_load"], v["k_unload"], v["k_tangential"], v["friction"], v["gamma"], v["damping_normal"],
+                   v["damping_tangential"], e, v["k_rolling"], v["rolling_friction"], v["damping_rolling"],
+                   sa.damping_kind)
 
 
 def impact_speed(cfg: Config) -> float:

@@ -31,8 +31,12 @@ from .integrate import advance, store_advanced, turn_block
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                touch, block_start, pair_dest, contact_pair, pn, pt, lx, ly, dt, dt_disp, acc, record, pf, turn):
+                touch, block_start, pair_dest, contact_pair, pn, pt, spc, mix, lx, ly, dt, dt_disp, acc, record, pf,
+                turn):
     """Evaluate every listed pair, block by block, and add its force into ``acc``.
+
+    A pair's parameters are row ``mix[spc[i], spc[j]]`` of ``pn``/``pt`` (``spc``: each sphere's species,
+    its material or the base's for a frozen sphere; ``config.Resolved.mix``).
 
     ``acc[a]`` (zero on entry) receives [force (3), sum of k x T (3), normal and tangential dissipation (2)]
     from the pairs of a's block, in pair order; j's part goes to row ``pair_dest[p]``: j itself, or, for a
@@ -101,7 +105,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
                 # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
                 fi = frozen[i]
                 fj = frozen[j]
-                sp = 1 if (fi or fj) else 0
+                sp = mix[spc[i], spc[j]]
                 e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
                 if rlaw != ROLLING_NONE:
                     e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
@@ -136,14 +140,13 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
             vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
             vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
             vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
+            s = mix[spc[i], spc[j]]
             if frozen[i]:
                 m_eff = mass[j]
-                s = 1
                 share_i = 0.0
                 share_j = 1.0
             elif frozen[j]:
                 m_eff = mass[i]
-                s = 1
                 share_i = 1.0
                 share_j = 0.0
             else:
@@ -151,7 +154,6 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
                 mj = mass[j]
                 # equal masses (every monodisperse bed): m/2 exactly, and no division
                 m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
-                s = 0
                 share_i = 0.5
                 share_j = 0.5
             fx, fy, fz, cx, cy, cz, dn, dtan = contact(
@@ -201,28 +203,32 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
 
 
 @njit(cache=True, inline="always")
-def release(tlaw, rlaw, tcol, nhist, pt, hist, a, dtan):
+def release(tlaw, rlaw, tcol, nhist, pt, row, hist, a, dtan):
     """Clear row ``a`` of a sphere-wall (or sphere-plane) history whose contact has ended, and return ``dtan``
-    plus the spring energy it still held (J: tangential, then rolling), booked as tangential dissipation (why:
-    ``gather``).  Every tangential law's spring energy is a function of its first three history columns that
-    vanishes with them, so a sphere whose history is already zero only tests those three."""
+    plus the spring energy it still held (J: tangential, then rolling; parameters ``pt[row]``), booked as
+    tangential dissipation (why: ``gather``).  Every tangential law's spring energy is a function of its first
+    three history columns that vanishes with them, so a sphere whose history is already zero only tests those
+    three."""
     if (hist[a, tcol] != 0.0) | (hist[a, tcol + 1] != 0.0) | (hist[a, tcol + 2] != 0.0):
-        dtan += tangential_energy(tlaw, pt, hist, a, tcol)
+        dtan += tangential_energy(tlaw, pt[row], hist, a, tcol)
     if rlaw != ROLLING_NONE:
-        dtan += rolling_energy(rlaw, pt[4], hist, a, nhist - 3)
+        dtan += rolling_energy(rlaw, pt[row, 4], hist, a, nhist - 3)
     for c in range(nhist):
         hist[a, c] = 0.0
     return dtan
 
 
 @njit(cache=True, fastmath={"contract"})  # not inlined into gather: see contact/hertz.py on compile cost
-def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, side, overlap, a, ra, vel, omg, mass, dt, dt_disp, hist):
+def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, w, side, overlap, a, ra, vel, omg, mass, dt, dt_disp, hist):
     """The contact of sphere ``a`` with the side wall whose outward normal from the sphere is k = (0, side, 0)
     (side = -1: the wall y = 0; +1: y = W), a partner at rest like the base plane: v_rel = -v_a - r_a omega_a
-    x k = (-v_x + side r omega_z, -v_y, -v_z - side r omega_x).  Returns the force on the sphere (3), its
-    torque (3, N m), normal and tangential dissipation (J); with ``overlap`` <= 0 it clears the history and
-    books the tangential spring energy it held (as ``gather`` does for the plane), force zero."""
+    x k = (-v_x + side r omega_z, -v_y, -v_z - side r omega_x); parameters: row ``w`` of ``pn``/``pt``.
+    Returns the force on the sphere (3), its torque (3, N m), normal and tangential dissipation (J); with
+    ``overlap`` <= 0 it clears the history and books the tangential spring energy it held (as ``gather``
+    does for the plane), force zero."""
     if overlap > 0.0:
+        pn2 = (pn[w, 0], pn[w, 1], pn[w, 2], pn[w, 3])
+        pt2 = (pt[w, 0], pt[w, 1], pt[w, 2], pt[w, 3], pt[w, 4], pt[w, 5], pt[w, 6], pt[w, 7])
         vrx = -vel[a, 0] + side * ra * omg[a, 2]
         vry = -vel[a, 1]
         vrz = -vel[a, 2] - side * ra * omg[a, 0]
@@ -239,13 +245,13 @@ def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, side, overlap, a, ra, vel
             tz += mz
             dt_ += lr
         return fx, fy, fz, tx, ty, tz, dn, dt_
-    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, release(tlaw, rlaw, tcol, nhist, pt2, hist, a, 0.0)
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, release(tlaw, rlaw, tcol, nhist, pt, w, hist, a, 0.0)
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
-           base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, dt, dt_disp, force,
-           torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
+           base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt, dt_disp,
+           force, torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
     holds zeros, which add nothing).
@@ -262,16 +268,14 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
     ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is
     max |x - x_ref - u|^2 (m^2) for the skin check.
 
-    With ``side_walls``, each free sphere also meets the walls y = 0 and y = ``wall_w`` (species row 2 of
-    ``pn``/``pt``, histories ``wall_lo``/``wall_hi``, :func:`side_wall`), and ``wall_force[a]`` receives the
-    force of each wall on it (N; columns 0-2 the wall y = 0, 3-5 the wall y = W), written every step.
+    With ``side_walls``, each free sphere also meets the walls y = 0 and y = ``wall_w`` (histories
+    ``wall_lo``/``wall_hi``, :func:`side_wall`), and ``wall_force[a]`` receives the force of each wall on it
+    (N; columns 0-2 the wall y = 0, 3-5 the wall y = W), written every step.  The plane's parameters are row
+    ``mix[spc[a], B]`` of ``pn``/``pt`` and the walls' ``mix[spc[a], B + 1]``, B the base's species (the
+    last two of ``mix``).
     """
     n = pos.shape[0]
-    pn1 = (pn[1, 0], pn[1, 1], pn[1, 2], pn[1, 3])
-    pt1 = (pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3], pt[1, 4], pt[1, 5], pt[1, 6], pt[1, 7])
-    w = 2 if side_walls else 1  # row 2 exists only with side walls
-    pn2 = (pn[w, 0], pn[w, 1], pn[w, 2], pn[w, 3])
-    pt2 = (pt[w, 0], pt[w, 1], pt[w, 2], pt[w, 3], pt[w, 4], pt[w, 5], pt[w, 6], pt[w, 7])
+    nb = mix.shape[0] - 2
     dmax = 0.0
     for a in prange(n):
         fx = acc[a, 0]
@@ -309,7 +313,10 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
             tz *= ra
             if base_plane:
                 overlap = ra - pos[a, 2]
+                b = mix[spc[a], nb]
                 if overlap > 0.0:
+                    pn1 = (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3])
+                    pt1 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
                     # partner: the plane, at rest; k points from the sphere's centre down to the plane
                     # v_rel = -v_a - r_a omega_a x k with k = -z
                     vrx = -vel[a, 0] + ra * omg[a, 1]
@@ -336,14 +343,15 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                 else:
                     # off the plane: the history goes.  A tangential spring still in it (the contact ended
                     # since the last step, rare) takes its energy along: booked as dissipation (docstring)
-                    dtan = release(tlaw, rlaw, tcol, nhist, pt1, base_hist, a, dtan)
+                    dtan = release(tlaw, rlaw, tcol, nhist, pt, b, base_hist, a, dtan)
             if side_walls:
                 ya = pos[a, 1]
+                sw = mix[spc[a], nb + 1]
                 for w in range(2):  # the wall y = 0 (k = -y), then y = W (k = +y)
                     side = 2.0 * w - 1.0
                     overlap = ra - ya if w == 0 else ya + ra - wall_w
                     wh = wall_lo if w == 0 else wall_hi
-                    wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn2, pt2, side,
+                    wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, sw, side,
                                                                        overlap, a, ra, vel, omg, mass, dt, dt_disp, wh)
                     wall_force[a, 3 * w] = wfx
                     wall_force[a, 3 * w + 1] = wfy
@@ -376,8 +384,8 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
 
 
 @njit(cache=True)
-def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, lx, ly, base_plane,
-                  base_hist, side_walls, wall_w, wall_lo, wall_hi):
+def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, spc, mix, lx, ly,
+                  base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi):
     """Elastic energy held in all contacts (J): normal and tangential (sliding and rolling springs) parts."""
     en = 0.0
     et = 0.0
@@ -388,23 +396,26 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_
         rs = rad[i] + rad[j]
         r = math.sqrt(dx * dx + dy * dy + dz * dz)
         if r < rs:
-            s = 1 if (frozen[i] or frozen[j]) else 0
+            s = mix[spc[i], spc[j]]
             en += normal_energy(nlaw, pn[s], rs - r, rad[i], rad[j], hist, p)
             et += tangential_energy(tlaw, pt[s], hist, p, tcol) + rolling_energy(rlaw, pt[s, 4], hist, p, nhist - 3)
+    nb = mix.shape[0] - 2
     if base_plane:
         for a in range(pos.shape[0]):
             overlap = rad[a] - pos[a, 2]
             if overlap > 0.0 and not frozen[a]:
-                en += normal_energy(nlaw, pn[1], overlap, rad[a], 0.0, base_hist, a)
-                et += tangential_energy(tlaw, pt[1], base_hist, a, tcol) + rolling_energy(rlaw, pt[1, 4], base_hist,
+                b = mix[spc[a], nb]
+                en += normal_energy(nlaw, pn[b], overlap, rad[a], 0.0, base_hist, a)
+                et += tangential_energy(tlaw, pt[b], base_hist, a, tcol) + rolling_energy(rlaw, pt[b, 4], base_hist,
                                                                                           a, nhist - 3)
     if side_walls:
         for a in range(pos.shape[0]):
             if frozen[a]:
                 continue
+            w = mix[spc[a], nb + 1]
             for overlap, wh in ((rad[a] - pos[a, 1], wall_lo), (pos[a, 1] + rad[a] - wall_w, wall_hi)):
                 if overlap > 0.0:
-                    en += normal_energy(nlaw, pn[2], overlap, rad[a], 0.0, wh, a)
-                    et += tangential_energy(tlaw, pt[2], wh, a, tcol) + rolling_energy(rlaw, pt[2, 4], wh, a,
+                    en += normal_energy(nlaw, pn[w], overlap, rad[a], 0.0, wh, a)
+                    et += tangential_energy(tlaw, pt[w], wh, a, tcol) + rolling_energy(rlaw, pt[w, 4], wh, a,
                                                                                        nhist - 3)
     return en, et

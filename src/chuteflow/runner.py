@@ -154,7 +154,7 @@ class Runner:
             max(1, int(round(o.checkpoint_interval / (self.chunk * dt))))
         self.max_steps = cfg.run.steps if cfg.run.steps is not None else int(round(cfg.run.duration / dt))
         self.averaging_steps = int(round(cfg.run.averaging / dt))
-        self.writer = SnapshotWriter(out, p.length, p.width, dump=o.dump, vtu=o.vtu)
+        self.writer = SnapshotWriter(out, p.length, p.width, dump=o.dump, vtu=o.vtu, periodic_y=p.periodic[1])
         if state is None:
             mobile = ~sim.frozen
             top = float((sim.pos[mobile, 2] + sim.radius[mobile]).max()) if mobile.any() else p.diameter

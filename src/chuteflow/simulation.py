@@ -83,9 +83,10 @@ class Simulation:
     # ---- construction ----------------------------------------------------------------------------
     @classmethod
     def from_arrays(cls, config: Config, positions, velocities, angular_velocities=None,
-                    frozen=None, radii=None) -> Simulation:
-        """Start from hand-made positions (m), velocities (m/s), angular velocities (rad/s) and radii (m;
-        default d/2 each; masses follow from them, see :mod:`chuteflow.sizes`).
+                    frozen=None, radii=None, materials=None) -> Simulation:
+        """Start from hand-made positions (m), velocities (m/s), angular velocities (rad/s), radii (m;
+        default d/2 each; masses follow from them, see :mod:`chuteflow.sizes`) and materials (names of
+        ``particles.materials`` or their indices; default: a mixture's size's, else the first).
 
         The state is checked: finite values, every sphere inside the cell and above the base plane, and
         no two spheres overlapping.
@@ -117,9 +118,16 @@ class Simulation:
         if dmax > 0.5 * min(p.length, p.period_y):
             raise ChuteflowError(f"radii: the largest diameter {dmax!r} m exceeds half the periodic cell "
                                  f"({p.length} x {p.width} m)")
-        m_min = float(sizes.masses(config.particles, 2.0 * r[~frz]).min()) if (~frz).any() else p.mass
-        r_min = float(r[~frz].min()) if (~frz).any() else p.radius
-        tc = contact_duration(config.contact.normal, p.pair, 0.5 * m_min, 0.5 * r_min, p.impact_speed)
+        mat = _materials(materials, n, p, config, r)
+        free = ~frz
+        m_all = sizes.masses(config.particles, 2.0 * r, mat, p.densities)
+        tc = math.inf
+        for a in np.unique(mat[free]) if free.any() else [0]:
+            own = free & (mat == a)
+            m_min = float(m_all[own].min()) if own.any() else p.mass
+            r_min = float(r[own].min()) if own.any() else p.radius
+            row = p.rows[p.mix[a][a]]
+            tc = min(tc, contact_duration(config.contact.normal, row, 0.5 * m_min, 0.5 * r_min, p.impact_speed))
         if p.dt > DT_SAFE_FRACTION * tc:
             raise ChuteflowError(f"radii: the smallest spheres' contact lasts t_c = {tc:.4g} s, shorter than "
                                  f"10 dt = {10 * p.dt:.4g} s; set run.dt <= {DT_SAFE_FRACTION * tc:.4g} s")
@@ -136,7 +144,7 @@ class Simulation:
                 f"positions[{a}] = {pos[a].tolist()}: overlaps the base plane; z must be >= the radius {r[a]} m")
         vel[frz] = 0.0
         omg[frz] = 0.0
-        arrays = dict(pos=pos, vel=vel, omg=omg, frozen=frz, radius=r)
+        arrays = dict(pos=pos, vel=vel, omg=omg, frozen=frz, radius=r, material=mat)
         return cls(config, _arrays=arrays)
 
     @classmethod
@@ -161,6 +169,9 @@ class Simulation:
         sim.frozen = sim.frozen.astype(np.bool_)
         sim._reciprocals()
         p = sim.params
+        if "species" not in particles:  # a checkpoint from before materials: one material
+            sim.species = np.where(sim.frozen, p.base_species, 0).astype(np.int32)
+        sim.species = np.ascontiguousarray(sim.species, dtype=np.int32)
         sim.pn, sim.pt = sim._parameter_rows(p)
         n = sim.pos.shape[0]
         sim._wall_arrays(n, keep=True)
@@ -172,10 +183,11 @@ class Simulation:
         return sim
 
     def _parameter_rows(self, p: Resolved) -> tuple[np.ndarray, np.ndarray]:
-        """The kernels' species rows: 0 the sphere pairs, 1 the base (plane and frozen spheres), 2 the side
-        walls (present only with them)."""
-        species = [p.pair, p.base] + ([p.walls] if p.walls is not None else [])
-        return tuple(np.stack(rows) for rows in zip(*(self.model.parameters(sp) for sp in species), strict=True))
+        """The kernels' parameter rows (``Resolved.rows``: with one material 0 the sphere pairs, 1 the base
+        (plane and frozen spheres), 2 the side walls, present only with them), and ``self.mix``, the row of a
+        contact of species a and b (``Resolved.mix``; a sphere's species is ``self.species``)."""
+        self.mix = np.ascontiguousarray(p.mix, dtype=np.int64)
+        return tuple(np.stack(rows) for rows in zip(*(self.model.parameters(sp) for sp in p.rows), strict=True))
 
     @property
     def side_walls(self) -> bool:
@@ -227,9 +239,11 @@ class Simulation:
         radius = np.empty(n)
         radius[frozen] = 0.5 * p.base_diameter
         radius[~frozen] = 0.5 * diameters
-        return dict(pos=pos, vel=vel, omg=np.zeros((n, 3)), frozen=frozen, radius=radius)
+        material = np.zeros(n, dtype=np.int32)
+        material[~frozen] = sizes.materials(cfg.particles, p.material_of_size, diameters)
+        return dict(pos=pos, vel=vel, omg=np.zeros((n, 3)), frozen=frozen, radius=radius, material=material)
 
-    def _set_arrays(self, pos, vel, omg, frozen, radius=None, quat=None, ids=None):
+    def _set_arrays(self, pos, vel, omg, frozen, radius=None, quat=None, ids=None, material=None):
         p = self.params
         n = pos.shape[0]
         self.pos = np.ascontiguousarray(pos, dtype=float)
@@ -237,7 +251,10 @@ class Simulation:
         self.omg = np.ascontiguousarray(omg, dtype=float)
         self.frozen = np.ascontiguousarray(frozen, dtype=np.bool_)
         self.radius = np.full(n, p.radius) if radius is None else np.ascontiguousarray(radius, dtype=float)
-        self.mass = sizes.masses(self.config.particles, 2.0 * self.radius)
+        material = np.zeros(n, dtype=np.int32) if material is None else np.asarray(material, dtype=np.int32)
+        self.mass = sizes.masses(self.config.particles, 2.0 * self.radius, material, p.densities)
+        # the kernels' species of each sphere: its material, or the base for a frozen sphere
+        self.species = np.ascontiguousarray(np.where(self.frozen, p.base_species, material), dtype=np.int32)
         self.inertia = 0.4 * self.mass * self.radius**2
         self._reciprocals()
         if quat is None:
@@ -270,7 +287,7 @@ class Simulation:
     SORT_EVERY = 20
     SORT_MIN = 2 * neighbors.BLOCK_MIN
     _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "reciprocal",
-                        "frozen", "ids", "image", "energy", "base_hist", "x_ref")
+                        "frozen", "species", "ids", "image", "energy", "base_hist", "x_ref")
     _WALL_ARRAYS = ("wall_lo", "wall_hi", "wall_force")
 
     def _sort(self) -> None:
@@ -317,8 +334,8 @@ class Simulation:
                                  pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
                                  pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc, self.base_plane,
                                  self.base_hist, self.side_walls, p.width, self.wall_lo, self.wall_hi,
-                                 self.wall_force, self.pn, self.pt, p.length, p.period_y, self.dt, dt_disp, self.force,
-                                 self.torque, self.energy, record, pl.pair_force, turn)
+                                 self.wall_force, self.pn, self.pt, self.species, self.mix, p.length, p.period_y,
+                                 self.dt, dt_disp, self.force, self.torque, self.energy, record, pl.pair_force, turn)
 
     def _start(self) -> None:
         """F^0 at x^0 (no surface displacement yet), then v^(-1/2) = v^0 - (F^0/m + g) dt/2."""
@@ -362,8 +379,8 @@ class Simulation:
                 self.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
                 pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc,
                 self.base_plane, self.base_hist, self.side_walls, p.width, self.wall_lo, self.wall_hi,
-                self.wall_force, self.pn, self.pt, p.length, p.period_y, gx, gy, gz, self.dt, self.x_ref, self.drift,
-                self.since, half_skin2, self.force,
+                self.wall_force, self.pn, self.pt, self.species, self.mix, p.length, p.period_y, gx, gy, gz, self.dt,
+                self.x_ref, self.drift, self.since, half_skin2, self.force,
                 self.torque, self.energy, True, pl.pair_force, self.config.run.orientations,
                 self.step)
             left -= done
@@ -463,9 +480,33 @@ class Simulation:
         """Elastic energy in normal and tangential contact springs (J)."""
         p, pl = self.params, self.pairs
         en, et = self._eng.stored_energy(self.pos, self.radius, self.frozen, pl.pair_i, pl.pair_j, pl.history,
-                                         self.pn, self.pt, p.length, p.period_y, self.base_plane, self.base_hist,
-                                         self.side_walls, p.width, self.wall_lo, self.wall_hi)
+                                         self.pn, self.pt, self.species, self.mix, p.length, p.period_y,
+                                         self.base_plane, self.base_hist, self.side_walls, p.width, self.wall_lo,
+                                         self.wall_hi)
         return float(en), float(et)
+
+
+def _materials(values, n: int, p: Resolved, config: Config, radii: np.ndarray) -> np.ndarray:
+    """``from_arrays``' materials as indices of ``p.material_names`` (int32, (n,)), checked."""
+    if values is None:
+        return sizes.materials(config.particles, p.material_of_size, 2.0 * radii)
+    arr = np.asarray(values)
+    if arr.shape != (n,):
+        raise ChuteflowError(f"materials: shape {arr.shape} is not allowed; need ({n},), one per sphere")
+    names = p.material_names
+    if arr.dtype.kind in "iu":
+        bad = np.nonzero((arr < 0) | (arr >= len(names)))[0]
+        if bad.size:
+            raise ChuteflowError(f"materials[{int(bad[0])}] = {int(arr[bad[0]])}: not a material index; allowed "
+                                 f"0 to {len(names) - 1} ({', '.join(names)})")
+        return arr.astype(np.int32)
+    out = np.empty(n, dtype=np.int32)
+    for a, name in enumerate(arr.tolist()):
+        if name not in names:
+            raise ChuteflowError(f"materials[{a}] = {name!r}: not a material of particles.materials; allowed "
+                                 f"{', '.join(repr(k) for k in names)}")
+        out[a] = names.index(name)
+    return out
 
 
 def _vectors(values, n: int, name: str) -> np.ndarray:

@@ -73,12 +73,31 @@ def draw(p: Particles, n: int, rng: np.random.Generator) -> np.ndarray:
     return sizes[rng.permutation(n)]
 
 
-def masses(p: Particles, diameters: np.ndarray) -> np.ndarray:
-    """Masses (kg) of spheres of these diameters (m): one material (see the module docstring)."""
+def masses(p: Particles, diameters: np.ndarray, material: np.ndarray | None = None,
+           densities: tuple[float | None, ...] = (None,)) -> np.ndarray:
+    """Masses (kg) of spheres of these diameters (m): one material (see the module docstring), except that a
+    sphere whose ``material`` (an index into ``densities``, ``Resolved.densities``) has a density of its own
+    weighs rho pi d_i^3 / 6."""
     d = np.asarray(diameters, dtype=float)
     if p.density is not None:
-        return p.density * math.pi / 6.0 * d**3
-    return p.mass * (d / p.diameter) ** 3
+        m = p.density * math.pi / 6.0 * d**3
+    else:
+        m = p.mass * (d / p.diameter) ** 3
+    if material is not None:
+        for a, rho in enumerate(densities):
+            if rho is not None:
+                own = material == a
+                m[own] = rho * math.pi / 6.0 * d[own] ** 3
+    return m
+
+
+def materials(p: Particles, of_size: tuple[int, ...], diameters: np.ndarray) -> np.ndarray:
+    """Each sphere's material (int32 index of ``Resolved.material_names``): a mixture's size's
+    (``Resolved.material_of_size``), else 0."""
+    d = np.asarray(diameters, dtype=float)
+    if p.distribution == "mixture" and len(set(of_size)) > 1:
+        return np.asarray(of_size, dtype=np.int32)[species(p, d)[0]]
+    return np.zeros(d.shape[0], dtype=np.int32)
 
 
 def species_names(p: Particles) -> list[str]:

@@ -37,6 +37,8 @@ PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "ma
 PAIR_ARRAYS = ("pair_i", "pair_j", "history", "pair_force", "block_start")
 #: the side walls' histories and forces (written when the run has side walls; older checkpoints have none)
 WALL_ARRAYS = ("wall_lo", "wall_hi", "wall_force")
+#: written by every run; a checkpoint from before materials has none (one material: derived on restore)
+OPTIONAL_ARRAYS = ("species",)
 
 
 def _digest(a: np.ndarray) -> str:
@@ -94,7 +96,7 @@ def save(sim: Simulation, path: str | Path, observers: Mapping | None = None, me
         f.attrs["rng"] = json.dumps(sim.rng.bit_generator.state)
         f.attrs["meta"] = json.dumps(meta or {}, allow_nan=True)
         f.attrs["attrs_sha256"] = _attrs_digest(f.attrs)
-        names = PARTICLE_ARRAYS + (WALL_ARRAYS if sim.side_walls else ())
+        names = PARTICLE_ARRAYS + OPTIONAL_ARRAYS + (WALL_ARRAYS if sim.side_walls else ())
         _write_tree(f.create_group("particles"), {name: getattr(sim, name) for name in names})
         _write_tree(f.create_group("contacts"), {name: getattr(sim.pairs, name) for name in PAIR_ARRAYS})
         _write_tree(f.create_group("observers"), observers or {})

@@ -51,10 +51,13 @@ def contact_table(positions, radii, ids, pair_i, pair_j, pair_force, length: flo
 
 
 def write_contacts(path: str | os.PathLike, table: np.ndarray, step: int, length: float, width: float,
-                   z_top: float) -> Path:
-    """Write one contact frame (atomically)."""
+                   z_top: float, periodic_y: bool = True) -> Path:
+    """Write one contact frame (atomically; the boundary flags as :func:`chuteflow.io.dump.boundary`)."""
+    from .dump import boundary
+
     head = ["ITEM: TIMESTEP", str(int(step)), "ITEM: NUMBER OF ENTRIES", str(len(table)),
-            "ITEM: BOX BOUNDS pp pp fm", f"{0.0!r} {float(length)!r}", f"{0.0!r} {float(width)!r}",
+            "ITEM: BOX BOUNDS " + " ".join(boundary(periodic_y)), f"{0.0!r} {float(length)!r}",
+            f"{0.0!r} {float(width)!r}",
             f"{0.0!r} {float(z_top)!r}", "ITEM: ENTRIES " + " ".join(COLUMNS)]
     body = [f"{int(r[0])} {int(r[1])} " + " ".join(map(repr, r[2:].tolist())) for r in table]
     return write_text(path, "\n".join(head + body) + "\n")

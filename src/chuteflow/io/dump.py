@@ -16,10 +16,11 @@ One frame::
     ...
 
 ``ITEM: TIME`` (simulated time, s) is written first, as LAMMPS does with ``dump_modify time yes``.  x and y
-are periodic (``pp``), z is free (``f`` fixed lower bound at ``min(0, min(z - r))``, ``m`` upper bound
-shrink-wrapped to the top of the highest sphere).  ``ix iy iz`` are the periodic image flags (as LAMMPS
-writes them), so OVITO's "unwrap trajectories" follows a sphere across the periodic cell (one crosses it
-~40 times between default snapshots).  ``type`` is 1 for free spheres and 2 for frozen ones.
+are periodic (``pp``; between side walls y is ``ff``, fixed and not periodic: :func:`boundary`), z is free
+(``f`` fixed lower bound at ``min(0, min(z - r))``, ``m`` upper bound shrink-wrapped to the top of the
+highest sphere).  ``ix iy iz`` are the periodic image flags (as LAMMPS writes them), so OVITO's "unwrap
+trajectories" follows a sphere across the periodic cell (one crosses it ~40 times between default
+snapshots).  ``type`` is 1 for free spheres and 2 for frozen ones.
 Rows are sorted by id; floats are printed with ``repr`` (shortest exact form) so reading a dump back is
 exact.  SI units.
 
@@ -50,6 +51,12 @@ COLUMNS = ("id", "type", "radius", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", 
 EXTRA_COLUMNS = {"force": ("forces", ("fx", "fy", "fz")), "torque": ("torques", ("tqx", "tqy", "tqz")),
                  "coordination": ("coordination", ("coordination",))}
 BOUNDARY = ("pp", "pp", "fm")
+
+
+def boundary(periodic_y: bool = True) -> tuple[str, str, str]:
+    """LAMMPS's boundary flags of the cell: x periodic, y periodic or (between side walls) fixed, z free
+    with its top shrink-wrapped (LAMMPS ``boundary`` command)."""
+    return BOUNDARY if periodic_y else ("pp", "ff", "fm")
 FREE, FROZEN = 1, 2
 SNAPSHOT_DIR = "snapshots"
 _NAME = re.compile(r"dump\.(\d+)\.lammpstrj$")
@@ -187,9 +194,10 @@ def _extras(state: ParticleState, n: int) -> tuple[list[str], list[np.ndarray]]:
 
 
 def format_frame(state: ParticleState, step: int, length: float, width: float,
-                 time: float | None = None) -> str:
-    """The text of one dump frame of ``state`` in the periodic cell ``[0, length) x [0, width)`` (m), with the
-    optional columns the state carries (``forces``, ``torques``, ``coordination``) after the standard ones."""
+                 time: float | None = None, periodic_y: bool = True) -> str:
+    """The text of one dump frame of ``state`` in the cell ``[0, length) x [0, width)`` (m; y not periodic
+    between side walls, ``periodic_y`` false), with the optional columns the state carries (``forces``,
+    ``torques``, ``coordination``) after the standard ones."""
     pos = np.asarray(state.positions, dtype=float)
     n = pos.shape[0]
     rad = np.asarray(state.radii, dtype=float)
@@ -209,7 +217,7 @@ def format_frame(state: ParticleState, step: int, length: float, width: float,
     if time is not None:
         head += ["ITEM: TIME", repr(float(time))]
     head += ["ITEM: TIMESTEP", str(int(step)), "ITEM: NUMBER OF ATOMS", str(n),
-             "ITEM: BOX BOUNDS " + " ".join(BOUNDARY),
+             "ITEM: BOX BOUNDS " + " ".join(boundary(periodic_y)),
              f"{0.0!r} {float(length)!r}", f"{0.0!r} {float(width)!r}", f"{zlo!r} {zhi!r}",
              "ITEM: ATOMS " + " ".join(COLUMNS + tuple(extra_names))]
     img = getattr(state, "images", None)
@@ -228,11 +236,11 @@ def format_frame(state: ParticleState, step: int, length: float, width: float,
 
 
 def write_dump(path: str | os.PathLike, state: ParticleState, step: int, length: float, width: float, *,
-               time: float | None = None, append: bool = False) -> Path:
+               time: float | None = None, append: bool = False, periodic_y: bool = True) -> Path:
     """Write one frame of ``state`` to ``path`` (atomically replaced; or appended with ``append=True``)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    text = format_frame(state, step, length, width, time)
+    text = format_frame(state, step, length, width, time, periodic_y)
     if append:
         with open(path, "a") as fh:
             fh.write(text)

@@ -21,11 +21,13 @@ from .vtk import PVD_NAME, add_to_pvd, vtu_path, write_vtu
 
 
 class SnapshotWriter:
-    """Writes the snapshots of one run into ``run_dir`` (cell ``length`` x ``width`` in m)."""
+    """Writes the snapshots of one run into ``run_dir`` (cell ``length`` x ``width`` in m; y periodic unless
+    side walls bound it, ``periodic_y`` false)."""
 
     def __init__(self, run_dir: str | os.PathLike, length: float, width: float, *, dump: bool = True,
-                 vtu: bool = True):
+                 vtu: bool = True, periodic_y: bool = True):
         self.run_dir = Path(run_dir)
+        self.periodic_y = periodic_y
         self.length = float(length)
         self.width = float(width)
         self.dump = dump
@@ -46,10 +48,11 @@ class SnapshotWriter:
             pos, rad = np.asarray(state.positions), np.asarray(state.radii)
             top = float((pos[:, 2] + rad).max()) if len(rad) else 0.0
             self.contacts_path(step).parent.mkdir(parents=True, exist_ok=True)
-            out.append(write_contacts(self.contacts_path(step), contacts, step, self.length, self.width, top))
+            out.append(write_contacts(self.contacts_path(step), contacts, step, self.length, self.width, top,
+                                      self.periodic_y))
         if self.dump:
             out.append(write_dump(dump_path(self.run_dir, step), state, step, self.length, self.width,
-                                  time=time))
+                                  time=time, periodic_y=self.periodic_y))
         if self.vtu:
             out.append(write_vtu(vtu_path(self.run_dir, step), state))
             out.append(add_to_pvd(self.pvd_path, time, out[-1]))
