@@ -6,6 +6,7 @@ All inputs are SI (m, kg, s, N/m).  A stiffness may also be given in the paper's
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import tomllib
@@ -753,6 +754,18 @@ class Resolved:
     def base_species(self) -> int:
         """The species index of the base (frozen spheres, the plane) in :attr:`mix`."""
         return len(self.material_names)
+
+    def contact_table(self) -> list[dict]:
+        """Every kind of contact with its parameters (SI), for the summary: each pair of materials, then each
+        material with the base and with the walls (where the run has them)."""
+        names = list(self.material_names)
+        n = len(names)
+        partners = [(a, b) for a in range(n) for b in range(a, n)] + [(a, n) for a in range(n)]
+        if self.walls is not None:
+            partners += [(a, n + 1) for a in range(n)]
+        label = names + ["base", "walls"]
+        return [{"partners": [label[a], label[b]], **dataclasses.asdict(self.rows[self.mix[a][b]])}
+                for a, b in partners]
 
 
 def linear_damping_for_restitution(e: float, k: float, m_eff: float) -> float:

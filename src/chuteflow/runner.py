@@ -503,6 +503,9 @@ class Runner:
             "particles": sim.n_mobile,
             "frozen_particles": int(sim.frozen.sum()),
             "sizes": sizes.summary(cfg.particles, 2.0 * sim.radius[~sim.frozen]),
+            "materials": {"count": {name: int(np.count_nonzero((sim.species == a) & ~sim.frozen))
+                                    for a, name in enumerate(p.material_names)},
+                          "contacts": p.contact_table()} if cfg.particles.materials else None,
             "steps": sim.step,
             "dt": sim.dt,
             "dt_over_contact_time": sim.dt / p.contact_time,

@@ -166,6 +166,11 @@ _RUN_CONTROL = {"run.duration", "run.steps", "run.threads", "run.averaging"}
 def _check_compatible(old: Config, new: Config) -> None:
     a, b = old.model_dump(), new.model_dump()
     for section in a:
+        if not isinstance(a[section], dict) or section == "materials":  # [[mixed]], [materials.NAME]: whole
+            if a[section] != b[section]:
+                raise ChuteflowError(f"{section} = {b[section]!r}: cannot be changed on resume (the saved state "
+                                     f"was made with {a[section]!r})")
+            continue
         for key in a[section]:
             if a[section][key] != b[section][key] and f"{section}.{key}" not in _RUN_CONTROL \
                     and section != "output":

@@ -36,7 +36,9 @@ LATER_FIELDS = {"output": {"dump_columns": [], "contact_dump": False},
                 "base": {"coverage": 1.0, "rolling_friction": None},
                 "contact": {"rolling": "none", "k_rolling": None, "damping_rolling": None, "rolling_friction": None},
                 "particles": {"density": None, "distribution": "monodisperse", "spread": 0.0, "sizes": [],
-                              "fractions": [], "by": "number"}}
+                              "fractions": [], "by": "number", "materials": []}}
+#: whole sections added later, left out of the hash while empty
+LATER_SECTIONS = {"materials": {}, "mixed": []}
 
 
 def case_hash(cfg: Config) -> str:
@@ -47,6 +49,9 @@ def case_hash(cfg: Config) -> str:
         for name, default in fields.items():
             if dump[section].get(name) == default:
                 del dump[section][name]
+    for section, empty in LATER_SECTIONS.items():
+        if dump.get(section) == empty:
+            del dump[section]
     text = json.dumps(dump, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
