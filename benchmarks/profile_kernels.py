@@ -63,7 +63,8 @@ def kernel_args(sim):
 
     def ga(kick):
         return ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.reciprocal, sim.frozen, pl.acc,
-                      pl.cross_target_start, sim.base_plane, sim.base_hist, sim.side_walls, p.width, sim.wall_lo,
+                      pl.cross_target_start, sim.base_plane, sim.base_hist, sim.base_force, sim.side_walls, p.width,
+                      sim.wall_lo,
                       sim.wall_hi, sim.wall_force, sim.pn, sim.pt, sim.species, sim.mix, sim.dt, sim.dt, sim.force,
                       sim.torque, sim.energy, kick, gx, gy, gz, sim.x_ref, 0.0, 0.0, 0.0)
 
@@ -189,7 +190,8 @@ def main(argv: list[str] | None = None) -> int:
         eng.run_steps(k, work.pos, work.vel, work.omg, work.quat, work.radius, work.mass, work.reciprocal, work.frozen,
                       pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.pair_dest,
                       pl.contact_pair, pl.cross_target_start, pl.acc, work.base_plane,
-                      work.base_hist, work.side_walls, p.width, work.wall_lo, work.wall_hi, work.wall_force, work.pn,
+                      work.base_hist, work.base_force, work.side_walls, p.width, work.wall_lo, work.wall_hi,
+                      work.wall_force, work.pn,
                       work.pt, work.species, work.mix, p.length, p.period_y,
                       gx, gy, gz, work.dt, work.x_ref, work.drift, work.since, half_skin2, work.force, work.torque,
                       work.energy, False, pl.pair_force, work.config.run.orientations, work.step)

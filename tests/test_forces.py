@@ -92,3 +92,34 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
     np.testing.assert_array_equal(pl.history[touch == 0], 0.0)
     np.testing.assert_allclose(pl.pair_force, pf_ref, rtol=0, atol=1e-12 * scale[:3].max())
     np.testing.assert_array_equal(pl.pair_force[touch == 0], 0.0)
+
+
+def test_the_plane_force_is_recorded_where_it_was_recovered_and_an_older_checkpoint_recovers_it(tmp_path):
+    """Six spheres landing on the plane in a row, pressed together, and one landing on a frozen sphere: the
+    plane's force on each sphere, recorded by ``gather`` at a chunk's last step, equals the total contact force
+    less the pair forces (the older recovery, ``measure.contacts.plane_forces``) to round-off, is zero off the
+    plane and for the frozen sphere, and a checkpoint written without it (and without species) restores both."""
+    import h5py
+
+    from chuteflow.io import checkpoint
+    from chuteflow.measure.contacts import plane_forces
+
+    d = 1e-3
+    row = [[0.001 + 1.0004 * d * k, 0.005, 0.5004 * d] for k in range(6)]
+    pos = row + [[0.008, 0.005, 0.5 * d], [0.008, 0.005, 1.5004 * d]]
+    vel = [[0.02 * (-1) ** k, 0.01, -0.05] for k in range(6)] + [[0.0, 0.0, 0.0], [0.01, 0.0, -0.05]]
+    frozen = [False] * 6 + [True, False]
+    sim = Simulation.from_arrays(Config.from_dict({"chute": {"angle": 20.0}}), pos, vel, frozen=frozen)
+    sim.run(steps=40)
+    pl = sim.pairs
+    old = plane_forces(sim.force, pl.pair_i, pl.pair_j, pl.pair_force, sim.pos, sim.radius, sim.frozen)
+    on = ~sim.frozen & (sim.pos[:, 2] < sim.radius)
+    assert on.sum() == 6 and np.all(sim.base_force[on, 2] > 0) and sim.contact_count() >= 3
+    np.testing.assert_array_equal(sim.base_force[~on], 0.0)
+    np.testing.assert_allclose(sim.base_force, old, rtol=0, atol=1e-12 * np.abs(sim.force).max())
+    path = checkpoint.save(sim, tmp_path / "c.h5")
+    with h5py.File(path, "a") as f:
+        del f["particles/base_force"], f["particles/species"]
+    back, _, _ = checkpoint.load(path)
+    np.testing.assert_array_equal(back.species, sim.species)
+    np.testing.assert_array_equal(back.base_force, old)

@@ -28,23 +28,24 @@ def engine(model: ContactModel) -> SimpleNamespace:
 @njit(cache=True)
 def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
                    hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
-                   base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, lx, ly,
-                   dt, dt_disp, force, torque, energy, record, pf, turn):
+                   base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc,
+                   mix, lx, ly, dt, dt_disp, force, torque, energy, record, pf, turn):
     """F^n at the current positions into ``force`` and ``torque`` (no kick); ``turn``: the pending turn of
     the orientations (``integrate.turn_mode``; 0 if no drift came before)."""
     pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
                 hist, touch, block_start, pair_dest, contact_pair, pn, pt, spc, mix, lx, ly, dt, dt_disp, acc, record,
                 pf, turn)
     gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, pos, frozen, acc, cross_target_start,
-           base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt, dt_disp,
-           force, torque, energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
+           base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt,
+           dt_disp, force, torque, energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
 def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, pos, vel, omg, quat, rad, mass, reciprocal, frozen, row_start,
               pair_i, pair_j, hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
-              base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, lx, ly, gx,
-              gy, gz, dt, x_ref, drift, since, half_skin2, force, torque, energy, record, pf, orientations, step):
+              base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix,
+              lx, ly, gx, gy, gz, dt, x_ref, drift, since, half_skin2, force, torque, energy, record, pf, orientations,
+              step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
     Each step is kick-drift, then the pair forces (whose pass also turns the orientations by the step just
@@ -74,6 +75,7 @@ def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, pos, vel, omg, quat, rad, m
         t = since[0] * dt
         d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc,
                     cross_target_start,
-                    base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt, dt,
-                    force, torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t, drift[2] * t)
+                    base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc,
+                    mix, dt, dt, force, torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t,
+                    drift[2] * t)
     return nsteps, False

@@ -250,8 +250,8 @@ def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, w, side, overlap, a, ra, ve
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
-           base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt, dt_disp,
-           force, torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
+           base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt,
+           dt_disp, force, torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
     holds zeros, which add nothing).
@@ -270,7 +270,10 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
 
     With ``side_walls``, each free sphere also meets the walls y = 0 and y = ``wall_w`` (histories
     ``wall_lo``/``wall_hi``, :func:`side_wall`), and ``wall_force[a]`` receives the force of each wall on it
-    (N; columns 0-2 the wall y = 0, 3-5 the wall y = W), written every step.  The plane's parameters are row
+    (N; columns 0-2 the wall y = 0, 3-5 the wall y = W), written every step.  Without ``kick`` (the steps
+    whose totals are kept: the last of a run's chunk, where measurements read them), ``base_force[a]``
+    receives the plane's force on each sphere (N; zero off the plane and for frozen spheres), recorded
+    directly rather than recovered from the total by subtraction.  The plane's parameters are row
     ``mix[spc[a], B]`` of ``pn``/``pt`` and the walls' ``mix[spc[a], B + 1]``, B the base's species (the
     last two of ``mix``).
     """
@@ -305,6 +308,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                 for c in range(3):
                     force[a, c] = 0.0
                     torque[a, c] = 0.0
+                    base_force[a, c] = 0.0
             d2 = ux * ux + uy * uy + uz * uz
         else:
             ra = rad[a]
@@ -328,6 +332,10 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                     fx += bfx
                     fy += bfy
                     fz += bfz
+                    if not kick:
+                        base_force[a, 0] = bfx
+                        base_force[a, 1] = bfy
+                        base_force[a, 2] = bfz
                     tx += ra * cx
                     ty += ra * cy
                     tz += ra * cz
@@ -344,6 +352,9 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
                     # off the plane: the history goes.  A tangential spring still in it (the contact ended
                     # since the last step, rare) takes its energy along: booked as dissipation (docstring)
                     dtan = release(tlaw, rlaw, tcol, nhist, pt, b, base_hist, a, dtan)
+                    if not kick:
+                        for c in range(3):
+                            base_force[a, c] = 0.0
             if side_walls:
                 ya = pos[a, 1]
                 sw = mix[spc[a], nb + 1]

@@ -172,13 +172,18 @@ class Simulation:
         if "species" not in particles:  # a checkpoint from before materials: one material
             sim.species = np.where(sim.frozen, p.base_species, 0).astype(np.int32)
         sim.species = np.ascontiguousarray(sim.species, dtype=np.int32)
+        pl = neighbors.from_table(sim.pos.shape[0], contacts["pair_i"], contacts["pair_j"], contacts["history"],
+                                  contacts.get("block_start"))
+        pl.pair_force[:] = contacts["pair_force"]
+        if "base_force" not in particles:  # a checkpoint from before it was recorded: the total less the pairs'
+            from .measure.contacts import plane_forces
+
+            total = sim.force - sim.wall_force[:, :3] - sim.wall_force[:, 3:] if "wall_lo" in particles else sim.force
+            sim.base_force = plane_forces(total, pl.pair_i, pl.pair_j, pl.pair_force, sim.pos, sim.radius, sim.frozen)
         sim.pn, sim.pt = sim._parameter_rows(p)
         n = sim.pos.shape[0]
         sim._wall_arrays(n, keep=True)
         sim.block_axis = neighbors.block_axis(p.length, p.width, sim.n_mobile, p.diameter)
-        pl = neighbors.from_table(n, contacts["pair_i"], contacts["pair_j"], contacts["history"],
-                                  contacts.get("block_start"))
-        pl.pair_force[:] = contacts["pair_force"]
         sim.pairs = pl
         return sim
 
@@ -267,6 +272,7 @@ class Simulation:
         self.torque = np.zeros((n, 3))
         self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
         self.base_hist = np.zeros((n, self.model.history))
+        self.base_force = np.zeros((n, 3))  # the plane's force on each sphere (N), at the kept steps (gather)
         self._wall_arrays(n)
         self.x_ref = self.pos.copy()
         self.drift = np.zeros(3)
@@ -287,7 +293,7 @@ class Simulation:
     SORT_EVERY = 20
     SORT_MIN = 2 * neighbors.BLOCK_MIN
     _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "reciprocal",
-                        "frozen", "species", "ids", "image", "energy", "base_hist", "x_ref")
+                        "frozen", "species", "ids", "image", "energy", "base_hist", "base_force", "x_ref")
     _WALL_ARRAYS = ("wall_lo", "wall_hi", "wall_force")
 
     def _sort(self) -> None:
@@ -333,7 +339,7 @@ class Simulation:
         self._eng.compute_forces(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.frozen,
                                  pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
                                  pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc, self.base_plane,
-                                 self.base_hist, self.side_walls, p.width, self.wall_lo, self.wall_hi,
+                                 self.base_hist, self.base_force, self.side_walls, p.width, self.wall_lo, self.wall_hi,
                                  self.wall_force, self.pn, self.pt, self.species, self.mix, p.length, p.period_y,
                                  self.dt, dt_disp, self.force, self.torque, self.energy, record, pl.pair_force, turn)
 
@@ -378,7 +384,7 @@ class Simulation:
                 left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal,
                 self.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
                 pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc,
-                self.base_plane, self.base_hist, self.side_walls, p.width, self.wall_lo, self.wall_hi,
+                self.base_plane, self.base_hist, self.base_force, self.side_walls, p.width, self.wall_lo, self.wall_hi,
                 self.wall_force, self.pn, self.pt, self.species, self.mix, p.length, p.period_y, gx, gy, gz, self.dt,
                 self.x_ref, self.drift, self.since, half_skin2, self.force,
                 self.torque, self.energy, True, pl.pair_force, self.config.run.orientations,

@@ -1,7 +1,8 @@
 """The one place that reads a ``Simulation``: a snapshot of plain numpy arrays for the measurements.
 
 Everything else in ``chuteflow.measure`` works on plain arrays; ``Snapshot.from_simulation(sim)`` gathers
-them (copies, synchronous velocities, the base-plane force recovered from ``sim.force``).
+them (copies, synchronous velocities, the base plane's force on each sphere as the engine recorded it,
+``sim.base_force``).
 """
 
 from __future__ import annotations
@@ -9,8 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from .contacts import plane_forces
 
 
 @dataclass(frozen=True)
@@ -52,9 +51,7 @@ class Snapshot:
         base = None
         walls = sim.wall_forces() if sim.side_walls else None
         if sim.base_plane:
-            # the plane's force: the total contact force less the pairs' (and the side walls', recorded)
-            total = sim.force - sim.wall_force[:, :3] - sim.wall_force[:, 3:] if sim.side_walls else sim.force
-            base = plane_forces(total, pl.pair_i, pl.pair_j, pf, sim.pos, sim.radius, sim.frozen)
+            base = np.asarray(sim.base_force, dtype=float).copy()  # recorded by the engine (forces.gather)
         return cls(time=float(sim.time), positions=pos, velocities=vel, angular_velocities=omg,
                    radii=sim.radius.copy(), masses=sim.mass.copy(),
                    inertia=np.asarray(sim.inertia, dtype=float).copy(), frozen=sim.frozen.copy(), box=(lx, ly),
