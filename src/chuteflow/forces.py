@@ -36,7 +36,10 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
     """Evaluate every listed pair, block by block, and add its force into ``acc``.
 
     A pair's parameters are row ``mix[spc[i], spc[j]]`` of ``pn``/``pt`` (``spc``: each sphere's species,
-    its material or the base's for a frozen sphere; ``config.Resolved.mix``).
+    its material or the base's for a frozen sphere; ``config.Resolved.mix``).  With one material (``mix`` is
+    3 x 3: the material, the base, the walls) that row is 1 for a pair with a frozen sphere and 0 otherwise,
+    which the kernel takes from the frozen flags it has already read rather than from ``spc[j]``, a load of
+    its own at a random j per contact.
 
     ``acc[a]`` (zero on entry) receives [force (3), sum of k x T (3), normal and tangential dissipation (2)]
     from the pairs of a's block, in pair order; j's part goes to row ``pair_dest[p]``: j itself, or, for a
@@ -75,6 +78,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
     of a run (tests); they differ from an FMA-free build in the last bits.
     """
+    several = mix.shape[0] > 3  # more than one material
     for b in prange(block_start.shape[0] - 1):
         hi = block_start[b + 1]
         if turn:
@@ -105,7 +109,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
                 # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
                 fi = frozen[i]
                 fj = frozen[j]
-                sp = mix[spc[i], spc[j]]
+                sp = mix[spc[i], spc[j]] if several else (1 if (fi or fj) else 0)
                 e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
                 if rlaw != ROLLING_NONE:
                     e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
@@ -140,13 +144,14 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
             vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
             vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
             vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
-            s = mix[spc[i], spc[j]]
             if frozen[i]:
                 m_eff = mass[j]
+                s = mix[spc[i], spc[j]] if several else 1
                 share_i = 0.0
                 share_j = 1.0
             elif frozen[j]:
                 m_eff = mass[i]
+                s = mix[spc[i], spc[j]] if several else 1
                 share_i = 1.0
                 share_j = 0.0
             else:
@@ -154,6 +159,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
                 mj = mass[j]
                 # equal masses (every monodisperse bed): m/2 exactly, and no division
                 m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+                s = mix[spc[i], spc[j]] if several else 0
                 share_i = 0.5
                 share_j = 0.5
             fx, fy, fz, cx, cy, cz, dn, dtan = contact(
