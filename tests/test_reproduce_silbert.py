@@ -145,6 +145,25 @@ def test_claims_on_synthetic_tables():
     assert c_exponent(off).verdict == FAILS
 
 
+def test_a_partial_study_decides_nothing_its_pending_cases_could_change():
+    """A report on the finished cases (``--report-only`` while the study runs): with one flow of six done, the
+    claims over "the steady flows" and the h_stop fit's are inconclusive, and decided once all are done."""
+    from chuteflow.reproduce.silbert2001 import evaluate_claims
+
+    t = pd.concat([_flows(), _stops()], ignore_index=True)
+    t["chi2_bagnold"], t["chi2_linear"], t["bagnold_blocks"] = 1.0, 10.0, 1.0
+    done = {c.id: o.verdict for c, o in evaluate_claims(t)}
+    assert done["exponent"] == done["phi_depth"] == done["bagnold_profile"] == done["hstop"] == HOLDS
+    part = t.copy()
+    flows = part.index[part["kind"] == "flow"][1:]
+    part.loc[flows, ["status", "regime"]] = ["pending", "pending: "]
+    part.loc[part.index[part["kind"] == "stop"][0], "status"] = "pending"
+    partial = {c.id: o for c, o in evaluate_claims(part)}
+    for claim in ("exponent", "phi_depth", "bagnold_profile", "hstop", "steady_range"):
+        assert partial[claim].verdict == INCONCLUSIVE, claim
+    assert "5 of its cases still to run (holds on those finished)" in partial["exponent"].measured
+
+
 def _stops(th1=20.0, th2=29.0, a=4.0, noise=0.05, heights=(2.0, 3.0, 4.5, 6.0, 9.0, 14.0), seeds=2
            ) -> pd.DataFrame:
     """Tilt runs stopped on Pouliquen's curve, ``seeds`` realisations per height scattered by ``noise`` deg."""

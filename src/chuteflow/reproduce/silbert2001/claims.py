@@ -302,6 +302,21 @@ CLAIMS: tuple[Claim, ...] = (
 )
 
 
+#: the kinds of case a claim rests on (the others: the flows)
+RESTS_ON = {"hstop": ("stop",), "flow_rule": ("flow", "stop")}
+
+
 def evaluate_claims(t: pd.DataFrame) -> list[tuple[Claim, Outcome]]:
-    """Every claim's outcome on the study table ``t``."""
-    return [(c, c.evaluate(t)) for c in CLAIMS]
+    """Every claim's outcome on the study table ``t``.  While cases a claim rests on are still to run (a
+    partial report, ``--report-only``), a verdict of holds or does not hold on the finished ones is
+    inconclusive: the rest could change it ("a fraction of the flows" counts the flows not yet run too)."""
+    out = []
+    for c in CLAIMS:
+        o = c.evaluate(t)
+        if o.verdict in (HOLDS, FAILS) and {"kind", "status"} <= set(t.columns):
+            waiting = int((t["kind"].isin(RESTS_ON.get(c.id, ("flow",))) & (t["status"] == "pending")).sum())
+            if waiting:
+                o = Outcome(INCONCLUSIVE, f"{o.measured}; {waiting} of its cases still to run ({o.verdict} on "
+                                          "those finished)", o.note)
+        out.append((c, o))
+    return out
