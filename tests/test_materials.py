@@ -208,3 +208,25 @@ def test_materials_need_particles_materials_and_the_toml_round_trips():
     cfg = Config.from_dict(_sections(a={"friction": 0.3}, mixed=[{"materials": ["a", "b"], "friction": 0.2}]))
     again = Config.from_dict(__import__("tomllib").loads(cfg.to_toml()))
     assert again == cfg
+
+
+def test_snapshots_carry_each_spheres_material(tmp_path):
+    """OVITO and ParaView colour by it: a ``material`` column in the dump and point data in the VTU (the base's
+    index for frozen spheres); one material writes neither."""
+    import meshio
+
+    from chuteflow.io.dump import read_dump, write_dump
+    from chuteflow.io.vtk import write_vtu
+
+    sim = Simulation(Config.from_dict(_sections(particles={"per_area": 2.0}, base={"kind": "frozen"})))
+    st = sim.state
+    (frame,) = read_dump(write_dump(tmp_path / "d.lammpstrj", st, sim.step, 0.01, 0.01))
+    order = np.argsort(sim.ids)
+    np.testing.assert_array_equal(frame.columns["material"], sim.species[order])
+    assert set(frame.columns["material"][frame.frozen]) == {2} and set(frame.columns["material"][~frame.frozen]) \
+        == {0, 1}
+    mesh = meshio.read(write_vtu(tmp_path / "p.vtu", st))
+    np.testing.assert_array_equal(mesh.point_data["material"], sim.species[order])
+    one = Simulation(Config.from_dict({"particles": {"per_area": 1.0}})).state
+    assert one.materials is None
+    assert "material" not in read_dump(write_dump(tmp_path / "e.lammpstrj", one, 0, 0.01, 0.01))[0].columns

@@ -44,6 +44,8 @@ class StateView:
     forces: np.ndarray | None = None
     torques: np.ndarray | None = None
     coordination: np.ndarray | None = None
+    #: each sphere's species (its material's index, the base's for a frozen sphere), given with several materials
+    materials: np.ndarray | None = None
 
 
 class Simulation:
@@ -429,8 +431,9 @@ class Simulation:
         unwrapped = self.pos[order]
         unwrapped[:, 0] += self.image[order, 0] * p.length
         unwrapped[:, 1] += self.image[order, 1] * p.width
+        materials = self.species[order].astype(np.int64) if len(p.material_names) > 1 else None
         return StateView(pos, v[order], w[order], self.quat[order], self.radius[order], self.mass[order],
-                         self.frozen[order], self.ids[order], unwrapped, images)
+                         self.frozen[order], self.ids[order], unwrapped, images, materials=materials)
 
     def set_angle(self, angle: float) -> None:
         """Incline the chute to ``angle`` (degrees) from the next step on: g = |g| (sin, 0, -cos)."""

@@ -20,7 +20,9 @@ are periodic (``pp``; between side walls y is ``ff``, fixed and not periodic: :f
 (``f`` fixed lower bound at ``min(0, min(z - r))``, ``m`` upper bound shrink-wrapped to the top of the
 highest sphere).  ``ix iy iz`` are the periodic image flags (as LAMMPS writes them), so OVITO's "unwrap
 trajectories" follows a sphere across the periodic cell (one crosses it ~40 times between default
-snapshots).  ``type`` is 1 for free spheres and 2 for frozen ones.
+snapshots).  ``type`` is 1 for free spheres and 2 for frozen ones; with several materials a ``material``
+column gives each sphere's (its index in ``particles.materials``' order of first mention; the base's,
+the number of materials, for a frozen sphere).
 Rows are sorted by id; floats are printed with ``repr`` (shortest exact form) so reading a dump back is
 exact.  SI units.
 
@@ -49,7 +51,9 @@ COLUMNS = ("id", "type", "radius", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", 
 #: (N; gravity excluded), its torque (N m) and the coordination number (touching partners, the base plane
 #: counting as one), from :meth:`Simulation.contact_state`; the one list (dump, VTU, runner)
 EXTRA_COLUMNS = {"force": ("forces", ("fx", "fy", "fz")), "torque": ("torques", ("tqx", "tqy", "tqz")),
-                 "coordination": ("coordination", ("coordination",))}
+                 "coordination": ("coordination", ("coordination",)),
+                 # not an output.dump_columns choice: written whenever the spheres are of several materials
+                 "material": ("materials", ("material",))}
 BOUNDARY = ("pp", "pp", "fm")
 
 
@@ -60,7 +64,7 @@ def boundary(periodic_y: bool = True) -> tuple[str, str, str]:
 FREE, FROZEN = 1, 2
 SNAPSHOT_DIR = "snapshots"
 _NAME = re.compile(r"dump\.(\d+)\.lammpstrj$")
-_INT_COLUMNS = ("id", "type", "ix", "iy", "iz", "coordination")
+_INT_COLUMNS = ("id", "type", "ix", "iy", "iz", "coordination", "material")
 
 
 class ParticleState(Protocol):
