@@ -239,7 +239,19 @@ class Base(_Section):
     poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
 
 
-class Walls(_Section):
+class _Partner(_Section):
+    """The contact parameters a table may set for its own contacts; unset ones are inherited (each table says
+    from where)."""
+
+    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
+    restitution: float | None = Field(None, gt=0, le=1)
+    k_load: Stiffness | None = None
+    k_unload: Stiffness | None = None
+    k_tangential: Stiffness | None = None
+    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
+
+
+class Walls(_Partner):
     """Side walls: flat frictional planes at y = 0 and y = W (W = chute.width), the cell then periodic in x
     only (Walton 1993, sec. 1: his model was validated against chute flows "between two vertical walls,
     one particle diameter apart", Drake 1988, 1992).  The spheres touch them through the same contact laws
@@ -249,18 +261,12 @@ class Walls(_Section):
     """
 
     kind: Literal["none", "flat"] = "none"
-    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
-    restitution: float | None = Field(None, gt=0, le=1)
-    k_load: Stiffness | None = None
-    k_unload: Stiffness | None = None
-    k_tangential: Stiffness | None = None
-    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
     rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
     youngs_modulus: Positive | None = None
     poisson: float | None = Field(None, gt=-1, le=0.5, allow_inf_nan=False)
 
 
-class Material(_Section):
+class Material(_Partner):
     """A material of the spheres (MercuryDPM's species), ``[materials.NAME]``: contact parameters of two
     spheres of it, and its density.  Unset fields are [contact]'s (and the mass rule of [particles]).
 
@@ -275,12 +281,6 @@ class Material(_Section):
     material's (as LAMMPS ``fix wall/gran`` takes its own coefficients).
     """
 
-    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
-    restitution: float | None = Field(None, gt=0, le=1)
-    k_load: Stiffness | None = None
-    k_unload: Stiffness | None = None
-    k_tangential: Stiffness | None = None
-    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
     damping_normal: float | None = Field(None, ge=0, allow_inf_nan=False)
     damping_tangential: float | None = Field(None, ge=0, allow_inf_nan=False)
     k_rolling: Stiffness | None = None
@@ -292,17 +292,11 @@ class Material(_Section):
     density: Positive | None = None
 
 
-class Mixed(_Section):
+class Mixed(_Partner):
     """``[[mixed]]``: the contact of two materials with values of its own (LAMMPS ``pair_coeff a b``); unset
     fields are mixed from the two materials (:class:`Material`)."""
 
     materials: list[str]
-    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
-    restitution: float | None = Field(None, gt=0, le=1)
-    k_load: Stiffness | None = None
-    k_unload: Stiffness | None = None
-    k_tangential: Stiffness | None = None
-    gamma: float | None = Field(None, ge=0, allow_inf_nan=False)
     rolling_friction: float | None = Field(None, ge=0, allow_inf_nan=False)
 
     @field_validator("materials")

@@ -2,9 +2,10 @@
 
 Each VTU holds the sphere centres as points (one ``vertex`` cell each) with point data ``radius`` (m),
 ``velocity`` (m/s, 3), ``angular_velocity`` (rad/s, 3), ``orientation`` (quaternion w, i, j, k), ``id`` and
-``type`` (1 free, 2 frozen), and where the state carries them (``output.dump_columns``) ``force`` (N, 3),
-``torque`` (N m, 3) and ``coordination``, and with several materials ``material``.  In ParaView: open ``particles.pvd``, representation *Point
-Gaussian*, scale by ``radius`` (or the *Glyph* filter with sphere glyphs scaled by ``radius``).
+``type`` (1 free, 2 frozen), where the state carries them (``output.dump_columns``) ``force`` (N, 3),
+``torque`` (N m, 3) and ``coordination``, and with several materials ``material``.  In ParaView: open
+``particles.pvd``, representation *Point Gaussian*, scale by ``radius`` (or the *Glyph* filter with sphere
+glyphs scaled by ``radius``).
 """
 
 from __future__ import annotations
