@@ -50,23 +50,18 @@ def clone(sim):
 
 def kernel_args(sim):
     """Argument tuples of the engine's kernels for this simulation's current arrays."""
-    p, pl = sim.params, sim.pairs
+    p = sim.params
     m = sim.model
     ids = (m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id)
     gx, gy, gz = p.gravity
     turn = 1 if sim.config.run.orientations else 0
     kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.reciprocal, sim.frozen, gx, gy, gz,
           sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy)
-    pf = ids + (sim.pos, sim.vel, sim.omg, sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i,
-                pl.pair_j, pl.history, pl.touch, pl.block_start, pl.pair_dest, pl.contact_pair, sim.pn, sim.pt,
-                sim.species, sim.mix, p.length, p.period_y, sim.dt, sim.dt, pl.acc, False, pl.pair_force, turn)
+    sph, tab, plan, bnd, prm = sim._kernel_state()
+    pf = ids + (sph, tab, plan, prm, sim.dt, sim.dt, False, turn)
 
     def ga(kick):
-        return ids + (sim.pos, sim.vel, sim.omg, sim.radius, sim.mass, sim.reciprocal, sim.frozen, pl.acc,
-                      pl.cross_target_start, sim.base_plane, sim.base_hist, sim.base_force, sim.side_walls, p.width,
-                      sim.wall_lo,
-                      sim.wall_hi, sim.wall_force, sim.pn, sim.pt, sim.species, sim.mix, sim.dt, sim.dt, sim.force,
-                      sim.torque, sim.energy, kick, gx, gy, gz, sim.x_ref, 0.0, 0.0, 0.0)
+        return ids + (sph, plan, bnd, prm, sim.dt, sim.dt, kick, gx, gy, gz, 0.0, 0.0, 0.0)
 
     return ids, kd, pf, ga(False), ga(True)
 
@@ -186,15 +181,8 @@ def main(argv: list[str] | None = None) -> int:
     half_skin2 = 1e30  # never stop for a rebuild here
 
     def steps(k):
-        pl = work.pairs
-        eng.run_steps(k, work.pos, work.vel, work.omg, work.quat, work.radius, work.mass, work.reciprocal, work.frozen,
-                      pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start, pl.pair_dest,
-                      pl.contact_pair, pl.cross_target_start, pl.acc, work.base_plane,
-                      work.base_hist, work.base_force, work.side_walls, p.width, work.wall_lo, work.wall_hi,
-                      work.wall_force, work.pn,
-                      work.pt, work.species, work.mix, p.length, p.period_y,
-                      gx, gy, gz, work.dt, work.x_ref, work.drift, work.since, half_skin2, work.force, work.torque,
-                      work.energy, False, pl.pair_force, work.config.run.orientations, work.step)
+        eng.run_steps(k, *work._kernel_state(), gx, gy, gz, work.dt, work.drift, work.since, half_skin2, False,
+                      work.config.run.orientations, work.step)
 
     t_step = timeit(lambda: steps(10), max(5, args.reps // 3)) / 10
     amort = t_rebuild * rebuilds / args.steps

@@ -75,11 +75,9 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
     m = sim.model
     n = sim.pos.shape[0]
     assert np.all(pl.acc == 0.0)
-    forces.pair_forces(m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id, sim.pos, sim.vel,
-                       sim.omg, sim.quat, sim.radius, sim.mass, sim.frozen, pl.row_start, pl.pair_i, pl.pair_j,
-                       pl.history, pl.touch, pl.block_start, pl.pair_dest, pl.contact_pair, sim.pn, sim.pt,
-                       sim.species, sim.mix, sim.params.length, sim.params.width, sim.dt, sim.dt, pl.acc, True,
-                       pl.pair_force, 0)
+    sph, tab, plan, _, prm = sim._kernel_state()
+    forces.pair_forces(m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id, sph, tab, plan, prm,
+                       sim.dt, sim.dt, True, 0)
     got = pl.acc[:n].copy()
     for a in range(n):  # cross slots, as gather adds them
         for s in range(n + pl.cross_target_start[a], n + pl.cross_target_start[a + 1]):

@@ -26,56 +26,42 @@ def engine(model: ContactModel) -> SimpleNamespace:
 
 
 @njit(cache=True)
-def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
-                   hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
-                   base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc,
-                   mix, lx, ly, dt, dt_disp, force, torque, energy, record, pf, turn):
-    """F^n at the current positions into ``force`` and ``torque`` (no kick); ``turn``: the pending turn of
-    the orientations (``integrate.turn_mode``; 0 if no drift came before)."""
-    pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
-                hist, touch, block_start, pair_dest, contact_pair, pn, pt, spc, mix, lx, ly, dt, dt_disp, acc, record,
-                pf, turn)
-    gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, pos, frozen, acc, cross_target_start,
-           base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt,
-           dt_disp, force, torque, energy, False, 0.0, 0.0, 0.0, pos, 0.0, 0.0, 0.0)
+def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, bnd, prm, dt, dt_disp, record, turn):
+    """F^n at the current positions into ``sph.force`` and ``sph.torque`` (no kick); ``turn``: the pending
+    turn of the orientations (``integrate.turn_mode``; 0 if no drift came before).  The state:
+    :mod:`chuteflow.state`."""
+    pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn)
+    gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt_disp, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
-def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, pos, vel, omg, quat, rad, mass, reciprocal, frozen, row_start,
-              pair_i, pair_j, hist, touch, block_start, pair_dest, contact_pair, cross_target_start, acc,
-              base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix,
-              lx, ly, gx, gy, gz, dt, x_ref, drift, since, half_skin2, force, torque, energy, record, pf, orientations,
-              step):
+def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, bnd, prm, gx, gy, gz, dt, drift, since,
+              half_skin2, record, orientations, step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
     Each step is kick-drift, then the pair forces (whose pass also turns the orientations by the step just
     made); the gather of one step's forces and the next step's kick-drift are one pass.  With ``record``, the
-    last step's pair forces go to ``pf``; ``orientations``: update the quaternions; ``step``: the number of
-    steps done before this call (the quaternions are renormalised on fixed step numbers, so that neither
+    last step's pair forces go to ``tab.pf``; ``orientations``: update the quaternions; ``step``: the number
+    of steps done before this call (the quaternions are renormalised on fixed step numbers, so that neither
     chunking nor restarts change a bit).  After an early return, the turn of the last step begun is still
-    to make (by ``compute_forces``).
+    to make (by ``compute_forces``).  The state: :mod:`chuteflow.state`.
     """
     if nsteps <= 0:
         return 0, False
     since[0] += 1
     t = since[0] * dt
-    d2 = kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, drift[0] * t,
-                    drift[1] * t, drift[2] * t, energy)
+    d2 = kick_drift(sph.pos, sph.vel, sph.omg, sph.force, sph.torque, sph.mass, sph.reciprocal, sph.frozen, gx, gy,
+                    gz, dt, sph.x_ref, drift[0] * t, drift[1] * t, drift[2] * t, sph.energy)
     for s in range(nsteps):
         if d2 > half_skin2:
             return s + 1, True
         last = s == nsteps - 1
         rec = record and last
         turn = turn_mode(orientations, step + s)
-        pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j,
-                    hist, touch, block_start, pair_dest, contact_pair, pn, pt, spc, mix, lx, ly, dt, dt, acc, rec, pf,
-                    turn)
+        pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt, rec, turn)
         if not last:
             since[0] += 1
         t = since[0] * dt
-        d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc,
-                    cross_target_start,
-                    base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc,
-                    mix, dt, dt, force, torque, energy, not last, gx, gy, gz, x_ref, drift[0] * t, drift[1] * t,
-                    drift[2] * t)
+        d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt, not last, gx, gy, gz, drift[0] * t,
+                    drift[1] * t, drift[2] * t)
     return nsteps, False

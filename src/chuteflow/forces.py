@@ -30,10 +30,9 @@ from .integrate import advance, store_advanced, turn_block
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, frozen, row_start, pair_i, pair_j, hist,
-                touch, block_start, pair_dest, contact_pair, pn, pt, spc, mix, lx, ly, dt, dt_disp, acc, record, pf,
-                turn):
-    """Evaluate every listed pair, block by block, and add its force into ``acc``.
+def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn):
+    """Evaluate every listed pair of the contact table ``tab``, block by block (``plan``), and add its force
+    into ``plan.acc`` (the arguments: :mod:`chuteflow.state`; the names below are their fields).
 
     A pair's parameters are row ``mix[spc[i], spc[j]]`` of ``pn``/``pt`` (``spc``: each sphere's species,
     its material or the base's for a frozen sphere; ``config.Resolved.mix``).  With one material (``mix`` is
@@ -78,6 +77,12 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, quat, rad, mass, f
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
     of a run (tests); they differ from an FMA-free build in the last bits.
     """
+    pos, vel, omg, quat, rad, mass, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.mass,
+                                                   sph.frozen, sph.spc)
+    pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
+    row_start = tab.row_start
+    block_start, pair_dest, contact_pair, acc = plan.block_start, plan.pair_dest, plan.contact_pair, plan.acc
+    pn, pt, mix, lx, ly = prm.pn, prm.pt, prm.mix, prm.lx, prm.ly
     several = mix.shape[0] > 3  # more than one material
     for b in prange(block_start.shape[0] - 1):
         hi = block_start[b + 1]
@@ -255,9 +260,7 @@ def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, w, side, overlap, a, ra, ve
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, frozen, acc, cross_target_start,
-           base_plane, base_hist, base_force, side_walls, wall_w, wall_lo, wall_hi, wall_force, pn, pt, spc, mix, dt,
-           dt_disp, force, torque, energy, kick, gx, gy, gz, x_ref, ux, uy, uz):
+def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt_disp, kick, gx, gy, gz, ux, uy, uz):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
     plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
     holds zeros, which add nothing).
@@ -283,6 +286,14 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
     ``mix[spc[a], B]`` of ``pn``/``pt`` and the walls' ``mix[spc[a], B + 1]``, B the base's species (the
     last two of ``mix``).
     """
+    pos, vel, omg, rad, mass, reciprocal, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.rad, sph.mass,
+                                                         sph.reciprocal, sph.frozen, sph.spc)
+    force, torque, energy, x_ref = sph.force, sph.torque, sph.energy, sph.x_ref
+    acc, cross_target_start = plan.acc, plan.cross_target_start
+    base_plane, base_hist, base_force = bnd.base_plane, bnd.base_hist, bnd.base_force
+    side_walls, wall_w, wall_lo, wall_hi = bnd.side_walls, bnd.wall_w, bnd.wall_lo, bnd.wall_hi
+    wall_force = bnd.wall_force
+    pn, pt, mix = prm.pn, prm.pt, prm.mix
     n = pos.shape[0]
     nb = mix.shape[0] - 2
     dmax = 0.0
@@ -401,9 +412,13 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, pos, vel, omg, rad, mass, reciprocal, 
 
 
 @njit(cache=True)
-def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, pos, rad, frozen, pair_i, pair_j, hist, pn, pt, spc, mix, lx, ly,
-                  base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi):
+def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, bnd, prm):
     """Elastic energy held in all contacts (J): normal and tangential (sliding and rolling springs) parts."""
+    pos, rad, frozen, spc = sph.pos, sph.rad, sph.frozen, sph.spc
+    pair_i, pair_j, hist = tab.pair_i, tab.pair_j, tab.hist
+    base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi = (bnd.base_plane, bnd.base_hist, bnd.side_walls,
+                                                                   bnd.wall_w, bnd.wall_lo, bnd.wall_hi)
+    pn, pt, mix, lx, ly = prm.pn, prm.pt, prm.mix, prm.lx, prm.ly
     en = 0.0
     et = 0.0
     for p in range(pair_i.shape[0]):

@@ -16,6 +16,7 @@ from .config import DT_SAFE_FRACTION, Config, Resolved, contact_duration
 from .contact.registry import ContactModel, get_model
 from .engine import engine
 from .errors import ChuteflowError
+from .state import Boundaries, Parameters, Plan, Spheres, Table
 from .threads import SPHERES_PER_THREAD, idle_cores
 
 
@@ -336,14 +337,21 @@ class Simulation:
             i, j = int(pl.pair_i[p]), int(pl.pair_j[p])
             raise ChuteflowError(f"positions[{i}] and positions[{j}] overlap: spheres must not overlap at the start")
 
-    def _compute_forces(self, dt_disp: float, record: bool = True, turn: int = 0) -> None:
+    def _kernel_state(self) -> tuple[Spheres, Table, Plan, Boundaries, Parameters]:
+        """The kernels' view of this simulation's arrays (:mod:`chuteflow.state`; built per call, since a
+        rebuild or a re-ordering replaces the arrays)."""
         p, pl = self.params, self.pairs
-        self._eng.compute_forces(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.frozen,
-                                 pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
-                                 pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc, self.base_plane,
-                                 self.base_hist, self.base_force, self.side_walls, p.width, self.wall_lo, self.wall_hi,
-                                 self.wall_force, self.pn, self.pt, self.species, self.mix, p.length, p.period_y,
-                                 self.dt, dt_disp, self.force, self.torque, self.energy, record, pl.pair_force, turn)
+        sph = Spheres(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal, self.frozen,
+                      self.species, self.force, self.torque, self.energy, self.x_ref)
+        tab = Table(pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.pair_force)
+        plan = Plan(pl.block_start, pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc)
+        bnd = Boundaries(bool(self.base_plane), self.base_hist, self.base_force, bool(self.side_walls),
+                         float(p.width), self.wall_lo, self.wall_hi, self.wall_force)
+        prm = Parameters(self.pn, self.pt, self.mix, float(p.length), float(p.period_y))
+        return sph, tab, plan, bnd, prm
+
+    def _compute_forces(self, dt_disp: float, record: bool = True, turn: int = 0) -> None:
+        self._eng.compute_forces(*self._kernel_state(), self.dt, dt_disp, record, turn)
 
     def _start(self) -> None:
         """F^0 at x^0 (no surface displacement yet), then v^(-1/2) = v^0 - (F^0/m + g) dt/2."""
@@ -374,23 +382,16 @@ class Simulation:
                 callback(self)
 
     def _advance(self, steps: int) -> None:
-        p, pl = self.params, self.pairs
+        p = self.params
         gx, gy, gz = p.gravity
         half_skin2 = (0.5 * p.skin) ** 2
         t0 = time.perf_counter()
         left = steps
         while left > 0:
-            pl = self.pairs
             # the last step records its pair forces (pairs.pair_force) for measurements
-            done, rebuild = self._eng.run_steps(
-                left, self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal,
-                self.frozen, pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.block_start,
-                pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc,
-                self.base_plane, self.base_hist, self.base_force, self.side_walls, p.width, self.wall_lo, self.wall_hi,
-                self.wall_force, self.pn, self.pt, self.species, self.mix, p.length, p.period_y, gx, gy, gz, self.dt,
-                self.x_ref, self.drift, self.since, half_skin2, self.force,
-                self.torque, self.energy, True, pl.pair_force, self.config.run.orientations,
-                self.step)
+            done, rebuild = self._eng.run_steps(left, *self._kernel_state(), gx, gy, gz, self.dt, self.drift,
+                                                self.since, half_skin2, True, self.config.run.orientations,
+                                                self.step)
             left -= done
             self.step += done
             if rebuild:
@@ -487,11 +488,8 @@ class Simulation:
 
     def stored_energy(self) -> tuple[float, float]:
         """Elastic energy in normal and tangential contact springs (J)."""
-        p, pl = self.params, self.pairs
-        en, et = self._eng.stored_energy(self.pos, self.radius, self.frozen, pl.pair_i, pl.pair_j, pl.history,
-                                         self.pn, self.pt, self.species, self.mix, p.length, p.period_y,
-                                         self.base_plane, self.base_hist, self.side_walls, p.width, self.wall_lo,
-                                         self.wall_hi)
+        sph, tab, _, bnd, prm = self._kernel_state()
+        en, et = self._eng.stored_energy(sph, tab, bnd, prm)
         return float(en), float(et)
 
 
