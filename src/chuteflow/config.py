@@ -462,28 +462,39 @@ class Config(_Section):
                 f"i.e. be >= {need:.4g} s with output.timeseries_interval = {self.output.timeseries_interval!r} s")
         return self
 
+    def _partners(self) -> list[tuple[str, BaseModel, str]]:
+        """Every table that sets contact parameters of its own besides [contact] (name, table, where a
+        Hertz law's stiffness comes from instead)."""
+        own = [("base", self.base), ("walls", self.walls)] + [(f"materials.{k}", m) for k, m in self.materials.items()]
+        return [(n, s, f"set {n}.youngs_modulus and {n}.poisson") for n, s in own] + \
+            [(f"mixed[{i}]", mx, "its moduli mix from the materials'") for i, mx in enumerate(self.mixed)]
+
     @model_validator(mode="after")
     def _check_base_material(self) -> Config:
-        """The base's and the walls' materials: Hertz's moduli only with hertz, the others' stiffnesses not."""
-        for name, sec in (("base", self.base), ("walls", self.walls)):
+        """The base's, the walls', each material's and each mixed pair's parameters: Hertz's moduli only with
+        hertz, the other laws' stiffnesses not with it."""
+        for name, sec, hint in self._partners():
             if self.contact.normal != "hertz":
                 for field in ("youngs_modulus", "poisson"):
-                    if getattr(sec, field) is not None:
+                    if getattr(sec, field, None) is not None:
                         raise ValueError(f"{name}.{field} = {getattr(sec, field)!r}: only with contact.normal = "
                                          "'hertz'")
             else:
                 unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if getattr(sec, n) is not None]
                 if unused:
                     raise ValueError(f"{name}.{unused[0]} = {getattr(sec, unused[0])!r}: not used by contact.normal "
-                                     f"= 'hertz' (set {name}.youngs_modulus and {name}.poisson)")
+                                     f"= 'hertz' ({hint})")
         return self
 
     @model_validator(mode="after")
     def _check_base_rolling(self) -> Config:
-        for name, sec in (("base", self.base), ("walls", self.walls)):
-            if sec.rolling_friction is not None and self.contact.rolling == "none":
-                raise ValueError(f"{name}.rolling_friction = {sec.rolling_friction!r}: only with "
-                                 "contact.rolling = 'sds'")
+        """Rolling parameters outside [contact] only with a rolling law."""
+        if self.contact.rolling != "none":
+            return self
+        for name, sec, _ in self._partners():
+            for field in ("k_rolling", "damping_rolling", "rolling_friction"):
+                if getattr(sec, field, None) is not None:
+                    raise ValueError(f"{name}.{field} = {getattr(sec, field)!r}: only with contact.rolling = 'sds'")
         return self
 
     @model_validator(mode="after")
@@ -505,19 +516,6 @@ class Config(_Section):
         unused = [k for k in mats if k not in names]
         if unused:
             raise ValueError(f"materials.{unused[0]}: defined but not in particles.materials = {names!r}")
-        hertz = self.contact.normal == "hertz"
-        for k, m in mats.items():
-            for field in ("youngs_modulus", "poisson") if not hertz else ("k_load", "k_unload", "k_tangential",
-                                                                            "gamma"):
-                if getattr(m, field) is not None:
-                    raise ValueError(f"materials.{k}.{field} = {getattr(m, field)!r}: "
-                                     + ("only with contact.normal = 'hertz'" if not hertz else
-                                        "not used by contact.normal = 'hertz' (set youngs_modulus and poisson)"))
-            if self.contact.rolling == "none":
-                for field in ("k_rolling", "damping_rolling", "rolling_friction"):
-                    if getattr(m, field) is not None:
-                        raise ValueError(f"materials.{k}.{field} = {getattr(m, field)!r}: only with contact.rolling "
-                                         "= 'sds'")
         seen = set()
         for i, mx in enumerate(self.mixed):
             for n in mx.materials:
@@ -528,14 +526,6 @@ class Config(_Section):
             if pair in seen:
                 raise ValueError(f"mixed[{i}].materials = {mx.materials!r}: that pair is given twice")
             seen.add(pair)
-            if hertz:
-                for field in ("k_load", "k_unload", "k_tangential", "gamma"):
-                    if getattr(mx, field) is not None:
-                        raise ValueError(f"mixed[{i}].{field} = {getattr(mx, field)!r}: not used by contact.normal "
-                                         "= 'hertz' (its moduli mix from the materials')")
-            if mx.rolling_friction is not None and self.contact.rolling == "none":
-                raise ValueError(f"mixed[{i}].rolling_friction = {mx.rolling_friction!r}: only with "
-                                 "contact.rolling = 'sds'")
         return self
 
     @model_validator(mode="after")
@@ -838,17 +828,18 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
 DEFAULT_POISSON = 0.3
 
 
+def _poisson(v) -> float:
+    return DEFAULT_POISSON if v is None else float(v)
+
+
 def _hertz_species(model: Contact, pick, rolling: tuple[float, float, float]) -> Species:
     """Hertz-Mindlin parameters of a pair of materials (:mod:`chuteflow.contact.hertz`): the spheres'
     (contact.youngs_modulus, contact.poisson) with themselves, or with the base's or the walls' (default
     the spheres'): k_h = 4/3 E*, k_t = 8 G* (Pa), mixed as LAMMPS's mix_stiffnessE / mix_stiffnessG."""
     from .contact import hertz
 
-    def poisson(v):
-        return DEFAULT_POISSON if v is None else float(v)
-
-    e1, nu1 = float(model.youngs_modulus), poisson(model.poisson)
-    e2, nu2 = float(pick("youngs_modulus")), poisson(pick("poisson"))
+    e1, nu1 = float(model.youngs_modulus), _poisson(model.poisson)
+    e2, nu2 = float(pick("youngs_modulus")), _poisson(pick("poisson"))
     k_h = 4.0 / 3.0 * hertz.effective_modulus(e1, nu1, e2, nu2)
     k_t = 8.0 * hertz.effective_shear_modulus(e1, nu1, e2, nu2)
     e = float(pick("restitution"))
@@ -942,7 +933,7 @@ def _materials(cfg: Config, g: float, speed: float) -> _Materials:
     sections = [cfg.contact if not listed else cfg.materials[k] for k in names]
     merged = [cfg.contact if not listed else _material_contact(cfg, k) for k in names]
     prefix = ["contact" if not listed else f"materials.{k}" for k in names]
-    m_ref = [mass(a, p.diameter) if densities[a] is not None else p.reference_mass for a in range(n)]
+    m_ref = [mass(a, p.diameter) for a in range(n)]  # a sphere of diameter d of each material
     m_min = [mass(a, d_min[a]) for a in range(n)]
     walls = cfg.walls.kind != "none"
     nl = model.normal
@@ -1000,10 +991,7 @@ def _mixed(sa: Species, sb: Species, ca: Contact, cb: Contact, entry, cfg: Confi
     v = {f: math.sqrt(getattr(sa, f) * getattr(sb, f)) for f in _GEOMETRIC}
     model = cfg.contact
     if model.normal == "hertz":
-        def poisson(x):
-            return DEFAULT_POISSON if x is None else float(x)
-
-        args = (float(ca.youngs_modulus), poisson(ca.poisson), float(cb.youngs_modulus), poisson(cb.poisson))
+        args = (float(ca.youngs_modulus), _poisson(ca.poisson), float(cb.youngs_modulus), _poisson(cb.poisson))
         v["k_load"] = v["k_unload"] = 4.0 / 3.0 * hertz.effective_modulus(*args)
         v["k_tangential"] = 8.0 * hertz.effective_shear_modulus(*args)
     e = math.sqrt(sa.restitution * sb.restitution)
