@@ -43,8 +43,9 @@ def clone(sim):
     for name, value in vars(sim).items():
         if isinstance(value, np.ndarray):
             setattr(new, name, value.copy())
-    pl = sim.pairs
-    new.pairs = dataclasses.replace(pl, **{f.name: getattr(pl, f.name).copy() for f in dataclasses.fields(pl)})
+    for name in ("pairs", "plan", "walls"):
+        t = getattr(sim, name)
+        setattr(new, name, dataclasses.replace(t, **{f.name: getattr(t, f.name).copy() for f in dataclasses.fields(t)}))
     return new
 
 
@@ -57,11 +58,11 @@ def kernel_args(sim):
     turn = 1 if sim.config.run.orientations else 0
     kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.reciprocal, sim.frozen, gx, gy, gz,
           sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy)
-    sph, tab, plan, bnd, prm = sim._kernel_state()
+    sph, tab, plan, wal, prm = sim._kernel_state()
     pf = ids + (sph, tab, plan, prm, sim.dt, sim.dt, False, turn)
 
     def ga(kick):
-        return ids + (sph, plan, bnd, prm, sim.dt, sim.dt, kick, gx, gy, gz, 0.0, 0.0, 0.0)
+        return ids + (sph, plan, wal, prm, sim.dt, sim.dt, kick, gx, gy, gz, 0.0, 0.0, 0.0)
 
     return ids, kd, pf, ga(False), ga(True)
 
@@ -99,7 +100,7 @@ def build_parts(sim, reps: int) -> dict:
     touch = np.zeros(pair_j.shape[0], dtype=np.uint8)
     out["transfer_history"] = timeit(lambda: nb._transfer(row_start, pair_j, old.row_start, old.pair_j, old.history,
                                                           old.touch, hist, touch, gap), reps)
-    nblocks = old.block_start.size - 1
+    nblocks = sim.plan.block_start.size - 1
     out["blocks and cross slots"] = timeit(lambda: nb._cross(n, nblocks, row_start, pair_j), reps)
     out["neighbors.build (all)"] = timeit(lambda: nb.build(pos, rad, frozen, skin, lx, ly, nhist, old,
                                                            sim.block_axis), reps)
@@ -198,15 +199,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{'(' + name + ')':<34} {1e3 * sec:>9.3f} {1e9 * sec / n:>10.1f}")
     print(f"{'run_steps, one step (no rebuild)':<34} {1e3 * t_step:>9.3f} {1e9 * t_step / n:>10.1f}")
     pl = work.pairs
-    print(f"\nblocks: {pl.block_start.size - 1} (axis {'xyz'[work.block_axis]}), cross pairs "
-          f"{100 * pl.cross_size / max(pl.size, 1):.1f}% of listed pairs")
+    sp = work.plan
+    print(f"\nblocks: {sp.block_start.size - 1} (axis {'xyz'[work.block_axis]}), cross pairs "
+          f"{100 * sp.cross_size / max(pl.size, 1):.1f}% of listed pairs")
     print(f"{'real run, per step':<34} {1e3 * wall / args.steps:>9.3f} {1e9 * wall / args.steps / n:>10.1f}")
     print(f"\none rebuild (Simulation._rebuild + forces): {1e3 * t_rebuild:.2f} ms = "
           f"{t_rebuild / (sum(parts.values())):.1f} steps' worth; its parts:")
     for name, sec in bparts.items():
         print(f"  {name:<32} {1e3 * sec:>9.3f} ms")
-    report.update(kernels=parts, kernels_alone=alone, blocks=int(pl.block_start.size - 1),
-                  cross_fraction=pl.cross_size / max(pl.size, 1), rebuild=t_rebuild,
+    report.update(kernels=parts, kernels_alone=alone, blocks=int(sp.block_start.size - 1),
+                  cross_fraction=sp.cross_size / max(pl.size, 1), rebuild=t_rebuild,
                   rebuild_parts=bparts, step=t_step, amortised_rebuild=amort)
 
     if args.json:

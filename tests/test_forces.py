@@ -67,22 +67,22 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
                                        "init": {"seed": 2}}))
     sim.run(steps=400)
     sim.pos += 20 * sim.dt * sim.vel  # moved on without a force evaluation: some contacts end, others begin
-    pl = sim.pairs
-    assert pl.block_start.size - 1 >= 4 and pl.cross_size > 0
+    pl, sp = sim.pairs, sim.plan
+    assert sp.block_start.size - 1 >= 4 and sp.cross_size > 0
     hist, touch = pl.history.copy(), pl.touch.copy()
     total, pf_ref = _reference(sim, hist, touch)
     assert 0 < touch.sum() < pl.size and np.any(pl.touch > touch) and np.any(pl.touch < touch)
     m = sim.model
     n = sim.pos.shape[0]
-    assert np.all(pl.acc == 0.0)
+    assert np.all(sp.acc == 0.0)
     sph, tab, plan, _, prm = sim._kernel_state()
     forces.pair_forces(m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id, sph, tab, plan, prm,
                        sim.dt, sim.dt, True, 0)
-    got = pl.acc[:n].copy()
+    got = sp.acc[:n].copy()
     for a in range(n):  # cross slots, as gather adds them
-        for s in range(n + pl.cross_target_start[a], n + pl.cross_target_start[a + 1]):
-            got[a] += pl.acc[s]
-    pl.acc[:] = 0.0
+        for s in range(n + sp.cross_target_start[a], n + sp.cross_target_start[a + 1]):
+            got[a] += sp.acc[s]
+    sp.acc[:] = 0.0
     scale = np.abs(total).max(axis=0)
     np.testing.assert_allclose(got, total, rtol=0, atol=1e-12 * scale.max())
     np.testing.assert_array_equal(pl.touch, touch)

@@ -27,7 +27,7 @@ def test_half_list_equals_brute_force(rng, skin):
     pos = rng.uniform([0, 0, 0.5], [lx, ly, 8.0], (n, 3))
     rad = np.full(n, 0.5)
     frozen = pos[:, 2] < 1.0
-    pl = neighbors.build(pos, rad, frozen, skin, lx, ly, 3)
+    pl, _ = neighbors.build(pos, rad, frozen, skin, lx, ly, 3)
     found = set(zip(pl.pair_i.tolist(), pl.pair_j.tolist(), strict=True))
     assert found == _brute(pos, rad, frozen, skin, lx, ly)
     assert len(found) == pl.size  # no duplicates
@@ -52,23 +52,23 @@ def test_blocks_and_cross_slots_cover_every_pair_once(rng, monkeypatch):
     pos = rng.uniform([0, 0, 0.5], [lx, ly, 12.0], (n, 3))
     order = neighbors.spatial_order(pos, np.full(n, 0.5), 0.1, lx, ly, 2)
     pos = pos[order]
-    pl = neighbors.build(pos, np.full(n, 0.5), np.zeros(n, bool), 0.1, lx, ly, 3, axis=2)
-    nb = pl.block_start.size - 1
-    assert nb > 4 and pl.block_start[0] == 0 and pl.block_start[-1] == n
-    assert np.all(np.diff(pl.block_start) >= 0)
+    pl, sp = neighbors.build(pos, np.full(n, 0.5), np.zeros(n, bool), 0.1, lx, ly, 3, axis=2)
+    nb = sp.block_start.size - 1
+    assert nb > 4 and sp.block_start[0] == 0 and sp.block_start[-1] == n
+    assert np.all(np.diff(sp.block_start) >= 0)
     # cross pairs: j beyond the end of i's block; each has one slot, received by j, in slot order
-    block_of = np.searchsorted(pl.block_start, np.arange(n), side="right") - 1
+    block_of = np.searchsorted(sp.block_start, np.arange(n), side="right") - 1
     cross = block_of[pl.pair_j] != block_of[pl.pair_i]
-    assert 0 < cross.sum() == pl.cross_size < pl.size
-    assert np.all(pl.pair_j[cross] >= pl.block_start[block_of[pl.pair_i[cross]] + 1])
+    assert 0 < cross.sum() == sp.cross_size < pl.size
+    assert np.all(pl.pair_j[cross] >= sp.block_start[block_of[pl.pair_i[cross]] + 1])
     # j's slots: the accumulator rows n + cross_target_start[j] ... n + cross_target_start[j + 1] - 1, in pair order
-    assert pl.acc.shape == (n + pl.cross_size, 8)
-    np.testing.assert_array_equal(pl.pair_dest[~cross], pl.pair_j[~cross])  # within a block: row j
-    dest = pl.pair_dest[cross] - n
-    assert sorted(dest.tolist()) == list(range(pl.cross_size))  # one slot per cross pair
+    assert sp.acc.shape == (n + sp.cross_size, 8)
+    np.testing.assert_array_equal(sp.pair_dest[~cross], pl.pair_j[~cross])  # within a block: row j
+    dest = sp.pair_dest[cross] - n
+    assert sorted(dest.tolist()) == list(range(sp.cross_size))  # one slot per cross pair
     targets = pl.pair_j[cross]
     for a in range(n):
-        lo, hi = pl.cross_target_start[a], pl.cross_target_start[a + 1]
+        lo, hi = sp.cross_target_start[a], sp.cross_target_start[a + 1]
         assert dest[targets == a].tolist() == list(range(lo, hi))  # a's slots, in pair order
 
 def _blocked_run(threads, monkeypatch, steps=1500):
@@ -89,7 +89,7 @@ def test_many_blocks_bit_identical_on_1_2_and_3_threads(monkeypatch):
     runs = [_blocked_run(t, monkeypatch) for t in (1, 2, min(3, numba.config.NUMBA_NUM_THREADS))]
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     a = runs[0]
-    assert a.pairs.block_start.size - 1 >= 4 and a.pairs.cross_size > 0
+    assert a.plan.block_start.size - 1 >= 4 and a.plan.cross_size > 0
     assert a.contact_count() > 0
     for b in runs[1:]:
         for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy"):
@@ -103,7 +103,7 @@ def test_blocks_change_only_the_summation_order(monkeypatch):
     monkeypatch.setattr(neighbors, "BLOCK_MIN", 10**9)
     b = Simulation(a.config)
     b.run(steps=800)
-    assert a.pairs.block_start.size - 1 >= 4 and b.pairs.block_start.size == 2
+    assert a.plan.block_start.size - 1 >= 4 and b.plan.block_start.size == 2
     sa, sb = a.state, b.state
     np.testing.assert_allclose(sa.positions, sb.positions, rtol=0, atol=1e-9)
     scale = np.abs(sb.velocities).max()
@@ -127,7 +127,7 @@ def test_energy_balance_holds_with_cross_slots(monkeypatch):
     e0, w0 = total(sim), sim.energy.sum(axis=0).copy()
     sim.run(duration=0.1)
     w = sim.energy.sum(axis=0) - w0
-    assert sim.pairs.block_start.size - 1 >= 8 and sim.pairs.cross_size > 0
+    assert sim.plan.block_start.size - 1 >= 8 and sim.plan.cross_size > 0
     assert w[1] > 0.1 * w[0] and w[2] > 0.1 * w[0]  # both kinds of loss at work
     residual = (total(sim) - e0) - (w[0] - w[1] - w[2])
     assert abs(residual) < 1e-4 * w[0]  # leap-frog's O(dt^2) error at t_c/100: measured 2.5e-6

@@ -110,8 +110,8 @@ def test_resume_is_bit_identical(tmp_path, monkeypatch, blocks, sizes):
     assert (np.ptp(a.radius) > 0.1 * a.params.radius) == (sizes != "mono")
     assert (a.pairs.history.shape[1] == 4) == (sizes == "hertz") and np.any(a.pairs.history)
     assert np.array_equal(a.pairs.history, b.pairs.history)
-    assert np.array_equal(a.pairs.block_start, b.pairs.block_start)
-    assert (a.pairs.block_start.size > 3) == blocks
+    assert np.array_equal(a.plan.block_start, b.plan.block_start)
+    assert (a.plan.block_start.size > 3) == blocks
     fa = json.loads((tmp_path / "full" / "summary.json").read_text())
     fb = json.loads((tmp_path / "part" / "summary.json").read_text())
     assert fa["mean_velocity"] == fb["mean_velocity"] and fa["energy"] == fb["energy"]

@@ -26,16 +26,16 @@ def engine(model: ContactModel) -> SimpleNamespace:
 
 
 @njit(cache=True)
-def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, bnd, prm, dt, dt_disp, record, turn):
+def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, wal, prm, dt, dt_disp, record, turn):
     """F^n at the current positions into ``sph.force`` and ``sph.torque`` (no kick); ``turn``: the pending
     turn of the orientations (``integrate.turn_mode``; 0 if no drift came before).  The state:
     :mod:`chuteflow.state`."""
     pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn)
-    gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt_disp, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, False, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 @njit(cache=True)
-def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, bnd, prm, gx, gy, gz, dt, drift, since,
+def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, gx, gy, gz, dt, drift, since,
               half_skin2, record, orientations, step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
@@ -62,6 +62,6 @@ def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, bnd, prm, g
         if not last:
             since[0] += 1
         t = since[0] * dt
-        d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt, not last, gx, gy, gz, drift[0] * t,
+        d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt, not last, gx, gy, gz, drift[0] * t,
                     drift[1] * t, drift[2] * t)
     return nsteps, False

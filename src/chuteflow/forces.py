@@ -10,8 +10,9 @@ relative to i's at the contact point is
 roll at a = 5/7 g sin(theta), see tests).  Its tangential part, times dt, is the surface displacement ds
 fed to the tangential law.  The force on i is F = -F_N k + T, on j it is -F; the torques are
 r_i k x T on i and r_j k x T on j, plus a rolling law's pair M, -M (``contact.rolling``: R* k x F_r,
-R* = r_i r_j / (r_i + r_j), r_a on the plane).  The base plane is a contact partner of infinite mass and radius at
-rest (k = -z), using the same laws with the base's own parameters.
+R* = r_i r_j / (r_i + r_j), r_a on a wall).  The walls of the wall table (:class:`chuteflow.state.Walls`: the
+base plane z = 0, k = -z, and any side walls) are contact partners of infinite mass and radius at rest, using the
+same laws with their own parameters (``gather``).
 
 Determinism: each pair is evaluated once (a half list) and each particle's force is summed in one fixed
 order, block by block (see :mod:`chuteflow.neighbors`), so the result does not depend on the number of threads.
@@ -60,7 +61,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     F_N = 0), and the unbooked loss was 4e-4 to 2e-2 of a chute bed's throughput, whatever dt
     (tests/contact/test_energy_balance.py; what is left there is first order in dt).  Only the energy
     columns change: forces, positions and histories are bit-for-bit the same, and the pairs do the work only
-    on the branch where a contact ends (the base plane, which has no touch flag: see ``gather``).
+    on the branch where a contact ends (the walls, which have no touch flags: see ``gather``).
 
     With ``turn`` (``integrate.turn_mode``), each block first turns its free spheres' orientations by the
     drift that brought them here (``integrate.turn_block``; the kernel reads no orientation): in a loop of
@@ -229,74 +230,109 @@ def release(tlaw, rlaw, tcol, nhist, pt, row, hist, a, dtan):
     return dtan
 
 
-@njit(cache=True, fastmath={"contract"})  # not inlined into gather: see contact/hertz.py on compile cost
-def side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, w, side, overlap, a, ra, vel, omg, mass, dt, dt_disp, hist):
-    """The contact of sphere ``a`` with the side wall whose outward normal from the sphere is k = (0, side, 0)
-    (side = -1: the wall y = 0; +1: y = W), a partner at rest like the base plane: v_rel = -v_a - r_a omega_a
-    x k = (-v_x + side r omega_z, -v_y, -v_z - side r omega_x); parameters: row ``w`` of ``pn``/``pt``.
-    Returns the force on the sphere (3), its torque (3, N m), normal and tangential dissipation (J); with
-    ``overlap`` <= 0 it clears the history and books the tangential spring energy it held (as ``gather``
-    does for the plane), force zero."""
+@njit(cache=True, inline="always", fastmath={"contract"})
+def wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, b, w, ax, sd, at, k, a, pos, vel, omg, mass, ra, dt, dt_disp,
+                 kick, whist, wforce, totals):
+    """Free sphere ``a``'s contact with wall ``w`` of the wall table (geometry: ``gather``; axis ``ax``, side
+    ``sd``, position ``at``, k = (kx, ky, kz) = sd e_ax, parameters row ``b``), added to its ``totals`` (force
+    (N), torque (N m), normal and tangential dissipation (J)), which it returns; at the kept steps (not
+    ``kick``) the wall's force on the sphere goes to ``wforce[w, a]``.  Its history is row w N + a of
+    ``whist``.  (Totals and k are tuples: CPython passes a call of more than 30 arguments as ``*args``, which
+    numba cannot inline.)"""
+    fx, fy, fz, tx, ty, tz, dn, dtan = totals
+    kx, ky, kz = k
+    overlap = (sd * pos[a, ax] + ra) - sd * at
+    h = np.uint64(w * pos.shape[0] + a)
     if overlap > 0.0:
-        pn2 = (pn[w, 0], pn[w, 1], pn[w, 2], pn[w, 3])
-        pt2 = (pt[w, 0], pt[w, 1], pt[w, 2], pt[w, 3], pt[w, 4], pt[w, 5], pt[w, 6], pt[w, 7])
-        vrx = -vel[a, 0] + side * ra * omg[a, 2]
-        vry = -vel[a, 1]
-        vrz = -vel[a, 2] - side * ra * omg[a, 0]
-        fx, fy, fz, cx, cy, cz, dn, dt_ = contact(nlaw, tlaw, tcol, pn2, pt2, overlap, 0.0, side, 0.0, vrx, vry,
-                                                  vrz, mass[a], ra, 0.0, dt, dt_disp, hist, a)
-        tx = ra * cx
-        ty = ra * cy
-        tz = ra * cz
-        if rlaw != ROLLING_NONE:  # F_N = -F . k = -side F_y; R* = r_a
-            mx, my, mz, lr = rolling_contact(rlaw, pt2, 0.0, side, 0.0, omg[a, 0], omg[a, 1], omg[a, 2], ra,
-                                             -side * fy, dt_disp, hist, a, nhist - 3)
+        pn1 = (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3])
+        pt1 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
+        # the wall is at rest: v_rel = -v_a - r_a omega_a x k
+        vrx = -vel[a, 0] - ra * (omg[a, 1] * kz - omg[a, 2] * ky)
+        vry = -vel[a, 1] - ra * (omg[a, 2] * kx - omg[a, 0] * kz)
+        vrz = -vel[a, 2] - ra * (omg[a, 0] * ky - omg[a, 1] * kx)
+        bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn1, pt1, overlap, kx, ky, kz, vrx, vry, vrz,
+                                                      mass[a], ra, 0.0, dt, dt_disp, whist, h)
+        fx += bfx
+        fy += bfy
+        fz += bfz
+        if not kick:
+            wforce[w, a, 0] = bfx
+            wforce[w, a, 1] = bfy
+            wforce[w, a, 2] = bfz
+        tx += ra * cx
+        ty += ra * cy
+        tz += ra * cz
+        dn += bdn
+        dtan += bdt
+        if rlaw != ROLLING_NONE:  # omega_j = 0, R* = r_a, F_N = -F . k
+            mx, my, mz, lr = rolling_contact(rlaw, pt1, kx, ky, kz, omg[a, 0], omg[a, 1], omg[a, 2], ra,
+                                             -(bfx * kx + bfy * ky + bfz * kz), dt_disp, whist, h, nhist - 3)
             tx += mx
             ty += my
             tz += mz
-            dt_ += lr
-        return fx, fy, fz, tx, ty, tz, dn, dt_
-    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, release(tlaw, rlaw, tcol, nhist, pt, w, hist, a, 0.0)
+            dtan += lr
+    else:
+        # off the wall: the history goes.  A tangential spring still in it (the contact ended since the last
+        # step, rare) takes its energy along: booked as dissipation (``gather``)
+        dtan = release(tlaw, rlaw, tcol, nhist, pt, b, whist, h, dtan)
+        if not kick:
+            for c in range(3):
+                wforce[w, a, c] = 0.0
+    return fx, fy, fz, tx, ty, tz, dn, dtan
+
+
+@njit(cache=True, fastmath={"contract"})
+def side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, wal, a, spc, pos, vel, omg, mass, ra, dt, dt_disp, kick,
+               totals):
+    """:func:`wall_contact` for every wall of the table after the plane (row 0), in table order.  Not inlined
+    into ``gather``: numba's parfor pass fails ("unexpected cycle in lookup()") on this loop inside its prange,
+    and a call per sphere-step is paid only by runs with side walls."""
+    for w in range(1, wal.axis.shape[0]):
+        totals = wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix[spc[a], wal.column[w]], w, wal.axis[w],
+                              wal.side[w], wal.at[w], (wal.normal[w, 0], wal.normal[w, 1], wal.normal[w, 2]), a, pos,
+                              vel, omg, mass, ra, dt, dt_disp, kick, wal.hist, wal.force, totals)
+    return totals
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt_disp, kick, gx, gy, gz, ux, uy, uz):
-    """Each sphere's total: its accumulator, then its cross slots in order, then its contact with the base
-    plane.  Clears the accumulator and the slots for the next step (a slot whose pair is out of contact
-    holds zeros, which add nothing).
+def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick, gx, gy, gz, ux, uy, uz):
+    """Each sphere's total: its accumulator, then its cross slots in order, then its contacts with the walls of
+    the wall table ``wal`` (:class:`chuteflow.state.Walls`: the base plane, then any side walls).  Clears the
+    accumulator and the slots for the next step (a slot whose pair is out of contact holds zeros, which add
+    nothing).
+
+    Wall w is a partner of infinite mass and radius at rest, k = side e_axis from the sphere's centre towards
+    it, overlap alpha = (side x_axis + r_a) - side at (m), relative surface velocity
+    v_rel = -v_a - r_a omega_a x k (m/s; for the plane, k = -z: (-v_x + r omega_y, -v_y - r omega_x, -v_z)),
+    parameters row ``mix[spc[a], column[w]]`` of ``pn``/``pt`` (the base's species B for the plane, B + 1 for
+    the side walls), the same ``contact`` kernel as the pairs with r_j = 0, and a rolling law's R* = r_a,
+    F_N = -F . k.  Every product with a component of k is exact (0 or +-1), so the general wall computes the
+    plane's contact with the plane's own arithmetic.  Frozen spheres meet no wall.
 
     ``energy[:, 1]`` and ``energy[:, 2]`` accumulate the normal and tangential dissipation (J).  A sphere
-    whose contact with the base plane has ended since the last step books the energy still held in that
-    contact's tangential spring (J) as tangential dissipation when the history is cleared, as
-    ``pair_forces`` does for the pairs (why: see there).  Every tangential law's spring energy is a function
-    of its first three history columns (the spring's vector) that vanishes with them: a sphere off the
-    plane whose history is already zero (nearly all of them, every step) only tests those three columns,
-    which the clearing then writes (there is no touch flag for the plane).  Without
-    ``kick`` the totals go to ``force`` and ``torque``.  With ``kick``, each free sphere instead takes its
+    whose contact with a wall has ended since the last step books the energy still held in that contact's
+    tangential spring (J) as tangential dissipation when the history is cleared, as ``pair_forces`` does for
+    the pairs (why: see there).  Every tangential law's spring energy is a function of its first three
+    history columns (the spring's vector) that vanishes with them: a sphere off a wall whose history is
+    already zero (nearly all of them, every step) only tests those three columns, which the clearing then
+    writes (walls have no touch flags).  Without ``kick`` (the steps whose totals are kept: the last of a
+    run's chunk, where measurements read them) the totals go to ``force`` and ``torque`` and ``wal.force[w,
+    a]`` receives wall w's force on sphere a (N; zero off the wall and for frozen spheres), recorded directly
+    rather than recovered from the total by subtraction.  With ``kick``, each free sphere instead takes its
     next leap-frog step at once (as ``integrate.kick_drift``, whose arguments follow; ``force`` and
     ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is
     max |x - x_ref - u|^2 (m^2) for the skin check.
-
-    With ``side_walls``, each free sphere also meets the walls y = 0 and y = ``wall_w`` (histories
-    ``wall_lo``/``wall_hi``, :func:`side_wall`), and ``wall_force[a]`` receives the force of each wall on it
-    (N; columns 0-2 the wall y = 0, 3-5 the wall y = W), written every step.  Without ``kick`` (the steps
-    whose totals are kept: the last of a run's chunk, where measurements read them), ``base_force[a]``
-    receives the plane's force on each sphere (N; zero off the plane and for frozen spheres), recorded
-    directly rather than recovered from the total by subtraction.  The plane's parameters are row
-    ``mix[spc[a], B]`` of ``pn``/``pt`` and the walls' ``mix[spc[a], B + 1]``, B the base's species (the
-    last two of ``mix``).
     """
     pos, vel, omg, rad, mass, reciprocal, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.rad, sph.mass,
                                                          sph.reciprocal, sph.frozen, sph.spc)
     force, torque, energy, x_ref = sph.force, sph.torque, sph.energy, sph.x_ref
     acc, cross_target_start = plan.acc, plan.cross_target_start
-    base_plane, base_hist, base_force = bnd.base_plane, bnd.base_hist, bnd.base_force
-    side_walls, wall_w, wall_lo, wall_hi = bnd.side_walls, bnd.wall_w, bnd.wall_lo, bnd.wall_hi
-    wall_force = bnd.wall_force
+    wforce = wal.force
     pn, pt, mix = prm.pn, prm.pt, prm.mix
     n = pos.shape[0]
-    nb = mix.shape[0] - 2
+    nw = wforce.shape[0]
     dmax = 0.0
+    plane_column = wal.column[0]
     for a in prange(n):
         fx = acc[a, 0]
         fy = acc[a, 1]
@@ -325,73 +361,23 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt_disp, kick
                 for c in range(3):
                     force[a, c] = 0.0
                     torque[a, c] = 0.0
-                    base_force[a, c] = 0.0
+                for v in range(nw):
+                    for c in range(3):
+                        wforce[v, a, c] = 0.0
             d2 = ux * ux + uy * uy + uz * uz
         else:
             ra = rad[a]
             tx *= ra
             ty *= ra
             tz *= ra
-            if base_plane:
-                overlap = ra - pos[a, 2]
-                b = mix[spc[a], nb]
-                if overlap > 0.0:
-                    pn1 = (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3])
-                    pt1 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
-                    # partner: the plane, at rest; k points from the sphere's centre down to the plane
-                    # v_rel = -v_a - r_a omega_a x k with k = -z
-                    vrx = -vel[a, 0] + ra * omg[a, 1]
-                    vry = -vel[a, 1] - ra * omg[a, 0]
-                    vrz = -vel[a, 2]
-                    bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn1, pt1, overlap, 0.0, 0.0,
-                                                                  -1.0, vrx, vry, vrz, mass[a], ra, 0.0, dt,
-                                                                  dt_disp, base_hist, a)
-                    fx += bfx
-                    fy += bfy
-                    fz += bfz
-                    if not kick:
-                        base_force[a, 0] = bfx
-                        base_force[a, 1] = bfy
-                        base_force[a, 2] = bfz
-                    tx += ra * cx
-                    ty += ra * cy
-                    tz += ra * cz
-                    dn += bdn
-                    dtan += bdt
-                    if rlaw != ROLLING_NONE:  # the plane at rest: omega_j = 0, R* = r_a, F_N = -F . k = F_z
-                        mx, my, mz, lr = rolling_contact(rlaw, pt1, 0.0, 0.0, -1.0, omg[a, 0], omg[a, 1], omg[a, 2],
-                                                         ra, bfz, dt_disp, base_hist, a, nhist - 3)
-                        tx += mx
-                        ty += my
-                        tz += mz
-                        dtan += lr
-                else:
-                    # off the plane: the history goes.  A tangential spring still in it (the contact ended
-                    # since the last step, rare) takes its energy along: booked as dissipation (docstring)
-                    dtan = release(tlaw, rlaw, tcol, nhist, pt, b, base_hist, a, dtan)
-                    if not kick:
-                        for c in range(3):
-                            base_force[a, c] = 0.0
-            if side_walls:
-                ya = pos[a, 1]
-                sw = mix[spc[a], nb + 1]
-                for w in range(2):  # the wall y = 0 (k = -y), then y = W (k = +y)
-                    side = 2.0 * w - 1.0
-                    overlap = ra - ya if w == 0 else ya + ra - wall_w
-                    wh = wall_lo if w == 0 else wall_hi
-                    wfx, wfy, wfz, wtx, wty, wtz, wdn, wdt = side_wall(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, sw, side,
-                                                                       overlap, a, ra, vel, omg, mass, dt, dt_disp, wh)
-                    wall_force[a, 3 * w] = wfx
-                    wall_force[a, 3 * w + 1] = wfy
-                    wall_force[a, 3 * w + 2] = wfz
-                    fx += wfx
-                    fy += wfy
-                    fz += wfz
-                    tx += wtx
-                    ty += wty
-                    tz += wtz
-                    dn += wdn
-                    dtan += wdt
+            # the base plane, row 0 (z = 0, k = -z, the base's species column), with its constants
+            totals = wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix[spc[a], plane_column], 0, 2, -1.0, 0.0,
+                                  (0.0, 0.0, -1.0), a, pos, vel, omg, mass, ra, dt, dt_disp, kick, wal.hist, wforce,
+                                  (fx, fy, fz, tx, ty, tz, dn, dtan))
+            if nw > 1:
+                totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, wal, a, spc, pos, vel, omg, mass, ra,
+                                    dt, dt_disp, kick, totals)
+            fx, fy, fz, tx, ty, tz, dn, dtan = totals
             energy[a, 1] += dn
             energy[a, 2] += dtan
             if kick:
@@ -412,12 +398,11 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, bnd, prm, dt, dt_disp, kick
 
 
 @njit(cache=True)
-def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, bnd, prm):
-    """Elastic energy held in all contacts (J): normal and tangential (sliding and rolling springs) parts."""
+def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, wal, prm):
+    """Elastic energy held in all contacts (J): normal and tangential (sliding and rolling springs) parts, of
+    the pairs and of the walls (``gather``'s overlap and rows)."""
     pos, rad, frozen, spc = sph.pos, sph.rad, sph.frozen, sph.spc
     pair_i, pair_j, hist = tab.pair_i, tab.pair_j, tab.hist
-    base_plane, base_hist, side_walls, wall_w, wall_lo, wall_hi = (bnd.base_plane, bnd.base_hist, bnd.side_walls,
-                                                                   bnd.wall_w, bnd.wall_lo, bnd.wall_hi)
     pn, pt, mix, lx, ly = prm.pn, prm.pt, prm.mix, prm.lx, prm.ly
     en = 0.0
     et = 0.0
@@ -431,23 +416,15 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, bnd, prm):
             s = mix[spc[i], spc[j]]
             en += normal_energy(nlaw, pn[s], rs - r, rad[i], rad[j], hist, p)
             et += tangential_energy(tlaw, pt[s], hist, p, tcol) + rolling_energy(rlaw, pt[s, 4], hist, p, nhist - 3)
-    nb = mix.shape[0] - 2
-    if base_plane:
-        for a in range(pos.shape[0]):
-            overlap = rad[a] - pos[a, 2]
+    n = pos.shape[0]
+    for w in range(wal.axis.shape[0]):
+        sd = wal.side[w]
+        for a in range(n):
+            overlap = (sd * pos[a, wal.axis[w]] + rad[a]) - sd * wal.at[w]
             if overlap > 0.0 and not frozen[a]:
-                b = mix[spc[a], nb]
-                en += normal_energy(nlaw, pn[b], overlap, rad[a], 0.0, base_hist, a)
-                et += tangential_energy(tlaw, pt[b], base_hist, a, tcol) + rolling_energy(rlaw, pt[b, 4], base_hist,
-                                                                                          a, nhist - 3)
-    if side_walls:
-        for a in range(pos.shape[0]):
-            if frozen[a]:
-                continue
-            w = mix[spc[a], nb + 1]
-            for overlap, wh in ((rad[a] - pos[a, 1], wall_lo), (pos[a, 1] + rad[a] - wall_w, wall_hi)):
-                if overlap > 0.0:
-                    en += normal_energy(nlaw, pn[w], overlap, rad[a], 0.0, wh, a)
-                    et += tangential_energy(tlaw, pt[w], wh, a, tcol) + rolling_energy(rlaw, pt[w, 4], wh, a,
-                                                                                       nhist - 3)
+                b = mix[spc[a], wal.column[w]]
+                h = w * n + a
+                en += normal_energy(nlaw, pn[b], overlap, rad[a], 0.0, wal.hist, h)
+                et += tangential_energy(tlaw, pt[b], wal.hist, h, tcol) + rolling_energy(rlaw, pt[b, 4], wal.hist,
+                                                                                         h, nhist - 3)
     return en, et

@@ -53,24 +53,41 @@ def block_axis(lx: float, ly: float, n_mobile: int, diameter: float) -> int:
 
 
 @dataclass
-class PairList:
-    """The contact table: pairs (CSR rows by i), their history and touch flags, blocks, the accumulators."""
+class ContactTable:
+    """The contact table, any engine's: the listed pairs (i < j, CSR rows by i), their history and touch flags,
+    and each pair's force at the last recorded step."""
 
     row_start: np.ndarray  # (N+1,) int64
     pair_i: np.ndarray  # (P,) int32
     pair_j: np.ndarray  # (P,) int32
     history: np.ndarray  # (P, H) float64
     touch: np.ndarray  # (P,) uint8: 1 if the history may be non-zero (in contact at the last evaluation)
-    block_start: np.ndarray  # (B+1,) int64 particle ranges
-    cross_target_start: np.ndarray  # (N+1,) int64 j's cross slots are the rows N + [start[j], start[j+1]) of acc
     pair_force: np.ndarray  # (P, 3) force on i at the last recorded step (zero out of contact)
-    pair_dest: np.ndarray  # (P,) int32 the row of ``acc`` for j's part: j within i's block, N + slot beyond
-    contact_pair: np.ndarray  # (P,) int32 scratch of the pair kernel: each block's pairs in contact
-    acc: np.ndarray  # (N+S, 8) per-step accumulators (spheres, then cross slots), zero between steps
 
     @property
     def size(self) -> int:
         return int(self.pair_j.shape[0])
+
+
+@dataclass
+class SummationPlan:
+    """The CPU engine's plan for summing a :class:`ContactTable`'s forces in one fixed order without atomics:
+    the particle blocks, each pair's accumulator row for j, the cross slots, the kernel's scratch list of
+    contacts and the accumulators (module docstring)."""
+
+    block_start: np.ndarray  # (B+1,) int64 particle ranges
+    cross_target_start: np.ndarray  # (N+1,) int64 j's cross slots are the rows N + [start[j], start[j+1]) of acc
+    pair_dest: np.ndarray  # (P,) int32 the row of ``acc`` for j's part: j within i's block, N + slot beyond
+    contact_pair: np.ndarray  # (P,) int32 scratch of the pair kernel: each block's pairs in contact
+    acc: np.ndarray  # (N+S, 8) per-step accumulators (spheres, then cross slots), zero between steps
+
+    @classmethod
+    def of(cls, table: ContactTable, blocks: int) -> SummationPlan:
+        """The plan of ``table`` in ``blocks`` blocks (:func:`_cross`)."""
+        n = table.row_start.shape[0] - 1
+        block_start, target_start, pair_dest = _cross(n, blocks, table.row_start, table.pair_j)
+        return cls(block_start, target_start, pair_dest, np.empty(table.size, dtype=np.int32),
+                   np.zeros((n + target_start[n], 8)))
 
     @property
     def cross_size(self) -> int:
@@ -299,13 +316,6 @@ def _cross(n, nb, row_start, pair_j):
     return block_start, target_start, pair_dest
 
 
-def _table(n: int, nb: int, row_start, pair_i, pair_j, history, touch) -> PairList:
-    block_start, target_start, pair_dest = _cross(n, nb, row_start, pair_j)
-    return PairList(row_start, pair_i, pair_j, history, touch, block_start, target_start,
-                    np.zeros((pair_j.shape[0], 3)), pair_dest, np.empty(pair_j.shape[0], dtype=np.int32),
-                    np.zeros((n + target_start[n], 8)))
-
-
 def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     """Pairs j > i closer than r_i + r_j + skin as CSR rows by i, rows sorted by gap; the gaps (float32, m:
     the build's history transfer reads them) and the cell grid."""
@@ -332,8 +342,9 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
 
 
 def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx: float, ly: float,
-          nhist: int, old: PairList | None = None, axis: int = 2) -> PairList:
-    """Build the Verlet half list for the (already wrapped) positions, carrying ``old``'s history.
+          nhist: int, old: ContactTable | None = None, axis: int = 2) -> tuple[ContactTable, SummationPlan]:
+    """Build the Verlet half list for the (already wrapped) positions, carrying ``old``'s history, and its
+    summation plan.
 
     ``old`` needs only ``row_start``, ``pair_j``, ``history`` and ``touch`` (rows by i in the current indexing);
     ``axis`` is the block axis (see :func:`block_axis`).
@@ -348,7 +359,8 @@ def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx:
     touch = np.zeros(npairs, dtype=np.uint8)
     if old is not None:
         _transfer(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch, gap)
-    return _table(n, block_count(n, dims[axis]), row_start, pair_i, pair_j, hist, touch)
+    table = ContactTable(row_start, pair_i, pair_j, hist, touch, np.zeros((npairs, 3)))
+    return table, SummationPlan.of(table, block_count(n, dims[axis]))
 
 
 def within(pos: np.ndarray, cutoff: float, lx: float, ly: float) -> tuple[np.ndarray, np.ndarray]:
@@ -386,8 +398,8 @@ def _symmetrize(n, row_start, pair_i, pair_j):
 
 
 def from_table(n: int, pair_i: np.ndarray, pair_j: np.ndarray, history: np.ndarray,
-               block_start: np.ndarray | None = None) -> PairList:
-    """Rebuild the index arrays of a saved contact table (pairs sorted by i, then j, as built).
+               block_start: np.ndarray | None = None) -> tuple[ContactTable, SummationPlan]:
+    """Rebuild the index arrays of a saved contact table (pairs sorted by i, then j, as built), and its plan.
 
     ``block_start`` restores the saved blocks (the force sums' order); without it one block is used.
     """
@@ -400,10 +412,11 @@ def from_table(n: int, pair_i: np.ndarray, pair_j: np.ndarray, history: np.ndarr
     # a pair whose history is all zero behaves the same whether it touched or not
     touch = np.any(history != 0.0, axis=1).astype(np.uint8) if history.shape[1] else \
         np.zeros(pair_j.shape[0], dtype=np.uint8)
-    table = _table(n, 1 if block_start is None else len(block_start) - 1, row_start, pair_i, pair_j, history, touch)
-    if block_start is not None and not np.array_equal(table.block_start, block_start):
+    table = ContactTable(row_start, pair_i, pair_j, history, touch, np.zeros((pair_j.shape[0], 3)))
+    plan = SummationPlan.of(table, 1 if block_start is None else len(block_start) - 1)
+    if block_start is not None and not np.array_equal(plan.block_start, block_start):
         raise ValueError("saved blocks do not match the contact table")
-    return table
+    return table, plan
 
 
 @njit(cache=True)
@@ -431,14 +444,12 @@ def spatial_order(pos: np.ndarray, rad: np.ndarray, skin: float, lx: float, ly: 
     return np.argsort(key, kind="stable")
 
 
-def reindexed(old: PairList, inverse: np.ndarray, vector_columns: tuple[int, ...]) -> PairList:
+def reindexed(old: ContactTable, inverse: np.ndarray, vector_columns: tuple[int, ...]) -> ContactTable:
     """``old``'s pairs and history with particle indices mapped through ``inverse`` (old -> new), as rows by
     the new first index: enough for :func:`build` to carry the history over."""
     rs, pj, h, t = _remap(old.row_start, inverse, old.pair_i, old.pair_j, old.history, old.touch,
                           np.array(vector_columns, dtype=np.int64))
-    empty = np.empty(0, dtype=np.int64)
-    return PairList(rs, np.empty(0, np.int32), pj, h, t, empty, empty, np.empty((0, 3)), np.empty(0, np.int32),
-                    np.empty(0, np.int32), np.empty((0, 8)))
+    return ContactTable(rs, np.empty(0, np.int32), pj, h, t, np.empty((0, 3)))
 
 
 @njit(cache=True)

@@ -11,12 +11,12 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import initial, integrate, neighbors, resources, sizes
+from . import initial, integrate, neighbors, resources, sizes, walls
 from .config import DT_SAFE_FRACTION, Config, Resolved, contact_duration
 from .contact.registry import ContactModel, get_model
 from .engine import engine
 from .errors import ChuteflowError
-from .state import Boundaries, Parameters, Plan, Spheres, Table
+from .state import Parameters, Plan, Spheres, Table, Walls
 from .threads import SPHERES_PER_THREAD, idle_cores
 
 
@@ -76,7 +76,8 @@ class Simulation:
         self._threads(self.config.run.threads, self.pos.shape[0])
         self.block_axis = neighbors.block_axis(p.length, p.width, self.n_mobile, p.diameter)
         self.pn, self.pt = self._parameter_rows(p)
-        self.pairs: neighbors.PairList | None = None
+        self.pairs: neighbors.ContactTable | None = None
+        self.plan: neighbors.SummationPlan | None = None
         self.rebuilds = 0
         self.wall_time = 0.0
         self._rebuild()
@@ -167,25 +168,30 @@ class Simulation:
         sim.base_plane = True
         sim.rng = np.random.default_rng()
         sim.rng.bit_generator.state = state["rng"]
+        names = walls.PLANE_ARRAYS + walls.SIDE_ARRAYS
+        saved = {name: value for name, value in particles.items() if name in names}
         for name, value in particles.items():
-            setattr(sim, name, np.ascontiguousarray(value))
+            if name not in names:
+                setattr(sim, name, np.ascontiguousarray(value))
         sim.frozen = sim.frozen.astype(np.bool_)
         sim._reciprocals()
         p = sim.params
         if "species" not in particles:  # a checkpoint from before materials: one material
             sim.species = np.where(sim.frozen, p.base_species, 0).astype(np.int32)
         sim.species = np.ascontiguousarray(sim.species, dtype=np.int32)
-        pl = neighbors.from_table(sim.pos.shape[0], contacts["pair_i"], contacts["pair_j"], contacts["history"],
-                                  contacts.get("block_start"))
+        pl, sim.plan = neighbors.from_table(sim.pos.shape[0], contacts["pair_i"], contacts["pair_j"],
+                                            contacts["history"], contacts.get("block_start"))
         pl.pair_force[:] = contacts["pair_force"]
-        if "base_force" not in particles:  # a checkpoint from before it was recorded: the total less the pairs'
+        n = sim.pos.shape[0]
+        sim.walls = walls.WallTable.of(p, n, sim.model.history)
+        sim.walls.load(saved)
+        if "base_force" not in saved:  # a checkpoint from before it was recorded: the total less the others'
             from .measure.contacts import plane_forces
 
-            total = sim.force - sim.wall_force[:, :3] - sim.wall_force[:, 3:] if "wall_lo" in particles else sim.force
-            sim.base_force = plane_forces(total, pl.pair_i, pl.pair_j, pl.pair_force, sim.pos, sim.radius, sim.frozen)
+            total = sim.force - sim.walls.force[1:].sum(axis=0)
+            sim.walls.force[0] = plane_forces(total, pl.pair_i, pl.pair_j, pl.pair_force, sim.pos, sim.radius,
+                                              sim.frozen)
         sim.pn, sim.pt = sim._parameter_rows(p)
-        n = sim.pos.shape[0]
-        sim._wall_arrays(n, keep=True)
         sim.block_axis = neighbors.block_axis(p.length, p.width, sim.n_mobile, p.diameter)
         sim.pairs = pl
         return sim
@@ -201,21 +207,33 @@ class Simulation:
     def side_walls(self) -> bool:
         return self.params.walls is not None
 
-    def _wall_arrays(self, n: int, keep: bool = False) -> None:
-        """Per-sphere histories of the contacts with the walls y = 0 and y = W, and their forces (N; columns
-        0-2 the wall y = 0, 3-5 the wall y = W); one row without side walls (never read).  ``keep``: those
-        restored from a checkpoint stay."""
-        rows = n if self.side_walls else 1
-        h = self.model.history
-        for name, shape in (("wall_lo", (rows, h)), ("wall_hi", (rows, h)), ("wall_force", (rows, 6))):
-            if not (keep and getattr(self, name, None) is not None and getattr(self, name).shape == shape):
-                setattr(self, name, np.zeros(shape))
+    # the wall table's arrays under their checkpoint names (views; ``wall_force`` a copy): walls.SIDE_ARRAYS
+    @property
+    def base_hist(self) -> np.ndarray:
+        """(N, H) each sphere's contact history with the base plane (a view of the wall table)."""
+        return self.walls.hist[0]
+
+    @property
+    def base_force(self) -> np.ndarray:
+        """(N, 3) N, the plane's force on each sphere at the last kept step (zero off it; a view)."""
+        return self.walls.force[0]
+
+    @property
+    def wall_lo(self) -> np.ndarray | None:
+        return self.walls.hist[1] if self.side_walls else None
+
+    @property
+    def wall_hi(self) -> np.ndarray | None:
+        return self.walls.hist[2] if self.side_walls else None
+
+    @property
+    def wall_force(self) -> np.ndarray | None:
+        """(N, 6) N, the side walls' forces on each sphere (columns 0-2 the wall y = 0, 3-5 y = W; a copy)."""
+        return self.walls.saved()["wall_force"] if self.side_walls else None
 
     def wall_forces(self) -> np.ndarray:
         """The total force (N) of each side wall on the spheres at the current step: rows y = 0, y = W."""
-        if not self.side_walls:
-            return np.zeros((2, 3))
-        return self.wall_force.reshape(-1, 2, 3).sum(axis=0)
+        return self.walls.side_forces()
 
     def _reciprocals(self) -> None:
         """``reciprocal[a]`` = (1/m, 1/I) (1/kg, 1/(kg m^2)), for the kicks."""
@@ -274,9 +292,7 @@ class Simulation:
         self.force = np.zeros((n, 3))
         self.torque = np.zeros((n, 3))
         self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
-        self.base_hist = np.zeros((n, self.model.history))
-        self.base_force = np.zeros((n, 3))  # the plane's force on each sphere (N), at the kept steps (gather)
-        self._wall_arrays(n)
+        self.walls = walls.WallTable.of(p, n, self.model.history)  # the plane and any side walls
         self.x_ref = self.pos.copy()
         self.drift = np.zeros(3)
         self.since = np.zeros(1, dtype=np.int64)
@@ -296,8 +312,7 @@ class Simulation:
     SORT_EVERY = 20
     SORT_MIN = 2 * neighbors.BLOCK_MIN
     _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "reciprocal",
-                        "frozen", "species", "ids", "image", "energy", "base_hist", "base_force", "x_ref")
-    _WALL_ARRAYS = ("wall_lo", "wall_hi", "wall_force")
+                        "frozen", "species", "ids", "image", "energy", "x_ref")
 
     def _sort(self) -> None:
         """Spatial re-ordering for memory locality; the contact table follows, history intact."""
@@ -305,8 +320,9 @@ class Simulation:
         perm = neighbors.spatial_order(self.pos, self.radius, p.skin, p.length, p.period_y, self.block_axis)
         inverse = np.empty_like(perm)
         inverse[perm] = np.arange(perm.shape[0])
-        for name in self._PARTICLE_ARRAYS + (self._WALL_ARRAYS if self.side_walls else ()):
+        for name in self._PARTICLE_ARRAYS:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
+        self.walls.permute(perm)
         if self.pairs is not None:
             self.pairs = neighbors.reindexed(self.pairs, inverse, self.model.vector_columns)
 
@@ -316,9 +332,8 @@ class Simulation:
         if self.pos.shape[0] >= self.SORT_MIN and self.rebuilds % self.SORT_EVERY == 0:
             self._sort()
         if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
-            pl = self.pairs
-            pl.pair_force = pl.pair_i = pl.acc = pl.pair_dest = pl.contact_pair = None
-        self.pairs = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.period_y,
+            self.pairs.pair_force = self.pairs.pair_i = self.plan = None
+        self.pairs, self.plan = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.period_y,
                                      self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
         mobile = ~self.frozen
@@ -337,18 +352,16 @@ class Simulation:
             i, j = int(pl.pair_i[p]), int(pl.pair_j[p])
             raise ChuteflowError(f"positions[{i}] and positions[{j}] overlap: spheres must not overlap at the start")
 
-    def _kernel_state(self) -> tuple[Spheres, Table, Plan, Boundaries, Parameters]:
+    def _kernel_state(self) -> tuple[Spheres, Table, Plan, Walls, Parameters]:
         """The kernels' view of this simulation's arrays (:mod:`chuteflow.state`; built per call, since a
         rebuild or a re-ordering replaces the arrays)."""
-        p, pl = self.params, self.pairs
+        p, pl, sp = self.params, self.pairs, self.plan
         sph = Spheres(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal, self.frozen,
                       self.species, self.force, self.torque, self.energy, self.x_ref)
         tab = Table(pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.pair_force)
-        plan = Plan(pl.block_start, pl.pair_dest, pl.contact_pair, pl.cross_target_start, pl.acc)
-        bnd = Boundaries(bool(self.base_plane), self.base_hist, self.base_force, bool(self.side_walls),
-                         float(p.width), self.wall_lo, self.wall_hi, self.wall_force)
+        plan = Plan(sp.block_start, sp.pair_dest, sp.contact_pair, sp.cross_target_start, sp.acc)
         prm = Parameters(self.pn, self.pt, self.mix, float(p.length), float(p.period_y))
-        return sph, tab, plan, bnd, prm
+        return sph, tab, plan, self.walls.kernel(), prm
 
     def _compute_forces(self, dt_disp: float, record: bool = True, turn: int = 0) -> None:
         self._eng.compute_forces(*self._kernel_state(), self.dt, dt_disp, record, turn)
@@ -446,16 +459,12 @@ class Simulation:
         """Per sphere, in particle-id order, under the names of :class:`StateView`: ``forces``, the summed
         contact force (N, 3) at the current step (other spheres, frozen spheres and the plane; gravity excluded,
         as ``self.force`` holds it for the kick), ``torques`` (N m, 3) and ``coordination`` (touching partners,
-        the plane counting as one)."""
+        each wall it touches counting as one)."""
         pl = self.pairs
         n = self.pos.shape[0]
         on = np.any(pl.pair_force != 0.0, axis=1)
         z = (np.bincount(pl.pair_i[on], minlength=n) + np.bincount(pl.pair_j[on], minlength=n)).astype(np.int64)
-        if self.base_plane:
-            z += ((self.radius - self.pos[:, 2] > 0.0) & ~self.frozen).astype(np.int64)
-        if self.side_walls:
-            z += (np.any(self.wall_force[:, :3] != 0.0, axis=1).astype(np.int64)
-                  + np.any(self.wall_force[:, 3:] != 0.0, axis=1).astype(np.int64))
+        z += self.walls.overlaps(self.pos, self.radius, self.frozen).sum(axis=0)
         order = np.argsort(self.ids, kind="stable")
         return {"forces": self.force[order], "torques": self.torque[order], "coordination": z[order]}
 
@@ -488,8 +497,8 @@ class Simulation:
 
     def stored_energy(self) -> tuple[float, float]:
         """Elastic energy in normal and tangential contact springs (J)."""
-        sph, tab, _, bnd, prm = self._kernel_state()
-        en, et = self._eng.stored_energy(sph, tab, bnd, prm)
+        sph, tab, _, wal, prm = self._kernel_state()
+        en, et = self._eng.stored_energy(sph, tab, wal, prm)
         return float(en), float(et)
 
 

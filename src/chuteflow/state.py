@@ -9,8 +9,8 @@ writes through them) whenever a kernel is called, since a rebuild or a re-orderi
 - :class:`Plan`: the CPU engine's summation plan over that table (particle blocks, each pair's accumulator
   row, the cross slots, the scratch list of contacts, the accumulators): how this engine sums each sphere's
   forces in one fixed order without atomics (:mod:`chuteflow.neighbors`);
-- :class:`Boundaries`: the base plane and the side walls as contact partners (their per-sphere histories and
-  recorded forces);
+- :class:`Walls`: the wall table, every flat wall as a contact partner (the base plane first, then the side
+  walls), with its per-sphere histories and recorded forces;
 - :class:`Parameters`: the contact parameter rows, their table by species (``config.Resolved.mix``) and the
   periodic cell.
 """
@@ -55,15 +55,20 @@ class Plan(NamedTuple):
     acc: np.ndarray  # (N + cross slots, 8) accumulators
 
 
-class Boundaries(NamedTuple):
-    base_plane: bool
-    base_hist: np.ndarray  # (N, H) sphere-plane histories
-    base_force: np.ndarray  # (N, 3) N, the plane's force on each sphere at the kept steps
-    side_walls: bool
-    wall_w: float  # m, the wall y = W
-    wall_lo: np.ndarray  # (N or 1, H) histories with the wall y = 0
-    wall_hi: np.ndarray  # (N or 1, H) with the wall y = W
-    wall_force: np.ndarray  # (N or 1, 6) N, the walls' forces on each sphere
+class Walls(NamedTuple):
+    """The wall table: W flat walls at rest, each a plane normal to a coordinate axis.  Wall w lies at
+    x[axis[w]] = at[w], on the side[w] of the spheres along that axis, so the unit vector from a sphere's
+    centre towards it is k = side[w] e_axis[w], and a sphere of radius r at x overlaps it by
+    alpha = (side x[axis] + r) - side at (m; ``forces.gather``).  Row 0 is the base plane z = 0 (axis 2,
+    side -1, at 0); with side walls rows 1 and 2 are y = 0 (side -1) and y = W (side +1)."""
+
+    axis: np.ndarray  # (W,) int64: the axis of the wall's normal, 0 x, 1 y, 2 z
+    side: np.ndarray  # (W,) float64: -1 the wall is below the spheres on its axis, +1 above
+    at: np.ndarray  # (W,) m: the wall's coordinate on its axis
+    normal: np.ndarray  # (W, 3): k = side e_axis
+    column: np.ndarray  # (W,) int64: the wall's species: a sphere of species s meets it with row mix[s, column]
+    hist: np.ndarray  # (W * N, H): the contact history of sphere a with wall w, at row w N + a
+    force: np.ndarray  # (W, N, 3) N: each wall's force on each sphere, at the kept (non-kick) steps
 
 
 class Parameters(NamedTuple):

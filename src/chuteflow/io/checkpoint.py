@@ -99,7 +99,9 @@ def save(sim: Simulation, path: str | Path, observers: Mapping | None = None, me
         f.attrs["attrs_sha256"] = _attrs_digest(f.attrs)
         names = PARTICLE_ARRAYS + OPTIONAL_ARRAYS + (WALL_ARRAYS if sim.side_walls else ())
         _write_tree(f.create_group("particles"), {name: getattr(sim, name) for name in names})
-        _write_tree(f.create_group("contacts"), {name: getattr(sim.pairs, name) for name in PAIR_ARRAYS})
+        # the contact table, and the summation plan's blocks (the order of the force sums)
+        _write_tree(f.create_group("contacts"), {name: getattr(sim.plan if name == "block_start" else sim.pairs, name)
+                                                 for name in PAIR_ARRAYS})
         _write_tree(f.create_group("observers"), observers or {})
         f.flush()
     return path
