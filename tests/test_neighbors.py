@@ -13,7 +13,8 @@ def _brute(pos, rad, frozen, skin, lx, ly):
     for i in range(n):
         d = pos - pos[i]
         d[:, 0] -= lx * np.rint(d[:, 0] / lx)
-        d[:, 1] -= ly * np.rint(d[:, 1] / ly)
+        if ly < np.inf:
+            d[:, 1] -= ly * np.rint(d[:, 1] / ly)
         r = np.sqrt((d * d).sum(axis=1))
         for j in np.nonzero(r < rad[i] + rad + skin)[0]:
             if j > i and not (frozen[i] and frozen[j]):
@@ -43,6 +44,27 @@ def test_half_list_equals_brute_force(rng, skin):
     np.testing.assert_allclose(gap, gaps, rtol=1e-6, atol=1e-6)
     if skin > 1:
         assert np.diff(pl.row_start).max() > 16
+
+
+@pytest.mark.parametrize("ny", [2, 7])  # y between walls: 2 cells (no stencil wrap) or several
+def test_an_aperiodic_y_lists_no_pair_across_it(rng, ny):
+    """y of period inf (side walls): the list equals brute force without an image in y, so spheres near
+    y = 0 and y = W are not paired, positions are not wrapped in y, and spheres beyond the extent still pair."""
+    n, lx, w = 300, 6.0, float(ny) * 1.05
+    pos = rng.uniform([0, 0.5, 0.5], [lx, w - 0.5, 8.0], (n, 3))
+    pos[:3, 1] = [0.5, w - 0.5, -0.4]  # two on the walls and one pushed past y = 0
+    rad = np.full(n, 0.5)
+    frozen = np.zeros(n, bool)
+    pl, _ = neighbors.build(pos, rad, frozen, 0.1, lx, np.inf, 3)
+    found = set(zip(pl.pair_i.tolist(), pl.pair_j.tolist(), strict=True))
+    assert found == _brute(pos, rad, frozen, 0.1, lx, np.inf) and len(found) == pl.size
+    assert not np.any(np.abs(pos[pl.pair_j, 1] - pos[pl.pair_i, 1]) > 1.1)  # none reaches across y
+    image = np.zeros((n, 2), dtype=np.int64)
+    moved = pos.copy()
+    moved[:, 0] += lx
+    neighbors.wrap_positions(moved, image, lx, np.inf)
+    np.testing.assert_array_equal(moved[:, 1], pos[:, 1])
+    assert np.all(image[:, 1] == 0) and np.all(image[:, 0] == 1)
 
 
 def test_blocks_and_cross_slots_cover_every_pair_once(rng, monkeypatch):

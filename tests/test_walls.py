@@ -7,6 +7,8 @@ walls 3 d apart that stays inside them, with no pair reaching across the y seam,
 and whose base force excludes the walls' (the three add up to the total contact force).
 """
 
+import math
+
 import numpy as np
 import pytest
 
@@ -22,11 +24,11 @@ def _wall_box(**contact):
     return box_config(walls={"kind": "flat"}, chute={"width": 3 * D}, contact=contact)
 
 
-def test_walls_take_the_contact_parameters_and_widen_the_y_period():
+def test_walls_take_the_contact_parameters_and_end_the_y_period():
     p = Config.from_dict({"walls": {"kind": "flat", "friction": 0.2}, "chute": {"width": 1.1 * D}}).resolved()
     assert p.walls.friction == 0.2 and p.walls.k_load == p.pair.k_load and p.walls.restitution == p.pair.restitution
-    # no pair reaches across the seam: the gap beyond the walls exceeds a diameter plus the skin, twice
-    assert p.period_y == pytest.approx(1.1 * D + 2 * (D + p.skin), rel=1e-15)
+    # y is not periodic between the walls: an infinite period (geometry), so no image is ever taken across y
+    assert p.period_y == math.inf and p.periodic == (True, False, False)
     assert Config().resolved().walls is None and Config().resolved().period_y == Config().resolved().width
 
 

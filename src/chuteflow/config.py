@@ -713,8 +713,8 @@ class Resolved:
     impact_speed: float = 0.0
     #: the side walls' contact parameters ([walls]); None without side walls
     walls: Species | None = None
-    #: the period in y of the neighbour cells and of every minimum image (m): the width, or with side walls
-    #: the width plus a gap of 2 (d_max + skin) where no sphere is, so that no pair reaches across the seam
+    #: the period in y of every minimum image and of the neighbour cells (m): the width, or inf between side
+    #: walls (y is then not periodic: :mod:`chuteflow.geometry`)
     period_y: float = 0.0
     #: the spheres' materials (``particles.materials``, each name once, in order; ("contact",) without them)
     material_names: tuple[str, ...] = ("contact",)
@@ -863,7 +863,6 @@ def resolve(cfg: Config) -> Resolved:
     th = math.radians(ch.angle)
     g = ch.gravity
     gvec = (g * math.sin(th), 0.0, -g * math.cos(th))
-    from .sizes import extremes
 
     m = p.reference_mass
     speed = impact_speed(cfg)
@@ -871,9 +870,7 @@ def resolve(cfg: Config) -> Resolved:
     mats = _materials(cfg, g, speed)
     pair, base, walls = mats.rows[0], mats.rows[1], (mats.rows[2] if cfg.walls.kind != "none" else None)
     tc = mats.contact_time
-    period_y = width
-    if walls is not None:
-        period_y = width + 2.0 * (extremes(p)[1] + skin)
+    period_y = width if walls is None else math.inf
     if cfg.run.dt == "auto":
         dt = DT_FRACTION * tc
     else:

@@ -1,11 +1,30 @@
-"""Geometry of the chute cell: periodic in x (down-slope) and y, the base plane at z = 0, free top."""
+"""Geometry of the chute cell: periodic in x (down-slope) and in y unless side walls bound it, the base plane at
+z = 0, free top.
 
+A period per axis: ``lx``, ``ly`` (m), where ``inf`` marks an axis that is not periodic (``config.Resolved.periodic``;
+y between side walls: ``Resolved.period_y = inf``).  Every minimum image, cell list and wrap takes the periods and
+nothing else about the boundaries: the half period of an aperiodic axis is infinite, so its separations are never
+shifted, with no branch of their own.
+"""
+
+import math
+
+import numpy as np
 from numba import njit
+
+
+def wrapped(positions: np.ndarray, lx: float, ly: float) -> np.ndarray:
+    """A copy of (N, 3) ``positions`` (m) with x in [0, lx) and y in [0, ly), each along a periodic axis only."""
+    pos = np.array(positions, dtype=float, copy=True)
+    for c, length in ((0, lx), (1, ly)):
+        if length < math.inf:
+            pos[:, c] %= length
+    return pos
 
 
 @njit(cache=True, inline="always")
 def minimum_image(dx, dy, lx, ly):
-    """(dx, dy) (m) shifted to the nearest periodic image in x and y.
+    """(dx, dy) (m) shifted to the nearest periodic image in x and y (an axis of period ``inf`` is not shifted).
 
     Valid for contacts because the cell is at least two diameters wide (Config refuses narrower ones), so at
     most one image of a sphere can touch another.  Positions are wrapped into the cell at every neighbour

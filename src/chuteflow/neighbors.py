@@ -96,11 +96,12 @@ class SummationPlan:
 
 @njit(cache=True)
 def wrap_positions(pos, image, lx, ly):
-    """Map x into [0, lx) and y into [0, ly), counting the image shifts."""
+    """Map x into [0, lx) and y into [0, ly), counting the image shifts; an axis of period ``inf`` (not
+    periodic) is left as it is."""
     for a in range(pos.shape[0]):
         for c, length in ((0, lx), (1, ly)):
             x = pos[a, c]
-            if x < 0.0 or x >= length:
+            if (x < 0.0 or x >= length) and length < math.inf:
                 k = math.floor(x / length)
                 x -= k * length
                 if x >= length:
@@ -114,9 +115,20 @@ def wrap_positions(pos, image, lx, ly):
 
 @njit(cache=True)
 def _cell_list(pos, cell_size, lx, ly):
+    """Cells of at least ``cell_size`` over the periods lx, ly in x and y; z (and an aperiodic y, period
+    ``inf``) spans the spheres' extent, the cell of a sphere beyond it clamped to the last."""
     n = pos.shape[0]
     ncx = max(1, int(lx / cell_size))
-    ncy = max(1, int(ly / cell_size))
+    ymin = 0.0
+    ey = ly
+    if ly == math.inf:  # not periodic: the spheres' extent, in cells of exactly cell_size
+        ymin = pos[0, 1]
+        ymax = pos[0, 1]
+        for a in range(n):
+            ymin = min(ymin, pos[a, 1])
+            ymax = max(ymax, pos[a, 1])
+        ey = max(ymax - ymin, cell_size)
+    ncy = max(1, int(ey / cell_size))
     zmin = pos[0, 2]
     zmax = pos[0, 2]
     for a in range(n):
@@ -129,13 +141,13 @@ def _cell_list(pos, cell_size, lx, ly):
         ncz = cap
         cz = (zmax - zmin) / (ncz - 1) * (1.0 + 1e-12)
     wx = lx / ncx
-    wy = ly / ncy
+    wy = ey / ncy
     cell = np.empty((n, 3), dtype=np.int32)
     ncell = ncx * ncy * ncz
     counts = np.zeros(ncell + 1, dtype=np.int64)
     for a in range(n):
         ix = min(int(pos[a, 0] / wx), ncx - 1)
-        iy = min(int(pos[a, 1] / wy), ncy - 1)
+        iy = min(int((pos[a, 1] - ymin) / wy), ncy - 1)
         iz = min(int((pos[a, 2] - zmin) / cz), ncz - 1)
         ix = max(ix, 0)
         iy = max(iy, 0)
@@ -166,12 +178,13 @@ def _stencil(n):
 
 
 @njit(cache=True, inline="always")
-def _periodic(c, n):
-    """Cell index c (one cell beyond either end at most) mapped into 0 .. n-1 of a periodic direction."""
+def _periodic(c, n, periodic):
+    """Cell index c (one cell beyond either end at most) mapped into 0 .. n-1 of a periodic direction; -1 for
+    a cell beyond the ends of an aperiodic one (no such cell)."""
     if c < 0:
-        return c + n
+        return c + n if periodic else -1
     if c >= n:
-        return c - n
+        return c - n if periodic else -1
     return c
 
 
@@ -203,7 +216,8 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
     n = pos.shape[0]
     cap = out.shape[1] - 1  # the last column is scratch (see _take)
     sx = _stencil(ncx)
-    sy = _stencil(ncy)
+    py = ly < math.inf
+    sy = _stencil(ncy) if py else np.array([-1, 0, 1])
     for i in prange(n):
         k = 0
         xi = pos[i, 0]
@@ -220,13 +234,16 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, 
             if iz < 0 or iz >= ncz:
                 continue
             for oy in sy:
-                row = (iz * ncy + _periodic(cy + oy, ncy)) * ncx
+                cyy = _periodic(cy + oy, ncy, py)
+                if cyy < 0:
+                    continue
+                row = (iz * ncy + cyy) * ncx
                 if inner:
                     k = _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi,
                               ri, fi, lx, ly, out, k, cap)
                 else:
                     for ox in sx:
-                        c = row + _periodic(cx + ox, ncx)
+                        c = row + _periodic(cx + ox, ncx, True)
                         k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, fi, lx,
                                   ly, out, k, cap)
         found[i] = k

@@ -21,6 +21,7 @@ with ``repr`` (exact).
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -32,14 +33,16 @@ COLUMNS = ("id1", "id2", "overlap", "fnx", "fny", "fnz", "ftx", "fty", "ftz", "f
 
 
 def contact_table(positions, radii, ids, pair_i, pair_j, pair_force, length: float, width: float) -> np.ndarray:
-    """(P, 11) rows of :data:`COLUMNS` for the pairs with a non-zero force."""
+    """(P, 11) rows of :data:`COLUMNS` for the pairs with a non-zero force; ``length``, ``width``: the periods
+    in x and y (m; inf: not periodic, :mod:`chuteflow.geometry`)."""
     pos = np.asarray(positions, dtype=float)
     pf = np.asarray(pair_force, dtype=float)
     on = np.any(pf != 0.0, axis=1)
     i, j, f = np.asarray(pair_i)[on], np.asarray(pair_j)[on], pf[on]
     d = pos[j] - pos[i]
-    d[:, 0] -= length * np.round(d[:, 0] / length)
-    d[:, 1] -= width * np.round(d[:, 1] / width)
+    for c, period in ((0, length), (1, width)):  # the minimum image along each periodic axis (inf: none)
+        if period < math.inf:
+            d[:, c] -= period * np.round(d[:, c] / period)
     dist = np.linalg.norm(d, axis=1)
     k = d / np.where(dist > 0, dist, 1.0)[:, None]
     fk = np.einsum("ij,ij->i", f, k)

@@ -29,7 +29,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ..geometry import separation
+from ..geometry import separation, wrapped
 from ..neighbors import within
 
 
@@ -160,14 +160,12 @@ class Steinhardt:
         nnb = np.zeros(n, dtype=np.int64)
         nbond = np.zeros(n, dtype=np.int64)
         if n:
-            wrapped = pos.copy()
-            wrapped[:, 0] %= lx
-            wrapped[:, 1] %= ly
-            start, nbr = within(wrapped, self.r_max, lx, ly)
-            _qlm(wrapped, lx, ly, self.l, self._norm, start, nbr, qre, qim, nnb)
+            inside = wrapped(pos, lx, ly)
+            start, nbr = within(inside, self.r_max, lx, ly)
+            _qlm(inside, lx, ly, self.l, self._norm, start, nbr, qre, qim, nnb)
             mag2 = qre[:, 0] ** 2 + qim[:, 0] ** 2 + 2.0 * np.sum(qre[:, 1:] ** 2 + qim[:, 1:] ** 2, axis=1)
             qlmag = np.sqrt(mag2)  # |q_l| in the normalisation of s_ij
-            _bonds(wrapped, lx, ly, qre, qim, qlmag, self.bond_threshold, start, nbr, nbond)
+            _bonds(inside, lx, ly, qre, qim, qlmag, self.bond_threshold, start, nbr, nbond)
             ql = np.sqrt(4.0 * math.pi / (2 * self.l + 1) * mag2)
         else:
             ql = np.zeros(0)

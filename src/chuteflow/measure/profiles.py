@@ -44,6 +44,7 @@ import numpy as np
 import xarray as xr
 from numba import njit
 
+from ..geometry import minimum_image
 from .contacts import contact_counts
 from .order import Steinhardt
 
@@ -147,10 +148,7 @@ def _contact_stress(pos, pair_i, pair_j, pf, base_force, lx, ly, lo, dz, nb, out
             continue
         i = pair_i[p]
         j = pair_j[p]
-        dx = pos[i, 0] - pos[j, 0]
-        dx -= lx * np.rint(dx / lx)
-        dy = pos[i, 1] - pos[j, 1]
-        dy -= ly * np.rint(dy / ly)
+        dx, dy = minimum_image(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1], lx, ly)
         l[0] = dx
         l[1] = dy
         l[2] = pos[i, 2] - pos[j, 2]

@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry import wrapped
+
 
 @dataclass(frozen=True)
 class Snapshot:
@@ -24,7 +26,7 @@ class Snapshot:
     masses: np.ndarray  # (N,) kg
     inertia: np.ndarray  # (N,) kg m^2
     frozen: np.ndarray  # (N,) bool
-    box: tuple[float, float]  # (L_x, L_y) m: the periods of the minimum image
+    box: tuple[float, float]  # (L_x, L_y) m: the periods of the minimum image (L_y = inf between side walls)
     pair_i: np.ndarray  # (P,) int
     pair_j: np.ndarray  # (P,) int
     pair_force: np.ndarray  # (P, 3) N, force on i, zero out of contact
@@ -43,9 +45,7 @@ class Snapshot:
         """Arrays in the simulation's internal particle order, consistent with its contact table."""
         pl = sim.pairs
         lx, ly = float(sim.params.length), float(sim.params.period_y)
-        pos = sim.pos.copy()
-        pos[:, 0] %= lx
-        pos[:, 1] %= ly
+        pos = wrapped(sim.pos, lx, ly)
         vel, omg = sim.synchronous_velocities()
         pf = pl.pair_force.copy()
         base = None
