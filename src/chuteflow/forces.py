@@ -282,15 +282,15 @@ def wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, b, w, ax, sd, at, k, a, 
 
 
 @njit(cache=True, fastmath={"contract"})
-def side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, wal, a, spc, pos, vel, omg, mass, ra, dt, dt_disp, kick,
-               totals):
+def side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, axis, side, at, normal, column, a, spc, pos, vel, omg, mass,
+               ra, dt, dt_disp, kick, whist, wforce, totals):
     """:func:`wall_contact` for every wall of the table after the plane (row 0), in table order.  Not inlined
     into ``gather``: numba's parfor pass fails ("unexpected cycle in lookup()") on this loop inside its prange,
     and a call per sphere-step is paid only by runs with side walls."""
-    for w in range(1, wal.axis.shape[0]):
-        totals = wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix[spc[a], wal.column[w]], w, wal.axis[w],
-                              wal.side[w], wal.at[w], (wal.normal[w, 0], wal.normal[w, 1], wal.normal[w, 2]), a, pos,
-                              vel, omg, mass, ra, dt, dt_disp, kick, wal.hist, wal.force, totals)
+    for w in range(1, axis.shape[0]):
+        totals = wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix[spc[a], column[w]], w, axis[w], side[w], at[w],
+                              (normal[w, 0], normal[w, 1], normal[w, 2]), a, pos, vel, omg, mass, ra, dt, dt_disp, kick,
+                              whist, wforce, totals)
     return totals
 
 
@@ -327,12 +327,15 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                                                          sph.reciprocal, sph.frozen, sph.spc)
     force, torque, energy, x_ref = sph.force, sph.torque, sph.energy, sph.x_ref
     acc, cross_target_start = plan.acc, plan.cross_target_start
-    wforce = wal.force
+    # the wall table's arrays, taken apart once: inside the prange the kernel must not reach one array by two
+    # names (the table and a field of it), or a store through one may be lost (seen: the plane's rolling history)
+    waxis, wside, wat, wnormal, wcolumn, whist, wforce = wal.axis, wal.side, wal.at, wal.normal, wal.column, \
+        wal.hist, wal.force
     pn, pt, mix = prm.pn, prm.pt, prm.mix
     n = pos.shape[0]
     nw = wforce.shape[0]
     dmax = 0.0
-    plane_column = wal.column[0]
+    plane_column = wcolumn[0]
     for a in prange(n):
         fx = acc[a, 0]
         fy = acc[a, 1]
@@ -372,11 +375,11 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
             tz *= ra
             # the base plane, row 0 (z = 0, k = -z, the base's species column), with its constants
             totals = wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix[spc[a], plane_column], 0, 2, -1.0, 0.0,
-                                  (0.0, 0.0, -1.0), a, pos, vel, omg, mass, ra, dt, dt_disp, kick, wal.hist, wforce,
+                                  (0.0, 0.0, -1.0), a, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce,
                                   (fx, fy, fz, tx, ty, tz, dn, dtan))
             if nw > 1:
-                totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, wal, a, spc, pos, vel, omg, mass, ra,
-                                    dt, dt_disp, kick, totals)
+                totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, waxis, wside, wat, wnormal, wcolumn, a,
+                                    spc, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce, totals)
             fx, fy, fz, tx, ty, tz, dn, dtan = totals
             energy[a, 1] += dn
             energy[a, 2] += dtan
