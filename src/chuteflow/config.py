@@ -395,6 +395,8 @@ class Run(_Section):
     ``dt`` is ``"auto"`` (t_c/100) or seconds (at most t_c/10).  ``orientations`` integrates every sphere's
     orientation quaternion (the paper's integrator); a sphere's motion does not depend on it, so ``false``
     only leaves the orientations at their start (as LAMMPS's ``fix nve/sphere``) and saves ~15 % of a step.
+    ``engine`` is ``"cpu"`` (numba threads) or ``"gpu"`` (one NVIDIA GPU through numba.cuda, :mod:`chuteflow.gpu`:
+    the same laws and outputs, results equal to the CPU engine's to round-off; it may change on resume).
     """
 
     duration: Positive | None = 12.0
@@ -405,6 +407,7 @@ class Run(_Section):
     steady_window: Positive = 0.5
     stop_early: bool = True
     orientations: bool = True
+    engine: Literal["cpu", "gpu"] = "cpu"
 
 
 class Output(_Section):

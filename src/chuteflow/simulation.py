@@ -80,6 +80,7 @@ class Simulation:
         self.plan: neighbors.SummationPlan | None = None
         self.rebuilds = 0
         self.wall_time = 0.0
+        self._gpu = self._gpu_engine()  # refuses a GPU run where none can run, before anything else
         self._rebuild()
         self._check_overlaps()
         self._start()
@@ -194,7 +195,16 @@ class Simulation:
         sim.pn, sim.pt = sim._parameter_rows(p)
         sim.block_axis = neighbors.block_axis(p.length, p.width, sim.n_mobile, p.diameter)
         sim.pairs = pl
+        sim._gpu = sim._gpu_engine()
         return sim
+
+    def _gpu_engine(self):
+        """The GPU engine (:mod:`chuteflow.gpu`) with ``run.engine = "gpu"``, else None."""
+        if self.config.run.engine != "gpu":
+            return None
+        from .gpu.engine import CudaEngine
+
+        return CudaEngine(self)
 
     def _parameter_rows(self, p: Resolved) -> tuple[np.ndarray, np.ndarray]:
         """The kernels' parameter rows (``Resolved.rows``: with one material 0 the sphere pairs, 1 the base
@@ -395,6 +405,11 @@ class Simulation:
                 callback(self)
 
     def _advance(self, steps: int) -> None:
+        if self._gpu is not None:
+            t0 = time.perf_counter()
+            self._gpu.advance(steps)
+            self.wall_time += time.perf_counter() - t0
+            return
         p = self.params
         gx, gy, gz = p.gravity
         half_skin2 = (0.5 * p.skin) ** 2

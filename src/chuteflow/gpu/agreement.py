@@ -1,0 +1,111 @@
+"""The GPU engine against the CPU engine from one start: their largest differences after the same steps.
+
+    NUMBA_ENABLE_CUDASIM=1 python -m chuteflow.gpu.agreement walton 300     # without a GPU: the CUDA simulator
+    python -m chuteflow.gpu.agreement linear-rolling-walls 300              # on a GPU
+
+Prints one JSON object: for each array (positions, velocities, angular velocities, orientations, forces,
+torques, energies, pair and wall histories, pair and wall forces) the largest absolute difference and the
+largest magnitude, and the number of touching pairs and wall contacts (so a check cannot pass on a bed with
+nothing to compare).  Used by ``tests/gpu/test_engine.py`` and ``benchmarks/gpu.py``.
+
+The beds (:func:`bed`) are small and start in collision: spheres on a lattice a few per cent of a diameter
+apart, moving at random at ~sqrt(g d) over a frozen base or the flat plane, so pairs, the plane, frozen
+spheres, the side walls and the rolling springs all load and unload within a few contact times.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from ..config import Config
+from ..simulation import Simulation
+
+D = 1e-3
+#: the model cases: contact laws and boundaries
+CASES = {
+    "walton": {"base": {"kind": "frozen"}},
+    "linear-rolling-walls": {"contact": {"normal": "linear", "tangential": "linear-history", "rolling": "sds",
+                                         "rolling_friction": 0.1},
+                             "walls": {"kind": "flat", "friction": 0.3}, "base": {"kind": "frozen"}},
+    "hertz-mindlin": {"contact": {"normal": "hertz", "tangential": "mindlin", "youngs_modulus": 1e7,
+                                  "poisson": 0.3}},
+}
+
+
+def bed(case: str, engine: str, n_side: int = 3, layers: int = 2, seed: int = 0) -> Simulation:
+    """``n_side`` x ``n_side`` x ``layers`` spheres 1.005 d apart in a 3.2 d cell (spread across it, 0.005 d
+    from each side wall, with walls), 0.005 d above the base, at random velocities: contacts within ~50 steps."""
+    data = {"chute": {"length": 3.2 * D, "width": 3.2 * D, "angle": 25.0}, "run": {"engine": engine},
+            "particles": {"per_area": 1.0}}
+    for section, fields in CASES[case].items():
+        data.setdefault(section, {}).update(fields)
+    cfg = Config.from_dict(data)
+    p = cfg.resolved()
+    rng = np.random.default_rng(seed)
+    g = np.arange(n_side) * 1.005 * D + 0.55 * D
+    gy = np.linspace(0.505 * D, p.width - 0.505 * D, n_side) if cfg.walls.kind != "none" else g  # at the walls
+    floor = p.base_diameter if cfg.base.kind == "frozen" else 0.0
+    z = floor + 0.505 * D + np.arange(layers) * 1.005 * D
+    pos = np.array([(x, y, zz) for zz in z for y in gy for x in g])
+    vel = rng.normal(0.0, np.sqrt(9.81 * D), pos.shape)
+    omg = rng.normal(0.0, 30.0, pos.shape)
+    frozen = np.zeros(len(pos), dtype=bool)
+    if cfg.base.kind == "frozen":  # a square frozen layer under the lattice, sphere for sphere
+        base = np.array([(x, y, 0.5 * p.base_diameter) for y in gy for x in g])
+        pos = np.concatenate([base, pos])
+        vel = np.concatenate([np.zeros_like(base), vel])
+        omg = np.concatenate([np.zeros_like(base), omg])
+        frozen = np.concatenate([np.ones(len(base), dtype=bool), frozen])
+    radii = np.where(frozen, 0.5 * p.base_diameter, 0.5 * D)
+    return Simulation.from_arrays(cfg, pos, vel, omg, frozen=frozen, radii=radii)
+
+
+def differences(a: Simulation, b: Simulation) -> dict:
+    """Largest |a - b| and largest |a| of every state array of two runs of one bed."""
+    out = {}
+    arrays = {name: (getattr(a, name), getattr(b, name)) for name in
+              ("pos", "vel", "omg", "quat", "force", "torque", "energy")}
+    arrays.update(history=(a.pairs.history, b.pairs.history), pair_force=(a.pairs.pair_force, b.pairs.pair_force),
+                  wall_hist=(a.walls.hist, b.walls.hist), wall_force=(a.walls.force, b.walls.force))
+    for name, (x, y) in arrays.items():
+        same = x.shape == y.shape
+        out[name] = {"diff": float(np.abs(x - y).max()) if same and x.size else (0.0 if same else None),
+                     "scale": float(np.abs(x).max()) if x.size else 0.0}
+    out["touching_pairs"] = int(np.count_nonzero(np.any(a.pairs.pair_force != 0.0, axis=1)))
+    out["wall_contacts"] = np.count_nonzero(np.any(a.walls.force != 0.0, axis=2), axis=1).tolist()  # per wall
+    return out
+
+
+def compare(case: str, steps: int, chunk: int | None = None) -> dict:
+    """Both engines ``steps`` steps from the same start (in chunks of ``chunk``, default one), and the
+    differences; also the most pairs in contact and wall contacts seen at any chunk's end."""
+    a, b = bed(case, "cpu"), bed(case, "gpu")
+    most_pairs, most_walls = 0, [0] * a.walls.count
+    left = steps
+    while left > 0:
+        k = min(left, chunk or steps)
+        a.run(steps=k)
+        b.run(steps=k)
+        d = differences(a, b)
+        most_pairs = max(most_pairs, d["touching_pairs"])
+        most_walls = [max(m, c) for m, c in zip(most_walls, d["wall_contacts"], strict=True)]
+        left -= k
+    d.update(case=case, steps=steps, spheres=int(a.pos.shape[0]), rebuilds=[a.rebuilds, b.rebuilds],
+             most_touching_pairs=most_pairs, most_wall_contacts=most_walls, device=b._gpu.device)
+    return d
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    case = argv[0] if argv else "walton"
+    steps = int(argv[1]) if len(argv) > 1 else 300
+    chunk = int(argv[2]) if len(argv) > 2 else 25
+    print(json.dumps(compare(case, steps, chunk)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

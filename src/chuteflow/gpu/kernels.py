@@ -1,0 +1,291 @@
+"""Device kernels of the GPU engine: one thread per sphere, no atomics, the same contact laws.
+
+Determinism without float atomics (issue 15): each sphere sums its own contacts, in the fixed order of its
+row of a *full* neighbour list (every pair of the half list :class:`chuteflow.neighbors.ContactTable` listed
+under both spheres, by partner index), then its walls (:mod:`chuteflow.walls`, table order).  A pair is
+evaluated by both of its spheres from the same inputs in the same orientation (i -> j of the half list, as
+``forces.pair_forces`` does), so both get bit-identical forces and each keeps its own side:
+F on i, -F on j; torques r_i k x T and r_j k x T (plus a rolling law's M, -M).  The pair's history is owned by
+one side, i (j when i is frozen): both read the history of the last step (``hist_old``), only the owner writes
+the new one (``hist_new``), so no thread reads what another writes in the same launch; the engine swaps the two
+buffers every step.  Every launch of the same state gives the same bits, on any device and block size.
+
+The physics is that of the CPU kernels (``forces.pair_forces`` and ``forces.gather``, whose docstrings give
+the geometry and the energy book-keeping, Walton 1993 section 2.2): the same ``contact.dispatch`` functions of
+scalars, called with a per-thread copy of a contact's history (a local array; CUDA device functions take no
+global arrays from the simulator), and ``integrate.advance`` / ``integrate.rotate`` for the step.  The sums run
+in another order than the CPU engine's blocks, so the two engines agree to round-off, not bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import cuda, float64
+
+from ..contact.dispatch import ROLLING_NONE, contact, rolling_contact, rolling_energy, tangential_energy
+from ..geometry import minimum_image
+from ..integrate import advance, rotate
+
+#: the widest contact history of any registered law pair, rolling included (``ContactModel.history``)
+HIST_MAX = 12
+
+
+@cuda.jit(device=True, inline=True)
+def _load(src, row, h, nhist):
+    for c in range(nhist):
+        h[0, c] = src[row, c]
+
+
+@cuda.jit(device=True, inline=True)
+def _store(h, dst, row, nhist):
+    for c in range(nhist):
+        dst[row, c] = h[0, c]
+
+
+@cuda.jit
+def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, spc, start, entry, pair_i, pair_j,
+           hist_old, hist_new, touch_old, touch_new, pf, record, waxis, wside, wat, wnormal, wcolumn, whist, wforce,
+           pn, pt, mix, lx, ly, dt, dt_disp, force, torque, energy):
+    """Sphere a = thread's contact force F^n (N), torque (N m) and dissipation (J) at the current positions.
+
+    ``start``/``entry``: the full list (sphere a's pairs are ``entry[start[a]:start[a + 1]]``, indices of the
+    half table ``pair_i``, ``pair_j``); ``hist_old`` -> ``hist_new`` and ``touch_old`` -> ``touch_new`` as the
+    module docstring says; with ``record``, the owner writes the pair's force on i to ``pf`` and each wall's
+    force on a goes to ``wforce[w, a]`` (zero out of contact).  Walls: ``waxis``, ``wside``, ``wat``,
+    ``wnormal``, ``wcolumn`` (:class:`chuteflow.state.Walls`), histories ``whist`` (row w N + a, owned by a).
+    """
+    a = cuda.grid(1)
+    if a >= n:
+        return
+    nw = waxis.shape[0]
+    if frozen[a]:
+        for c in range(3):
+            force[a, c] = 0.0
+            torque[a, c] = 0.0
+        for w in range(nw):
+            for c in range(3):
+                wforce[w, a, c] = 0.0
+        return  # a frozen sphere owns no pair (its free partner does) and meets no wall
+    h = cuda.local.array((1, HIST_MAX), float64)
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    tx = 0.0
+    ty = 0.0
+    tz = 0.0
+    dn = 0.0
+    dtan = 0.0
+    for q in range(start[a], start[a + 1]):
+        p = entry[q]
+        i = pair_i[p]
+        j = pair_j[p]
+        fi = frozen[i]
+        fj = frozen[j]
+        mine = i == a  # a is the pair's i; else its j
+        owner = mine if not fi else not mine
+        s = mix[spc[i], spc[j]]
+        if fi:
+            share_i = 0.0
+            share_j = 1.0
+        elif fj:
+            share_i = 1.0
+            share_j = 0.0
+        else:
+            share_i = 0.5
+            share_j = 0.5
+        share = share_i if mine else share_j
+        dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+        dz = pos[j, 2] - pos[i, 2]
+        ri = rad[i]
+        rj = rad[j]
+        rs = ri + rj
+        r2 = dx * dx + dy * dy + dz * dz
+        pt8 = (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3], pt[s, 4], pt[s, 5], pt[s, 6], pt[s, 7])
+        if not r2 < rs * rs:
+            if touch_old[p]:  # the contact ended since the last step: its spring's energy is booked (pair_forces)
+                _load(hist_old, p, h, nhist)
+                e = tangential_energy(tlaw, pt8, h, 0, tcol)
+                if rlaw != ROLLING_NONE:
+                    e += rolling_energy(rlaw, pt8[4], h, 0, nhist - 3)
+                dtan += share * e
+            if owner:
+                touch_new[p] = 0
+                for c in range(nhist):
+                    hist_new[p, c] = 0.0
+                if record:
+                    for c in range(3):
+                        pf[p, c] = 0.0
+            continue
+        _load(hist_old, p, h, nhist)
+        r = math.sqrt(r2)
+        inv = 1.0 / r
+        kx = dx * inv
+        ky = dy * inv
+        kz = dz * inv
+        wx = ri * omg[i, 0] + rj * omg[j, 0]
+        wy = ri * omg[i, 1] + rj * omg[j, 1]
+        wz = ri * omg[i, 2] + rj * omg[j, 2]
+        vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
+        vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
+        vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
+        if fi:
+            m_eff = mass[j]
+        elif fj:
+            m_eff = mass[i]
+        else:
+            mi = mass[i]
+            mj = mass[j]
+            m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+        cfx, cfy, cfz, cx, cy, cz, cdn, cdt = contact(nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
+                                                      (pt8[0], pt8[1], pt8[2], pt8[3]), rs - r, kx, ky, kz, vrx, vry,
+                                                      vrz, m_eff, ri, rj, dt, dt_disp, h, 0)
+        cx_j = cx
+        cy_j = cy
+        cz_j = cz
+        if rlaw != ROLLING_NONE:  # torques M on i, -M on j; stored divided by each radius, as pair_forces does
+            mx, my, mz, lr = rolling_contact(rlaw, pt8, kx, ky, kz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1],
+                                             omg[i, 2] - omg[j, 2], ri * rj / rs, -(cfx * kx + cfy * ky + cfz * kz),
+                                             dt_disp, h, 0, nhist - 3)
+            cdt += lr
+            ai = 1.0 / ri
+            aj = 1.0 / rj
+            cx_j = cx - mx * aj
+            cy_j = cy - my * aj
+            cz_j = cz - mz * aj
+            cx += mx * ai
+            cy += my * ai
+            cz += mz * ai
+        if mine:
+            fx += cfx
+            fy += cfy
+            fz += cfz
+            tx += cx
+            ty += cy
+            tz += cz
+        else:
+            fx -= cfx
+            fy -= cfy
+            fz -= cfz
+            tx += cx_j
+            ty += cy_j
+            tz += cz_j
+        dn += share * cdn
+        dtan += share * cdt
+        if owner:
+            touch_new[p] = 1
+            _store(h, hist_new, p, nhist)
+            if record:
+                pf[p, 0] = cfx
+                pf[p, 1] = cfy
+                pf[p, 2] = cfz
+    ra = rad[a]
+    tx *= ra
+    ty *= ra
+    tz *= ra
+    for w in range(nw):  # the walls, as forces.wall_contact: the plane first
+        ax = waxis[w]
+        sd = wside[w]
+        overlap = (sd * pos[a, ax] + ra) - sd * wat[w]
+        b = mix[spc[a], wcolumn[w]]
+        row = w * n + a
+        pt8 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
+        _load(whist, row, h, nhist)
+        if overlap > 0.0:
+            kx = wnormal[w, 0]
+            ky = wnormal[w, 1]
+            kz = wnormal[w, 2]
+            vrx = -vel[a, 0] - ra * (omg[a, 1] * kz - omg[a, 2] * ky)
+            vry = -vel[a, 1] - ra * (omg[a, 2] * kx - omg[a, 0] * kz)
+            vrz = -vel[a, 2] - ra * (omg[a, 0] * ky - omg[a, 1] * kx)
+            bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3]),
+                                                          (pt8[0], pt8[1], pt8[2], pt8[3]), overlap, kx, ky, kz, vrx,
+                                                          vry, vrz, mass[a], ra, 0.0, dt, dt_disp, h, 0)
+            fx += bfx
+            fy += bfy
+            fz += bfz
+            if record:
+                wforce[w, a, 0] = bfx
+                wforce[w, a, 1] = bfy
+                wforce[w, a, 2] = bfz
+            tx += ra * cx
+            ty += ra * cy
+            tz += ra * cz
+            dn += bdn
+            dtan += bdt
+            if rlaw != ROLLING_NONE:
+                mx, my, mz, lr = rolling_contact(rlaw, pt8, kx, ky, kz, omg[a, 0], omg[a, 1], omg[a, 2], ra,
+                                                 -(bfx * kx + bfy * ky + bfz * kz), dt_disp, h, 0, nhist - 3)
+                tx += mx
+                ty += my
+                tz += mz
+                dtan += lr
+            _store(h, whist, row, nhist)
+        else:  # off the wall: the history goes, with the energy its spring still held (forces.release)
+            if (h[0, tcol] != 0.0) or (h[0, tcol + 1] != 0.0) or (h[0, tcol + 2] != 0.0):
+                dtan += tangential_energy(tlaw, pt8, h, 0, tcol)
+            if rlaw != ROLLING_NONE:
+                dtan += rolling_energy(rlaw, pt8[4], h, 0, nhist - 3)
+            for c in range(nhist):
+                whist[row, c] = 0.0
+            if record:
+                for c in range(3):
+                    wforce[w, a, c] = 0.0
+    force[a, 0] = fx
+    force[a, 1] = fy
+    force[a, 2] = fz
+    torque[a, 0] = tx
+    torque[a, 1] = ty
+    torque[a, 2] = tz
+    energy[a, 1] += dn
+    energy[a, 2] += dtan
+
+
+@cuda.jit
+def kick_drift(n, pos, vel, omg, quat, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, ux, uy, uz,
+               energy, turn, half_skin2, flag):
+    """One leap-frog kick and drift of each free sphere (``integrate.advance``), the turn of its orientation by
+    the new half-step angular velocity (``integrate.rotate``; ``turn`` as ``integrate.turn_mode``: 2 also
+    renormalises), and the skin check: ``flag[0]`` = 1 when any sphere moved more than half the skin relative to
+    the common drift u (m) since the last rebuild."""
+    a = cuda.grid(1)
+    if a >= n:
+        return
+    if frozen[a]:
+        d2 = ux * ux + uy * uy + uz * uz
+    else:
+        vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2],
+                                               force[a, 0], force[a, 1], force[a, 2], torque[a, 0], torque[a, 1],
+                                               torque[a, 2], mass[a], reciprocal[a, 0], reciprocal[a, 1], gx, gy, gz,
+                                               dt)
+        vel[a, 0] = vx
+        vel[a, 1] = vy
+        vel[a, 2] = vz
+        energy[a, 0] += work
+        x = pos[a, 0] + vx * dt
+        y = pos[a, 1] + vy * dt
+        z = pos[a, 2] + vz * dt
+        pos[a, 0] = x
+        pos[a, 1] = y
+        pos[a, 2] = z
+        omg[a, 0] = wx
+        omg[a, 1] = wy
+        omg[a, 2] = wz
+        ex = x - x_ref[a, 0] - ux
+        ey = y - x_ref[a, 1] - uy
+        ez = z - x_ref[a, 2] - uz
+        d2 = ex * ex + ey * ey + ez * ez
+        if turn:
+            qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], wx, wy, wz, dt)
+            if turn == 2:
+                inv = 1.0 / math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+                qw *= inv
+                qx *= inv
+                qy *= inv
+                qz *= inv
+            quat[a, 0] = qw
+            quat[a, 1] = qx
+            quat[a, 2] = qy
+            quat[a, 3] = qz
+    if d2 > half_skin2:
+        flag[0] = 1
