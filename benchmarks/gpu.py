@@ -1,0 +1,101 @@
+"""The GPU engine (``run.engine = "gpu"``, issue 15 item 2): particle-steps/s on the chute bench bed, and its
+agreement with the CPU engine.
+
+    python benchmarks/gpu.py                               # 1e5, 1e6 and 1e7 spheres, linear model, 200 steps
+    python benchmarks/gpu.py --sizes 1e5 --steps 500 --json gpu.json
+    NUMBA_ENABLE_CUDASIM=1 python benchmarks/gpu.py --sizes 1e3 --steps 5 --agree-steps 5   # smoke test, no GPU
+
+The bed is ``throughput.py``'s (``_beds.py``: LAMMPS ``bench/in.chute``'s model in reduced units, a settled
+flowing 10 d x 5 d tile of 1,033 spheres tiled to the size; particle-steps/s counts every sphere, as LAMMPS
+counts atoms).  Each size: the Simulation is built (host), ``--warm`` steps run (device compile and first
+transfers), then ``--steps`` steps are timed, rebuilds included (the neighbour list is rebuilt on the host and
+the state moved both ways: their share is printed).  Agreement: the smallest size is also run by the CPU engine
+from the same start for ``--agree-steps`` steps, and the largest difference of positions and velocities over
+their scale is printed (the engines sum in different orders: round-off, ~1e-13 in ``tests/gpu``).
+
+Ensemble mode (many small cells in one launch, for the Walton study's 124-4,000-sphere cases) is not built:
+the study's cases run one after another, so this prints no ensemble figure.  Target (issue 15): >= 5e8
+particle-steps/s at 1e6 spheres on one H100.  Without a GPU (and without the simulator) it says so and exits 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+
+def bed_of(n: int):
+    import _beds
+
+    unit = _beds.developed_tile()
+    tx, ty = _beds.grid_for(n, unit)
+    return _beds.tile(unit, tx, ty)
+
+
+def simulation(bed: dict, engine: str):
+    import _beds
+
+    cfg = _beds.bed_config(bed, model="linear").with_overrides([f"run.engine={engine}"])
+    return _beds.start(cfg, bed)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--sizes", type=lambda s: [int(float(x)) for x in s.split(",")], default=[10**5, 10**6, 10**7])
+    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--warm", type=int, default=20)
+    ap.add_argument("--agree-steps", type=int, default=100)
+    ap.add_argument("--json", type=Path, default=None)
+    args = ap.parse_args(argv)
+
+    from chuteflow.gpu.engine import available
+
+    ok, device = available()
+    if not ok:
+        print(f"benchmarks/gpu.py: {device}; run it on a machine with an NVIDIA GPU "
+              "(or with NUMBA_ENABLE_CUDASIM=1 as a smoke test)")
+        return 2
+    print(f"GPU engine on {device}; linear model, chute bench bed")
+    rows = []
+    for n in args.sizes:
+        bed = bed_of(n)
+        t0 = time.perf_counter()
+        sim = simulation(bed, "gpu")
+        built = time.perf_counter() - t0
+        sim.run(steps=args.warm)
+        r0, t0 = sim.rebuilds, time.perf_counter()
+        sim.run(steps=args.steps)
+        wall = time.perf_counter() - t0
+        count = sim.pos.shape[0]
+        rate = count * args.steps / wall
+        row = dict(spheres=count, steps=args.steps, wall_s=wall, rate=rate, rebuilds=sim.rebuilds - r0,
+                   build_s=built)
+        rows.append(row)
+        print(f"N = {count:>9,}: {rate:.3g} particle-steps/s ({wall:.2f} s for {args.steps} steps, "
+              f"{row['rebuilds']} rebuilds on the host; built in {built:.1f} s)", flush=True)
+    agreement = None
+    if args.agree_steps > 0:
+        import numpy as np
+
+        bed = bed_of(min(args.sizes))
+        a, b = simulation(bed, "cpu"), simulation(bed, "gpu")
+        a.run(steps=args.agree_steps)
+        b.run(steps=args.agree_steps)
+        agreement = {name: float(np.abs(getattr(a, name) - getattr(b, name)).max() / np.abs(getattr(a, name)).max())
+                     for name in ("pos", "vel", "omg")}
+        print(f"agreement with the CPU engine after {args.agree_steps} steps (N = {a.pos.shape[0]:,}), largest "
+              "difference / scale: " + ", ".join(f"{k} {v:.1e}" for k, v in agreement.items()))
+    print("ensemble mode: not built (the Walton study's cases run one after another)")
+    if args.json:
+        args.json.write_text(json.dumps(dict(device=device, sizes=rows, agreement=agreement), indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
