@@ -30,6 +30,30 @@ from .geometry import minimum_image, separation
 from .integrate import advance, store_advanced, turn_block
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def pair_kinematics(dx, dy, dz, ri, rj, vix, viy, viz, vjx, vjy, vjz, wix, wiy, wiz, wjx, wjy, wjz):
+    """A pair's distance r (m), unit vector k from i to j, and the velocity of j's surface relative to i's at
+    the contact, v_rel = v_j - v_i - (r_i omega_i + r_j omega_j) x k (m/s; module docstring), from the
+    separation x_j - x_i = (dx, dy, dz) (m).  One definition for every engine (``gpu.kernels`` too)."""
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    inv = 1.0 / r
+    kx = dx * inv
+    ky = dy * inv
+    kz = dz * inv
+    wx = ri * wix + rj * wjx
+    wy = ri * wiy + rj * wjy
+    wz = ri * wiz + rj * wjz
+    return (r, kx, ky, kz, vjx - vix - (wy * kz - wz * ky), vjy - viy - (wz * kx - wx * kz),
+            vjz - viz - (wx * ky - wy * kx))
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def wall_velocity(vx, vy, vz, wx, wy, wz, ra, kx, ky, kz):
+    """The velocity of a wall at rest relative to the surface of a sphere (velocity v, spin omega, radius r_a)
+    touching it, k from the sphere's centre to the wall: v_rel = -v - r_a omega x k (m/s)."""
+    return (-vx - ra * (wy * kz - wz * ky), -vy - ra * (wz * kx - wx * kz), -vz - ra * (wx * ky - wy * kx))
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn):
     """Evaluate every listed pair of the contact table ``tab``, block by block (``plan``), and add its force
@@ -139,17 +163,9 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
             ri = rad[i]
             rj = rad[j]
             rs = ri + rj
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            inv = 1.0 / r
-            kx = dx * inv
-            ky = dy * inv
-            kz = dz * inv
-            wx = ri * omg[i, 0] + rj * omg[j, 0]
-            wy = ri * omg[i, 1] + rj * omg[j, 1]
-            wz = ri * omg[i, 2] + rj * omg[j, 2]
-            vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
-            vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
-            vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
+            r, kx, ky, kz, vrx, vry, vrz = pair_kinematics(dx, dy, dz, ri, rj, vel[i, 0], vel[i, 1], vel[i, 2],
+                                                           vel[j, 0], vel[j, 1], vel[j, 2], omg[i, 0], omg[i, 1],
+                                                           omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2])
             if frozen[i]:
                 m_eff = mass[j]
                 s = mix[spc[i], spc[j]] if several else 1
@@ -246,10 +262,8 @@ def wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, b, w, ax, sd, at, k, a, 
     if overlap > 0.0:
         pn1 = (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3])
         pt1 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
-        # the wall is at rest: v_rel = -v_a - r_a omega_a x k
-        vrx = -vel[a, 0] - ra * (omg[a, 1] * kz - omg[a, 2] * ky)
-        vry = -vel[a, 1] - ra * (omg[a, 2] * kx - omg[a, 0] * kz)
-        vrz = -vel[a, 2] - ra * (omg[a, 0] * ky - omg[a, 1] * kx)
+        vrx, vry, vrz = wall_velocity(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2], ra, kx, ky,
+                                      kz)
         bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn1, pt1, overlap, kx, ky, kz, vrx, vry, vrz,
                                                       mass[a], ra, 0.0, dt, dt_disp, whist, h)
         fx += bfx

@@ -152,22 +152,31 @@ def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, g
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
+def drift(x, y, z, vx, vy, vz, dt, rx, ry, rz, ux, uy, uz):
+    """x^(n+1) = x^n + v^(n+1/2) dt (m), and |x^(n+1) - x_ref - u|^2 (m^2) for the skin check (x_ref the
+    position at the last rebuild, u the common drift since).  One definition for every engine."""
+    x = x + vx * dt
+    y = y + vy * dt
+    z = z + vz * dt
+    ex = x - rx - ux
+    ey = y - ry - uy
+    ez = z - rz - uz
+    return x, y, z, ex * ex + ey * ey + ez * ez
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
 def store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy):
     """Store sphere a's new velocities and move it; returns |x - x_ref - u|^2 (m^2)."""
     vel[a, 0] = vx
     vel[a, 1] = vy
     vel[a, 2] = vz
     energy[a, 0] += work
-    x = pos[a, 0] + vx * dt
-    y = pos[a, 1] + vy * dt
-    z = pos[a, 2] + vz * dt
+    x, y, z, d2 = drift(pos[a, 0], pos[a, 1], pos[a, 2], vx, vy, vz, dt, x_ref[a, 0], x_ref[a, 1], x_ref[a, 2], ux,
+                        uy, uz)
     pos[a, 0] = x
     pos[a, 1] = y
     pos[a, 2] = z
     omg[a, 0] = wx
     omg[a, 1] = wy
     omg[a, 2] = wz
-    ex = x - x_ref[a, 0] - ux
-    ey = y - x_ref[a, 1] - uy
-    ez = z - x_ref[a, 2] - uz
-    return ex * ex + ey * ey + ez * ez
+    return d2

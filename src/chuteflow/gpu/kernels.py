@@ -24,8 +24,9 @@ import math
 from numba import cuda, float64
 
 from ..contact.dispatch import ROLLING_NONE, contact, rolling_contact, rolling_energy, tangential_energy
+from ..forces import pair_kinematics, wall_velocity
 from ..geometry import minimum_image
-from ..integrate import advance, rotate
+from ..integrate import advance, drift, rotate
 
 #: the widest contact history of any registered law pair, rolling included (``ContactModel.history``)
 HIST_MAX = 12
@@ -118,17 +119,9 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
                         pf[p, c] = 0.0
             continue
         _load(hist_old, p, h, nhist)
-        r = math.sqrt(r2)
-        inv = 1.0 / r
-        kx = dx * inv
-        ky = dy * inv
-        kz = dz * inv
-        wx = ri * omg[i, 0] + rj * omg[j, 0]
-        wy = ri * omg[i, 1] + rj * omg[j, 1]
-        wz = ri * omg[i, 2] + rj * omg[j, 2]
-        vrx = vel[j, 0] - vel[i, 0] - (wy * kz - wz * ky)
-        vry = vel[j, 1] - vel[i, 1] - (wz * kx - wx * kz)
-        vrz = vel[j, 2] - vel[i, 2] - (wx * ky - wy * kx)
+        r, kx, ky, kz, vrx, vry, vrz = pair_kinematics(dx, dy, dz, ri, rj, vel[i, 0], vel[i, 1], vel[i, 2], vel[j, 0],
+                                                       vel[j, 1], vel[j, 2], omg[i, 0], omg[i, 1], omg[i, 2],
+                                                       omg[j, 0], omg[j, 1], omg[j, 2])
         if fi:
             m_eff = mass[j]
         elif fj:
@@ -195,9 +188,8 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
             kx = wnormal[w, 0]
             ky = wnormal[w, 1]
             kz = wnormal[w, 2]
-            vrx = -vel[a, 0] - ra * (omg[a, 1] * kz - omg[a, 2] * ky)
-            vry = -vel[a, 1] - ra * (omg[a, 2] * kx - omg[a, 0] * kz)
-            vrz = -vel[a, 2] - ra * (omg[a, 0] * ky - omg[a, 1] * kx)
+            vrx, vry, vrz = wall_velocity(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2], ra, kx,
+                                          ky, kz)
             bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3]),
                                                           (pt8[0], pt8[1], pt8[2], pt8[3]), overlap, kx, ky, kz, vrx,
                                                           vry, vrz, mass[a], ra, 0.0, dt, dt_disp, h, 0)
@@ -262,19 +254,14 @@ def kick_drift(n, pos, vel, omg, quat, force, torque, mass, reciprocal, frozen, 
         vel[a, 1] = vy
         vel[a, 2] = vz
         energy[a, 0] += work
-        x = pos[a, 0] + vx * dt
-        y = pos[a, 1] + vy * dt
-        z = pos[a, 2] + vz * dt
+        x, y, z, d2 = drift(pos[a, 0], pos[a, 1], pos[a, 2], vx, vy, vz, dt, x_ref[a, 0], x_ref[a, 1], x_ref[a, 2],
+                            ux, uy, uz)
         pos[a, 0] = x
         pos[a, 1] = y
         pos[a, 2] = z
         omg[a, 0] = wx
         omg[a, 1] = wy
         omg[a, 2] = wz
-        ex = x - x_ref[a, 0] - ux
-        ey = y - x_ref[a, 1] - uy
-        ez = z - x_ref[a, 2] - uz
-        d2 = ex * ex + ey * ey + ez * ez
         if turn:
             qw, qx, qy, qz = rotate(quat[a, 0], quat[a, 1], quat[a, 2], quat[a, 3], wx, wy, wz, dt)
             if turn == 2:
