@@ -344,7 +344,7 @@ class Simulation:
         if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
             self.pairs.pair_force = self.pairs.pair_i = self.plan = None
         self.pairs, self.plan = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.period_y,
-                                     self.model.history, self.pairs, self.block_axis)
+                                                self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
         mobile = ~self.frozen
         if mobile.all():
@@ -405,15 +405,17 @@ class Simulation:
                 callback(self)
 
     def _advance(self, steps: int) -> None:
+        t0 = time.perf_counter()
         if self._gpu is not None:
-            t0 = time.perf_counter()
             self._gpu.advance(steps)
-            self.wall_time += time.perf_counter() - t0
-            return
+        else:
+            self._advance_cpu(steps)
+        self.wall_time += time.perf_counter() - t0
+
+    def _advance_cpu(self, steps: int) -> None:
         p = self.params
         gx, gy, gz = p.gravity
         half_skin2 = (0.5 * p.skin) ** 2
-        t0 = time.perf_counter()
         left = steps
         while left > 0:
             # the last step records its pair forces (pairs.pair_force) for measurements
@@ -427,7 +429,6 @@ class Simulation:
                 # the orientations still owe the turn of the last step begun (see engine.run_steps)
                 self._compute_forces(self.dt, record=left == 0,
                                      turn=integrate.turn_mode(self.config.run.orientations, self.step - 1))
-        self.wall_time += time.perf_counter() - t0
 
     # ---- observation -------------------------------------------------------------------------------
     @property

@@ -18,6 +18,7 @@ import pytest
 
 from chuteflow import Config, Simulation
 from chuteflow.errors import ChuteflowError
+from chuteflow.gpu.agreement import CASES
 from chuteflow.gpu.engine import full_list
 
 
@@ -38,7 +39,8 @@ def test_the_gpu_engine_follows_the_cpu_engine_to_round_off(case, walls):
     # something to compare: touching pairs, and every wall in contact at some chunk's end (the plane under a
     # frozen base is out of reach: its spheres meet frozen ones)
     assert d["most_touching_pairs"] >= 4 and len(d["most_wall_contacts"]) == walls
-    reached = d["most_wall_contacts"][1:] if case == "linear-rolling-walls" else d["most_wall_contacts"]
+    frozen_base = CASES[case].get("base", {}).get("kind") == "frozen"  # its spheres meet frozen ones instead
+    reached = d["most_wall_contacts"][1:] if frozen_base else d["most_wall_contacts"]
     assert all(c > 0 for c in reached), d["most_wall_contacts"]
     for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "history", "pair_force", "wall_hist",
                  "wall_force"):

@@ -37,8 +37,8 @@ def available() -> tuple[bool, str]:
         return False, f"the CUDA driver fails ({type(exc).__name__}: {exc})"
     if not ok:
         return False, "no CUDA GPU is available (numba.cuda.is_available() is False)"
-    return True, cuda.get_current_device().name.decode() if hasattr(cuda.get_current_device().name, "decode") \
-        else str(cuda.get_current_device().name)
+    name = cuda.get_current_device().name
+    return True, name.decode() if isinstance(name, bytes) else str(name)
 
 
 def full_list(n: int, pair_i: np.ndarray, pair_j: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

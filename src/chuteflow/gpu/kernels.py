@@ -183,8 +183,8 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
         b = mix[spc[a], wcolumn[w]]
         row = w * n + a
         pt8 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
-        _load(whist, row, h, nhist)
         if overlap > 0.0:
+            _load(whist, row, h, nhist)
             kx = wnormal[w, 0]
             ky = wnormal[w, 1]
             kz = wnormal[w, 2]
@@ -213,8 +213,12 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
                 tz += mz
                 dtan += lr
             _store(h, whist, row, nhist)
-        else:  # off the wall: the history goes, with the energy its spring still held (forces.release)
-            if (h[0, tcol] != 0.0) or (h[0, tcol + 1] != 0.0) or (h[0, tcol + 2] != 0.0):
+        else:  # off the wall: the history goes, with the energy its spring still held (forces.release); the
+            # history is read only where a spring may hold some (nearly every sphere is off every wall)
+            loaded = (whist[row, tcol] != 0.0) or (whist[row, tcol + 1] != 0.0) or (whist[row, tcol + 2] != 0.0)
+            if loaded or rlaw != ROLLING_NONE:
+                _load(whist, row, h, nhist)
+            if loaded:
                 dtan += tangential_energy(tlaw, pt8, h, 0, tcol)
             if rlaw != ROLLING_NONE:
                 dtan += rolling_energy(rlaw, pt8[4], h, 0, nhist - 3)
