@@ -20,7 +20,7 @@ from .integrate import kick_drift, turn_mode
 
 def engine(model: ContactModel) -> SimpleNamespace:
     """``run_steps``, ``compute_forces``, ``stored_energy`` and ``contact`` bound to this model's laws."""
-    ids = (model.normal.id, model.tangential.id, model.normal.history, model.history, model.rolling.id)
+    ids = model.ids
     return SimpleNamespace(run_steps=partial(run_steps, *ids), compute_forces=partial(compute_forces, *ids),
                            stored_energy=partial(stored_energy, *ids), contact=partial(contact, *ids[:3]))
 

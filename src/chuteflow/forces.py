@@ -26,8 +26,17 @@ import numpy as np
 from numba import njit, prange
 
 from .contact.dispatch import ROLLING_NONE, contact, normal_energy, rolling_contact, rolling_energy, tangential_energy
+from .contact.registry import get_model
 from .geometry import minimum_image, separation
 from .integrate import advance, store_advanced, turn_block
+
+#: Law sets whose pair kernel is compiled with their ids (``ContactModel.ids``) as constants, so that the
+#: other laws' branches fold away (``pair_forces``): Walton's model (the default) and LAMMPS's
+#: gran/hooke/history.  Any other set runs the generic code, the ids as arguments.
+LINEAR_IDS = get_model("linear", "linear-history").ids
+WALTON_IDS = get_model("walton-braun", "walton").ids
+_LN, _LT, _LC, _LH, _LR = LINEAR_IDS
+_WN, _WT, _WC, _WH, _WR = WALTON_IDS
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
@@ -101,7 +110,46 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     of this kernel), as are ``gather`` and the integrator: every sphere-sphere contact is evaluated here and
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
     of a run (tests); they differ from an FMA-free build in the last bits.
+
+    Each block runs ``_pair_block`` compiled for its law set: Walton's model and ``linear`` +
+    ``linear-history`` with their ids as constants (``LINEAR_IDS``: the other laws' code folds away; 6 % of
+    the chute bed's step for ``linear``, 11 % for ``walton``), any other set with the ids as arguments.  The
+    arithmetic is the same in every copy: the same bits (checked for the default, linear, hertz and rolling
+    sets).
     """
+    linear = LINEAR_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
+    walton = WALTON_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
+    for b in prange(plan.block_start.shape[0] - 1):
+        if linear:
+            _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+        elif walton:
+            _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+        else:
+            _any_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+
+
+# One block of pair_forces, compiled apart from its parallel loop (one call per block: the parfor pass then
+# sees a small loop body; with the three copies inlined into it a fresh build took 350 s and 6 GB, not 134 s
+# and 1.9 GB): for linear + linear-history and for Walton's model with their law ids as constants, and for
+# any other set with the ids as arguments.
+@njit(cache=True, fastmath={"contract"})
+def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    _pair_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+
+
+@njit(cache=True, fastmath={"contract"})
+def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+
+
+@njit(cache=True, fastmath={"contract"})
+def _any_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    """Block ``b`` of :func:`pair_forces`."""
     pos, vel, omg, quat, rad, mass, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.mass,
                                                    sph.frozen, sph.spc)
     pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
@@ -109,125 +157,124 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     block_start, pair_dest, contact_pair, acc = plan.block_start, plan.pair_dest, plan.contact_pair, plan.acc
     pn, pt, mix, lx, ly = prm.pn, prm.pt, prm.mix, prm.lx, prm.ly
     several = mix.shape[0] > 3  # more than one material
-    for b in prange(block_start.shape[0] - 1):
-        hi = block_start[b + 1]
-        if turn:
-            turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
-        p0 = row_start[block_start[b]]
-        p1 = row_start[hi]
-        if record:
-            for p in range(p0, p1):
-                pf[p, 0] = 0.0
-                pf[p, 1] = 0.0
-                pf[p, 2] = 0.0
-        # pass 1.  Unsigned copies of the indices: numba then skips its negative-index wrap on every array
-        # access (measured 5 % of this kernel).
-        k = p0
-        for p_ in range(p0, p1):
-            p = np.uint64(p_)
-            i = np.uint64(pair_i[p])
-            j = np.uint64(pair_j[p])
-            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
-            dz = pos[j, 2] - pos[i, 2]
-            rs = rad[i] + rad[j]
-            on = dx * dx + dy * dy + dz * dz < rs * rs
-            contact_pair[k] = p_
-            k += on
-            was = touch[p]
-            touch[p] = on
-            if was > on:  # the contact ended since the last step (rare): its history goes, its spring's
-                # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
-                fi = frozen[i]
-                fj = frozen[j]
-                sp = mix[spc[i], spc[j]] if several else (1 if (fi or fj) else 0)
-                e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
-                if rlaw != ROLLING_NONE:
-                    e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
-                if fi:
-                    acc[np.uint64(pair_dest[p]), 7] += e
-                elif fj:
-                    acc[i, 7] += e
-                else:
-                    acc[i, 7] += 0.5 * e
-                    acc[np.uint64(pair_dest[p]), 7] += 0.5 * e
-                for c in range(nhist):
-                    hist[p, c] = 0.0
-        # pass 2: the contacts, in pair order
-        for q in range(p0, k):
-            p_ = contact_pair[q]
-            p = np.uint64(p_)
-            i = np.uint64(pair_i[p])
-            j = np.uint64(pair_j[p])
-            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
-            dz = pos[j, 2] - pos[i, 2]
-            ri = rad[i]
-            rj = rad[j]
-            rs = ri + rj
-            r, kx, ky, kz, vrx, vry, vrz = pair_kinematics(dx, dy, dz, ri, rj, vel[i, 0], vel[i, 1], vel[i, 2],
-                                                           vel[j, 0], vel[j, 1], vel[j, 2], omg[i, 0], omg[i, 1],
-                                                           omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2])
-            if frozen[i]:
-                m_eff = mass[j]
-                s = mix[spc[i], spc[j]] if several else 1
-                share_i = 0.0
-                share_j = 1.0
-            elif frozen[j]:
-                m_eff = mass[i]
-                s = mix[spc[i], spc[j]] if several else 1
-                share_i = 1.0
-                share_j = 0.0
-            else:
-                mi = mass[i]
-                mj = mass[j]
-                # equal masses (every monodisperse bed): m/2 exactly, and no division
-                m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
-                s = mix[spc[i], spc[j]] if several else 0
-                share_i = 0.5
-                share_j = 0.5
-            fx, fy, fz, cx, cy, cz, dn, dtan = contact(
-                nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
-                (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, ri, rj,
-                dt, dt_disp, hist, p)
+    hi = block_start[b + 1]
+    if turn:
+        turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
+    p0 = row_start[block_start[b]]
+    p1 = row_start[hi]
+    if record:
+        for p in range(p0, p1):
+            pf[p, 0] = 0.0
+            pf[p, 1] = 0.0
+            pf[p, 2] = 0.0
+    # pass 1.  Unsigned copies of the indices: numba then skips its negative-index wrap on every array
+    # access (measured 5 % of this kernel).
+    k = p0
+    for p_ in range(p0, p1):
+        p = np.uint64(p_)
+        i = np.uint64(pair_i[p])
+        j = np.uint64(pair_j[p])
+        dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+        dz = pos[j, 2] - pos[i, 2]
+        rs = rad[i] + rad[j]
+        on = dx * dx + dy * dy + dz * dz < rs * rs
+        contact_pair[k] = p_
+        k += on
+        was = touch[p]
+        touch[p] = on
+        if was > on:  # the contact ended since the last step (rare): its history goes, its spring's
+            # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
+            fi = frozen[i]
+            fj = frozen[j]
+            sp = mix[spc[i], spc[j]] if several else (1 if (fi or fj) else 0)
+            e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
             if rlaw != ROLLING_NONE:
-                # rolling torques M on i, -M on j (contact.rolling); the accumulators hold torques divided
-                # by each sphere's radius (the gather multiplies them back)
-                mx, my, mz, lr = rolling_contact(
-                    rlaw, pt[s], kx, ky, kz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1], omg[i, 2] - omg[j, 2],
-                    ri * rj / rs, -(fx * kx + fy * ky + fz * kz), dt_disp, hist, p, nhist - 3)
-                dtan += lr
-                ai = 1.0 / ri
-                aj = 1.0 / rj
-                cx_j = cx - mx * aj
-                cy_j = cy - my * aj
-                cz_j = cz - mz * aj
-                cx += mx * ai
-                cy += my * ai
-                cz += mz * ai
+                e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
+            if fi:
+                acc[np.uint64(pair_dest[p]), 7] += e
+            elif fj:
+                acc[i, 7] += e
             else:
-                cx_j = cx
-                cy_j = cy
-                cz_j = cz
-            acc[i, 0] += fx
-            acc[i, 1] += fy
-            acc[i, 2] += fz
-            acc[i, 3] += cx
-            acc[i, 4] += cy
-            acc[i, 5] += cz
-            acc[i, 6] += share_i * dn
-            acc[i, 7] += share_i * dtan
-            d = np.uint64(pair_dest[p])
-            acc[d, 0] -= fx
-            acc[d, 1] -= fy
-            acc[d, 2] -= fz
-            acc[d, 3] += cx_j
-            acc[d, 4] += cy_j
-            acc[d, 5] += cz_j
-            acc[d, 6] += share_j * dn
-            acc[d, 7] += share_j * dtan
-            if record:
-                pf[p, 0] = fx
-                pf[p, 1] = fy
-                pf[p, 2] = fz
+                acc[i, 7] += 0.5 * e
+                acc[np.uint64(pair_dest[p]), 7] += 0.5 * e
+            for c in range(nhist):
+                hist[p, c] = 0.0
+    # pass 2: the contacts, in pair order
+    for q in range(p0, k):
+        p_ = contact_pair[q]
+        p = np.uint64(p_)
+        i = np.uint64(pair_i[p])
+        j = np.uint64(pair_j[p])
+        dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+        dz = pos[j, 2] - pos[i, 2]
+        ri = rad[i]
+        rj = rad[j]
+        rs = ri + rj
+        r, kx, ky, kz, vrx, vry, vrz = pair_kinematics(dx, dy, dz, ri, rj, vel[i, 0], vel[i, 1], vel[i, 2],
+                                                       vel[j, 0], vel[j, 1], vel[j, 2], omg[i, 0], omg[i, 1],
+                                                       omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2])
+        if frozen[i]:
+            m_eff = mass[j]
+            s = mix[spc[i], spc[j]] if several else 1
+            share_i = 0.0
+            share_j = 1.0
+        elif frozen[j]:
+            m_eff = mass[i]
+            s = mix[spc[i], spc[j]] if several else 1
+            share_i = 1.0
+            share_j = 0.0
+        else:
+            mi = mass[i]
+            mj = mass[j]
+            # equal masses (every monodisperse bed): m/2 exactly, and no division
+            m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+            s = mix[spc[i], spc[j]] if several else 0
+            share_i = 0.5
+            share_j = 0.5
+        fx, fy, fz, cx, cy, cz, dn, dtan = contact(
+            nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
+            (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, ri, rj,
+            dt, dt_disp, hist, p)
+        if rlaw != ROLLING_NONE:
+            # rolling torques M on i, -M on j (contact.rolling); the accumulators hold torques divided
+            # by each sphere's radius (the gather multiplies them back)
+            mx, my, mz, lr = rolling_contact(
+                rlaw, pt[s], kx, ky, kz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1], omg[i, 2] - omg[j, 2],
+                ri * rj / rs, -(fx * kx + fy * ky + fz * kz), dt_disp, hist, p, nhist - 3)
+            dtan += lr
+            ai = 1.0 / ri
+            aj = 1.0 / rj
+            cx_j = cx - mx * aj
+            cy_j = cy - my * aj
+            cz_j = cz - mz * aj
+            cx += mx * ai
+            cy += my * ai
+            cz += mz * ai
+        else:
+            cx_j = cx
+            cy_j = cy
+            cz_j = cz
+        acc[i, 0] += fx
+        acc[i, 1] += fy
+        acc[i, 2] += fz
+        acc[i, 3] += cx
+        acc[i, 4] += cy
+        acc[i, 5] += cz
+        acc[i, 6] += share_i * dn
+        acc[i, 7] += share_i * dtan
+        d = np.uint64(pair_dest[p])
+        acc[d, 0] -= fx
+        acc[d, 1] -= fy
+        acc[d, 2] -= fz
+        acc[d, 3] += cx_j
+        acc[d, 4] += cy_j
+        acc[d, 5] += cz_j
+        acc[d, 6] += share_j * dn
+        acc[d, 7] += share_j * dtan
+        if record:
+            pf[p, 0] = fx
+            pf[p, 1] = fy
+            pf[p, 2] = fz
 
 
 @njit(cache=True, inline="always")

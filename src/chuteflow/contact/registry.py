@@ -94,6 +94,11 @@ class ContactModel:
         return tuple(self.normal.vector_columns) + tuple(off + c for c in self.tangential.vector_columns)
 
     @property
+    def ids(self) -> tuple[int, int, int, int, int]:
+        """What the kernels take first: (normal id, tangential id, tangential column, history width, rolling id)."""
+        return (self.normal.id, self.tangential.id, self.normal.history, self.history, self.rolling.id)
+
+    @property
     def key(self) -> tuple[str, str, str]:
         return (self.normal.name, self.tangential.name, self.rolling.name)
 

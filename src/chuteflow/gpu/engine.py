@@ -123,7 +123,7 @@ class CudaEngine:
         threads = min(THREADS, max(n, 1)) if nconfig.ENABLE_CUDASIM else THREADS
         grid = (max(n, 1) + threads - 1) // threads
         m = sim.model
-        ids = (m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id)
+        ids = m.ids
         d = self.d
         for s in range(steps):
             sim.since[0] += 1
