@@ -112,8 +112,8 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     of a run (tests); they differ from an FMA-free build in the last bits.
 
     Each block runs ``_pair_block`` compiled for its law set: Walton's model and ``linear`` +
-    ``linear-history`` with their ids as constants (``LINEAR_IDS``: the other laws' code folds away; 6 % of
-    the chute bed's step for ``linear``, 11 % for ``walton``), any other set with the ids as arguments.  The
+    ``linear-history`` with their ids as constants (``LINEAR_IDS``: the other laws' code folds away;
+    measured on the chute bed, 1 thread: 3-5 % of the step for ``linear``, 6-10 % for ``walton``), any other set with the ids as arguments.  The
     arithmetic is the same in every copy: the same bits (checked for the default, linear, hertz and rolling
     sets).
     """
