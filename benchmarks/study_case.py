@@ -2,6 +2,7 @@
 
     python benchmarks/study_case.py                    # depths 5, 10, 20 per d^2 (500, 1,000, 2,000 spheres)
     python benchmarks/study_case.py --depths 5,40 --duration 0.2 --workers 2
+    python benchmarks/study_case.py --steady RUN/checkpoint.h5 --skins 0.1,0.2,0.4   # a developed flow
 
 For each depth, one process runs (1) the study's own case (``reproduce.walton1993.study_spec(FULL)`` settings
 in Walton's 10 d cell: walton-braun + walton, its start velocity, skin, dt = t_c/100, every default
@@ -18,6 +19,10 @@ on ``--workers`` cores, each of its cases at the measured whole-run rate of the 
 The case's start is a loose column collapsing onto the plane, where rebuilds are most frequent, so a short
 ``--duration`` understates its steady rate; the bench bed is a settled flow at 1 sqrt(g d), slower in d per
 step than a study case (2-4 m/s is 20-40 sqrt(g d)), so its rebuilds are ~10x rarer.
+
+``--steady CHECKPOINT`` measures a developed flow instead: the state of a run's checkpoint (e.g. a deep study
+case after its start) stepped ``--steps`` steps at each Verlet skin of ``--skins`` (diameters; the physics is
+the same at every skin, the bits are not), against the bench bed of its model's count.
 """
 
 from __future__ import annotations
@@ -56,13 +61,13 @@ def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
                 outside=1.0 - s["wall_time"] / wall, rebuild_every=steps / max(rebuilds, 1))
 
 
-def bench_rate(n: int, steps: int) -> dict:
+def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
     import _beds
 
     unit = _beds.developed_tile(threads=1)
     tx, ty = _beds.grid_for(n, unit)
     bed = _beds.tile(unit, tx, ty, order="random")
-    sim = _beds.start(_beds.bed_config(bed, model="walton", threads=1), bed)
+    sim = _beds.start(_beds.bed_config(bed, model=model, threads=1), bed)
     sim.run(steps=20)
     r0 = sim.rebuilds
     t = time.perf_counter()
@@ -71,16 +76,54 @@ def bench_rate(n: int, steps: int) -> dict:
     return dict(n=sim.n_mobile, rate=sim.n_mobile * steps / wall, rebuild_every=steps / max(sim.rebuilds - r0, 1))
 
 
+def steady_rates(path: Path, skins: list[float], steps: int) -> list[dict]:
+    """A checkpoint's state stepped at each skin (diameters), from the same start each time."""
+    import dataclasses
+
+    from chuteflow.io import checkpoint
+
+    rows = []
+    for skin in skins:
+        sim = checkpoint.load(path)[0]
+        sim.params = dataclasses.replace(sim.params, skin=skin * sim.config.particles.diameter)
+        sim._rebuild()
+        sim._compute_forces(sim.dt)
+        sim.run(steps=200)
+        r0 = sim.rebuilds
+        t = time.perf_counter()
+        sim.run(steps=steps)
+        wall = time.perf_counter() - t
+        n = sim.pos.shape[0]
+        rows.append(dict(skin=skin, n=n, model=sim.config.contact.normal, rate=n * steps / wall,
+                         rebuild_every=steps / max(sim.rebuilds - r0, 1), pairs=sim.pairs.size / n,
+                         velocity=sim.mean_velocity()))
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--depths", type=lambda s: [float(x) for x in s.split(",")], default=[5.0, 10.0, 20.0])
     ap.add_argument("--duration", type=float, default=0.3, help="simulated seconds of each study case")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--steady", type=Path, default=None, help="a run's checkpoint.h5: measure that developed flow")
+    ap.add_argument("--skins", type=lambda s: [float(x) for x in s.split(",")], default=[0.1, 0.2, 0.4],
+                    help="Verlet skins (diameters) for --steady")
+    ap.add_argument("--steps", type=int, default=3000, help="timed steps for --steady")
     args = ap.parse_args(argv)
 
     import numba
 
     numba.set_num_threads(1)
+    if args.steady is not None:
+        rows = steady_rates(args.steady, args.skins, args.steps)
+        model = "linear" if rows[0]["model"] == "linear" else "walton"
+        b = bench_rate(rows[0]["n"], args.steps, model)
+        for r in rows:
+            print(f"{args.steady}: {r['n']} spheres at {r['velocity']:.3g} (mean velocity), skin {r['skin']:g} d: "
+                  f"{r['rate']:.3g} particle-steps/s, a rebuild every {r['rebuild_every']:.1f} steps, "
+                  f"{r['pairs']:.2f} listed pairs per sphere; bench bed ({b['n']} spheres, {model}) {b['rate']:.3g}: "
+                  f"case / bench = {r['rate'] / b['rate']:.2f} (target >= 0.8)", flush=True)
+        return 0
     from chuteflow.reproduce.walton1993.study import FULL, study_spec
     from chuteflow.sweep import estimate_seconds
 
