@@ -245,3 +245,16 @@ def test_sweep_on_a_dask_scheduler_with_two_worker_processes(tmp_path, dask_clus
     for d in result.table["dir"]:
         summary = json.loads((tmp_path / "out" / d / "summary.json").read_text())
         assert summary["provenance"]["threads"] == 1  # 2 cores / 2 Dask threads on this host
+
+
+def test_local_cluster_has_no_worker_time_to_live():
+    """A suspended sweep (laptop sleep, SIGSTOP) must not come back with its workers declared dead: the local
+    cluster's scheduler runs no check for silent workers (distributed.scheduler.worker-ttl)."""
+    from rich.console import Console
+
+    from chuteflow.sweep.run import dask_client
+
+    with dask_client(None, 1, 1, Console(quiet=True)) as (client, threads):
+        assert client.cluster.scheduler.worker_ttl is None
+        assert "worker-ttl" not in client.cluster.scheduler.periodic_callbacks
+        assert set(threads) == {"*"}

@@ -112,10 +112,10 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     of a run (tests); they differ from an FMA-free build in the last bits.
 
     Each block runs ``_pair_block`` compiled for its law set: Walton's model and ``linear`` +
-    ``linear-history`` with their ids as constants (``LINEAR_IDS``: the other laws' code folds away;
-    measured on the chute bed, 1 thread: 3-5 % of the step for ``linear``, 6-10 % for ``walton``), any other set with the ids as arguments.  The
-    arithmetic is the same in every copy: the same bits (checked for the default, linear, hertz and rolling
-    sets).
+    ``linear-history`` with their ids as constants (``LINEAR_IDS``: the other laws' code folds away; on the
+    chute bed, 1 thread, 3-5 % of the step for ``linear``, 6-10 % for ``walton``), any other set with the ids
+    as arguments.  The arithmetic is the same in every copy: the same bits (checked for the default, linear,
+    hertz and rolling sets).
     """
     linear = LINEAR_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
     walton = WALTON_IDS == (nlaw, tlaw, tcol, nhist, rlaw)

@@ -110,6 +110,7 @@ def dask_client(scheduler: str | None, workers: int | None, n_cases: int,
     host's cores / Dask threads on that host); else it starts a LocalCluster of ``workers`` processes
     (default: one per core, at most one per case) with cores // workers threads each.
     """
+    import dask
     from distributed import Client, LocalCluster
 
     if scheduler:
@@ -140,8 +141,13 @@ def dask_client(scheduler: str | None, workers: int | None, n_cases: int,
     per = max(1, cores // n)
     console.print(f"local Dask cluster: {n} worker{'s' if n > 1 else ''} x {per} numba thread"
                   f"{'s' if per > 1 else ''} ({cores} cores)", highlight=False)
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+    # No worker time-to-live on a local cluster: its workers are this process's children (the nanny sees one die
+    # at once); the scheduler's check for silent workers only misfires after this process tree was suspended
+    # (a laptop's sleep, SIGSTOP): on waking, every worker is older than the 5 minutes and "dies", and a case
+    # whose workers died four times is lost as failed (seen: a study case paused for benchmarks).
+    with dask.config.set({"distributed.scheduler.worker-ttl": None}):
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
     try:
         client = Client(cluster)
         try:
