@@ -63,6 +63,17 @@ def wall_velocity(vx, vy, vz, wx, wy, wz, ra, kx, ky, kz):
     return (-vx - ra * (wy * kz - wz * ky), -vy - ra * (wz * kx - wx * kz), -vz - ra * (wx * ky - wy * kx))
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def rolling_couples(cx, cy, cz, mx, my, mz, ri, rj):
+    """A pair's couples divided by each sphere's radius, (on i, on j), with a rolling law's torques M on i and
+    -M on j (N; the accumulators hold torques divided by the radius, which the gather multiplies back): the
+    sliding part k x T is the same for both, M adds M / r_i on i and -M / r_j on j.  One definition for every
+    engine (``gpu.kernels`` too)."""
+    ai = 1.0 / ri
+    aj = 1.0 / rj
+    return cx + mx * ai, cy + my * ai, cz + mz * ai, cx - mx * aj, cy - my * aj, cz - mz * aj
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn):
     """Evaluate every listed pair of the contact table ``tab``, block by block (``plan``), and add its force
@@ -242,14 +253,7 @@ def _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
                 rlaw, pt[s], kx, ky, kz, omg[i, 0] - omg[j, 0], omg[i, 1] - omg[j, 1], omg[i, 2] - omg[j, 2],
                 ri * rj / rs, -(fx * kx + fy * ky + fz * kz), dt_disp, hist, p, nhist - 3)
             dtan += lr
-            ai = 1.0 / ri
-            aj = 1.0 / rj
-            cx_j = cx - mx * aj
-            cy_j = cy - my * aj
-            cz_j = cz - mz * aj
-            cx += mx * ai
-            cy += my * ai
-            cz += mz * ai
+            cx, cy, cz, cx_j, cy_j, cz_j = rolling_couples(cx, cy, cz, mx, my, mz, ri, rj)
         else:
             cx_j = cx
             cy_j = cy

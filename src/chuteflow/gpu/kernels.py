@@ -24,7 +24,7 @@ import math
 from numba import cuda, float64
 
 from ..contact.dispatch import ROLLING_NONE, contact, rolling_contact, rolling_energy, tangential_energy
-from ..forces import pair_kinematics, wall_velocity
+from ..forces import pair_kinematics, rolling_couples, wall_velocity
 from ..geometry import minimum_image
 from ..integrate import advance, drift, rotate
 
@@ -141,14 +141,7 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
                                              omg[i, 2] - omg[j, 2], ri * rj / rs, -(cfx * kx + cfy * ky + cfz * kz),
                                              dt_disp, h, 0, nhist - 3)
             cdt += lr
-            ai = 1.0 / ri
-            aj = 1.0 / rj
-            cx_j = cx - mx * aj
-            cy_j = cy - my * aj
-            cz_j = cz - mz * aj
-            cx += mx * ai
-            cy += my * ai
-            cz += mz * ai
+            cx, cy, cz, cx_j, cy_j, cz_j = rolling_couples(cx, cy, cz, mx, my, mz, ri, rj)
         if mine:
             fx += cfx
             fy += cfy
