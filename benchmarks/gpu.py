@@ -13,9 +13,13 @@ the state moved both ways: their share is printed).  Agreement: the smallest siz
 from the same start for ``--agree-steps`` steps, and the largest difference of positions and velocities over
 their scale is printed (the engines sum in different orders: round-off, ~1e-13 in ``tests/gpu``).
 
-Ensemble mode (many small cells in one launch, for the Walton study's 124-4,000-sphere cases) is not built:
-the study's cases run one after another, so this prints no ensemble figure.  Target (issue 15): >= 5e8
-particle-steps/s at 1e6 spheres on one H100.  Without a GPU (and without the simulator) it says so and exits 2.
+Ensemble mode (``--ensemble-steps``, default 200; 0 skips it): the cases of the full Walton study
+(``reproduce/walton1993``, 37 cases of 124-4,000 spheres, their own angles, materials and time steps) built from
+their starts and stepped together as one :class:`chuteflow.gpu.ensemble.Ensemble`; prints the ensemble's
+particle-steps/s and the study's wall time at that rate (every case's spheres x its steps, over the rate: a lower
+bound, since the ensemble thins as cases finish).  ``--ensemble-cases K`` takes the first K (a smoke test on the
+simulator).  Targets (issue 15): >= 5e8 particle-steps/s at 1e6 spheres on one H100, the full Walton study in
+under 10 minutes.  Without a GPU (and without the simulator) it says so and exits 2.
 """
 
 from __future__ import annotations
@@ -45,12 +49,41 @@ def simulation(bed: dict, engine: str):
     return _beds.start(cfg, bed)
 
 
+def ensemble(steps: int, warm: int, cases: int | None) -> dict:
+    """The full Walton study's cases in one ensemble: its rate, and the study's wall time at that rate."""
+    from chuteflow import Simulation
+    from chuteflow.gpu.ensemble import Ensemble
+    from chuteflow.reproduce.walton1993.study import FULL, study_spec
+
+    todo = [c for c in study_spec(FULL).expand() if c.ok][:cases]
+    t0 = time.perf_counter()
+    sims = [Simulation(c.config.with_overrides(["run.engine=gpu"])) for c in todo]
+    built = time.perf_counter() - t0
+    ens = Ensemble(sims)
+    ens.advance([warm] * len(sims))
+    t0 = time.perf_counter()
+    ens.advance([steps] * len(sims))
+    wall = time.perf_counter() - t0
+    spheres = sum(s.pos.shape[0] for s in sims)
+    rate = spheres * steps / wall
+    work = sum(s.pos.shape[0] * round(c.config.run.duration / s.dt) for s, c in zip(sims, todo, strict=True))
+    out = dict(cases=len(sims), spheres=spheres, steps=steps, wall_s=wall, rate=rate,
+               rebuilds=sum(s.rebuilds for s in sims), study_particle_steps=work, study_wall_s=work / rate,
+               build_s=built)
+    print(f"ensemble of {len(sims)} Walton study cases ({spheres:,} spheres): {rate:.3g} particle-steps/s "
+          f"({wall:.2f} s for {steps} steps); their runs' {work:.3g} particle-steps at this rate: "
+          f"{work / rate / 60:.3g} min (a lower bound: the ensemble thins as cases finish)", flush=True)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", type=lambda s: [int(float(x)) for x in s.split(",")], default=[10**5, 10**6, 10**7])
     ap.add_argument("--steps", type=int, default=200)
     ap.add_argument("--warm", type=int, default=20)
     ap.add_argument("--agree-steps", type=int, default=100)
+    ap.add_argument("--ensemble-steps", type=int, default=200)
+    ap.add_argument("--ensemble-cases", type=int, default=None)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
 
@@ -91,9 +124,9 @@ def main(argv: list[str] | None = None) -> int:
                      for name in ("pos", "vel", "omg")}
         print(f"agreement with the CPU engine after {args.agree_steps} steps (N = {a.pos.shape[0]:,}), largest "
               "difference / scale: " + ", ".join(f"{k} {v:.1e}" for k, v in agreement.items()))
-    print("ensemble mode: not built (the Walton study's cases run one after another)")
+    ens = ensemble(args.ensemble_steps, args.warm, args.ensemble_cases) if args.ensemble_steps > 0 else None
     if args.json:
-        args.json.write_text(json.dumps(dict(device=device, sizes=rows, agreement=agreement), indent=1))
+        args.json.write_text(json.dumps(dict(device=device, sizes=rows, agreement=agreement, ensemble=ens), indent=1))
     return 0
 
 

@@ -167,6 +167,8 @@ def sweep(
     scheduler: Annotated[str | None, typer.Option(help="a running Dask scheduler, e.g. tcp://host:8786")] = None,
     workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
     out: Annotated[Path | None, typer.Option(help="output directory (default: out/<sweep name>)")] = None,
+    ensemble: Annotated[bool, typer.Option("--ensemble", help="run the cases together on one GPU (run.engine = "
+                                                              "\"gpu\"), not one process per case")] = False,
 ) -> None:
     """Run a parameter sweep on Dask, one directory per case; gather sweep.nc, sweep.csv and figures.
 
@@ -176,7 +178,7 @@ def sweep(
 
     s = SweepSpec.from_toml(spec)
     result = run_sweep(s, out if out is not None else Path("out") / s.name, scheduler=scheduler, workers=workers,
-                       console=console)
+                       console=console, ensemble=ensemble)
     if len(result.failed):
         raise SystemExit(1)
 

@@ -15,6 +15,7 @@ import json
 import math
 import platform
 import signal
+import threading
 import time
 from pathlib import Path
 from typing import Any, Literal
@@ -71,6 +72,15 @@ class RunState(BaseModel):
 
 
 _ARRAY_STATE = ("series", "accumulator", "profile_blocks")
+
+
+_STOP: list[int | None] = [None]
+
+
+def request_stop(signum: int) -> None:
+    """Stop every runner of this process at its next chunk's end, as the signal ``signum`` would (each writes a
+    checkpoint and raises :class:`Interrupted`): how an ensemble run's main thread stops its case threads."""
+    _STOP[0] = signum
 
 
 class Interrupted(ChuteflowError):
@@ -190,7 +200,10 @@ class Runner:
         if sim.step == 0 and st["chunks"] == 0:
             self._observe(initial=True)
         self._thermo(progress, header=True)
-        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+        # signal handlers belong to the main thread; a case thread of an ensemble run (sweep.case.ensemble_main)
+        # is stopped through request_stop by the main thread's handler instead
+        main = threading.current_thread() is threading.main_thread()
+        old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)} if main else {}
         try:
             while not st["finished"]:
                 n = min(self.chunk, self.max_steps - sim.step)
@@ -214,6 +227,8 @@ class Runner:
                 if self.checkpoint_every and st["chunks"] % self.checkpoint_every == 0 and not st["finished"]:
                     self.save_checkpoint()
                     self.write_series()  # timeseries.nc can be opened (and plotted) while the run goes on
+                if self._signal is None and _STOP[0] is not None:
+                    self._signal = _STOP[0]
                 if self._signal is not None:
                     self.save_checkpoint()
                     name = signal.Signals(self._signal).name

@@ -35,11 +35,13 @@ CASES = {
 }
 
 
-def bed(case: str, engine: str, n_side: int = 3, layers: int = 2, seed: int = 0) -> Simulation:
+def bed(case: str, engine: str, n_side: int = 3, layers: int = 2, seed: int = 0, angle: float = 25.0,
+        skin: float = 0.1) -> Simulation:
     """``n_side`` x ``n_side`` x ``layers`` spheres 1.005 d apart in a 3.2 d cell (spread across it, 0.005 d
-    from each side wall, with walls), 0.005 d above the base, at random velocities: contacts within ~50 steps."""
-    data = {"chute": {"length": 3.2 * D, "width": 3.2 * D, "angle": 25.0}, "run": {"engine": engine},
-            "particles": {"per_area": 1.0}}
+    from each side wall, with walls), 0.005 d above the base, at random velocities: contacts within ~50 steps.
+    ``skin``: the Verlet skin in d."""
+    data = {"chute": {"length": 3.2 * D, "width": 3.2 * D, "angle": angle}, "run": {"engine": engine},
+            "particles": {"per_area": 1.0}, "neighbors": {"skin": skin * D}}
     for section, fields in CASES[case].items():
         data.setdefault(section, {}).update(fields)
     cfg = Config.from_dict(data)
@@ -98,8 +100,67 @@ def compare(case: str, steps: int, chunk: int | None = None) -> dict:
     return d
 
 
+#: the ensemble check's systems: (n_side, layers, seed, angle, skin / d, steps); different sizes, starts, angles,
+#: skins (the thin ones rebuild within the run) and step counts
+SYSTEMS = ((3, 2, 0, 25.0, 0.01, 50), (2, 2, 1, 20.0, 0.1, 40), (3, 1, 2, 30.0, 0.005, 30))
+
+
+def ensemble(case: str, threads: bool = False, tight: bool = False) -> dict:
+    """The :data:`SYSTEMS` beds of one case, each stepped alone by the GPU engine and all together as one
+    ensemble (``threads``: through a :class:`chuteflow.gpu.ensemble.Coordinator`, each system's run in its own
+    thread, in chunks; ``tight``: every rebuild repacks the whole ensemble, the fallback path); the largest
+    difference of every state array between the two (0.0: the same bits), and the rebuilds of each."""
+    import threading
+
+    from . import ensemble as ens
+
+    if tight:
+        ens.SEGMENTS = False
+    alone = [bed(case, "gpu", *spec[:-1]) for spec in SYSTEMS]
+    together = [bed(case, "gpu", *spec[:-1]) for spec in SYSTEMS]
+    Coordinator, Ensemble, member_of = ens.Coordinator, ens.Ensemble, ens.member_of
+    for sim, spec in zip(alone, SYSTEMS, strict=True):
+        sim.run(steps=spec[-1])
+    if threads:
+        coordinator = Coordinator()
+
+        def body(sim, steps):
+            member_of(coordinator)
+            try:
+                sim.run(steps=steps, interval=7)
+            finally:
+                coordinator.leave()
+
+        workers = []
+        for sim, spec in zip(together, SYSTEMS, strict=True):
+            coordinator.join()
+            workers.append(threading.Thread(target=body, args=(sim, spec[-1])))
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        coordinator.close()
+        batches = coordinator.batches
+    else:
+        Ensemble(together).advance([spec[-1] for spec in SYSTEMS])
+        batches = 1
+    worst = {}
+    for a, b in zip(alone, together, strict=True):
+        for name, v in differences(a, b).items():
+            if isinstance(v, dict):
+                worst[name] = max(worst.get(name, 0.0), v["diff"] if v["diff"] is not None else float("inf"))
+    return {"case": case, "threads": threads, "largest_difference": worst, "batches": batches,
+            "rebuilds": [[a.rebuilds, b.rebuilds] for a, b in zip(alone, together, strict=True)],
+            "steps": [[a.step, b.step] for a, b in zip(alone, together, strict=True)],
+            "touching_pairs": [differences(a, a)["touching_pairs"] for a in alone], "repacks": ens.REPACKS[0]}
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "ensemble":  # python -m chuteflow.gpu.agreement ensemble CASE [threads]
+        print(json.dumps(ensemble(argv[1] if len(argv) > 1 else "walton", threads="threads" in argv[2:],
+                                  tight="tight" in argv[2:])))
+        return 0
     case = argv[0] if argv else "walton"
     steps = int(argv[1]) if len(argv) > 1 else 300
     chunk = int(argv[2]) if len(argv) > 2 else 25

@@ -5,7 +5,8 @@
 at the new positions (recorded on the last step), and hands the state back in the Simulation's own arrays, so
 measurements, checkpoints and outputs are the CPU engine's (a run can move between engines at a checkpoint).
 The neighbour list is rebuilt on the host (``Simulation._rebuild``, the same contact table) when the skin check
-asks for it, and its full list (each pair under both spheres) is made from the half list here.
+asks for it, and its full list (each pair under both spheres) is made from the half list here.  The step loop
+is that of :class:`.ensemble.Ensemble`, of which one Simulation is the smallest case.
 
 Without a CUDA GPU, ``NUMBA_ENABLE_CUDASIM=1`` (set before numba is imported) runs the same kernels on numba's
 CUDA simulator: slow (Python per thread), for tests on small beds.
@@ -16,10 +17,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import ChuteflowError
-from ..integrate import turn_mode
-
-#: threads per block of every launch (the results do not depend on it)
-THREADS = 128
 
 
 def available() -> tuple[bool, str]:
@@ -74,79 +71,14 @@ class CudaEngine:
         self.k = kernels
         self.device = why
 
-    # ---- transfers ---------------------------------------------------------------------------------------
-    def _upload(self) -> None:
-        """Every array the kernels read or write, from the Simulation (after its start or a rebuild)."""
-        sim, to = self.sim, self.cuda.to_device
-        p = sim.params
-        tab, wal = sim.pairs, sim.walls.kernel()
-        n = sim.pos.shape[0]
-        start, entry = full_list(n, tab.pair_i, tab.pair_j)
-        d = {name: to(np.ascontiguousarray(getattr(sim, name))) for name in
-             ("pos", "vel", "omg", "quat", "force", "torque", "energy", "x_ref", "radius", "mass", "reciprocal",
-              "species", "pn", "pt", "mix")}
-        d["frozen"] = to(sim.frozen.astype(np.uint8))
-        d.update(start=to(start), entry=to(entry), pair_i=to(tab.pair_i), pair_j=to(tab.pair_j),
-                 hist=[to(tab.history), to(tab.history.copy())], touch=[to(tab.touch), to(tab.touch.copy())],
-                 pf=to(tab.pair_force), waxis=to(wal.axis), wside=to(wal.side), wat=to(wal.at),
-                 wnormal=to(wal.normal), wcolumn=to(wal.column), whist=to(wal.hist), wforce=to(wal.force),
-                 flag=to(np.zeros(1, dtype=np.int32)))
-        self.d = d
-        self.cur = 0  # which history buffer holds the last step's
-        self.box = (float(p.length), float(p.period_y))
-
-    def _download(self) -> None:
-        """The device's state back into the Simulation's arrays (in place: views stay valid)."""
-        sim, d = self.sim, self.d
-        for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy"):
-            getattr(sim, name)[...] = d[name].copy_to_host()
-        tab = sim.pairs
-        tab.history[...] = d["hist"][self.cur].copy_to_host()
-        tab.touch[...] = d["touch"][self.cur].copy_to_host()
-        tab.pair_force[...] = d["pf"].copy_to_host()
-        sim.walls.hist[...] = d["whist"].copy_to_host().reshape(sim.walls.hist.shape)
-        sim.walls.force[...] = d["wforce"].copy_to_host()
-
-    # ---- the loop ----------------------------------------------------------------------------------------
     def advance(self, steps: int) -> None:
         """``steps`` leap-frog steps; on return the Simulation holds x^n, v^(n-1/2) and F^n with the pair
-        forces recorded, as after the CPU engine's ``run``."""
-        sim = self.sim
-        p = sim.params
-        gx, gy, gz = p.gravity
-        half_skin2 = (0.5 * p.skin) ** 2
-        self._upload()
-        n = sim.pos.shape[0]
-        from numba import config as nconfig
+        forces recorded, as after the CPU engine's ``run``.  An ensemble of one (:mod:`.ensemble`), or, in a
+        case thread of an ensemble run, a request to its coordinator."""
+        from .ensemble import Ensemble, coordinator_of_this_thread
 
-        # the simulator runs a Python thread per CUDA thread: no idle ones there
-        threads = min(THREADS, max(n, 1)) if nconfig.ENABLE_CUDASIM else THREADS
-        grid = (max(n, 1) + threads - 1) // threads
-        m = sim.model
-        ids = m.ids
-        d = self.d
-        for s in range(steps):
-            sim.since[0] += 1
-            t = sim.since[0] * sim.dt
-            u = sim.drift * t
-            d["flag"].copy_to_device(np.zeros(1, dtype=np.int32))
-            self.k.kick_drift[grid, threads](n, d["pos"], d["vel"], d["omg"], d["quat"], d["force"], d["torque"],
-                                             d["mass"], d["reciprocal"], d["frozen"], gx, gy, gz, sim.dt, d["x_ref"],
-                                             u[0], u[1], u[2], d["energy"],
-                                             turn_mode(sim.config.run.orientations, sim.step), half_skin2, d["flag"])
-            sim.step += 1
-            if d["flag"].copy_to_host()[0]:
-                self._download()
-                sim._rebuild()
-                self._upload()
-                d = self.d
-            old, new = self.cur, 1 - self.cur
-            lx, ly = self.box
-            self.k.forces[grid, threads](*ids, n, d["pos"], d["vel"], d["omg"], d["radius"], d["mass"], d["frozen"],
-                                         d["species"], d["start"], d["entry"], d["pair_i"], d["pair_j"],
-                                         d["hist"][old], d["hist"][new], d["touch"][old], d["touch"][new], d["pf"],
-                                         s == steps - 1, d["waxis"], d["wside"], d["wat"], d["wnormal"],
-                                         d["wcolumn"], d["whist"], d["wforce"], d["pn"], d["pt"], d["mix"], lx, ly,
-                                         sim.dt, sim.dt, d["force"], d["torque"], d["energy"])
-            self.cur = new
-        self._download()
+        coordinator = coordinator_of_this_thread()
+        if coordinator is not None:
+            coordinator.advance(self.sim, steps)
+        else:
+            Ensemble([self.sim]).advance([steps])

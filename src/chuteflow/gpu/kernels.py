@@ -45,20 +45,39 @@ def _store(h, dst, row, nhist):
 
 
 @cuda.jit
-def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, spc, start, entry, pair_i, pair_j,
-           hist_old, hist_new, touch_old, touch_new, pf, record, waxis, wside, wat, wnormal, wcolumn, whist, wforce,
-           pn, pt, mix, lx, ly, dt, dt_disp, force, torque, energy):
+def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, rad, mass, frozen, spc, start, stop,
+           entry, pair_i, pair_j, hist_old, hist_new, touch_old, touch_new, pf, waxis, wside, wat, wnormal, wcolumn,
+           whist, wforce, pn, pt, mix, box, dts, force, torque, energy):
     """Sphere a = thread's contact force F^n (N), torque (N m) and dissipation (J) at the current positions.
 
-    ``start``/``entry``: the full list (sphere a's pairs are ``entry[start[a]:start[a + 1]]``, indices of the
+    Sphere a belongs to system k = ``sysid[a]`` (one Simulation of an ensemble, :mod:`chuteflow.gpu.ensemble`),
+    whose periodic cell is ``box[k]`` (m), step ``dts[k]`` (s), walls at ``wat[k]`` with species ``wcolumn[k]``.
+    A system that is not ``live[k]`` takes no step: its owners carry the pair histories over to the new buffer.
+    ``start``/``stop``/``entry``: the full list (sphere a's pairs are ``entry[start[a]:stop[a]]``, indices of the
     half table ``pair_i``, ``pair_j``); ``hist_old`` -> ``hist_new`` and ``touch_old`` -> ``touch_new`` as the
-    module docstring says; with ``record``, the owner writes the pair's force on i to ``pf`` and each wall's
-    force on a goes to ``wforce[w, a]`` (zero out of contact).  Walls: ``waxis``, ``wside``, ``wat``,
-    ``wnormal``, ``wcolumn`` (:class:`chuteflow.state.Walls`), histories ``whist`` (row w N + a, owned by a).
+    module docstring says; with ``rec[k]``, the owner writes the pair's force on i to ``pf`` and each wall's
+    force on a goes to ``wforce[w, a]`` (zero out of contact).  Walls: ``waxis``, ``wside``, ``wnormal``
+    (:class:`chuteflow.state.Walls`, the same for every system), histories ``whist`` (row w N + a, owned by a).
     """
     a = cuda.grid(1)
     if a >= n:
         return
+    k = sysid[a]
+    if not live[k]:  # no step: the histories this sphere owns stay as they are, in the buffer read next
+        for q in range(start[a], stop[a]):
+            p = entry[q]
+            i = pair_i[p]
+            mine = i == a
+            if mine if not frozen[i] else not mine:  # the owner, as below
+                touch_new[p] = touch_old[p]
+                for c in range(nhist):
+                    hist_new[p, c] = hist_old[p, c]
+        return
+    record = rec[k]
+    lx = box[k, 0]
+    ly = box[k, 1]
+    dt = dts[k]
+    dt_disp = dt
     nw = waxis.shape[0]
     if frozen[a]:
         for c in range(3):
@@ -77,7 +96,7 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
     tz = 0.0
     dn = 0.0
     dtan = 0.0
-    for q in range(start[a], start[a + 1]):
+    for q in range(start[a], stop[a]):
         p = entry[q]
         i = pair_i[p]
         j = pair_j[p]
@@ -172,8 +191,8 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
     for w in range(nw):  # the walls, as forces.wall_contact: the plane first
         ax = waxis[w]
         sd = wside[w]
-        overlap = (sd * pos[a, ax] + ra) - sd * wat[w]
-        b = mix[spc[a], wcolumn[w]]
+        overlap = (sd * pos[a, ax] + ra) - sd * wat[k, w]
+        b = mix[spc[a], wcolumn[k, w]]
         row = w * n + a
         pt8 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
         if overlap > 0.0:
@@ -231,15 +250,28 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, pos, vel, omg, rad, mass, frozen, s
 
 
 @cuda.jit
-def kick_drift(n, pos, vel, omg, quat, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, ux, uy, uz,
-               energy, turn, half_skin2, flag):
+def kick_drift(n, sysid, live, pos, vel, omg, quat, force, torque, mass, reciprocal, frozen, grav, dts, x_ref, drifts,
+               energy, turns, half_skin2s, flag):
     """One leap-frog kick and drift of each free sphere (``integrate.advance``), the turn of its orientation by
     the new half-step angular velocity (``integrate.rotate``; ``turn`` as ``integrate.turn_mode``: 2 also
-    renormalises), and the skin check: ``flag[0]`` = 1 when any sphere moved more than half the skin relative to
-    the common drift u (m) since the last rebuild."""
+    renormalises), and the skin check: ``flag[k]`` = 1 when any sphere of system k moved more than half the skin
+    relative to the system's common drift u (m) since its last rebuild.  Per system k = ``sysid[a]``: gravity
+    ``grav[k]`` (m/s^2), step ``dts[k]`` (s), drift ``drifts[k]`` (m), ``turns[k]``, ``half_skin2s[k]`` (m^2);
+    a system that is not ``live[k]`` takes no step."""
     a = cuda.grid(1)
     if a >= n:
         return
+    k = sysid[a]
+    if not live[k]:
+        return
+    gx = grav[k, 0]
+    gy = grav[k, 1]
+    gz = grav[k, 2]
+    dt = dts[k]
+    ux = drifts[k, 0]
+    uy = drifts[k, 1]
+    uz = drifts[k, 2]
+    turn = turns[k]
     if frozen[a]:
         d2 = ux * ux + uy * uy + uz * uz
     else:
@@ -271,5 +303,5 @@ def kick_drift(n, pos, vel, omg, quat, force, torque, mass, reciprocal, frozen, 
             quat[a, 1] = qx
             quat[a, 2] = qy
             quat[a, 3] = qz
-    if d2 > half_skin2:
-        flag[0] = 1
+    if d2 > half_skin2s[k]:
+        flag[k] = 1

@@ -143,10 +143,57 @@ def _die_with_parent() -> None:
 
 def case_main(case_dir: str | os.PathLike) -> int:
     """Body of the case process: run the config of ``case.json``, resuming a checkpoint; exit status."""
-    from ..runner import Interrupted, resume_case, run_case
+    _die_with_parent()
+    return _run_one(Path(case_dir))
+
+
+def ensemble_main(case_dirs: list[str]) -> int:
+    """Body of an ensemble process (``python -m chuteflow.sweep --ensemble DIR...``, issue 15): every case of
+    ``case_dirs`` in a thread of its own, each as :func:`case_main` runs it (resuming its checkpoint, writing
+    its files), their GPU steps batched by one :class:`chuteflow.gpu.ensemble.Coordinator`, so the device
+    steps all running cases in the same launches.  SIGINT/SIGTERM stop every case at its next chunk's end
+    (each writes its checkpoint).  Exit status: 0 when every case finished, else the largest case status."""
+    from ..gpu.ensemble import Coordinator, member_of
+    from ..runner import request_stop
 
     _die_with_parent()
-    d = Path(case_dir)
+    status: dict[str, int] = {}
+    coordinator = Coordinator()
+
+    def body(d: str) -> None:
+        member_of(coordinator)
+        try:
+            status[d] = _run_one(Path(d))
+        except BaseException:  # pragma: no cover - _run_one catches what a case can raise
+            status[d] = 1
+            raise
+        finally:
+            coordinator.leave()
+
+    old = {sig: signal.signal(sig, lambda signum, frame: request_stop(signum)) for sig in
+           (signal.SIGINT, signal.SIGTERM)}
+    try:
+        threads = []
+        for d in case_dirs:
+            coordinator.join()
+            threads.append(threading.Thread(target=body, args=(str(d),), name=f"case {Path(d).name}"))
+        for t in threads:
+            t.start()
+        for t in threads:
+            while t.is_alive():  # a timed join, so that the main thread still takes signals
+                t.join(0.5)
+    finally:
+        coordinator.close()
+        for sig, h in old.items():
+            signal.signal(sig, h)
+    print(f"ensemble: {len(case_dirs)} cases, {coordinator.batches} batches of up to {coordinator.largest} "
+          f"simulations on {coordinator.device or 'the device'}", flush=True)
+    return max(status.values(), default=0)
+
+
+def _run_one(d: Path) -> int:
+    from ..runner import Interrupted, resume_case, run_case
+
     with _locked(d):  # a case process left over from a killed sweep finishes its checkpoint first
         if (d / SUMMARY).is_file():
             return 0

@@ -160,9 +160,11 @@ def dask_client(scheduler: str | None, workers: int | None, n_cases: int,
 
 def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, scheduler: str | None = None,
               workers: int | None = None, console: Console | None = None, quiet: bool = False,
-              figures: bool = True, show_table: bool = True) -> SweepResult:
+              figures: bool = True, show_table: bool = True, ensemble: bool = False) -> SweepResult:
     """Run every unfinished case of ``spec`` into ``out``; gather the table, dataset and figures
-    (``figures``), print the table of cases (``show_table``; else the counts).
+    (``figures``), print the table of cases (``show_table``; else the counts).  ``ensemble``: the cases run
+    together in one local process on one GPU (``run.engine = "gpu"``; :mod:`chuteflow.gpu.ensemble`), not
+    one process per case on Dask.
 
     SIGINT/SIGTERM stop the running cases (they keep a checkpoint) and raise
     :class:`chuteflow.runner.Interrupted`; running the sweep again continues.
@@ -177,6 +179,9 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, scheduler: str | None 
         raise ChuteflowError(f"--out {str(out)!r}: cannot create the directory ({exc.strerror})") from None
     if workers is not None and workers < 1:
         raise ChuteflowError(f"--workers {workers}: must be >= 1")
+    if ensemble and scheduler is not None:
+        raise ChuteflowError(f"--ensemble with --scheduler {scheduler!r}: an ensemble runs in one local process "
+                             "on this machine's GPU; give one of them")
     cases = spec.expand()
     prepare(cases, out)
     (out / "sweep.json").write_text(json.dumps(
@@ -196,7 +201,10 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, scheduler: str | None 
         todo.sort(key=lambda c: -estimate_seconds(c.config))
         with _signals_stop():
             try:
-                _run_all(todo, out, scheduler, workers, console, quiet, len(cases), skipped + invalid)
+                if ensemble:
+                    _run_ensemble(todo, out, console)
+                else:
+                    _run_all(todo, out, scheduler, workers, console, quiet, len(cases), skipped + invalid)
             except _Stop as stop:
                 name = signal.Signals(stop.signum).name
                 raise Interrupted(f"sweep stopped by {name}; running cases were checkpointed: run the same "
@@ -257,6 +265,47 @@ def _run_all(todo: list[Case], out: Path, scheduler: str | None, workers: int | 
                 while time.time() < deadline and sum(client.run(running_count, under).values()):
                     time.sleep(0.2)
             raise
+
+
+def _run_ensemble(todo: list[Case], out: Path, console: Console) -> None:
+    """Every case of ``todo`` in one child process, ``python -m chuteflow.sweep --ensemble DIR...``, its log in
+    ``out/ensemble.log``; on a stop its cases are sent SIGTERM and checkpoint."""
+    import subprocess
+    import sys
+
+    from ..gpu.engine import available
+
+    cpu = [c for c in todo if c.config.run.engine != "gpu"]
+    if cpu:
+        raise ChuteflowError(f"--ensemble: case {cpu[0].key} ({_describe(cpu[0])}) has run.engine = "
+                             f"{cpu[0].config.run.engine!r}; an ensemble steps its cases on the GPU: set "
+                             "run.engine = \"gpu\" in the sweep's base")
+    ok, why = available()
+    if not ok:
+        raise ChuteflowError(f"--ensemble: {why}; run the sweep without --ensemble on run.engine = 'cpu' "
+                             "(or set NUMBA_ENABLE_CUDASIM=1 to test it on the CUDA simulator: slow)")
+    dirs = [str(out / "cases" / c.key) for c in todo]
+    console.print(f"ensemble: {len(dirs)} cases in one process on {why} (log: {out / 'ensemble.log'})",
+                  highlight=False, soft_wrap=True)
+    env = dict(os.environ, CHUTEFLOW_PARENT_PID=str(os.getpid()))
+    with open(out / "ensemble.log", "a") as log:
+        proc = subprocess.Popen([sys.executable, "-m", "chuteflow.sweep", "--ensemble", *dirs], stdout=log,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, env=env)
+        try:
+            proc.wait()
+        except BaseException:
+            proc.send_signal(signal.SIGTERM)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(timeout=60)  # time for the cases to write their checkpoints
+            raise
+    for c in todo:
+        d = out / "cases" / c.key
+        if not (d / SUMMARY).is_file():
+            error = (d / ERROR).read_text().strip() if (d / ERROR).is_file() else \
+                f"the ensemble process exited with status {proc.returncode} (see {out / 'ensemble.log'})"
+            if not (d / ERROR).is_file():
+                (d / ERROR).write_text(error + "\n")
+            console.print(f"  [red]failed[/] {c.key} {_describe(c)}: {error}", highlight=False, soft_wrap=True)
 
 
 def _describe(c: Case) -> str:
