@@ -232,3 +232,34 @@ def test_thermo_lines_and_a_readable_timeseries_while_running(tmp_path):
     finally:
         proc.send_signal(signal.SIGTERM)
         proc.communicate(timeout=120)
+
+
+def test_a_run_in_a_thread_stops_on_request_stop_with_a_checkpoint_and_resumes(tmp_path):
+    """Signal handlers belong to the main thread: a case thread of an ensemble process (``python -m
+    chuteflow.sweep --ensemble``) installs none and stops when the main thread's handler calls
+    ``runner.request_stop``: at its next chunk's end, with a checkpoint, raising Interrupted."""
+    import threading
+
+    from chuteflow import runner
+    from chuteflow.runner import Interrupted
+
+    out = tmp_path / "run"
+    caught = []
+
+    def body():
+        try:
+            run_case(small(run={"duration": 0.2}), out, quiet=True)
+        except Interrupted as exc:
+            caught.append(exc)
+
+    runner.request_stop(signal.SIGTERM)
+    try:
+        t = threading.Thread(target=body)
+        t.start()
+        t.join(300)
+    finally:
+        runner._STOP[0] = None
+    assert caught and caught[0].signum == signal.SIGTERM and "stopped by SIGTERM" in str(caught[0])
+    assert (out / "checkpoint.h5").is_file() and not (out / "summary.json").is_file()
+    s = resume_case(out, quiet=True)
+    assert s["simulated_time"] == pytest.approx(0.2, abs=1e-5)  # whole steps of dt = 2.5e-6 s

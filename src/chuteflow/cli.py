@@ -193,12 +193,14 @@ def reproduce(
     workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
     report_only: Annotated[bool, typer.Option("--report-only", help="run nothing: report on the cases finished so "
                                                                       "far")] = False,
+    ensemble: Annotated[bool, typer.Option("--ensemble", help="every case on one GPU, all in one ensemble "
+                                                              "(run.engine = \"gpu\"; use its own --out)")] = False,
 ) -> None:
     """Reproduce a paper's study as a sweep and write report.md and report.html (claims, figures, cases)."""
     from .reproduce import reproduce as run_study
 
     run_study(study, out, quick=quick, scheduler=scheduler, workers=workers, console=console,
-              report_only=report_only)
+              report_only=report_only, ensemble=ensemble)
 
 
 def _is(exc: BaseException, *names: str) -> bool:

@@ -89,7 +89,7 @@ def test_a_sweep_with_ensemble_runs_its_cases_in_one_process_with_the_bits_of_ea
     assert "ensemble: 2 cases" in d["log"] and "up to 2 simulations" in d["log"], d["log"]
 
 
-def test_an_ensemble_sweep_refuses_cpu_cases_and_a_scheduler(tmp_path):
+def test_an_ensemble_sweep_refuses_cpu_cases_and_a_scheduler_before_writing_anything(tmp_path):
     from chuteflow import ChuteflowError
     from chuteflow.sweep import SweepSpec, run_sweep
 
@@ -99,3 +99,17 @@ def test_an_ensemble_sweep_refuses_cpu_cases_and_a_scheduler(tmp_path):
         run_sweep(spec, tmp_path / "a", ensemble=True, quiet=True)
     with pytest.raises(ChuteflowError, match="--ensemble with --scheduler"):
         run_sweep(spec, tmp_path / "b", ensemble=True, scheduler="tcp://127.0.0.1:1", quiet=True)
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+@pytest.mark.skipif(os.environ.get("NUMBA_ENABLE_CUDASIM") == "1", reason="the simulator stands in for a GPU")
+def test_reproduce_with_ensemble_is_refused_without_a_gpu_before_writing_anything(tmp_path):
+    from numba import cuda
+
+    if cuda.is_available():
+        pytest.skip("a CUDA GPU is here")
+    out = subprocess.run([sys.executable, "-m", "chuteflow.cli", "reproduce", "walton1993", "--quick", "--ensemble",
+                          "--out", str(tmp_path / "study")], capture_output=True, text=True, timeout=300)
+    assert out.returncode != 0
+    assert "--ensemble: no CUDA GPU" in out.stderr and "Traceback" not in out.stderr, out.stderr
+    assert not (tmp_path / "study").exists()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import base64
+import dataclasses
 import html
 import time
 from collections.abc import Callable, Sequence
@@ -99,10 +100,16 @@ def hours(s: float) -> str:
 
 def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable[..., Path], *,
               scheduler: str | None = None, workers: int | None = None, console: Console,
-              quiet: bool = False, report_only: bool = False) -> Path:
+              quiet: bool = False, report_only: bool = False, ensemble: bool = False) -> Path:
     """Run a study's sweep ``spec`` into ``out`` (resuming what is there; its cost stated first), then
     ``report(out, settings, table, wall, console)``; ``report_only``: run nothing, report on the cases
-    finished so far (the others are listed as pending and their claims inconclusive or not tested)."""
+    finished so far (the others are listed as pending and their claims inconclusive or not tested);
+    ``ensemble``: every case on the GPU engine, all in one ensemble process (``run_sweep(ensemble=True)``;
+    other case keys than the CPU study's, so keep the two apart with ``out``)."""
+    if ensemble:
+        base = {sec: dict(v) for sec, v in spec.base.items()}
+        base.setdefault("run", {})["engine"] = "gpu"
+        spec = dataclasses.replace(spec, base=base)
     if report_only:
         if not (out / "cases").is_dir():
             raise ChuteflowError(f"--report-only: {str(out)!r} holds no study (no cases/ directory)")
@@ -113,6 +120,14 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
                       "finished", highlight=False)
         return report(out, settings, table, None, console)
     left, seconds, rate, source = estimate(spec, out)
+    if ensemble:
+        console.print(f"{title} {settings.name} study: {len(spec.expand())} cases, {left} to run, all in one "
+                      f"GPU ensemble (on one core of this machine they would take at most {hours(seconds)})",
+                      highlight=False)
+        t0 = time.time()
+        result = run_sweep(spec, out, console=console, quiet=quiet, figures=False, show_table=False,
+                           ensemble=True)
+        return report(out, settings, result.table, time.time() - t0, console)
     cores = available_cores()
     where = (f"; about {hours(seconds / cores)} on this machine's {cores} core{'s' if cores > 1 else ''}"
              if scheduler is None else "")

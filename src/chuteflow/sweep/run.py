@@ -173,15 +173,17 @@ def run_sweep(spec: SweepSpec, out: str | os.PathLike, *, scheduler: str | None 
 
     console = console or Console(stderr=True, quiet=quiet)
     out = Path(out).resolve()
+    if ensemble:
+        if scheduler is not None:
+            raise ChuteflowError(f"--ensemble with --scheduler {scheduler!r}: an ensemble runs in one local "
+                                 "process on this machine's GPU; give one of them")
+        _ensemble_refusal(spec.expand())
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ChuteflowError(f"--out {str(out)!r}: cannot create the directory ({exc.strerror})") from None
     if workers is not None and workers < 1:
         raise ChuteflowError(f"--workers {workers}: must be >= 1")
-    if ensemble and scheduler is not None:
-        raise ChuteflowError(f"--ensemble with --scheduler {scheduler!r}: an ensemble runs in one local process "
-                             "on this machine's GPU; give one of them")
     cases = spec.expand()
     prepare(cases, out)
     (out / "sweep.json").write_text(json.dumps(
@@ -267,15 +269,12 @@ def _run_all(todo: list[Case], out: Path, scheduler: str | None, workers: int | 
             raise
 
 
-def _run_ensemble(todo: list[Case], out: Path, console: Console) -> None:
-    """Every case of ``todo`` in one child process, ``python -m chuteflow.sweep --ensemble DIR...``, its log in
-    ``out/ensemble.log``; on a stop its cases are sent SIGTERM and checkpoint."""
-    import subprocess
-    import sys
-
+def _ensemble_refusal(cases: list[Case]) -> None:
+    """Refuse an ensemble sweep, before anything is written, whose cases are not on the GPU engine or where
+    no GPU (or simulator) is."""
     from ..gpu.engine import available
 
-    cpu = [c for c in todo if c.config.run.engine != "gpu"]
+    cpu = [c for c in cases if c.ok and c.config.run.engine != "gpu"]
     if cpu:
         raise ChuteflowError(f"--ensemble: case {cpu[0].key} ({_describe(cpu[0])}) has run.engine = "
                              f"{cpu[0].config.run.engine!r}; an ensemble steps its cases on the GPU: set "
@@ -284,6 +283,17 @@ def _run_ensemble(todo: list[Case], out: Path, console: Console) -> None:
     if not ok:
         raise ChuteflowError(f"--ensemble: {why}; run the sweep without --ensemble on run.engine = 'cpu' "
                              "(or set NUMBA_ENABLE_CUDASIM=1 to test it on the CUDA simulator: slow)")
+
+
+def _run_ensemble(todo: list[Case], out: Path, console: Console) -> None:
+    """Every case of ``todo`` in one child process, ``python -m chuteflow.sweep --ensemble DIR...``, its log in
+    ``out/ensemble.log``; on a stop its cases are sent SIGTERM and checkpoint."""
+    import subprocess
+    import sys
+
+    from ..gpu.engine import available
+
+    why = available()[1]
     dirs = [str(out / "cases" / c.key) for c in todo]
     console.print(f"ensemble: {len(dirs)} cases in one process on {why} (log: {out / 'ensemble.log'})",
                   highlight=False, soft_wrap=True)

@@ -159,11 +159,13 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
 
 
 def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = None, workers: int | None = None,
-              console: Console | None = None, quiet: bool = False, report_only: bool = False) -> Path:
+              console: Console | None = None, quiet: bool = False, report_only: bool = False,
+              ensemble: bool = False) -> Path:
     """Run the study (resuming what is there) into ``out``, then write report.md and report.html;
     ``report_only``: run nothing, report on the cases finished so far."""
     console = console or Console(stderr=True, quiet=quiet)
     settings = QUICK if quick else FULL
     out = Path(out)
     return run_study("Silbert et al. (2001)", settings, study_spec(settings), out, report, scheduler=scheduler,
-                     workers=workers, console=console, quiet=quiet, report_only=report_only)
+                     workers=workers, console=console, quiet=quiet, report_only=report_only,
+                     ensemble=ensemble)

@@ -124,7 +124,8 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
 
 
 def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = None, workers: int | None = None,
-              console: Console | None = None, quiet: bool = False, report_only: bool = False) -> Path:
+              console: Console | None = None, quiet: bool = False, report_only: bool = False,
+              ensemble: bool = False) -> Path:
     """Run the study (resuming what is there) into ``out``, then write report.md and report.html.
 
     ``report_only``: run nothing; report on the cases finished so far (the others are listed as pending and
@@ -133,4 +134,5 @@ def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = N
     settings = QUICK if quick else FULL
     out = Path(out)
     return run_study("Walton (1993)", settings, study_spec(settings), out, report, scheduler=scheduler,
-                     workers=workers, console=console, quiet=quiet, report_only=report_only)
+                     workers=workers, console=console, quiet=quiet, report_only=report_only,
+                     ensemble=ensemble)
