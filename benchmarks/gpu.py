@@ -8,10 +8,10 @@ agreement with the CPU engine.
 The bed is ``throughput.py``'s (``_beds.py``: LAMMPS ``bench/in.chute``'s model in reduced units, a settled
 flowing 10 d x 5 d tile of 1,033 spheres tiled to the size; particle-steps/s counts every sphere, as LAMMPS
 counts atoms).  Each size: the Simulation is built (host), ``--warm`` steps run (device compile and first
-transfers), then ``--steps`` steps are timed, rebuilds included (the neighbour list is rebuilt on the host and
-the state moved both ways: their share is printed).  Agreement: the smallest size is also run by the CPU engine
-from the same start for ``--agree-steps`` steps, and the largest difference of positions and velocities over
-their scale is printed (the engines sum in different orders: round-off, ~1e-13 in ``tests/gpu``).
+transfers), then ``--steps`` steps are timed in one chunk, rebuilds included (on the device,
+``chuteflow.gpu.rebuild``; the state goes up once and comes back once).  Agreement: the smallest size is also
+run by the CPU engine from the same start for ``--agree-steps`` steps, and the largest difference of positions
+and velocities over their scale is printed (the engines sum in different orders: round-off, ~1e-13 in ``tests/gpu``).
 
 Ensemble mode (``--ensemble-steps``, default 200; 0 skips it): the cases of the full Walton study
 (``reproduce/walton1993``, 37 cases of 124-4,000 spheres, their own angles, materials and time steps) built from
@@ -111,7 +111,7 @@ def main(argv: list[str] | None = None) -> int:
                    build_s=built)
         rows.append(row)
         print(f"N = {count:>9,}: {rate:.3g} particle-steps/s ({wall:.2f} s for {args.steps} steps, "
-              f"{row['rebuilds']} rebuilds on the host; built in {built:.1f} s)", flush=True)
+              f"{row['rebuilds']} rebuilds on the device; built in {built:.1f} s)", flush=True)
     agreement = None
     if args.agree_steps > 0:
         import numpy as np

@@ -155,8 +155,57 @@ def ensemble(case: str, threads: bool = False, tight: bool = False) -> dict:
             "touching_pairs": [differences(a, a)["touching_pairs"] for a in alone], "repacks": ens.REPACKS[0]}
 
 
+def rebuild_check(case: str, steps: int = 60, skin: float = 0.01) -> dict:
+    """One bed with a thin skin (rebuilds every few steps), stepped by the GPU engine with its neighbour list
+    rebuilt on the device and on the host (``ensemble.DEVICE_REBUILD``), in chunks of 10: the largest
+    difference of every state array (0.0: the same bits), whether the contact tables hold the same pairs with
+    the same histories, and the rebuilds of each (the bed is too small for the host's re-ordering)."""
+    from . import ensemble as ens
+    from . import rebuild as reb
+
+    runs = {}
+    for where in ("device", "host"):
+        ens.DEVICE_REBUILD = where == "device"
+        sim = bed(case, "gpu", skin=skin)
+        before = reb.REBUILDS[0]
+        sim.run(steps=steps, interval=10)
+        runs[where] = (sim, reb.REBUILDS[0] - before)
+    a, b = runs["device"][0], runs["host"][0]
+    diff = {name: v["diff"] for name, v in differences(a, b).items() if isinstance(v, dict)}
+
+    def pairs(sim):
+        t = sim.pairs
+        order = np.lexsort((t.pair_j, t.pair_i))
+        return t.pair_i[order], t.pair_j[order], t.history[order], t.touch[order], t.pair_force[order]
+
+    same_table = all(np.array_equal(x, y) for x, y in zip(pairs(a), pairs(b), strict=True))
+    # the wrap into the cell, on positions a run this short never moves across it
+    from numba import cuda
+
+    from ..neighbors import wrap_positions
+
+    rng = np.random.default_rng(1)
+    lx, ly = 3.2 * D, 3.2 * D
+    pos = rng.uniform(-1.5, 2.5, (64, 3)) * lx
+    pos[:3, 0] = (-lx, lx, 2 * lx)  # on the seams
+    image = rng.integers(-3, 3, (64, 2))
+    want_pos, want_image = pos.copy(), image.copy()
+    wrap_positions(want_pos, want_image, lx, ly)
+    dp, di = cuda.to_device(pos), cuda.to_device(image)
+    reb._wrap[1, 64](64, dp, di, lx, ly)
+    wrap_same = bool(np.array_equal(dp.copy_to_host(), want_pos) and np.array_equal(di.copy_to_host(), want_image))
+    return {"wrap_same": wrap_same, "case": case, "largest_difference": diff, "same_table": bool(same_table),
+            "same_rows": bool(np.array_equal(a.pairs.row_start, b.pairs.row_start)),
+            "rebuilds": [a.rebuilds, b.rebuilds], "device_rebuilds": [runs["device"][1], runs["host"][1]],
+            "pairs": int(a.pairs.size), "image_shifts": int(np.abs(a.image).sum()),
+            "same_image": bool(np.array_equal(a.image, b.image))}
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
+    if argv and argv[0] == "rebuild":  # python -m chuteflow.gpu.agreement rebuild CASE
+        print(json.dumps(rebuild_check(argv[1] if len(argv) > 1 else "walton")))
+        return 0
     if argv and argv[0] == "ensemble":  # python -m chuteflow.gpu.agreement ensemble CASE [threads]
         print(json.dumps(ensemble(argv[1] if len(argv) > 1 else "walton", threads="threads" in argv[2:],
                                   tight="tight" in argv[2:])))

@@ -4,9 +4,10 @@
 (Walton 1993 section 2's leap-frog; :mod:`chuteflow.engine`): kick-drift and turn, the skin check, the forces
 at the new positions (recorded on the last step), and hands the state back in the Simulation's own arrays, so
 measurements, checkpoints and outputs are the CPU engine's (a run can move between engines at a checkpoint).
-The neighbour list is rebuilt on the host (``Simulation._rebuild``, the same contact table) when the skin check
-asks for it, and its full list (each pair under both spheres) is made from the half list here.  The step loop
-is that of :class:`.ensemble.Ensemble`, of which one Simulation is the smallest case.
+When the skin check asks for it the neighbour list is rebuilt on the device (:mod:`.rebuild`: the host's
+list and bits, the state never leaving the device), and the GPU's full list (each pair under both spheres) is
+laid out from the half list.  The step loop is that of :class:`.ensemble.Ensemble`, of which one Simulation is
+the smallest case (ensembles of several rebuild each system on the host).
 
 Without a CUDA GPU, ``NUMBA_ENABLE_CUDASIM=1`` (set before numba is imported) runs the same kernels on numba's
 CUDA simulator: slow (Python per thread), for tests on small beds.

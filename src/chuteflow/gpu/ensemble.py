@@ -40,7 +40,12 @@ SEGMENTS = True
 #: repacks after a rebuild outgrew its room, since the import (a count for tests and benchmarks)
 REPACKS = [0]
 
-_SPHERE = ("pos", "vel", "omg", "quat", "force", "torque", "energy", "x_ref", "radius", "mass", "reciprocal")
+#: a system alone rebuilds its neighbour list on the device (:mod:`.rebuild`); False: on the host, as ensembles of
+#: several do (their small cells rebuild in ~0.1 ms on the host; a large bed's state stays on the device)
+DEVICE_REBUILD = True
+
+_SPHERE = ("pos", "vel", "omg", "quat", "force", "torque", "energy", "x_ref", "radius", "mass", "reciprocal",
+           "image")
 
 
 def key(sim) -> tuple:
@@ -147,8 +152,10 @@ class Ensemble:
                  grav=to(np.array([s.params.gravity for s in sims], dtype=np.float64)),
                  half_skin2s=to(np.array([(0.5 * s.params.skin) ** 2 for s in sims], dtype=np.float64)),
                  flag=to(np.zeros(K, dtype=np.int32)))
+        d["row_start"] = to(sims[0].pairs.row_start) if K == 1 else None  # the old rows of a device rebuild
         self.d = d
         self.cur = 0  # which history buffer holds the last step's
+        self.device_table = None  # (pairs, cell grid) once the device rebuilt the list of the one system
 
     def _pairs_of(self, k, s, pair_i, pair_j, hist, touch, pf, start, stop, entry, local: bool) -> None:
         """System k's pair segment (host arrays; ``local``: arrays of the segment alone, else the packed ones)."""
@@ -228,20 +235,26 @@ class Ensemble:
     def _unpack(self) -> None:
         """Every system's state back into its Simulation (one transfer per array)."""
         d, N = self.d, self.N
+        if self.device_table is not None:
+            from .rebuild import table_to_host
+
+            table_to_host(self)
         host = {name: d[name].copy_to_host() for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy")}
-        hist = d["hist"][self.cur].copy_to_host()
-        touch = d["touch"][self.cur].copy_to_host()
-        pf = d["pf"].copy_to_host()
+        if self.device_table is None:
+            hist = d["hist"][self.cur].copy_to_host()
+            touch = d["touch"][self.cur].copy_to_host()
+            pf = d["pf"].copy_to_host()
         whist = d["whist"].copy_to_host().reshape(self.W, N, self.H)
         wforce = d["wforce"].copy_to_host()
         for k, s in enumerate(self.sims):
             lo, hi = int(self.o[k]), int(self.o[k + 1])
             for name, v in host.items():
                 getattr(s, name)[...] = v[lo:hi]
-            q, p = int(self.q[k]), int(self.P[k])
-            s.pairs.history[...] = hist[q:q + p]
-            s.pairs.touch[...] = touch[q:q + p]
-            s.pairs.pair_force[...] = pf[q:q + p]
+            if self.device_table is None:
+                q, p = int(self.q[k]), int(self.P[k])
+                s.pairs.history[...] = hist[q:q + p]
+                s.pairs.touch[...] = touch[q:q + p]
+                s.pairs.pair_force[...] = pf[q:q + p]
             s.walls.hist[...] = whist[:, lo:hi]
             s.walls.force[...] = wforce[:, lo:hi]
 
@@ -258,7 +271,9 @@ class Ensemble:
         N = self.N
         # the simulator runs a Python thread per CUDA thread: no idle ones there
         threads = min(THREADS, max(N, 1)) if self.simulator else THREADS
+        self.threads = threads
         grid = (max(N, 1) + threads - 1) // threads
+        on_device = K == 1 and DEVICE_REBUILD
         ids = sims[0].model.ids
         orient = [s.config.run.orientations for s in sims]
         drifts = np.zeros((K, 3))
@@ -281,7 +296,12 @@ class Ensemble:
                                              d["energy"], self.cuda.to_device(turns), d["half_skin2s"], d["flag"])
             flags = d["flag"].copy_to_host()
             rebuilt = np.flatnonzero(flags.astype(bool) & live)
-            if rebuilt.size:
+            if rebuilt.size and on_device:
+                from .rebuild import rebuild
+
+                rebuild(self)
+                d = self.d
+            elif rebuilt.size:
                 repack = False
                 for k in rebuilt:
                     self._fetch(k)
