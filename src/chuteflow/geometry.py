@@ -23,6 +23,20 @@ def wrapped(positions: np.ndarray, lx: float, ly: float) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
+def wrap_coordinate(x, length):
+    """A coordinate x (m) outside [0, length) of a periodic axis mapped into it, and the image shift k with
+    x = x' + k length (LAMMPS's image flags); one floor and the corrections of its round-off at the ends."""
+    k = math.floor(x / length)
+    x -= k * length
+    if x >= length:
+        x -= length
+        k += 1
+    if x < 0.0:
+        x = 0.0
+    return x, k
+
+
+@njit(cache=True, inline="always")
 def minimum_image(dx, dy, lx, ly):
     """(dx, dy) (m) shifted to the nearest periodic image in x and y (an axis of period ``inf`` is not shifted).
 

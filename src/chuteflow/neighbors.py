@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .geometry import minimum_image, separation
+from .geometry import minimum_image, separation, wrap_coordinate
 
 #: particles per block, at least; cell layers per block along the block axis, at least; the most blocks
 BLOCK_MIN = 512
@@ -102,13 +102,7 @@ def wrap_positions(pos, image, lx, ly):
         for c, length in ((0, lx), (1, ly)):
             x = pos[a, c]
             if (x < 0.0 or x >= length) and length < math.inf:
-                k = math.floor(x / length)
-                x -= k * length
-                if x >= length:
-                    x -= length
-                    k += 1
-                if x < 0.0:
-                    x = 0.0
+                x, k = wrap_coordinate(x, length)
                 pos[a, c] = x
                 image[a, c] += k
 

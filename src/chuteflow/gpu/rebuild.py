@@ -23,7 +23,7 @@ import math
 import numpy as np
 from numba import cuda, float32
 
-from ..geometry import minimum_image
+from ..geometry import minimum_image, wrap_coordinate
 from ..neighbors import ContactTable, SummationPlan, block_count
 
 
@@ -37,13 +37,7 @@ def _wrap(n, pos, image, lx, ly):
         length = lx if c == 0 else ly
         x = pos[a, c]
         if (x < 0.0 or x >= length) and length < math.inf:
-            k = math.floor(x / length)
-            x -= k * length
-            if x >= length:
-                x -= length
-                k += 1
-            if x < 0.0:
-                x = 0.0
+            x, k = wrap_coordinate(x, length)
             pos[a, c] = x
             image[a, c] += k
 
@@ -288,16 +282,18 @@ def rebuild(ens) -> None:
     found = to(np.zeros(n + 1, dtype=np.int64))
     row_start = to(np.zeros(n + 1, dtype=np.int64))
     i32 = sim.pairs.pair_j.dtype
-    dummy_j, dummy_g = empty(1, dtype=i32), empty(1, dtype=np.float32)
-    _scan[grid, threads](n, d["pos"], d["radius"], d["frozen"], skin, lx, ly, cell, counts, members, ncx, ncy,
-                         ncz, found[1:], row_start, dummy_j, dummy_j, dummy_g, False)
+
+    def scan(write, pair_j, pair_i, gap):
+        _scan[grid, threads](n, d["pos"], d["radius"], d["frozen"], skin, lx, ly, cell, counts, members, ncx, ncy,
+                             ncz, found[1:], row_start, pair_j, pair_i, gap, write)
+
+    scan(False, empty(1, dtype=i32), empty(1, dtype=i32), empty(1, dtype=np.float32))  # the row lengths
     rs = _cumsum(found)
     npairs = int(rs[-1])
     row_start = to(rs)
     pair_j, pair_i = empty(max(npairs, 1), dtype=i32), empty(max(npairs, 1), dtype=i32)
     gap = empty(max(npairs, 1), dtype=np.float32)
-    _scan[grid, threads](n, d["pos"], d["radius"], d["frozen"], skin, lx, ly, cell, counts, members, ncx, ncy,
-                         ncz, found[1:], row_start, pair_j, pair_i, gap, True)
+    scan(True, pair_j, pair_i, gap)  # the rows
     nhist = sim.model.history
     width = max(d["hist"][0].shape[1], 1)
     hist = empty((max(npairs, 1), width))

@@ -1,0 +1,66 @@
+"""Surges of a deep bed: how often and how far its mean velocity leaves its usual level (issue 11).
+
+    python docs/walton1993/deep_surges.py RUN... [--from 10] [--rise 0.3]
+
+For each run directory, over [t_from, end] of ``timeseries.nc``: the median of the mean velocity U, the share of
+the time U spends more than ``rise`` m/s above it, the number of such excursions (surges: U crossing
+median + rise upwards, each ending when U falls back below median + rise / 2) and their peaks, and the mean
+velocity's correlation time and effective samples (``measure.steady.inefficiency``, Sokal's window), as a
+Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from chuteflow.measure.steady import inefficiency
+
+
+def surges(t: np.ndarray, u: np.ndarray, rise: float) -> dict:
+    med = float(np.median(u))
+    up, down = med + rise, med + 0.5 * rise
+    peaks, inside, peak = [], False, 0.0
+    for x in u:
+        if not inside and x > up:
+            inside, peak = True, x
+        elif inside:
+            peak = max(peak, x)
+            if x < down:
+                peaks.append(peak)
+                inside = False
+    if inside:
+        peaks.append(peak)
+    dt = float(t[1] - t[0])
+    g = inefficiency(u)
+    return {"median": med, "share": float(np.mean(u > up)), "count": len(peaks), "peaks": peaks,
+            "window": float(t[-1] - t[0]), "tau": 0.5 * g * dt, "n_eff": len(u) / g}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", nargs="+", type=Path)
+    ap.add_argument("--from", dest="t_from", type=float, default=10.0)
+    ap.add_argument("--rise", type=float, default=0.3, help="a surge: U above its median by this much (m/s)")
+    args = ap.parse_args(argv)
+    print(f"**Surges** over [{args.t_from:g} s, end]: U more than {args.rise:g} m/s above its median\n")
+    print("| run (start) | window (s) | median U (m/s) | time above (%) | surges | their peaks (m/s) | "
+          "correlation time of U (s) | effective samples |")
+    print("|---|---|---|---|---|---|---|---|")
+    for run in args.runs:
+        with xr.open_dataset(run / "timeseries.nc") as ds:
+            t, u = ds["time"].values, ds["mean_velocity"].values
+        sel = t >= args.t_from - 1e-12
+        s = surges(t[sel], u[sel], args.rise)
+        v0 = run.name
+        peaks = ", ".join(f"{p:.2f}" for p in s["peaks"]) or "-"
+        print(f"| {v0} | {s['window']:.1f} | {s['median']:.3f} | {100 * s['share']:.1f} | {s['count']} | {peaks} | "
+              f"{s['tau']:.2f} | {s['n_eff']:.1f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
