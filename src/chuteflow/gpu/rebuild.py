@@ -196,6 +196,16 @@ def _place_partners(npairs, pair_j, tstart, tfill, tentry):
     tentry[tstart[j] + cuda.atomic.add(tfill, j, 1)] = p
 
 
+@cuda.jit(device=True, inline=True)
+def _insert(entry, lo, k, p, key):
+    """Pair p into ``entry[lo:k + 1]``, kept in increasing ``key`` of its entries (one insertion-sort step)."""
+    r = k
+    while r > lo and key[entry[r - 1]] > key[p]:
+        entry[r] = entry[r - 1]
+        r -= 1
+    entry[r] = p
+
+
 @cuda.jit
 def _full_rows(n, row_start, pair_i, pair_j, tstart, tentry, start, stop, entry):
     """Sphere a's row of the full list: its pairs as j (partners i < a), then as i (partners j > a), each by
@@ -207,20 +217,11 @@ def _full_rows(n, row_start, pair_i, pair_j, tstart, tentry, start, stop, entry)
     start[a] = s
     k = s
     for m in range(tstart[a], tstart[a + 1]):
-        p = tentry[m]
-        r = k
-        while r > s and pair_i[entry[r - 1]] > pair_i[p]:
-            entry[r] = entry[r - 1]
-            r -= 1
-        entry[r] = p
+        _insert(entry, s, k, tentry[m], pair_i)
         k += 1
     mid = k
     for p in range(row_start[a], row_start[a + 1]):
-        r = k
-        while r > mid and pair_j[entry[r - 1]] > pair_j[p]:
-            entry[r] = entry[r - 1]
-            r -= 1
-        entry[r] = p
+        _insert(entry, mid, k, p, pair_j)
         k += 1
     stop[a] = k
 
