@@ -36,14 +36,17 @@ CASES = {
 
 
 def bed(case: str, engine: str, n_side: int = 3, layers: int = 2, seed: int = 0, angle: float = 25.0,
-        skin: float = 0.1) -> Simulation:
+        skin: float = 0.1, friction: float | None = None) -> Simulation:
     """``n_side`` x ``n_side`` x ``layers`` spheres 1.005 d apart in a 3.2 d cell (spread across it, 0.005 d
     from each side wall, with walls), 0.005 d above the base, at random velocities: contacts within ~50 steps.
-    ``skin``: the Verlet skin in d."""
+    ``skin``: the Verlet skin in d; ``friction``: the spheres' and the base's, else the case's."""
     data = {"chute": {"length": 3.2 * D, "width": 3.2 * D, "angle": angle}, "run": {"engine": engine},
             "particles": {"per_area": 1.0}, "neighbors": {"skin": skin * D}}
     for section, fields in CASES[case].items():
         data.setdefault(section, {}).update(fields)
+    if friction is not None:
+        data.setdefault("contact", {})["friction"] = friction
+        data.setdefault("base", {})["friction"] = friction
     cfg = Config.from_dict(data)
     p = cfg.resolved()
     rng = np.random.default_rng(seed)
@@ -100,9 +103,10 @@ def compare(case: str, steps: int, chunk: int | None = None) -> dict:
     return d
 
 
-#: the ensemble check's systems: (n_side, layers, seed, angle, skin / d, steps); different sizes, starts, angles,
-#: skins (the thin ones rebuild within the run) and step counts
-SYSTEMS = ((3, 2, 0, 25.0, 0.01, 50), (2, 2, 1, 20.0, 0.1, 40), (3, 1, 2, 30.0, 0.005, 30))
+#: the ensemble check's systems: (n_side, layers, seed, angle, skin / d, friction, steps); different sizes,
+#: starts, angles, skins (the thin ones rebuild within the run), materials (each system's parameter rows must be
+#: its own: a wrong offset into another system's would show) and step counts
+SYSTEMS = ((3, 2, 0, 25.0, 0.01, 0.4, 50), (2, 2, 1, 20.0, 0.1, 0.15, 40), (3, 1, 2, 30.0, 0.005, 0.8, 30))
 
 
 def ensemble(case: str, threads: bool = False, tight: bool = False) -> dict:
