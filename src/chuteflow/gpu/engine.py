@@ -60,16 +60,12 @@ class CudaEngine:
         if not ok:
             raise ChuteflowError(f"run.engine = 'gpu': {why}; use run.engine = 'cpu' (or, to test the GPU engine "
                                  "without a GPU, set NUMBA_ENABLE_CUDASIM=1 before starting: slow)")
-        from numba import cuda
-
         from . import kernels
 
         if sim.model.history > kernels.HIST_MAX:
             raise ChuteflowError(f"run.engine = 'gpu': the contact model's history has {sim.model.history} "
                                  f"columns, more than the GPU kernels' {kernels.HIST_MAX}")
         self.sim = sim
-        self.cuda = cuda
-        self.k = kernels
         self.device = why
 
     def advance(self, steps: int) -> None:
