@@ -40,7 +40,7 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
 
 
 def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(tmp_path):
-    """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 12 s; ~2-4 min).
+    """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 16 s; ~3-5 min).
 
     Its mean velocity falls from the 1 m/s start to ~0.8 m/s within ~1 s and then wanders by ~3 %.  It is
     steady only after it stopped falling: the mean over the first second of the steady window is within
@@ -62,6 +62,14 @@ def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(
     assert abs(first / avg["mean"] - 1.0) < 0.03
     assert u[t < 0.4].mean() > avg["high"]  # it was falling before
     assert avg["low"] < avg["mean"] < avg["high"] and avg["half_width"] < 0.05 * avg["mean"]  # 2 s: ~ +-3 %
+    # the averaging window holds run.averaging_samples effective samples of the slowest tested series
+    av = s["averaging"]
+    assert av["resolved"] and av["correlation_from"] == "steady span" and av["n_eff_velocity"] >= 10 - 0.1
+    assert av["t_end"] - av["t_start"] >= max(cfg.run.averaging, av["required"]) - 0.02
+    tau = s["evidence"]["final_check"]["slowest_correlation_time"]
+    assert av["required"] == pytest.approx(max(cfg.run.averaging, 2 * 10 * tau)) and av["correlation_time"] == tau
+    blocks = xr.open_dataset(tmp_path / "default" / "profile_blocks.nc")
+    assert blocks.sizes["block"] == av["blocks"] >= 4
     trac = s["base_traction"]
     assert abs(trac["relative_deviation"]) < 0.015, trac
     assert trac["ratio"] == pytest.approx(np.tan(np.radians(17.0)), rel=0.015)
@@ -196,12 +204,39 @@ def test_resume_of_a_finished_run_continues_or_says_why_not(tmp_path):
     r = runner(["run.duration=1", "run.averaging=0.01"], detected_step=0, **steady)
     with pytest.raises(ChuteflowError, match="after averaging its steady state for 0.02 s.*longer run.averaging"):
         _reopen(r, "x")
+    # a run averaged for run.averaging, but whose slowest series (tau_int 0.01 s) asks for 2 x 10 x 0.01 s
+    r = runner(["run.duration=1", "run.averaging=0.01"], detected_step=0, **steady)
+    r._confirm = lambda: {"verdict": True, "slowest_correlation_time": 0.01}
+    _reopen(r, "x")
+    assert not r.state["finished"] and r.state["averaging_until"] == pytest.approx(0.2)
+    r = runner(["run.duration=1", "run.averaging=0.01", "run.averaging_samples=1"], detected_step=0, **steady)
+    r._confirm = lambda: {"verdict": True, "slowest_correlation_time": 0.01}
+    with pytest.raises(ChuteflowError, match="run.averaging_samples = 1 ask for no more"):
+        _reopen(r, "x")
     r = runner(["run.duration=1"], stop_reason="accelerating", regime="accelerating")
     with pytest.raises(ChuteflowError, match="as accelerating.*stop_early"):
         _reopen(r, "x")
     resume_case(d, ["run.duration=0.03"], quiet=True)
     assert "duration = 0.03" in (d / "config.toml").read_text()  # config.toml says what was run
     assert json.loads((d / "summary.json").read_text())["config"]["run"]["duration"] == 0.03
+
+
+def test_the_averaging_windows_profile_blocks_merge_in_pairs_and_stay_equal(tmp_path):
+    """Blocks of run.averaging / 8 s at first; at 32 blocks pairs merge and the length doubles, so a window
+    of any length keeps 16-32 blocks of equal length (here 100 samples 0.01 s apart: 25 blocks of 4)."""
+    from chuteflow.measure.snapshot import Snapshot
+    from chuteflow.runner import Runner
+
+    sim = Simulation(small(run={"averaging": 0.08}))
+    r = Runner(sim, tmp_path)
+    r.state.update(detected_at=0.0, steady_from=0.0, detected_step=0)
+    r._profile(Snapshot.from_simulation(sim))
+    for k in range(100):
+        r._add_block(0.001 + 0.01 * k)
+    blocks = r.state["profile_blocks"]
+    assert r.state["profile_block_length"] == pytest.approx(0.04)
+    assert [b.samples for b in blocks] == [4] * 25
+    assert [b.t_start for b in blocks] == pytest.approx([0.001 + 0.04 * j for j in range(25)])
 
 
 def test_thermo_lines_and_a_readable_timeseries_while_running(tmp_path):

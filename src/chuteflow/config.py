@@ -387,11 +387,17 @@ class Run(_Section):
 
     ``duration`` (s) or ``steps`` is the longest the run may go (``steps``, when given, decides and
     ``duration`` is ignored; the banner says so); it ends earlier once steady state has been
-    found (automatically) and averaged over ``averaging`` (s), or once the regime is clearly accelerating
-    or arrested (``stop_early``).  ``steady_window`` (s) is the shortest window of the steady-state test
+    found (automatically) and averaged, or once the regime is clearly accelerating or arrested
+    (``stop_early``).  The averaging window after the verdict lasts at least ``averaging`` (s) and holds at
+    least ``averaging_samples`` effective samples of the slowest tested series: its length is
+    max(averaging, 2 averaging_samples tau_int), with tau_int the integrated correlation time measured over
+    the whole steady span (``measure.steady``), so a deep flow whose mean velocity decorrelates over seconds
+    averages for tens of seconds, and every interval rests on blocks of about two effective samples each.
+    ``steady_window`` (s) is the shortest window of the steady-state test
     (``measure.steady``: the window tested is [t_0, now], t_0 from the series itself).  The defaults let
     the base case show its steady state: at 5 spheres per d^2 in a 10 d cell its mean velocity wanders by
-    ~3 % with a correlation time of ~0.15 s, so the equivalence test needs a window of ~7 s.
+    ~3 % with a correlation time of ~0.15 s, so the equivalence test needs a window of ~7 s, and its averaging
+    window ~4.5 s (2 x 10 x 0.22 s, the top layer's velocity): a duration of 16 s.
     ``dt`` is ``"auto"`` (t_c/100) or seconds (at most t_c/10).  ``orientations`` integrates every sphere's
     orientation quaternion (the paper's integrator); a sphere's motion does not depend on it, so ``false``
     only leaves the orientations at their start (as LAMMPS's ``fix nve/sphere``) and saves ~15 % of a step.
@@ -399,11 +405,12 @@ class Run(_Section):
     the same laws and outputs, results equal to the CPU engine's to round-off; it may change on resume).
     """
 
-    duration: Positive | None = 12.0
+    duration: Positive | None = 16.0
     steps: int | None = Field(None, gt=0)
     dt: Literal["auto"] | Positive = "auto"
     threads: int | None = Field(None, gt=0)
     averaging: Positive = 2.0
+    averaging_samples: int = Field(10, ge=1)
     steady_window: Positive = 0.5
     stop_early: bool = True
     orientations: bool = True

@@ -3,7 +3,8 @@
 The run advances in chunks of one time-series interval.  After each chunk it records the time series,
 asks the regime detector for a verdict, and, at their own intervals, adds profiles (to the cumulative
 average once steady state is found), writes snapshots and checkpoints.  It ends when steady state has
-been averaged for ``run.averaging`` seconds, when the regime is clearly accelerating or arrested
+been averaged long enough (at least ``run.averaging`` seconds and ``run.averaging_samples`` effective samples
+of the slowest tested series, ``config.Run``), when the regime is clearly accelerating or arrested
 (``run.stop_early``), or at ``run.duration``.  Chunk boundaries are fixed multiples of the interval from
 step 0, so a resumed run sees exactly the steps an uninterrupted one does.
 """
@@ -48,9 +49,12 @@ LOG = "log.txt"
 THERMO_EVERY = 10
 THERMO_HEADER = (f"{'time_s':>10} {'v_mean_m/s':>11} {'kinetic_J':>11} {'contacts':>9} {'overlap/d':>10} "
                  f"{'p-steps/s':>10}  state")
-#: the averaging window's profiles are also kept in this many consecutive blocks (``profile_blocks.nc``),
-#: so that a profile measure (e.g. the shear-layer depth) gets an interval from its block values
+#: the averaging window's profiles are also kept in consecutive blocks, so that a profile measure (e.g. the
+#: shear-layer depth) gets an interval from its block values: blocks of run.averaging / PROFILE_BLOCKS s at
+#: first; once there are 2 PROFILE_BLOCKS_MAX of them, pairs merge and the length doubles (so a long window
+#: keeps 16-32 equal blocks); ``profile_blocks.nc`` regroups them into the time series' B interval blocks
 PROFILE_BLOCKS = 8
+PROFILE_BLOCKS_MAX = 16
 
 
 class RunState(BaseModel):
@@ -69,6 +73,8 @@ class RunState(BaseModel):
     stop_reason: str | None
     revoked: list[dict[str, Any]] = []
     tilt: dict[str, Any] = {}
+    averaging_until: float | None = None  # the next look at an averaging window still too short (s)
+    profile_block_length: float | None = None  # (s); None: run.averaging / PROFILE_BLOCKS
 
 
 _ARRAY_STATE = ("series", "accumulator", "profile_blocks")
@@ -183,12 +189,16 @@ class Runner:
                 "finished": False,
                 "stop_reason": None,
                 "tilt": {},
+                "averaging_until": None,
+                "profile_block_length": None,
             }
         else:
             self.state = state
             self.state.setdefault("tilt", {})
+            self.state.setdefault("averaging_until", None)
+            self.state.setdefault("profile_block_length", None)
         self.profiles = Profiles(self.state["z_top"], o.bin_width, diameter=p.diameter, order=o.order)
-        self.block_length = cfg.run.averaging / PROFILE_BLOCKS
+        self.first_block_length = cfg.run.averaging / PROFILE_BLOCKS
         self.detector = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass,
                                        gravity=cfg.chute.gravity, angle=cfg.chute.angle,
                                        friction=cfg.base.friction if cfg.base.kind == "flat" else None)
@@ -252,14 +262,34 @@ class Runner:
         if st["steady_from"] is not None and c % self.profile_every == 0:
             self._profile(snap)
             st["accumulator"].add(self.profiles, sim.time)
-            blocks = st.setdefault("profile_blocks", [])
-            b = int((sim.time - st["detected_at"]) / self.block_length * (1 - 1e-9))
-            b = min(max(b, 0), PROFILE_BLOCKS - 1)
-            while len(blocks) <= b:
-                blocks.append(ProfileAccumulator())
-            blocks[b].add(self.profiles, sim.time)
+            self._add_block(sim.time)
         if self.snapshot_every and (initial or c % self.snapshot_every == 0):
             self._snapshot()
+
+    def _add_block(self, time: float) -> None:
+        """Add the current profiles to their block of the averaging window (see PROFILE_BLOCKS_MAX)."""
+        st = self.state
+        blocks = st.setdefault("profile_blocks", [])
+        length = st.get("profile_block_length") or self.first_block_length
+        b = max(int((time - st["detected_at"]) / length * (1 - 1e-9)), 0)
+        while b >= 2 * PROFILE_BLOCKS_MAX:  # every block before b is complete: merge pairs
+            while len(blocks) < 2 * PROFILE_BLOCKS_MAX:
+                blocks.append(ProfileAccumulator())
+            blocks[:] = [ProfileAccumulator.merged(blocks[i:i + 2]) for i in range(0, len(blocks), 2)]
+            length *= 2.0
+            st["profile_block_length"] = length
+            b = max(int((time - st["detected_at"]) / length * (1 - 1e-9)), 0)
+        while len(blocks) <= b:
+            blocks.append(ProfileAccumulator())
+        blocks[b].add(self.profiles, time)
+
+    def _averaging_need(self, check: dict) -> float:
+        """The averaging window a steady run needs (s): max(run.averaging, 2 run.averaging_samples tau_int),
+        tau_int that of the slowest series of the steady test over the whole steady span (``check``)."""
+        run = self.sim.config.run
+        tau = check.get("slowest_correlation_time", math.nan)
+        need = 2.0 * run.averaging_samples * tau if tau is not None and math.isfinite(tau) else 0.0
+        return max(run.averaging, need)
 
     def _profile(self, snap: Snapshot) -> None:
         """The instantaneous profiles of a snapshot (per-size concentrations for a polydisperse bed)."""
@@ -296,14 +326,21 @@ class Runner:
                 st["detected_step"] = sim.step
                 st["accumulator"].reset()  # cumulative averages start at steady state
                 st["profile_blocks"] = []
+                st["profile_block_length"] = st["averaging_until"] = None
             elif det.stop and cfg.run.stop_early:
                 st["finished"] = True
                 st["stop_reason"] = det.regime
-        elif sim.step - st["detected_step"] >= self.averaging_steps:
+        elif sim.step - st["detected_step"] >= self.averaging_steps and \
+                (st["averaging_until"] is None or sim.time >= st["averaging_until"] - 1e-9 * sim.dt):
+            # a look at the steady span: the test over [steady_from, now] and the window its slowest series
+            # needs; a window still too short is looked at again once it has the length this look asked for
             check = self._confirm()
-            if check["verdict"]:
+            need = self._averaging_need(check)
+            if check["verdict"] and sim.time - st["detected_at"] >= need - 0.5 * sim.dt:
                 st["finished"] = True
                 st["stop_reason"] = "averaged"
+            elif check["verdict"]:  # look again when it is long enough, but at least 25 % later (few looks)
+                st["averaging_until"] = st["detected_at"] + max(need, 1.25 * (sim.time - st["detected_at"]))
             else:
                 # the steady state declared at detected_at did not survive its averaging window: revoke it
                 # and test again (the evidence keeps the record)
@@ -311,6 +348,7 @@ class Runner:
                                                      "detected_at": st["detected_at"], "revoked_at": sim.time,
                                                      "limiting": check.get("limiting")})
                 st["steady_from"] = st["detected_at"] = st["detected_step"] = None
+                st["averaging_until"] = st["profile_block_length"] = None
                 st["regime"] = "undecided"
                 st["accumulator"].reset()
                 st["profile_blocks"] = []
@@ -398,7 +436,10 @@ class Runner:
         status = st["regime"] if st["steady_from"] is None else f"steady since {st['steady_from']:.3g} s"
         total = self.max_steps
         if st["steady_from"] is not None:
-            total = min(total, st["detected_step"] + self.averaging_steps)
+            until = st["averaging_until"]
+            steps = self.averaging_steps if until is None else \
+                max(self.averaging_steps, int(round((until - st["detected_at"]) / sim.dt)))
+            total = min(total, st["detected_step"] + steps)
         progress.update(task, completed=sim.step, total=total,
                         status=f"t = {sim.time:.3f} s  <v> = {v:.3f} m/s  {rate:.3g} p-steps/s  {status}")
 
@@ -444,7 +485,12 @@ class Runner:
         if "species" in pds.coords:
             pds = pds.assign_coords(species=sizes.species_names(cfg.particles))
         write_dataset(pds, self.out / "profiles.nc")
+        summary = self.summary()
         blocks = [b for b in st.get("profile_blocks", []) if b.samples]
+        groups = (summary.get("averaging") or {}).get("blocks") or PROFILE_BLOCKS
+        if len(blocks) > groups:  # the time series' interval blocks, so both kinds of interval rest on the same
+            blocks = [ProfileAccumulator.merged([blocks[i] for i in part])
+                      for part in np.array_split(np.arange(len(blocks)), groups)]
         if blocks:
             import xarray as xr
 
@@ -456,7 +502,6 @@ class Runner:
                              description="time-averaged profiles of consecutive blocks of the averaging window")
             write_dataset(bds, self.out / "profile_blocks.nc")
         self._snapshot()
-        summary = self.summary()
         write_json_atomic(self.out / "summary.json", summary)
         if cfg.output.plots:
             from .plots import plot_run
@@ -475,9 +520,12 @@ class Runner:
         # run.duration before its averaging ended may not): else the run is undecided, without averages
         steady = bool(declared and check["verdict"])
         # averages over the averaging window, after the verdict (as the profiles); the steady test itself is
-        # confirmed over the whole steady span [steady_from, end] (``check``)
+        # confirmed over the whole steady span [steady_from, end] (``check``), which also measures the
+        # correlation time of the slowest series that the window's effective samples are counted in
         start = st["detected_at"] if declared else float(t[-1])
-        avg = steady_averages(t, data, start, angle=cfg.chute.angle, gravity=cfg.chute.gravity)
+        tau = check.get("slowest_correlation_time") if declared else None
+        avg = steady_averages(t, data, start, angle=cfg.chute.angle, gravity=cfg.chute.gravity,
+                              correlation_time=tau)
         iv = avg["intervals"]
         # without a steady state the base traction is reported over the later half of the run (its mean
         # acceleration is then the evidence of an accelerating or arrested bed)
@@ -531,8 +579,11 @@ class Runner:
             "final_mean_velocity": final["mean_velocity"],
             "final": final,
             "intervals": intervals,
-            "averaging": {k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
-                                              "correlation_time")} if steady else None,
+            "averaging": {**{k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
+                                                 "correlation_time", "correlation_from", "resolved",
+                                                 "widening")},
+                          "required": self._averaging_need(check), "slowest": check.get("slowest"),
+                          "samples_asked": cfg.run.averaging_samples} if steady else None,
             "base_traction": {**(avg if steady else late)["base_traction"],
                               "window": [(avg if steady else late)["t_start"], (avg if steady else late)["t_end"]],
                               "over": "averaging window" if steady else "later half of the run"},
@@ -650,11 +701,18 @@ def _reopen(runner: Runner, where: str) -> None:
         st["finished"] = False  # a longer duration continues a run that had simply run out of time
     elif reason == "averaged" and sim.step - st["detected_step"] < runner.averaging_steps:
         st["finished"] = False  # a longer run.averaging averages the same steady state for longer
+        st["averaging_until"] = None
+    elif reason == "averaged" and sim.time - st["detected_at"] < \
+            (need := runner._averaging_need(runner._confirm())) - 0.5 * sim.dt:
+        # a run of an older version, or a larger run.averaging_samples: the window its slowest series needs
+        st["finished"] = False
+        st["averaging_until"] = st["detected_at"] + need
     elif reason == "averaged":
         averaged = (sim.step - st["detected_step"]) * sim.dt
         raise ChuteflowError(f"the run in {where!r} ended at {t} after averaging its steady state for "
-                             f"{averaged:.4g} s; run.averaging = {run.averaging:g} s asks for no more: give a "
-                             "longer run.averaging to average longer")
+                             f"{averaged:.4g} s; run.averaging = {run.averaging:g} s and run.averaging_samples = "
+                             f"{run.averaging_samples} ask for no more: give a longer run.averaging (or more "
+                             "run.averaging_samples) to average longer")
     else:
         raise ChuteflowError(f"the run in {where!r} stopped at {t} as {reason} (run.stop_early): it has no steady "
                              "state to continue; run it again with run.stop_early = false to follow it longer")

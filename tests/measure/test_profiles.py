@@ -262,6 +262,30 @@ def test_accumulator_averages_extensive_sums_and_keeps_the_last_sample(tmp_path,
         acc.add(_compute(Profiles(4 * D, diameter=D, order=False), pos, box))
 
 
+def test_merged_accumulators_equal_one_that_took_every_sample(rng):
+    """Consecutive blocks merged (empty ones skipped) average as one accumulator fed all their samples
+    (rel 1e-12: the same sums in another order), keep the first start, the last end and the last sample."""
+    pos, box = simple_cubic(3, 3, 3, D)
+    prof = Profiles(3 * D, diameter=D, order=False)
+    whole, parts = ProfileAccumulator(), [ProfileAccumulator() for _ in range(4)]
+    for k in range(7):
+        vel = rng.normal(0.0, 0.3, (len(pos), 3))
+        _compute(prof, pos + rng.normal(0.0, 0.05 * D, pos.shape), box, vel=vel)
+        whole.add(prof, time=0.1 * k)
+        parts[0 if k < 3 else 3].add(prof, time=0.1 * k)  # parts 1 and 2 stay empty
+    got = ProfileAccumulator.merged(parts)
+    assert (got.samples, got.t_start, got.t_end) == (7, 0.0, 0.1 * 6)
+    for name in ("velocity", "solids_fraction", "temperature", "stress"):
+        np.testing.assert_allclose(getattr(got.average, name), getattr(whole.average, name), rtol=1e-12,
+                                   atol=1e-300, err_msg=name)
+        np.testing.assert_array_equal(getattr(got.instantaneous, name), getattr(whole.instantaneous, name))
+    assert ProfileAccumulator.merged([ProfileAccumulator()]).samples == 0
+    with pytest.raises(ValueError, match="slabs or box differ"):
+        other = ProfileAccumulator()
+        other.add(_compute(Profiles(4 * D, diameter=D, order=False), pos, box))
+        ProfileAccumulator.merged([whole, other])
+
+
 def test_results_are_read_only_and_need_a_compute():
     prof = Profiles(2 * D, diameter=D, order=False)
     with pytest.raises(RuntimeError):

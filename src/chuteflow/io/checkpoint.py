@@ -163,7 +163,7 @@ def load(path: str | Path, overrides: list[str] | None = None) -> tuple[Simulati
     return sim, observers, meta
 
 
-_RUN_CONTROL = {"run.duration", "run.steps", "run.threads", "run.averaging", "run.engine"}
+_RUN_CONTROL = {"run.duration", "run.steps", "run.threads", "run.averaging", "run.averaging_samples", "run.engine"}
 
 
 def _check_compatible(old: Config, new: Config) -> None:
@@ -179,5 +179,5 @@ def _check_compatible(old: Config, new: Config) -> None:
                     and section != "output":
                 raise ChuteflowError(
                     f"{section}.{key} = {b[section][key]!r}: cannot be changed on resume (the saved state was "
-                    f"made with {a[section][key]!r}); only run.duration, run.steps, run.averaging, run.threads, "
-                    "run.engine and [output] may change")
+                    f"made with {a[section][key]!r}); only run.duration, run.steps, run.averaging, "
+                    "run.averaging_samples, run.threads, run.engine and [output] may change")

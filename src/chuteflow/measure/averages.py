@@ -3,11 +3,19 @@
 Over the window [t_0, t_end] of the time series (``TimeSeries``):
 
 - every averaged quantity x (mean velocity U, mass flux Q, flow height, largest overlap, kinetic energy,
-  contacts) is given as its time mean with the 95 % interval of B block means,
-  mean +- t_{0.975, B-1} sd / sqrt(B) (``steady.block_interval``), B = n_eff / 2 within [4, 20] blocks
-  (about two statistical inefficiencies of U per block, ``steady.blocks_for``);
+  contacts) is given as its time mean with a 95 % interval of half-width the larger of two estimates: the
+  autocorrelation-corrected standard error, t_{0.975, max(n_eff - 1, 1)} sd(x) / sqrt(n_eff) (Sokal 1996,
+  Chodera 2016, as in ``steady``), and that of B block means, t_{0.975, B-1} sd / sqrt(B)
+  (``steady.block_interval``), B = n_eff / 2 within [4, 20] (``steady.blocks_for``).  n_eff = T / (2 tau_int)
+  over the window's length T, with ``correlation_time`` tau_int measured over the whole steady span (a window
+  shorter than ~10 tau_int cannot measure its own correlation: ``steady.inefficiency`` then gives n_eff = 1);
+  without it, tau_int of U in the window itself.  On AR(1) noise with a known tau_int the first covers the
+  mean in 94-96 % of realisations at n_eff = 10-30, batch means of two effective samples in 90-93 %
+  (adjacent blocks are correlated; ``tests/measure/test_averages.py``).  A window with n_eff < 2 B = 8 (a run
+  cut by ``run.duration`` before its averaging was long enough) is ``resolved = False``;
 - the energy shares D_n / (D_n + D_t) and D_t / (D_n + D_t) from the increments of the cumulative
-  dissipation over the window, with the interval of the same blocks' shares;
+  dissipation over the window, with the interval of the same blocks' shares (for a window that is not
+  resolved, widened by the ratio of U's two half-widths above, so that it is no narrower than U's);
 - the base traction ratio r = -<F_b,x> / <F_b,z> (``timeseries``: the base's force on the bed) and the mean
   acceleration it implies, a_r = g (sin theta - cos theta r) (m/s^2): by the bed's momentum balance
   M dU/dt = M g sin(theta) + F_b,x with <F_b,z> = M g cos(theta), a steady state has r = tan(theta) and
@@ -21,7 +29,7 @@ import math
 
 import numpy as np
 
-from .steady import block_interval, blocks_for, interval_of_blocks, trend
+from .steady import block_interval, blocks_for, interval_of_blocks, t_quantile, trend
 
 AVERAGED = ("mean_velocity", "mass_flux", "flow_height", "height_99", "max_overlap", "kinetic",
             "kinetic_translational", "kinetic_rotational", "contacts_per_particle")
@@ -32,9 +40,19 @@ def _edges(n: int, blocks: int) -> list[tuple[int, int]]:
     return [(int(p[0]), int(p[-1])) for p in parts if len(p)]
 
 
-def steady_averages(times, series, t_start: float, *, angle: float, gravity: float) -> dict:
+def _widen(iv: dict, factor: float, mean: float | None = None) -> dict:
+    """The interval ``iv`` with its half-width times ``factor``, about ``mean`` (default its own)."""
+    m = iv["mean"] if mean is None else float(mean)
+    hw = iv["half_width"] * factor
+    return {**iv, "mean": m, "half_width": hw, "low": m - hw, "high": m + hw}
+
+
+def steady_averages(times, series, t_start: float, *, angle: float, gravity: float,
+                    correlation_time: float | None = None) -> dict:
     """Means and 95 % intervals over [t_start, end] of ``series`` (a mapping name -> array, as
-    ``TimeSeries``), the energy shares and the base traction check (module docstring)."""
+    ``TimeSeries``), the energy shares and the base traction check (module docstring).  ``correlation_time``
+    (s): tau_int of the slowest series, measured over a longer span than this window (None: U's in the
+    window)."""
     t = np.asarray(times, dtype=float)
     sel = t >= t_start - 1e-12
     if not sel.any():
@@ -42,12 +60,34 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
     idx = np.nonzero(sel)[0]
     u = np.asarray(series["mean_velocity"], dtype=float)[idx]
     tr = trend(t[idx], u)
-    blocks = blocks_for(tr["n_eff"])
-    out: dict = {"t_start": float(t[idx[0]]), "t_end": float(t[idx[-1]]), "samples": int(idx.size),
-                 "blocks": blocks, "n_eff_velocity": tr["n_eff"], "correlation_time": tr["correlation_time"]}
+    n = idx.size
+    if correlation_time is not None and math.isfinite(correlation_time) and correlation_time > 0 and n > 1:
+        spacing = float(t[idx[-1]] - t[idx[0]]) / (n - 1)
+        tau, n_eff, source = float(correlation_time), min(float(n), n * spacing / (2.0 * correlation_time)), \
+            "steady span"
+    else:
+        tau, n_eff, source = tr["correlation_time"], tr["n_eff"], "window"
+    blocks = blocks_for(n_eff)
+    resolved = bool(n_eff >= 2 * blocks)
+    t975 = t_quantile(0.975, max(n_eff - 1.0, 1.0))
     intervals = {}
     for name in AVERAGED:
-        intervals[name] = block_interval(np.asarray(series[name], dtype=float)[idx], blocks)
+        y = np.asarray(series[name], dtype=float)[idx]
+        iv = block_interval(y, blocks)
+        y = y[np.isfinite(y)]
+        if y.size >= 2 and n_eff > 0:
+            hw = t975 * float(np.std(y, ddof=1)) / math.sqrt(n_eff)
+            if not math.isfinite(iv["half_width"]) or hw > iv["half_width"]:
+                iv = {**iv, "half_width": hw, "low": iv["mean"] - hw, "high": iv["mean"] + hw}
+        intervals[name] = iv
+    # block-derived intervals of a window too short for its blocks to be independent: no narrower than U's
+    u_block = block_interval(u, blocks)["half_width"]
+    factor = 1.0
+    if not resolved and math.isfinite(u_block) and u_block > 0:
+        factor = max(1.0, intervals["mean_velocity"]["half_width"] / u_block)
+    out: dict = {"t_start": float(t[idx[0]]), "t_end": float(t[idx[-1]]), "samples": int(n),
+                 "blocks": blocks, "n_eff_velocity": n_eff, "correlation_time": tau, "correlation_from": source,
+                 "resolved": resolved, "widening": factor}
     # energy shares: increments of the cumulative books over each block
     dn = np.asarray(series["dissipation_normal"], dtype=float)
     dt_ = np.asarray(series["dissipation_tangential"], dtype=float)
@@ -58,9 +98,8 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
         shares.append(n_ / (n_ + t_) if n_ + t_ > 0 else math.nan)
     i0 = idx[0] - 1 if idx[0] > 0 else idx[0]
     n_tot, t_tot = dn[idx[-1]] - dn[i0], dt_[idx[-1]] - dt_[i0]
-    nf = interval_of_blocks(shares)
-    if n_tot + t_tot > 0:
-        nf["mean"] = float(n_tot / (n_tot + t_tot))
+    # the share over the whole window (not the mean of the blocks' shares), with the blocks' interval about it
+    nf = _widen(interval_of_blocks(shares), factor, n_tot / (n_tot + t_tot) if n_tot + t_tot > 0 else None)
     intervals["normal_fraction"] = nf
     intervals["tangential_fraction"] = {"mean": 1.0 - nf["mean"], "half_width": nf["half_width"],
                                         "low": 1.0 - nf["high"], "high": 1.0 - nf["low"], "blocks": nf["blocks"]}
@@ -75,8 +114,7 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
         ratio = float(-np.sum(fx) / np.sum(fz))
         per_block = [float(-fx[a:b + 1].sum() / fz[a:b + 1].sum()) if fz[a:b + 1].sum() > 0 else math.nan
                      for a, b in _edges(idx.size, blocks)]
-        ri = interval_of_blocks(per_block)
-        ri["mean"] = ratio
+        ri = _widen(interval_of_blocks(per_block), factor, ratio)
         trac.update(ratio=ratio, ratio_interval=ri,
                     relative_deviation=(ratio - tan) / tan if tan > 0 else math.nan,
                     implied_acceleration=gravity * (math.sin(th) - math.cos(th) * ratio))

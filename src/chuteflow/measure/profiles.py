@@ -590,6 +590,28 @@ class ProfileAccumulator:
         acc._area, acc._weight, acc.samples, acc.t_start, acc.t_end = area, weight, int(samples), t0, t1
         return acc
 
+    @classmethod
+    def merged(cls, parts) -> ProfileAccumulator:
+        """One accumulator holding every sample of ``parts`` (consecutive in time; empty ones are skipped):
+        the sums add, ``instantaneous`` is the last part's."""
+        acc = cls()
+        for part in parts:
+            if part._total is None:
+                continue
+            if acc._total is None:
+                acc._edges, acc._area, acc.t_start = part._edges, part._area, part.t_start
+                acc._total = {k: np.zeros_like(v) for k, v in part._total.items()}
+            elif part._edges.shape != acc._edges.shape or not np.array_equal(part._edges, acc._edges) \
+                    or part._area != acc._area:
+                raise ValueError("ProfileAccumulator.merged: the parts' slabs or box differ")
+            for k, v in part._total.items():
+                acc._total[k] += v
+            acc._last = {k: np.array(v, copy=True) for k, v in part._last.items()}
+            acc._weight += part._weight
+            acc.samples += part.samples
+            acc.t_end = part.t_end
+        return acc
+
     @property
     def average(self) -> ProfileAverage:
         if self._total is None:

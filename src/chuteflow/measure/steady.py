@@ -497,6 +497,10 @@ class RegimeDetector:
             st["limiting"] = worst
             st["n_eff"] = min(e["n_eff"] for e in tests.values())
             st["correlation_time"] = tests["velocity"]["correlation_time"]
+            # the slowest tested series sets how long an average over the steady state must run (runner)
+            st["slowest"] = max(tests, key=lambda name: tests[name]["correlation_time"]
+                                if math.isfinite(tests[name]["correlation_time"]) else -1.0)
+            st["slowest_correlation_time"] = tests[st["slowest"]]["correlation_time"]
         moving = bool(kstar[w].min() >= self.arrest_energy) if tw.size else False
         possible = self.expected_acceleration() is None
         st.update(moving=moving, possible=possible, verdict=bool(passed and moving and possible))
