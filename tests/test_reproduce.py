@@ -234,7 +234,8 @@ def test_study_cases_cover_the_paper():
     # the upper bound of the quick study fits 15 minutes of 2 cores
     assert sum(estimate_seconds(c.config) for c in quick) < 2 * 15 * 60
     # the full study: every case but the start pair and the arrest realisations starts above its expected
-    # speed; its upper bound fits 2 hours 15 minutes of 2 cores at the rate measured on this machine
+    # speed; its upper bound fits 2 hours 30 minutes of 2 cores at the rate measured on this machine (issue 11:
+    # at most 4 hours), with runs long enough to average each steady case over 10 effective samples
     full = w.study_spec(w.FULL).expand()
     for c in full:  # 10 d cells up to 10 per d^2, 5 d cells for the deep flows (the paper's Figs. 1.5-1.6)
         cell = 5.0 if c.config.particles.per_area >= 20 else 10.0
@@ -243,7 +244,7 @@ def test_study_cases_cover_the_paper():
     probes = [c for c in full if c.config.init.mean_velocity != w.start_velocity(c.config.particles.per_area)]
     assert {(c.config.particles.per_area, c.config.contact.friction) for c in probes} == \
         {(20.0, 0.4)} | {(5.0, mu) for mu in w.FULL.arrest_friction}
-    assert sum(estimate_seconds(c.config) for c in full) < 2 * 2.25 * 3600
+    assert sum(estimate_seconds(c.config) for c in full) < 2 * 2.5 * 3600
 
 
 def test_start_velocity_is_above_the_expected_speed():

@@ -22,13 +22,15 @@ class Settings:
     ``duration`` is the longest run (s; runs end earlier once steady and averaged, accelerating or
     arrested); ``shallow_duration`` that of the beds of <= 2.5 spheres per d^2, whose mean velocity is
     noisier (fewer spheres) so that the equivalence test needs a longer window; ``stiff_duration`` that of
-    the K1 x 10 and x 100 cases (3x and 10x the steps per second).  ``arrest_friction`` and
-    ``arrest_seeds``: the flat-plane arrest cases (N/d^2 = ``regime_depth``, started at 1 m/s as the LAMMPS
-    comparison), each run to ``arrest_duration`` or until arrested.  ``start_pair``: a depth also started at
-    1 m/s (the others start above their expected speed, :func:`start_velocity`).  ``deep_cell``: the cell
-    (diameters) of the beds of >= ``deep_from`` spheres per d^2 (Walton: "the calculational space is quite
-    small, being only 5 or 10 particles across", and Figs. 1.5-1.6, the 20 and 40 per d^2 flows, show "the
-    entire calculational cell").  ``skin``: the Verlet skin (diameters) of every case, None for the default.
+    the K1 x 10 and x 100 cases (3x and 10x the steps per second); ``deep_duration`` that of the beds of
+    >= ``deep_duration_from`` spheres per d^2, whose relaxation (~h^2 / (d sqrt(g d)): 3-40 s) outlasts any
+    run the study can afford, so that they are run long out of the study (``docs/walton1993/deep/``).
+    ``arrest_friction`` and ``arrest_seeds``: the flat-plane arrest cases (N/d^2 = ``regime_depth``, started at
+    1 m/s as the LAMMPS comparison), each run to ``arrest_duration`` or until arrested. ``start_pair``: a depth
+    also started at 1 m/s (the others start above their expected speed, :func:`start_velocity`). ``deep_cell``:
+    the cell (diameters) of the beds of >= ``deep_from`` spheres per d^2 (Walton: "the calculational space is
+    quite small, being only 5 or 10 particles across", and Figs. 1.5-1.6, the 20 and 40 per d^2 flows, show "the
+    entire calculational cell"). ``skin``: the Verlet skin (diameters) of every case, None for the default.
     """
 
     name: str
@@ -57,6 +59,8 @@ class Settings:
     start_pair: tuple[float, ...] = ()
     deep_cell: float | None = None
     deep_from: float = 20.0
+    deep_duration: float | None = None
+    deep_duration_from: float = 10.0
     skin: float | None = None
     notes: tuple[str, ...] = field(default=())
 
@@ -68,16 +72,19 @@ FULL = Settings(
     fig2_materials=((0.75, 0.4), (0.95, 0.4), (0.75, 0.5), (0.85, 0.5), (0.95, 0.5)),
     fig2_depths=(2.5, 5.0), low_friction=(0.2, 0.3), high_friction=(),
     extra_depths=(0.5, 2.0), regime_depth=5.0, angles=(10.0, 12.5, 15.0, 20.0, 22.5, 25.0),
-    stiffness={20.0: (10.0,), 2.5: (10.0,)}, duration=14.0, steady_window=0.5, averaging=2.0,
+    stiffness={20.0: (10.0,), 2.5: (10.0,)}, duration=22.0, steady_window=0.5, averaging=2.0,
     timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
-    shallow_duration=18.0, stiff_duration=10.0, arrest_friction=(0.7, 1.0),
+    shallow_duration=24.0, stiff_duration=10.0, deep_duration=14.0, arrest_friction=(0.7, 1.0),
     arrest_seeds=(0, 1, 2, 3), arrest_duration=6.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
     notes=("cell 10 d x 10 d up to 10 per d^2, 5 d x 5 d at 20 and 40 per d^2 (the paper's cells were 5 or 10 "
            "spheres across, and its Figs. 1.5-1.6 of the 20 and 40 per d^2 flows show the entire cell); "
            "dt = t_c/100 (the default); Verlet skin 0.2 d (speed only: the forces are those of the default "
-           "0.1 d); runs of at most 14 s (18 s at <= 2.5 per d^2, 10 s for the stiffer spheres, 6 s for the "
-           "arrest realisations), each ending once steady and averaged for 2 s, accelerating or arrested",
-           "cut to fit this 2-core machine within one working session (8.8e10 particle-steps at most, against "
+           "0.1 d); runs of at most 22 s (24 s at <= 2.5 per d^2, 14 s at >= 10 per d^2, 10 s for the stiffer "
+           "spheres, 6 s for the arrest realisations), each ending once steady and averaged over 10 effective "
+           "samples (2 x 10 correlation times of its slowest series: 3-9 s here), accelerating or arrested; the "
+           "beds of 10 per d^2 and more relax over 3-40 s (~h^2 / (d sqrt(g d))) and are run long out of the "
+           "study (docs/walton1993/deep/)",
+           "cut to fit this 2-core machine within one working session (1.2e11 particle-steps at most, against "
            "1.9e11 for every depth and material at 10 d; study cases run at 3-5e6 particle-steps/s per core): "
            "the Fig. 2 variations of e and mu at 2.5 and 5 per d^2 (not 1.24, 10 and 20); stiffness x 10 at 20 "
            "per d^2 (the paper's 'deeper than 10', in the 5 d cell) and at 2.5 per d^2; no x 100 (10x the steps "
@@ -128,6 +135,8 @@ def study_case(s: Settings, n: float, e: float = 0.85, mu: float = 0.4, angle: f
     if duration is None:
         if k > 1.0 and s.stiff_duration is not None:
             duration = s.stiff_duration
+        elif n >= s.deep_duration_from - 1e-9 and s.deep_duration is not None:
+            duration = s.deep_duration
         elif n <= 2.5 and s.shallow_duration is not None:
             duration = s.shallow_duration
     if duration is not None:

@@ -25,7 +25,8 @@ COLUMNS = ("case", "dir", "label", "status", "regime", "error", "N", "e", "mu", 
            "v0", "seed", "v", "v_lo", "v_hi", "v_final", "steady_from", "simulated_time", "wall_time", "particles",
            "overlap_d", "overlap_lo_d", "overlap_hi_d", "normal_fraction", "normal_fraction_lo",
            "normal_fraction_hi", "tangential_fraction", "tangential_fraction_lo", "tangential_fraction_hi",
-           "traction_ratio", "traction_deviation", "steady_confirmed", "cell", "tau_v", "n_eff", "test_window")
+           "traction_ratio", "traction_deviation", "steady_confirmed", "cell", "tau_v", "n_eff", "test_window",
+           "avg_window", "avg_n_eff", "avg_resolved")
 #: profile measures that get a 95 % interval from the averaging window's blocks (<name>_lo, <name>_hi)
 BLOCK_NUMBERS = ("shear_thickness_d", "shear_fraction", "upper_shear", "plug_phi", "plug_phi_cv", "shear_phi",
                  "top_d")
@@ -100,6 +101,10 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
                    overlap_d=g("intervals.max_overlap.mean") / d, overlap_lo_d=g("intervals.max_overlap.low") / d,
                    overlap_hi_d=g("intervals.max_overlap.high") / d,
                    traction_ratio=g("base_traction.ratio"),
+                   # the averaging window: its length, effective samples of the slowest series, and whether
+                   # they were enough for independent blocks (summaries before issue 11 item 3: NaN)
+                   avg_window=g("averaging.t_end") - g("averaging.t_start"), avg_n_eff=g("averaging.n_eff_velocity"),
+                   avg_resolved=g("averaging.resolved"),
                    traction_deviation=g("base_traction.ratio") / tan - 1.0 if tan > 0 else math.nan)
         try:  # the steady test's own statistics: why a case is undecided
             ev = json.loads((out / r["dir"] / "summary.json").read_text())["evidence"]["steady"]
