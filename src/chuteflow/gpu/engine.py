@@ -62,9 +62,7 @@ class CudaEngine:
                                  "without a GPU, set NUMBA_ENABLE_CUDASIM=1 before starting: slow)")
         from . import kernels
 
-        if sim.model.history > kernels.HIST_MAX:
-            raise ChuteflowError(f"run.engine = 'gpu': the contact model's history has {sim.model.history} "
-                                 f"columns, more than the GPU kernels' {kernels.HIST_MAX}")
+        kernels.check_history(sim)
         self.sim = sim
         self.device = why
 

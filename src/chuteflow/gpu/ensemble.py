@@ -85,9 +85,7 @@ class Ensemble:
             raise ChuteflowError("an ensemble's simulations must share the contact laws and the wall layout "
                                  f"(got {len(keys)} kinds; group them with chuteflow.gpu.ensemble.compatible)")
         for s in self.sims:
-            if s.model.history > kernels.HIST_MAX:
-                raise ChuteflowError(f"run.engine = 'gpu': the contact model's history has {s.model.history} "
-                                     f"columns, more than the GPU kernels' {kernels.HIST_MAX}")
+            kernels.check_history(s)
         self.cuda, self.k, self.device = cuda, kernels, why
         self.simulator = bool(nconfig.ENABLE_CUDASIM)
 
@@ -278,6 +276,13 @@ class Ensemble:
         orient = [s.config.run.orientations for s in sims]
         drifts = np.zeros((K, 3))
         turns = np.zeros(K, dtype=np.int64)
+        # the per-step inputs live in device arrays allocated once; live and rec are sent only when they change
+        # (a system finishing, a last step), the drifts and turn modes every step, the skin flags come back
+        to = self.cuda.to_device
+        d_drifts, d_turns = to(drifts), to(turns)
+        d_live = d_rec = None
+        sent_live = sent_rec = None
+        zero_flags = np.zeros(K, dtype=np.int32)
         for _ in range(int(left.max(initial=0))):
             live = left > 0
             for k in np.flatnonzero(live):
@@ -288,12 +293,15 @@ class Ensemble:
                 s.step += 1
             d = self.d
             live8 = live.astype(np.uint8)
-            d_live = self.cuda.to_device(live8)
-            d["flag"].copy_to_device(np.zeros(K, dtype=np.int32))
+            if sent_live is None or not np.array_equal(live8, sent_live):
+                d_live, sent_live = to(live8), live8
+            d_drifts.copy_to_device(drifts)
+            d_turns.copy_to_device(turns)
+            d["flag"].copy_to_device(zero_flags)
             self.k.kick_drift[grid, threads](N, d["sysid"], d_live, d["pos"], d["vel"], d["omg"], d["quat"],
                                              d["force"], d["torque"], d["mass"], d["reciprocal"], d["frozen"],
-                                             d["grav"], d["dts"], d["x_ref"], self.cuda.to_device(drifts),
-                                             d["energy"], self.cuda.to_device(turns), d["half_skin2s"], d["flag"])
+                                             d["grav"], d["dts"], d["x_ref"], d_drifts,
+                                             d["energy"], d_turns, d["half_skin2s"], d["flag"])
             flags = d["flag"].copy_to_host()
             rebuilt = np.flatnonzero(flags.astype(bool) & live)
             if rebuilt.size and on_device:
@@ -315,8 +323,10 @@ class Ensemble:
                     REPACKS[0] += 1
                 d = self.d
             rec = (live & (left == 1)).astype(np.uint8)
+            if sent_rec is None or not np.array_equal(rec, sent_rec):
+                d_rec, sent_rec = to(rec), rec
             old, new = self.cur, 1 - self.cur
-            self.k.forces[grid, threads](*ids, N, d["sysid"], d_live, self.cuda.to_device(rec), d["pos"], d["vel"],
+            self.k.forces[grid, threads](*ids, N, d["sysid"], d_live, d_rec, d["pos"], d["vel"],
                                          d["omg"], d["radius"], d["mass"], d["frozen"], d["species"], d["start"],
                                          d["stop"], d["entry"], d["pair_i"], d["pair_j"], d["hist"][old],
                                          d["hist"][new], d["touch"][old], d["touch"][new], d["pf"], d["waxis"],

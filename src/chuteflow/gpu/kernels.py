@@ -24,12 +24,20 @@ import math
 from numba import cuda, float64
 
 from ..contact.dispatch import ROLLING_NONE, contact, rolling_contact, rolling_energy, tangential_energy
+from ..errors import ChuteflowError
 from ..forces import pair_kinematics, rolling_couples, wall_velocity
 from ..geometry import minimum_image
 from ..integrate import advance, drift, rotate
 
 #: the widest contact history of any registered law pair, rolling included (``ContactModel.history``)
 HIST_MAX = 12
+
+
+def check_history(sim) -> None:
+    """Refuse a Simulation whose contact model keeps more history columns than the kernels hold."""
+    if sim.model.history > HIST_MAX:
+        raise ChuteflowError(f"run.engine = 'gpu': the contact model's history has {sim.model.history} "
+                             f"columns, more than the GPU kernels' {HIST_MAX}")
 
 
 @cuda.jit(device=True, inline=True)
