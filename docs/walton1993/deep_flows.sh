@@ -24,21 +24,24 @@ python docs/walton1993/deep_surges.py $D/N20v1 $D/N20 --from $FROM
 cat <<'TAIL'
 
 Read with FROM = 18 (`FROM=18 bash docs/walton1993/deep_flows.sh`; both runs are steady from before 18 s).
-From 2.864 m/s the bed is **steady** from 13.4 s, shown at 61.6 s (the equivalence test over a 48 s window)
-and stopped at 63.6 s; from 1 m/s the runner called it steady from 17.85 s at 36.3 s, and the run was stopped
-there, during its averaging (its checkpoint is in `N20v1/`: `chuteflow resume` continues it). So the **regime**
-does not depend on the start; the **speed** does: over [18 s, end] 2.845 [2.825, 2.866] m/s from 1 m/s and
-2.589 [2.521, 2.657] m/s from 2.864 m/s, a difference of +0.256 +- 0.071 m/s (95 %), with both beds at
-momentum balance (traction ratios 0.3058 and 0.3060 against tan 17 deg = 0.3057) and neither drifting (trends
--0.0018 +- 0.0039 and +0.0002 +- 0.0067 m/s^2). The slower state flows in surges (five excursions of
-0.3-0.7 m/s above its median in 46 s, correlation time of U ~1 s); the faster one is a denser, quieter bed
-(flow height 15.7 against 16.8 d; correlation time 0.3 s). Equal spheres in a cell five across crystallise,
-and the start picks the crystal, as the 10 d cell showed (`start-independence.md`); with a spread of sizes the
-two starts meet. The runs' own summaries average only the 2 s after the verdict (`run.averaging`), which at
-this depth holds about one effective sample, so the summary of `N20/` has no intervals: the tables above are
-over the whole steady window.
+From 2.864 m/s the bed is **steady** from 13.4 s, shown at 61.6 s (the equivalence test over a 48 s window);
+from 1 m/s it is steady from 17.85 s, shown at 35.7 s. Each run then averaged until its window held 10
+effective samples of its slowest tested series (issue 11 item 3; session 20 resumed both runs from the
+checkpoints of session 19, which had averaged a fixed 2 s): from 1 m/s over 35.7-42.7 s (tau_int 0.33 s, n_eff
+10.7) 2.837 [2.807, 2.868] m/s, base traction ratio 0.3050 [0.3019, 0.3081]; from 2.864 m/s over 61.6-88.1 s
+(tau_int 0.86 s, n_eff 15.5) 2.572 [2.470, 2.674] m/s, ratio 0.3042 [0.2985, 0.3098] (`summary.json` of each;
+tan 17 deg = 0.3057 inside both). So the **regime** does not depend on the start; the **speed** does: over
+[18 s, end] 2.844 [2.830, 2.858] m/s from 1 m/s and 2.587 [2.533, 2.641] m/s from 2.864 m/s, a difference of
++0.257 +- 0.056 m/s (95 %), with both beds at momentum balance and neither drifting (trends -0.0012 +- 0.0020
+and +0.0001 +- 0.0026 m/s^2), and the summaries' own intervals are disjoint too. The slower state flows in
+surges (eight excursions of 0.3-0.8 m/s above its median in 70 s, correlation time of U ~0.7 s); the faster
+one is a denser, quieter bed (flow height 15.7 against 16.8 d; one excursion in 25 s, correlation time
+0.3 s). Equal spheres in a cell five across crystallise, and the start picks the crystal, as the 10 d cell
+showed (`start-independence.md`); with a spread of sizes the two starts meet. Issue 11 item 2 (the two
+starts' intervals overlap) therefore does not hold for this monodisperse bed: what holds is the regime.
 
-`N40/` is the 40 per d^2 bed (1,000 spheres, the study's start 4.816 m/s), stopped at 6.2 s (3.46 m/s and
-still slowing); its checkpoint is there to be continued.
+`N40/` is the 40 per d^2 bed (1,000 spheres, the study's start 4.816 m/s), stopped at 17.9 s: in 2 s blocks
+from 6 s its mean velocity is 3.42, 3.35, 3.32, 3.25, 3.26, 3.26 m/s (slowing, then level over 12-17.5 s, too
+short a level for a verdict at a correlation time of seconds); its checkpoint is there to be continued.
 TAIL
 } > docs/walton1993/deep-flows.md
