@@ -15,12 +15,12 @@ Over the window [t_0, t_end] of the time series (``TimeSeries``):
   cut by ``run.duration`` before its averaging was long enough) is ``resolved = False``;
 - the energy shares D_n / (D_n + D_t) and D_t / (D_n + D_t) from the increments of the cumulative
   dissipation over the window, with the interval of the same blocks' shares (for a window that is not
-  resolved, widened by the ratio of U's two half-widths above, so that it is no narrower than U's);
+  resolved, widened by the factor by which U's autocorrelation-corrected half-width exceeds U's block one);
 - the base traction ratio r = -<F_b,x> / <F_b,z> (``timeseries``: the base's force on the bed) and the mean
   acceleration it implies, a_r = g (sin theta - cos theta r) (m/s^2): by the bed's momentum balance
   M dU/dt = M g sin(theta) + F_b,x with <F_b,z> = M g cos(theta), a steady state has r = tan(theta) and
   a_r = 0, so it checks every "steady" independently of the velocity fit; given beside the measured
-  mean acceleration (U(t_end) - U(t_0)) / (t_end - t_0) and r's block interval.
+  mean acceleration (U(t_end) - U(t_0)) / (t_end - t_0) and r's block interval (widened as the shares').
 """
 
 from __future__ import annotations
