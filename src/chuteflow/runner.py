@@ -74,7 +74,7 @@ class RunState(BaseModel):
     revoked: list[dict[str, Any]] = []
     tilt: dict[str, Any] = {}
     averaging_until: float | None = None  # the next look at an averaging window still too short (s)
-    profile_block_length: float | None = None  # (s); None: run.averaging / PROFILE_BLOCKS
+    profile_block_length: float | None = None  # (s) of the averaging window's blocks; None before the first
 
 
 _ARRAY_STATE = ("series", "accumulator", "profile_blocks")
@@ -270,15 +270,20 @@ class Runner:
         """Add the current profiles to their block of the averaging window (see PROFILE_BLOCKS_MAX)."""
         st = self.state
         blocks = st.setdefault("profile_blocks", [])
-        length = st.get("profile_block_length") or self.first_block_length
-        b = max(int((time - st["detected_at"]) / length * (1 - 1e-9)), 0)
+        # the length is fixed when the window's first block starts, so a resume with another run.averaging
+        # keeps the blocks equal
+        length = st["profile_block_length"] = st.get("profile_block_length") or self.first_block_length
+
+        def index() -> int:
+            return max(int((time - st["detected_at"]) / length * (1 - 1e-9)), 0)
+
+        b = index()
         while b >= 2 * PROFILE_BLOCKS_MAX:  # every block before b is complete: merge pairs
             while len(blocks) < 2 * PROFILE_BLOCKS_MAX:
                 blocks.append(ProfileAccumulator())
             blocks[:] = [ProfileAccumulator.merged(blocks[i:i + 2]) for i in range(0, len(blocks), 2)]
-            length *= 2.0
-            st["profile_block_length"] = length
-            b = max(int((time - st["detected_at"]) / length * (1 - 1e-9)), 0)
+            length = st["profile_block_length"] = 2.0 * length
+            b = index()
         while len(blocks) <= b:
             blocks.append(ProfileAccumulator())
         blocks[b].add(self.profiles, time)

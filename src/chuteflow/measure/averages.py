@@ -40,11 +40,15 @@ def _edges(n: int, blocks: int) -> list[tuple[int, int]]:
     return [(int(p[0]), int(p[-1])) for p in parts if len(p)]
 
 
+def _with_half_width(iv: dict, hw: float, mean: float | None = None) -> dict:
+    """The interval ``iv`` with half-width ``hw``, about ``mean`` (default its own)."""
+    m = iv["mean"] if mean is None else float(mean)
+    return {**iv, "mean": m, "half_width": hw, "low": m - hw, "high": m + hw}
+
+
 def _widen(iv: dict, factor: float, mean: float | None = None) -> dict:
     """The interval ``iv`` with its half-width times ``factor``, about ``mean`` (default its own)."""
-    m = iv["mean"] if mean is None else float(mean)
-    hw = iv["half_width"] * factor
-    return {**iv, "mean": m, "half_width": hw, "low": m - hw, "high": m + hw}
+    return _with_half_width(iv, iv["half_width"] * factor, mean)
 
 
 def steady_averages(times, series, t_start: float, *, angle: float, gravity: float,
@@ -70,18 +74,19 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
     blocks = blocks_for(n_eff)
     resolved = bool(n_eff >= 2 * blocks)
     t975 = t_quantile(0.975, max(n_eff - 1.0, 1.0))
-    intervals = {}
+    intervals, block_half_width = {}, {}
     for name in AVERAGED:
         y = np.asarray(series[name], dtype=float)[idx]
         iv = block_interval(y, blocks)
+        block_half_width[name] = iv["half_width"]
         y = y[np.isfinite(y)]
         if y.size >= 2 and n_eff > 0:
             hw = t975 * float(np.std(y, ddof=1)) / math.sqrt(n_eff)
             if not math.isfinite(iv["half_width"]) or hw > iv["half_width"]:
-                iv = {**iv, "half_width": hw, "low": iv["mean"] - hw, "high": iv["mean"] + hw}
+                iv = _with_half_width(iv, hw)
         intervals[name] = iv
     # block-derived intervals of a window too short for its blocks to be independent: no narrower than U's
-    u_block = block_interval(u, blocks)["half_width"]
+    u_block = block_half_width["mean_velocity"]
     factor = 1.0
     if not resolved and math.isfinite(u_block) and u_block > 0:
         factor = max(1.0, intervals["mean_velocity"]["half_width"] / u_block)
