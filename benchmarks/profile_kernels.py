@@ -51,18 +51,21 @@ def clone(sim):
 
 def kernel_args(sim):
     """Argument tuples of the engine's kernels for this simulation's current arrays."""
+    from chuteflow import skin
+
     p = sim.params
     m = sim.model
     ids = (m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id)
     gx, gy, gz = p.gravity
     turn = 1 if sim.config.run.orientations else 0
+    frame = skin.frame_at(sim.drift, sim.dt)  # the run's skin-check frame, one step after its last rebuild
     kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.reciprocal, sim.frozen, gx, gy, gz,
-          sim.dt, sim.x_ref, 0.0, 0.0, 0.0, sim.energy)
+          sim.dt, sim.x_ref, frame, sim.energy)
     sph, tab, plan, wal, prm = sim._kernel_state()
     pf = ids + (sph, tab, plan, prm, sim.dt, sim.dt, False, turn)
 
     def ga(kick):
-        return ids + (sph, plan, wal, prm, sim.dt, sim.dt, kick, gx, gy, gz, 0.0, 0.0, 0.0)
+        return ids + (sph, plan, wal, prm, sim.dt, sim.dt, kick, gx, gy, gz, frame)
 
     return ids, kd, pf, ga(False), ga(True)
 
@@ -179,11 +182,11 @@ def main(argv: list[str] | None = None) -> int:
     eng = work._eng
     p = work.params
     gx, gy, gz = p.gravity
-    half_skin2 = 1e30  # never stop for a rebuild here
+    half_skin2, never = 1e30, 1e15  # never stop for a rebuild here (any frame)
 
     def steps(k):
-        eng.run_steps(k, *work._kernel_state(), gx, gy, gz, work.dt, work.drift, work.since, half_skin2, False,
-                      work.config.run.orientations, work.step)
+        eng.run_steps(k, *work._kernel_state(), gx, gy, gz, work.dt, work.drift, work.since, half_skin2, never,
+                      work.reach, False, work.config.run.orientations, work.step)
 
     t_step = timeit(lambda: steps(10), max(5, args.reps // 3)) / 10
     amort = t_rebuild * rebuilds / args.steps

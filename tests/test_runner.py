@@ -42,23 +42,31 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
 def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(tmp_path):
     """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 16 s; ~3-5 min).
 
-    Its mean velocity falls from the 1 m/s start to ~0.8 m/s within ~1 s and then wanders by ~3 %.  It is
-    steady only after it stopped falling: the mean over the first second of the steady window is within
-    3 % of that of the averaging window (the old detector called it steady from 0.18 s, while it still fell
-    from 0.87 to 0.79 m/s); and over the averaging window the base traction ratio -F_x/F_z of the plane is
-    within 1.5 % of tan 17 deg (the momentum balance of a steady bed).  The verdict is confirmed over the
-    whole steady span, and the averages carry 95 % intervals."""
+    Its mean velocity falls from the 1 m/s start to ~0.8 m/s (a relaxation U + A exp(-t/tau), tau ~ 0.2 s)
+    and then wanders by ~3 %.  It is steady only after it stopped falling: what is left of the fitted
+    relaxation at the window's start is inside the flow's own fluctuations (2 sd of U over the averaging
+    window), and the mean over the first second of the steady window is within 3 % of that of the averaging
+    window (the old detector called it steady from 0.18 s, while it still fell from 0.87 to 0.79 m/s: 3.4 sd
+    left); and over the averaging window the base traction ratio -F_x/F_z of the plane is within 1.5 % of tan
+    17 deg (the momentum balance of a steady bed).  The verdict is confirmed over the whole steady span, and
+    the averages carry 95 % intervals."""
     cfg = Config.from_dict({"output": {"plots": False, "snapshot_interval": None, "order": False}})
     s = run_case(cfg, tmp_path / "default", quiet=True)
     assert s["regime"] == "steady" and s["steady_confirmed"] is True
     t0, t1 = s["steady_from"], s["steady_detected_at"]
-    assert 0.5 <= t0 < t1 <= cfg.run.duration - cfg.run.averaging + 0.02
+    assert 0.0 < t0 < t1 <= cfg.run.duration - cfg.run.averaging + 0.02
     import xarray as xr
+    from scipy.optimize import curve_fit
 
     ts = xr.open_dataset(tmp_path / "default" / "timeseries.nc")
     t, u = ts["time"].values, ts["mean_velocity"].values
     first = u[(t >= t0) & (t < t0 + 1.0)].mean()
     avg = s["intervals"]["mean_velocity"]
+    early = t < 3.0
+    (_, a, tau_relax), _ = curve_fit(lambda x, c, a, tau: c + a * np.exp(-x / tau), t[early], u[early],
+                                     p0=(0.8, 0.2, 0.2))
+    window = (t >= s["averaging"]["t_start"]) & (t <= s["averaging"]["t_end"])
+    assert 0.05 < tau_relax < 1.0 and abs(a) * np.exp(-t0 / tau_relax) < 2.0 * u[window].std()
     assert abs(first / avg["mean"] - 1.0) < 0.03
     assert u[t < 0.4].mean() > avg["high"]  # it was falling before
     assert avg["low"] < avg["mean"] < avg["high"] and avg["half_width"] < 0.05 * avg["mean"]  # 2 s: ~ +-3 %

@@ -29,6 +29,7 @@ from .contact.dispatch import ROLLING_NONE, contact, normal_energy, rolling_cont
 from .contact.registry import get_model
 from .geometry import minimum_image, separation
 from .integrate import advance, store_advanced, turn_block
+from .skin import frame_shift
 
 #: Law sets whose pair kernel is compiled with their ids (``ContactModel.ids``) as constants, so that the
 #: other laws' branches fold away (``pair_forces``): Walton's model (the default) and LAMMPS's
@@ -360,7 +361,7 @@ def side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, axis, side, at, norma
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick, gx, gy, gz, ux, uy, uz):
+def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick, gx, gy, gz, frame):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contacts with the walls of
     the wall table ``wal`` (:class:`chuteflow.state.Walls`: the base plane, then any side walls).  Clears the
     accumulator and the slots for the next step (a slot whose pair is out of contact holds zeros, which add
@@ -386,7 +387,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
     rather than recovered from the total by subtraction.  With ``kick``, each free sphere instead takes its
     next leap-frog step at once (as ``integrate.kick_drift``, whose arguments follow; ``force`` and
     ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is
-    max |x - x_ref - u|^2 (m^2) for the skin check.
+    max |x - c|^2 (m^2) for the skin check (c: each sphere's reference in ``frame``, :mod:`chuteflow.skin`).
     """
     pos, vel, omg, rad, mass, reciprocal, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.rad, sph.mass,
                                                          sph.reciprocal, sph.frozen, sph.spc)
@@ -432,6 +433,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                 for v in range(nw):
                     for c in range(3):
                         wforce[v, a, c] = 0.0
+            ux, uy, uz = frame_shift(frame, x_ref[a, 2])
             d2 = ux * ux + uy * uy + uz * uz
         else:
             ra = rad[a]
@@ -452,6 +454,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                 vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1],
                                                        omg[a, 2], fx, fy, fz, tx, ty, tz, mass[a], reciprocal[a, 0],
                                                        reciprocal[a, 1], gx, gy, gz, dt)
+                ux, uy, uz = frame_shift(frame, x_ref[a, 2])
                 d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
             else:
                 force[a, 0] = fx

@@ -24,6 +24,8 @@ import math
 
 from numba import njit, prange
 
+from .skin import frame_shift
+
 _INV_3F, _INV_4F, _INV_5F, _INV_6F, _INV_7F = (1.0 / math.factorial(k) for k in range(3, 8))
 #: the quaternions are renormalised on the steps whose number is a multiple of this (see ``rotate``)
 RENORMALISE_EVERY = 32
@@ -130,15 +132,17 @@ def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, im, ii, gx, gy
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, ux, uy, uz, energy):
+def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, frame, energy):
     """One leap-frog kick and drift for every free sphere (the turn of its orientation is left to the next
-    force pass); returns max |x - x_ref - u|^2 (m^2) for the skin check.
+    force pass); returns max |x - c|^2 (m^2) for the skin check, c each sphere's reference in the skin
+    check's ``frame`` (:mod:`chuteflow.skin`).
 
     ``energy[:, 0]`` accumulates the work done by gravity (J); ``reciprocal[a]`` = (1/m, 1/I) (see ``advance``).
     """
     n = pos.shape[0]
     dmax = 0.0
     for a in prange(n):
+        ux, uy, uz = frame_shift(frame, x_ref[a, 2])
         if frozen[a]:
             d2 = ux * ux + uy * uy + uz * uz
         else:
@@ -154,7 +158,8 @@ def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, g
 @njit(cache=True, inline="always", fastmath={"contract"})
 def drift(x, y, z, vx, vy, vz, dt, rx, ry, rz, ux, uy, uz):
     """x^(n+1) = x^n + v^(n+1/2) dt (m), and |x^(n+1) - x_ref - u|^2 (m^2) for the skin check (x_ref the
-    position at the last rebuild, u the common drift since).  One definition for every engine."""
+    position at the last rebuild, u the sphere's shift in the skin check's frame since, ``skin.frame_shift``).
+    One definition for every engine."""
     x = x + vx * dt
     y = y + vy * dt
     z = z + vz * dt

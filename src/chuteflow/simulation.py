@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from . import initial, integrate, neighbors, resources, sizes, walls
+from . import initial, integrate, neighbors, resources, sizes, skin, walls
 from .config import DT_SAFE_FRACTION, Config, Resolved, contact_duration
 from .contact.registry import ContactModel, get_model
 from .engine import engine
@@ -175,6 +175,11 @@ class Simulation:
             if name not in names:
                 setattr(sim, name, np.ascontiguousarray(value))
         sim.frozen = sim.frozen.astype(np.bool_)
+        if sim.drift.shape == (3,):  # a checkpoint from before the affine frame: its translation
+            sim.drift = np.concatenate([sim.drift, np.zeros(skin.FRAME_SIZE - 3)])
+        if sim.drift.shape != (skin.FRAME_SIZE,):
+            raise ChuteflowError(f"checkpoint particles/drift has {sim.drift.size} numbers: the skin check's frame "
+                                 f"has 3 (older checkpoints) or {skin.FRAME_SIZE}")
         sim._reciprocals()
         p = sim.params
         if "species" not in particles:  # a checkpoint from before materials: one material
@@ -246,8 +251,10 @@ class Simulation:
         return self.walls.side_forces()
 
     def _reciprocals(self) -> None:
-        """``reciprocal[a]`` = (1/m, 1/I) (1/kg, 1/(kg m^2)), for the kicks."""
+        """``reciprocal[a]`` = (1/m, 1/I) (1/kg, 1/(kg m^2)), for the kicks; ``reach``, the largest contact
+        distance 2 max r (m), for the skin check (:mod:`chuteflow.skin`)."""
         self.reciprocal = np.stack([1.0 / self.mass, 1.0 / self.inertia], axis=1)
+        self.reach = 2.0 * float(self.radius.max()) if self.radius.size else 0.0
 
     def _initial_arrays(self) -> dict:
         p, cfg = self.params, self.config
@@ -304,7 +311,7 @@ class Simulation:
         self.energy = np.zeros((n, 3))  # work by gravity, normal and tangential dissipation (J)
         self.walls = walls.WallTable.of(p, n, self.model.history)  # the plane and any side walls
         self.x_ref = self.pos.copy()
-        self.drift = np.zeros(3)
+        self.drift = np.zeros(skin.FRAME_SIZE)  # the skin check's frame (chuteflow.skin)
         self.since = np.zeros(1, dtype=np.int64)
 
     @classmethod
@@ -346,11 +353,7 @@ class Simulation:
         self.pairs, self.plan = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.period_y,
                                                 self.model.history, self.pairs, self.block_axis)
         self.x_ref[:] = self.pos
-        mobile = ~self.frozen
-        if mobile.all():
-            self.drift[:] = self.vel.mean(axis=0)
-        else:
-            self.drift[:] = 0.0
+        self.drift[:] = skin.skin_frame(self.pos, self.vel, self.frozen, self.reach)
         self.since[0] = 0
         self.rebuilds += 1
 
@@ -420,8 +423,8 @@ class Simulation:
         while left > 0:
             # the last step records its pair forces (pairs.pair_force) for measurements
             done, rebuild = self._eng.run_steps(left, *self._kernel_state(), gx, gy, gz, self.dt, self.drift,
-                                                self.since, half_skin2, True, self.config.run.orientations,
-                                                self.step)
+                                                self.since, half_skin2, float(p.skin), self.reach, True,
+                                                self.config.run.orientations, self.step)
             left -= done
             self.step += done
             if rebuild:

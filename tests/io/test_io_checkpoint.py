@@ -134,3 +134,33 @@ def test_recorders_round_trip_bit_for_bit(make_state):
     a, b = acc.average.to_dataset(), again.average.to_dataset()
     for name in a.data_vars:
         np.testing.assert_array_equal(a[name].values, b[name].values)
+
+
+def _with_drift(run_dir, tmp_path, name, drift):
+    """A copy of the run's checkpoint whose skin-check frame is ``drift`` (with its own valid digest)."""
+    d = tmp_path / name
+    d.mkdir()
+    (d / "checkpoint.h5").write_bytes((run_dir / "checkpoint.h5").read_bytes())
+    with h5py.File(d / "checkpoint.h5", "a") as f:
+        del f["particles/drift"]
+        ds = f["particles"].create_dataset("drift", data=np.asarray(drift, dtype=float))
+        ds.attrs["sha256"] = checkpoint._digest(np.asarray(drift, dtype=float))
+    return d / "checkpoint.h5"
+
+
+def test_a_checkpoint_from_before_the_affine_frame_resumes_in_its_translating_frame(run_dir, tmp_path):
+    """Three numbers (the mean velocity of the last rebuild, as saved before chuteflow.skin): the frame is
+    that translation, bit for bit the same run as the seven-number frame (u, 0, 0, 0, 0)."""
+    u = [0.91, 0.003, -0.002]
+    runs = []
+    for name, drift in (("old", u), ("new", u + [0.0] * 4)):
+        sim = checkpoint.load(_with_drift(run_dir, tmp_path, name, drift))[0]
+        assert sim.drift.tolist() == u + [0.0] * 4
+        sim.run(steps=300)
+        runs.append(np.concatenate([sim.pos.ravel(), sim.vel.ravel(), sim.omg.ravel()]))
+    assert np.array_equal(runs[0], runs[1])
+
+
+def test_a_frame_of_another_length_is_refused(run_dir, tmp_path):
+    with pytest.raises(ChuteflowError, match="drift.*5 numbers.*3 .*or 7"):
+        checkpoint.load(_with_drift(run_dir, tmp_path, "bad", [0.0] * 5))

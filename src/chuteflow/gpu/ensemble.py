@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import skin
 from ..errors import ChuteflowError
 from ..integrate import turn_mode
 
@@ -148,7 +149,6 @@ class Ensemble:
                  box=to(np.array([(float(s.params.length), float(s.params.period_y)) for s in sims])),
                  dts=to(np.array([s.dt for s in sims], dtype=np.float64)),
                  grav=to(np.array([s.params.gravity for s in sims], dtype=np.float64)),
-                 half_skin2s=to(np.array([(0.5 * s.params.skin) ** 2 for s in sims], dtype=np.float64)),
                  flag=to(np.zeros(K, dtype=np.int32)))
         d["row_start"] = to(sims[0].pairs.row_start) if K == 1 else None  # the old rows of a device rebuild
         self.d = d
@@ -274,7 +274,8 @@ class Ensemble:
         on_device = K == 1 and DEVICE_REBUILD
         ids = sims[0].model.ids
         orient = [s.config.run.orientations for s in sims]
-        drifts = np.zeros((K, 3))
+        drifts = np.zeros((K, skin.FRAME_SIZE + 1))  # each system's frame at this step and R_lim^2
+        half_skin2 = [(0.5 * s.params.skin) ** 2 for s in sims]
         turns = np.zeros(K, dtype=np.int64)
         # the per-step inputs live in device arrays allocated once; live and rec are sent only when they change
         # (a system finishing, a last step), the drifts and turn modes every step, the skin flags come back
@@ -288,7 +289,10 @@ class Ensemble:
             for k in np.flatnonzero(live):
                 s = sims[k]
                 s.since[0] += 1
-                drifts[k] = s.drift * (s.since[0] * s.dt)
+                f = skin.frame_at(s.drift, s.since[0] * s.dt)
+                drifts[k, :skin.FRAME_SIZE] = f
+                drifts[k, skin.FRAME_SIZE] = skin.skin_limit2(f[3], f[4], f[5], s.reach, float(s.params.skin),
+                                                              half_skin2[k])
                 turns[k] = turn_mode(orient[k], s.step)
                 s.step += 1
             d = self.d
@@ -301,7 +305,7 @@ class Ensemble:
             self.k.kick_drift[grid, threads](N, d["sysid"], d_live, d["pos"], d["vel"], d["omg"], d["quat"],
                                              d["force"], d["torque"], d["mass"], d["reciprocal"], d["frozen"],
                                              d["grav"], d["dts"], d["x_ref"], d_drifts,
-                                             d["energy"], d_turns, d["half_skin2s"], d["flag"])
+                                             d["energy"], d_turns, d["flag"])
             flags = d["flag"].copy_to_host()
             rebuilt = np.flatnonzero(flags.astype(bool) & live)
             if rebuilt.size and on_device:

@@ -28,6 +28,7 @@ from ..errors import ChuteflowError
 from ..forces import pair_kinematics, rolling_couples, wall_velocity
 from ..geometry import minimum_image
 from ..integrate import advance, drift, rotate
+from ..skin import frame_shift
 
 #: the widest contact history of any registered law pair, rolling included (``ContactModel.history``)
 HIST_MAX = 12
@@ -259,13 +260,14 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, ra
 
 @cuda.jit
 def kick_drift(n, sysid, live, pos, vel, omg, quat, force, torque, mass, reciprocal, frozen, grav, dts, x_ref, drifts,
-               energy, turns, half_skin2s, flag):
+               energy, turns, flag):
     """One leap-frog kick and drift of each free sphere (``integrate.advance``), the turn of its orientation by
     the new half-step angular velocity (``integrate.rotate``; ``turn`` as ``integrate.turn_mode``: 2 also
-    renormalises), and the skin check: ``flag[k]`` = 1 when any sphere of system k moved more than half the skin
-    relative to the system's common drift u (m) since its last rebuild.  Per system k = ``sysid[a]``: gravity
-    ``grav[k]`` (m/s^2), step ``dts[k]`` (s), drift ``drifts[k]`` (m), ``turns[k]``, ``half_skin2s[k]`` (m^2);
-    a system that is not ``live[k]`` takes no step."""
+    renormalises), and the skin check of :mod:`chuteflow.skin`: ``flag[k]`` = 1 when any sphere of system k is
+    farther than R_lim from its reference in the system's frame since its last rebuild.  Per system k =
+    ``sysid[a]``: gravity ``grav[k]`` (m/s^2), step ``dts[k]`` (s), ``drifts[k]``: the frame at this step
+    (``skin.frame_at``: u t (m), g t, z0 (m)) and R_lim^2 (m^2), ``turns[k]``; a system that is not
+    ``live[k]`` takes no step."""
     a = cuda.grid(1)
     if a >= n:
         return
@@ -276,9 +278,8 @@ def kick_drift(n, sysid, live, pos, vel, omg, quat, force, torque, mass, recipro
     gy = grav[k, 1]
     gz = grav[k, 2]
     dt = dts[k]
-    ux = drifts[k, 0]
-    uy = drifts[k, 1]
-    uz = drifts[k, 2]
+    ux, uy, uz = frame_shift((drifts[k, 0], drifts[k, 1], drifts[k, 2], drifts[k, 3], drifts[k, 4], drifts[k, 5],
+                              drifts[k, 6]), x_ref[a, 2])
     turn = turns[k]
     if frozen[a]:
         d2 = ux * ux + uy * uy + uz * uz
@@ -311,5 +312,5 @@ def kick_drift(n, sysid, live, pos, vel, omg, quat, force, torque, mass, recipro
             quat[a, 1] = qx
             quat[a, 2] = qy
             quat[a, 3] = qz
-    if d2 > half_skin2s[k]:
+    if d2 > drifts[k, 7]:
         flag[k] = 1

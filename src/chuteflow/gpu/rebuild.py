@@ -25,6 +25,7 @@ from numba import cuda, float32
 
 from ..geometry import minimum_image, wrap_coordinate
 from ..neighbors import ContactTable, SummationPlan, block_count
+from ..skin import skin_frame
 
 
 @cuda.jit
@@ -320,10 +321,7 @@ def rebuild(ens) -> None:
     ens.P[0] = npairs
     ens.q = np.array([0, max(npairs, 1)], dtype=np.int64)
     ens.device_table = (npairs, (ncx, ncy, ncz))
-    if (~sim.frozen).all():
-        sim.drift[:] = d["vel"].copy_to_host().mean(axis=0)
-    else:
-        sim.drift[:] = 0.0
+    sim.drift[:] = skin_frame(d["pos"].copy_to_host(), d["vel"].copy_to_host(), sim.frozen, sim.reach)
     sim.since[0] = 0
     sim.rebuilds += 1
     REBUILDS[0] += 1
