@@ -17,8 +17,8 @@ while
 
     f (rho + 2 R) <= rho + s,    i.e.  R <= R_lim(t) = ((rho + s) / f - rho) / 2          (1 + a_z > 0)
 
-with rho = 2 max r_a (m) the largest contact distance.  With g = 0 this is R <= s/2: the classic test of
-Verlet (Phys. Rev. 159, 98, 1967) in a translating frame, which is what chuteflow did before.  The affine
+with rho = 2 max r_a (m) the largest contact distance.  With g = 0 this is R <= s/2, the usual half-skin test of
+a Verlet list (the list: Verlet, Phys. Rev. 159, 98, 1967) in a translating frame, as chuteflow did before.  The affine
 part covers any gradient in z: the shear of a chute flow (du_x/dz, du_y/dz) and the compaction of a
 collapsing column (du_z/dz).  The x and y gradients are left out: those directions are periodic.
 
