@@ -58,7 +58,7 @@ def kernel_args(sim):
     ids = (m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id)
     gx, gy, gz = p.gravity
     turn = 1 if sim.config.run.orientations else 0
-    frame = skin.frame_at(sim.drift, sim.dt)  # the run's skin-check frame, one step after its last rebuild
+    frame = skin.skin_check(sim.drift, sim.dt, sim.reach, sim.params.skin)[0]  # the run's frame, a step on
     kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.reciprocal, sim.frozen, gx, gy, gz,
           sim.dt, sim.x_ref, frame, sim.energy)
     sph, tab, plan, wal, prm = sim._kernel_state()
@@ -182,11 +182,11 @@ def main(argv: list[str] | None = None) -> int:
     eng = work._eng
     p = work.params
     gx, gy, gz = p.gravity
-    half_skin2, never = 1e30, 1e15  # never stop for a rebuild here (any frame)
+    never = 1e15  # a skin no sphere leaves: no rebuild here (any frame)
 
     def steps(k):
-        eng.run_steps(k, *work._kernel_state(), gx, gy, gz, work.dt, work.drift, work.since, half_skin2, never,
-                      work.reach, False, work.config.run.orientations, work.step)
+        eng.run_steps(k, *work._kernel_state(), gx, gy, gz, work.dt, work.drift, work.since, never, work.reach,
+                      False, work.config.run.orientations, work.step)
 
     t_step = timeit(lambda: steps(10), max(5, args.reps // 3)) / 10
     amort = t_rebuild * rebuilds / args.steps

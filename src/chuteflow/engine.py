@@ -16,7 +16,7 @@ from numba import njit
 from .contact.registry import ContactModel
 from .forces import contact, gather, pair_forces, stored_energy
 from .integrate import kick_drift, turn_mode
-from .skin import skin_limit2
+from .skin import skin_check
 
 
 def engine(model: ContactModel) -> SimpleNamespace:
@@ -38,7 +38,7 @@ def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, wal, prm, dt, 
 
 @njit(cache=True)
 def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, gx, gy, gz, dt, drift, since,
-              half_skin2, skin, reach, record, orientations, step):
+              skin, reach, record, orientations, step):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
     Each step is kick-drift, then the pair forces (whose pass also turns the orientations by the step just
@@ -47,15 +47,14 @@ def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, g
     of steps done before this call (the quaternions are renormalised on fixed step numbers, so that neither
     chunking nor restarts change a bit).  After an early return, the turn of the last step begun is still
     to make (by ``compute_forces``).  The skin check: ``drift``, the frame of :mod:`chuteflow.skin` (7
-    numbers), ``since``: steps since the last rebuild, ``skin`` (m), ``half_skin2`` = (skin/2)^2 (m^2),
-    ``reach``: the largest contact distance (m).  The state: :mod:`chuteflow.state`.
+    numbers), ``since``: steps since the last rebuild, ``skin`` (m), ``reach``: the largest contact
+    distance (m).  The state: :mod:`chuteflow.state`.
     """
     if nsteps <= 0:
         return 0, False
     since[0] += 1
     t = since[0] * dt
-    frame = (drift[0] * t, drift[1] * t, drift[2] * t, drift[3] * t, drift[4] * t, drift[5] * t, drift[6])
-    lim2 = skin_limit2(frame[3], frame[4], frame[5], reach, skin, half_skin2)
+    frame, lim2 = skin_check(drift, t, reach, skin)
     d2 = kick_drift(sph.pos, sph.vel, sph.omg, sph.force, sph.torque, sph.mass, sph.reciprocal, sph.frozen, gx, gy,
                     gz, dt, sph.x_ref, frame, sph.energy)
     for s in range(nsteps):
@@ -68,7 +67,6 @@ def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, g
         if not last:
             since[0] += 1
         t = since[0] * dt
-        frame = (drift[0] * t, drift[1] * t, drift[2] * t, drift[3] * t, drift[4] * t, drift[5] * t, drift[6])
-        lim2 = skin_limit2(frame[3], frame[4], frame[5], reach, skin, half_skin2)
+        frame, lim2 = skin_check(drift, t, reach, skin)
         d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt, not last, gx, gy, gz, frame)
     return nsteps, False

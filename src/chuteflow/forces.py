@@ -425,6 +425,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
             dtan += acc[s, 7]
             for c in range(8):
                 acc[s, c] = 0.0
+        ux, uy, uz = frame_shift(frame, x_ref[a, 2])
         if frozen[a]:
             if not kick:
                 for c in range(3):
@@ -433,7 +434,6 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                 for v in range(nw):
                     for c in range(3):
                         wforce[v, a, c] = 0.0
-            ux, uy, uz = frame_shift(frame, x_ref[a, 2])
             d2 = ux * ux + uy * uy + uz * uz
         else:
             ra = rad[a]
@@ -454,7 +454,6 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                 vx, vy, vz, wx, wy, wz, work = advance(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1],
                                                        omg[a, 2], fx, fy, fz, tx, ty, tz, mass[a], reciprocal[a, 0],
                                                        reciprocal[a, 1], gx, gy, gz, dt)
-                ux, uy, uz = frame_shift(frame, x_ref[a, 2])
                 d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
             else:
                 force[a, 0] = fx

@@ -418,12 +418,11 @@ class Simulation:
     def _advance_cpu(self, steps: int) -> None:
         p = self.params
         gx, gy, gz = p.gravity
-        half_skin2 = (0.5 * p.skin) ** 2
         left = steps
         while left > 0:
             # the last step records its pair forces (pairs.pair_force) for measurements
             done, rebuild = self._eng.run_steps(left, *self._kernel_state(), gx, gy, gz, self.dt, self.drift,
-                                                self.since, half_skin2, float(p.skin), self.reach, True,
+                                                self.since, float(p.skin), self.reach, True,
                                                 self.config.run.orientations, self.step)
             left -= done
             self.step += done

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from numba import njit
 
 #: the frame's numbers: u (m/s, 3), g = du/dz (1/s, 3), z0 (m)
@@ -129,7 +128,10 @@ def frame_shift(frame, rz):
     return frame[0] + frame[3] * h, frame[1] + frame[4] * h, frame[2] + frame[5] * h
 
 
-def frame_at(drift: np.ndarray, t: float) -> tuple:
+@njit(cache=True)
+def skin_check(drift, t, reach, skin):
     """The kernels' ``frame`` tuple at time ``t`` (s) since the rebuild, from a simulation's ``drift`` (the
-    seven numbers of :func:`skin_frame`)."""
-    return (drift[0] * t, drift[1] * t, drift[2] * t, drift[3] * t, drift[4] * t, drift[5] * t, drift[6])
+    seven numbers of :func:`skin_frame`), and R_lim^2 (m^2) then (:func:`skin_limit2`, skin ``skin`` in m).
+    One definition for every engine."""
+    frame = (drift[0] * t, drift[1] * t, drift[2] * t, drift[3] * t, drift[4] * t, drift[5] * t, drift[6])
+    return frame, skin_limit2(frame[3], frame[4], frame[5], reach, skin, (0.5 * skin) ** 2)

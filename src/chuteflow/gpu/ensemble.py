@@ -275,7 +275,6 @@ class Ensemble:
         ids = sims[0].model.ids
         orient = [s.config.run.orientations for s in sims]
         drifts = np.zeros((K, skin.FRAME_SIZE + 1))  # each system's frame at this step and R_lim^2
-        half_skin2 = [(0.5 * s.params.skin) ** 2 for s in sims]
         turns = np.zeros(K, dtype=np.int64)
         # the per-step inputs live in device arrays allocated once; live and rec are sent only when they change
         # (a system finishing, a last step), the drifts and turn modes every step, the skin flags come back
@@ -289,10 +288,9 @@ class Ensemble:
             for k in np.flatnonzero(live):
                 s = sims[k]
                 s.since[0] += 1
-                f = skin.frame_at(s.drift, s.since[0] * s.dt)
-                drifts[k, :skin.FRAME_SIZE] = f
-                drifts[k, skin.FRAME_SIZE] = skin.skin_limit2(f[3], f[4], f[5], s.reach, float(s.params.skin),
-                                                              half_skin2[k])
+                frame, lim2 = skin.skin_check(s.drift, s.since[0] * s.dt, s.reach, float(s.params.skin))
+                drifts[k, :skin.FRAME_SIZE] = frame
+                drifts[k, skin.FRAME_SIZE] = lim2
                 turns[k] = turn_mode(orient[k], s.step)
                 s.step += 1
             d = self.d

@@ -266,7 +266,7 @@ def kick_drift(n, sysid, live, pos, vel, omg, quat, force, torque, mass, recipro
     renormalises), and the skin check of :mod:`chuteflow.skin`: ``flag[k]`` = 1 when any sphere of system k is
     farther than R_lim from its reference in the system's frame since its last rebuild.  Per system k =
     ``sysid[a]``: gravity ``grav[k]`` (m/s^2), step ``dts[k]`` (s), ``drifts[k]``: the frame at this step
-    (``skin.frame_at``: u t (m), g t, z0 (m)) and R_lim^2 (m^2), ``turns[k]``; a system that is not
+    (``skin.skin_check``: u t (m), g t, z0 (m)) and R_lim^2 (m^2), ``turns[k]``; a system that is not
     ``live[k]`` takes no step."""
     a = cuda.grid(1)
     if a >= n:
