@@ -10,6 +10,8 @@ from hypothesis import strategies as st
 
 from chuteflow import Config, Simulation, skin
 
+from .test_neighbors import _brute
+
 
 def test_limit_without_gradient_is_half_the_skin_exactly():
     assert skin.skin_limit2(0.0, 0.0, 0.0, 1e-3, 2e-4, (0.5 * 2e-4) ** 2) == (0.5 * 2e-4) ** 2
@@ -98,18 +100,11 @@ def test_a_frozen_base_under_a_plug_keeps_the_frame_at_rest(rng):
 
 
 def _missed_contacts(sim) -> int:
-    """Touching pairs (brute force, minimum image) that the contact table does not list."""
-    p = sim.pos
-    d = p[None, :, :] - p[:, None, :]
-    lx, ly = sim.params.length, sim.params.period_y
-    d[..., 0] -= lx * np.rint(d[..., 0] / lx)
-    if np.isfinite(ly):
-        d[..., 1] -= ly * np.rint(d[..., 1] / ly)
-    touch = np.linalg.norm(d, axis=2) < sim.radius[:, None] + sim.radius[None, :]
-    i, j = np.nonzero(np.triu(touch, 1) & ~(sim.frozen[:, None] & sim.frozen[None, :]))
+    """Touching pairs (brute force, ``test_neighbors._brute`` at zero skin) that the contact table lacks."""
+    touching = _brute(sim.pos, sim.radius, sim.frozen, 0.0, sim.params.length, sim.params.period_y)
     listed = set(zip(np.minimum(sim.pairs.pair_i, sim.pairs.pair_j).tolist(),
                      np.maximum(sim.pairs.pair_i, sim.pairs.pair_j).tolist(), strict=True))
-    return sum((a, b) not in listed for a, b in zip(i.tolist(), j.tolist(), strict=True))
+    return len(touching - listed)
 
 
 def _translating(monkeypatch):
