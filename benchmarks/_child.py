@@ -7,7 +7,7 @@ prints one JSON line (prefixed ``RESULT``) with the timing, the memory and the e
 Spec keys: ``bed`` (npz from :mod:`_beds`), ``model``, ``threads``, ``steps``, ``warm`` (steps before the
 clock starts), ``base`` ("frozen"/"flat"), ``perturb`` ([seed, eps]: add eps * N(0, 1) to the mobile
 velocities), ``unit`` (small npz used to load the compiled kernels before the memory baseline),
-``orientations`` (integrate the quaternions, default true).
+``orientations`` (integrate the quaternions, default true), ``skin`` (neighbour skin, default the beds' 0.1 d).
 """
 
 from __future__ import annotations
@@ -83,7 +83,7 @@ def main(spec: dict) -> dict:
             bed["vel"] = bed["vel"].copy()
             bed["vel"][mob] += eps * rng.normal(0.0, 1.0, (int(mob.sum()), 3))
     cfg = _beds.bed_config(bed, model=model, threads=threads, base=base,
-                           orientations=bool(spec.get("orientations", True)))
+                           orientations=bool(spec.get("orientations", True)), skin=float(spec.get("skin", _beds.SKIN)))
     gc.collect()
     rss0 = _rss()
     peak0 = _peak()

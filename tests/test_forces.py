@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from numba import njit
 
 from chuteflow import Config, Simulation, forces, neighbors
 
@@ -90,6 +91,65 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
     np.testing.assert_array_equal(pl.history[touch == 0], 0.0)
     np.testing.assert_allclose(pl.pair_force, pf_ref, rtol=0, atol=1e-12 * scale[:3].max())
     np.testing.assert_array_equal(pl.pair_force[touch == 0], 0.0)
+
+
+@njit
+def _blocks(sph, tab, plan, prm, dt, generic):
+    """Every block of ``pair_forces`` in order, through the linear set's kernel or the generic one."""
+    ids = forces.LINEAR_IDS
+    for b in range(plan.block_start.shape[0] - 1):
+        if generic:
+            forces._any_block(ids[0], ids[1], ids[2], ids[3], ids[4], sph, tab, plan, prm, dt, dt, True, 0, b)
+        else:
+            forces._linear_block(sph, tab, plan, prm, dt, dt, True, 0, b)
+
+
+@pytest.mark.parametrize("particles", [{}, {"distribution": "uniform", "spread": 0.3}],
+                         ids=["equal-masses", "polydisperse"])
+def test_the_vectorised_linear_kernel_agrees_with_the_generic_one(particles, monkeypatch):
+    """``_linear_block`` (contacts gathered into chunks, evaluated without branches, vectorised) against
+    ``_any_block`` (the generic two-pass kernel): the same flags, and forces, dissipation shares, histories and
+    recorded pair forces to round-off, on a bed over a frozen base with sliding, new and ending contacts, with
+    equal masses (the reduced mass from ``m_uniform``) and with a size distribution.  Not to the bit: where
+    a sum of two products may fuse either one (``fastmath={"contract"}``), LLVM's choice depends on the code
+    around it, and the generic kernel's differs from the linear kernels' in the last bit of a few contacts
+    (the linear kernel of before this one and ``_linear_block`` give the same runs bit for bit: the notes of
+    ``benchmarks/README.md``, session 22)."""
+    monkeypatch.setattr(neighbors, "BLOCK_MIN", 30)
+    monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
+    sim = Simulation(Config.from_dict({"particles": {"per_area": 6.0, **particles}, "base": {"kind": "frozen"},
+                                       "contact": {"normal": "linear", "tangential": "linear-history"},
+                                       "init": {"seed": 3}}))
+    sim.run(steps=400)
+    sim.pos += 20 * sim.dt * sim.vel
+    sph, tab, plan, _, prm = sim._kernel_state()
+    assert (prm.m_uniform > 0) == (not particles)
+    pl, sp = sim.pairs, sim.plan
+    start = (pl.history.copy(), pl.touch.copy(), sp.acc.copy())
+    out = []
+    for generic in (True, False):
+        pl.history[:], pl.touch[:], sp.acc[:] = start
+        _blocks(sph, tab, plan, prm, sim.dt, generic)
+        out.append((sp.acc.copy(), pl.history.copy(), pl.touch.copy(), pl.pair_force.copy()))
+    for a, b in zip(out[0][:2] + out[0][3:], out[1][:2] + out[1][3:], strict=True):
+        scale = np.abs(a).max(axis=0)  # each column's
+        worst = (np.abs(b - a) / np.where(scale > 0, scale, 1.0)).max()
+        assert worst <= 1e-14, worst
+    np.testing.assert_array_equal(out[1][2], out[0][2])
+    touching = out[0][2].astype(bool)
+    np.testing.assert_array_equal(out[1][1][~touching], 0.0)
+    assert 0 < touching.sum() < pl.size and np.any(start[1] > out[0][2])
+    # some contacts slide (the cap's branch taken): their tangential force is mu |F_N|
+    i, j = pl.pair_i[touching], pl.pair_j[touching]
+    d = sim.pos[j] - sim.pos[i]
+    d[:, 0] -= sim.params.length * np.rint(d[:, 0] / sim.params.length)
+    d[:, 1] -= sim.params.width * np.rint(d[:, 1] / sim.params.width)
+    k = d / np.linalg.norm(d, axis=1)[:, None]
+    f = out[0][3][touching]
+    fn = np.einsum("ij,ij->i", f, k)
+    ft = np.linalg.norm(f - fn[:, None] * k, axis=1)
+    slides = np.sum(np.abs(ft - sim.pt[0, 1] * np.abs(fn)) < 1e-9 * np.abs(fn))
+    assert slides > 0
 
 
 def test_the_plane_force_is_recorded_where_it_was_recovered_and_an_older_checkpoint_recovers_it(tmp_path):

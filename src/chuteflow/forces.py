@@ -123,11 +123,14 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
     of a run (tests); they differ from an FMA-free build in the last bits.
 
-    Each block runs ``_pair_block`` compiled for its law set: Walton's model and ``linear`` +
-    ``linear-history`` with their ids as constants (``LINEAR_IDS``: the other laws' code folds away; on the
-    chute bed, 1 thread, 3-5 % of the step for ``linear``, 6-10 % for ``walton``), any other set with the ids
-    as arguments.  The arithmetic is the same in every copy: the same bits (checked for the default, linear,
-    hertz and rolling sets).
+    Each block runs a kernel compiled for its law set: Walton's model through ``_pair_block`` with its ids as
+    constants (the other laws' code folds away: 6-10 % of the step), ``linear`` + ``linear-history`` with
+    one material through ``_linear_block`` (its contacts evaluated in vectorised chunks: 15 % of this kernel
+    on the chute bed, AMD EPYC), any other set through ``_pair_block`` with the ids as arguments.  The
+    arithmetic is the same in every copy, and the runs of the default, frozen-base, linear and
+    linear-on-frozen-base configurations kept their bits through each change of these kernels; where a sum of
+    two products may fuse either one, LLVM's choice depends on the code around it, so the generic copy can
+    differ from a specialised one in the last bit of a contact (``tests/test_forces.py``).
     """
     linear = LINEAR_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
     walton = WALTON_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
@@ -142,11 +145,51 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
 
 # One block of pair_forces, compiled apart from its parallel loop (one call per block: the parfor pass then
 # sees a small loop body; with the three copies inlined into it a fresh build took 350 s and 6 GB, not 134 s
-# and 1.9 GB): for linear + linear-history and for Walton's model with their law ids as constants, and for
-# any other set with the ids as arguments.
-@njit(cache=True, fastmath={"contract"})
-def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
-    _pair_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+# and 1.9 GB): Walton's model with its law ids as constants, any other set with the ids as arguments (and
+# linear + linear-history, ``_linear_block`` below, with several materials).
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+                   contact_pair, acc, pt, mix, lx, ly, several, p0, p1):
+    """Pass 1 of a block (``pair_forces``): test the distance of pairs p0..p1-1, list those in contact in
+    ``contact_pair[p0:k]`` and return k; clear the history of a contact that has ended (booking its spring's
+    energy)."""
+    # Unsigned copies of the indices: numba then skips its negative-index wrap on every array
+    # access (measured 5 % of this kernel).
+    for p_ in range(p0, p1):
+        p = np.uint64(p_)
+        i = np.uint64(pair_i[p])
+        j = np.uint64(pair_j[p])
+        dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+        dz = pos[j, 2] - pos[i, 2]
+        rs = rad[i] + rad[j]
+        on = dx * dx + dy * dy + dz * dz < rs * rs
+        was = touch[p]
+        touch[p] = on
+        if was > on:  # the contact ended since the last step (rare): its history goes, its spring's
+            # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
+            fi = frozen[i]
+            fj = frozen[j]
+            sp = mix[spc[i], spc[j]] if several else (1 if (fi or fj) else 0)
+            e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
+            if rlaw != ROLLING_NONE:
+                e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
+            if fi:
+                acc[np.uint64(pair_dest[p]), 7] += e
+            elif fj:
+                acc[i, 7] += e
+            else:
+                acc[i, 7] += 0.5 * e
+                acc[np.uint64(pair_dest[p]), 7] += 0.5 * e
+            for c in range(nhist):
+                hist[p, c] = 0.0
+    # the contacts listed from the flags in a loop of their own: written into the loop above, each store's
+    # address waits for the previous pair's distance test (2.3 -> 4.8 ns per listed pair on the chute bed,
+    # AMD EPYC; the two loops 3.8)
+    k = p0
+    for p_ in range(p0, p1):
+        contact_pair[k] = p_
+        k += touch[np.uint64(p_)]
+    return k
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -179,38 +222,8 @@ def _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
             pf[p, 0] = 0.0
             pf[p, 1] = 0.0
             pf[p, 2] = 0.0
-    # pass 1.  Unsigned copies of the indices: numba then skips its negative-index wrap on every array
-    # access (measured 5 % of this kernel).
-    k = p0
-    for p_ in range(p0, p1):
-        p = np.uint64(p_)
-        i = np.uint64(pair_i[p])
-        j = np.uint64(pair_j[p])
-        dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
-        dz = pos[j, 2] - pos[i, 2]
-        rs = rad[i] + rad[j]
-        on = dx * dx + dy * dy + dz * dz < rs * rs
-        contact_pair[k] = p_
-        k += on
-        was = touch[p]
-        touch[p] = on
-        if was > on:  # the contact ended since the last step (rare): its history goes, its spring's
-            # energy is booked as tangential dissipation, shared as in pass 2 (see the docstring)
-            fi = frozen[i]
-            fj = frozen[j]
-            sp = mix[spc[i], spc[j]] if several else (1 if (fi or fj) else 0)
-            e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
-            if rlaw != ROLLING_NONE:
-                e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
-            if fi:
-                acc[np.uint64(pair_dest[p]), 7] += e
-            elif fj:
-                acc[i, 7] += e
-            else:
-                acc[i, 7] += 0.5 * e
-                acc[np.uint64(pair_dest[p]), 7] += 0.5 * e
-            for c in range(nhist):
-                hist[p, c] = 0.0
+    k = _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+                       contact_pair, acc, pt, mix, lx, ly, several, p0, p1)
     # pass 2: the contacts, in pair order
     for q in range(p0, k):
         p_ = contact_pair[q]
@@ -288,13 +301,18 @@ def release(tlaw, rlaw, tcol, nhist, pt, row, hist, a, dtan):
     plus the spring energy it still held (J: tangential, then rolling; parameters ``pt[row]``), booked as
     tangential dissipation (why: ``gather``).  Every tangential law's spring energy is a function of its first
     three history columns that vanishes with them, so a sphere whose history is already zero only tests those
-    three."""
-    if (hist[a, tcol] != 0.0) | (hist[a, tcol + 1] != 0.0) | (hist[a, tcol + 2] != 0.0):
-        dtan += tangential_energy(tlaw, pt[row], hist, a, tcol)
-    if rlaw != ROLLING_NONE:
-        dtan += rolling_energy(rlaw, pt[row, 4], hist, a, nhist - 3)
+    three.  A row that is already zero (nearly every sphere off a wall, every step) is only read: writing its
+    zeros again cost a store stream of the whole table per step."""
+    live = False
     for c in range(nhist):
-        hist[a, c] = 0.0
+        live |= hist[a, c] != 0.0
+    if live:
+        if (hist[a, tcol] != 0.0) | (hist[a, tcol + 1] != 0.0) | (hist[a, tcol + 2] != 0.0):
+            dtan += tangential_energy(tlaw, pt[row], hist, a, tcol)
+        if rlaw != ROLLING_NONE:
+            dtan += rolling_energy(rlaw, pt[row, 4], hist, a, nhist - 3)
+        for c in range(nhist):
+            hist[a, c] = 0.0
     return dtan
 
 
@@ -380,8 +398,8 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
     tangential spring (J) as tangential dissipation when the history is cleared, as ``pair_forces`` does for
     the pairs (why: see there).  Every tangential law's spring energy is a function of its first three
     history columns (the spring's vector) that vanishes with them: a sphere off a wall whose history is
-    already zero (nearly all of them, every step) only tests those three columns, which the clearing then
-    writes (walls have no touch flags).  Without ``kick`` (the steps whose totals are kept: the last of a
+    already zero (nearly all of them, every step) only reads its row (walls have no touch flags; ``release``).
+    Without ``kick`` (the steps whose totals are kept: the last of a
     run's chunk, where measurements read them) the totals go to ``force`` and ``torque`` and ``wal.force[w,
     a]`` receives wall w's force on sphere a (N; zero off the wall and for frozen spheres), recorded directly
     rather than recovered from the total by subtraction.  With ``kick``, each free sphere instead takes its
@@ -498,3 +516,208 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, wal, prm):
                 et += tangential_energy(tlaw, pt[b], wal.hist, h, tcol) + rolling_energy(rlaw, pt[b, 4], wal.hist,
                                                                                          h, nhist - 3)
     return en, et
+
+
+# -- the linear law set, evaluated in chunks of structure-of-arrays (``_linear_block``) -----------------------
+#: contacts per chunk; the columns of a chunk's scratch are STRIDE apart (a constant, so that LLVM sees the
+#: columns of the flat scratch as disjoint and vectorises the evaluation loop without run-time alias checks)
+CHUNK = 32
+STRIDE = 36
+(_DX, _DY, _DZ, _RS, _DVX, _DVY, _DVZ, _WX, _WY, _WZ, _SX, _SY, _SZ, _KN, _CN, _KT, _MU, _CV, _AV, _SH,
+ _FX, _FY, _FZ, _CX, _CY, _CZ, _DN, _DT) = range(28)
+_COLUMNS = 28
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _linear_chunk(buf, dt, dt_disp):
+    """``linear`` + ``linear-history`` (``contact.linear``; geometry: ``pair_kinematics``) for the CHUNK
+    contacts of a chunk's scratch, with the same arithmetic as ``dispatch.contact`` but without a branch
+    (the cap's values selected), so that LLVM vectorises the loop: the contacts' chains of dependent
+    square roots and divisions run side by side instead of one after another."""
+    C = CHUNK
+    S = STRIDE
+    for q in range(C):
+        dx = buf[_DX * S + q]
+        dy = buf[_DY * S + q]
+        dz = buf[_DZ * S + q]
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        inv = 1.0 / r
+        kx = dx * inv
+        ky = dy * inv
+        kz = dz * inv
+        wx = buf[_WX * S + q]
+        wy = buf[_WY * S + q]
+        wz = buf[_WZ * S + q]
+        vrx = buf[_DVX * S + q] - (wy * kz - wz * ky)
+        vry = buf[_DVY * S + q] - (wz * kx - wx * kz)
+        vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
+        vn = vrx * kx + vry * ky + vrz * kz
+        approach = -vn
+        damp = buf[_CN * S + q] * approach
+        fn = buf[_KN * S + q] * (buf[_RS * S + q] - r) + damp
+        dn = damp * approach * dt
+        vtx = vrx - vn * kx
+        vty = vry - vn * ky
+        vtz = vrz - vn * kz
+        dsx = vtx * dt_disp
+        dsy = vty * dt_disp
+        dsz = vtz * dt_disp
+        k_t = buf[_KT * S + q]
+        cvisc = buf[_CV * S + q]
+        sx = buf[_SX * S + q] + dsx
+        sy = buf[_SY * S + q] + dsy
+        sz = buf[_SZ * S + q] + dsz
+        sn = sx * kx + sy * ky + sz * kz
+        sx -= sn * kx
+        sy -= sn * ky
+        sz -= sn * kz
+        tx = k_t * sx + cvisc * vtx
+        ty = k_t * sy + cvisc * vty
+        tz = k_t * sz + cvisc * vtz
+        diss = cvisc * (vtx * dsx + vty * dsy + vtz * dsz) + 0.5 * k_t * sn * sn
+        t2 = tx * tx + ty * ty + tz * tz
+        fmax = buf[_MU * S + q] * abs(fn)
+        slide = t2 > fmax * fmax
+        spring = (sx != 0.0) | (sy != 0.0) | (sz != 0.0)
+        scale = fmax / math.sqrt(t2)
+        a = buf[_AV * S + q]
+        e_before = sx * sx + sy * sy + sz * sz
+        f = scale - 1.0
+        nx = sx + f * (sx + a * vtx)
+        ny = sy + f * (sy + a * vty)
+        nz = sz + f * (sz + a * vtz)
+        d_slide = diss + 0.5 * (k_t * (e_before - (nx * nx + ny * ny + nz * nz)) + f * (tx * dsx + ty * dsy + tz * dsz))
+        moved = slide & spring
+        keep = (scale if spring else 0.0) if slide else 1.0
+        buf[_SX * S + q] = nx if moved else sx
+        buf[_SY * S + q] = ny if moved else sy
+        buf[_SZ * S + q] = nz if moved else sz
+        buf[_DT * S + q] = d_slide if moved else diss
+        buf[_DN * S + q] = dn
+        tx *= keep
+        ty *= keep
+        tz *= keep
+        buf[_CX * S + q] = ky * tz - kz * ty
+        buf[_CY * S + q] = kz * tx - kx * tz
+        buf[_CZ * S + q] = kx * ty - ky * tx
+        buf[_FX * S + q] = tx - fn * kx
+        buf[_FY * S + q] = ty - fn * ky
+        buf[_FZ * S + q] = tz - fn * kz
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    """Block ``b`` of :func:`pair_forces` for ``linear`` + ``linear-history`` without rolling.  With one
+    material: pass 1 as ``_pair_block``, then the contacts in chunks of CHUNK, their inputs gathered into a
+    structure of arrays, evaluated by ``_linear_chunk`` (vectorised), their forces added in pair order;
+    the same arithmetic in the same order as ``_pair_block``, which runs with several materials.
+    ``error_model="numpy"`` spares the division-by-zero checks that keep LLVM from vectorising.
+
+    A pair's reduced mass is m/2 (or m with a frozen sphere) when every sphere has mass m
+    (``prm.m_uniform``), with the bits of the general expression, without loading the masses."""
+    if prm.mix.shape[0] > 3:
+        _pair_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+        return
+    pos, vel, omg, quat, rad, mass, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.mass,
+                                                   sph.frozen, sph.spc)
+    pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
+    row_start = tab.row_start
+    block_start, pair_dest, contact_pair, acc = plan.block_start, plan.pair_dest, plan.contact_pair, plan.acc
+    pn, pt, mix, lx, ly = prm.pn, prm.pt, prm.mix, prm.lx, prm.ly
+    m_uniform = prm.m_uniform
+    hi = block_start[b + 1]
+    if turn:
+        turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
+    p0 = row_start[block_start[b]]
+    p1 = row_start[hi]
+    if record:
+        for p in range(p0, p1):
+            pf[p, 0] = 0.0
+            pf[p, 1] = 0.0
+            pf[p, 2] = 0.0
+    k = _distance_pass(_LT, _LR, _LC, _LH, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+                       contact_pair, acc, pt, mix, lx, ly, False, p0, p1)
+    C = CHUNK
+    S = STRIDE
+    buf = np.zeros(_COLUMNS * S)
+    for q0 in range(p0, k, C):
+        m = min(C, k - q0)
+        for c in range(m):
+            p = np.uint64(contact_pair[q0 + c])
+            i = np.uint64(pair_i[p])
+            j = np.uint64(pair_j[p])
+            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+            ri = rad[i]
+            rj = rad[j]
+            fi = frozen[i]
+            fj = frozen[j]
+            s = 1 if (fi | fj) else 0
+            if m_uniform > 0.0:
+                m_eff = m_uniform if (fi | fj) else 0.5 * m_uniform
+            elif fi:
+                m_eff = mass[j]
+            elif fj:
+                m_eff = mass[i]
+            else:
+                mi = mass[i]
+                mj = mass[j]
+                m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+            buf[_DX * S + c] = dx
+            buf[_DY * S + c] = dy
+            buf[_DZ * S + c] = pos[j, 2] - pos[i, 2]
+            buf[_RS * S + c] = ri + rj
+            buf[_DVX * S + c] = vel[j, 0] - vel[i, 0]
+            buf[_DVY * S + c] = vel[j, 1] - vel[i, 1]
+            buf[_DVZ * S + c] = vel[j, 2] - vel[i, 2]
+            buf[_WX * S + c] = ri * omg[i, 0] + rj * omg[j, 0]
+            buf[_WY * S + c] = ri * omg[i, 1] + rj * omg[j, 1]
+            buf[_WZ * S + c] = ri * omg[i, 2] + rj * omg[j, 2]
+            buf[_SX * S + c] = hist[p, _LC]
+            buf[_SY * S + c] = hist[p, _LC + 1]
+            buf[_SZ * S + c] = hist[p, _LC + 2]
+            buf[_KN * S + c] = pn[s, 0]
+            buf[_CN * S + c] = m_eff * pn[s, 1]
+            buf[_KT * S + c] = pt[s, 0]
+            buf[_MU * S + c] = pt[s, 1]
+            buf[_CV * S + c] = m_eff * pt[s, 2]
+            buf[_AV * S + c] = m_eff * pt[s, 3]
+            # i's share of the dissipation: a free sphere touching a frozen one books all of it
+            buf[_SH * S + c] = 0.0 if fi else (1.0 if fj else 0.5)
+        _linear_chunk(buf, dt, dt_disp)
+        for c in range(m):
+            p = np.uint64(contact_pair[q0 + c])
+            i = np.uint64(pair_i[p])
+            share_i = buf[_SH * S + c]
+            share_j = 1.0 - share_i  # exact for 0, 1/2, 1
+            hist[p, _LC] = buf[_SX * S + c]
+            hist[p, _LC + 1] = buf[_SY * S + c]
+            hist[p, _LC + 2] = buf[_SZ * S + c]
+            fx = buf[_FX * S + c]
+            fy = buf[_FY * S + c]
+            fz = buf[_FZ * S + c]
+            cx = buf[_CX * S + c]
+            cy = buf[_CY * S + c]
+            cz = buf[_CZ * S + c]
+            dn = buf[_DN * S + c]
+            dtan = buf[_DT * S + c]
+            acc[i, 0] += fx
+            acc[i, 1] += fy
+            acc[i, 2] += fz
+            acc[i, 3] += cx
+            acc[i, 4] += cy
+            acc[i, 5] += cz
+            acc[i, 6] += share_i * dn
+            acc[i, 7] += share_i * dtan
+            d = np.uint64(pair_dest[p])
+            acc[d, 0] -= fx
+            acc[d, 1] -= fy
+            acc[d, 2] -= fz
+            acc[d, 3] += cx
+            acc[d, 4] += cy
+            acc[d, 5] += cz
+            acc[d, 6] += share_j * dn
+            acc[d, 7] += share_j * dtan
+            if record:
+                pf[p, 0] = fx
+                pf[p, 1] = fy
+                pf[p, 2] = fz

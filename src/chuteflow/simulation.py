@@ -373,7 +373,9 @@ class Simulation:
                       self.species, self.force, self.torque, self.energy, self.x_ref)
         tab = Table(pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.pair_force)
         plan = Plan(sp.block_start, sp.pair_dest, sp.contact_pair, sp.cross_target_start, sp.acc)
-        prm = Parameters(self.pn, self.pt, self.mix, float(p.length), float(p.period_y))
+        m = self.mass
+        uniform = float(m[0]) if m.size and bool((m == m[0]).all()) else 0.0
+        prm = Parameters(self.pn, self.pt, self.mix, float(p.length), float(p.period_y), uniform)
         return sph, tab, plan, self.walls.kernel(), prm
 
     def _compute_forces(self, dt_disp: float, record: bool = True, turn: int = 0) -> None:

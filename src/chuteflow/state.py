@@ -77,3 +77,4 @@ class Parameters(NamedTuple):
     mix: np.ndarray  # (species, species) int64: the row of a contact of two species
     lx: float  # m, the periodic cell's length
     ly: float  # m, its period in y
+    m_uniform: float  # kg, the mass of every sphere when all are equal (frozen ones too), else 0
