@@ -684,6 +684,12 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             # i's share of the dissipation: a free sphere touching a frozen one books all of it
             buf[_SH * S + c] = 0.0 if fi else (1.0 if fj else 0.5)
         _linear_chunk(buf, dt, dt_disp)
+        if record:  # a loop of its own: the branch in the next one cost 3 ns per sphere-step
+            for c in range(m):
+                p = np.uint64(contact_pair[q0 + c])
+                pf[p, 0] = buf[_FX * S + c]
+                pf[p, 1] = buf[_FY * S + c]
+                pf[p, 2] = buf[_FZ * S + c]
         for c in range(m):
             p = np.uint64(contact_pair[q0 + c])
             i = np.uint64(pair_i[p])
@@ -717,7 +723,3 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             acc[d, 5] += cz
             acc[d, 6] += share_j * dn
             acc[d, 7] += share_j * dtan
-            if record:
-                pf[p, 0] = fx
-                pf[p, 1] = fy
-                pf[p, 2] = fz
