@@ -25,6 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from .contact import linear
 from .contact.dispatch import ROLLING_NONE, contact, normal_energy, rolling_contact, rolling_energy, tangential_energy
 from .contact.registry import get_model
 from .geometry import minimum_image, separation
@@ -523,20 +524,20 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, wal, prm):
 #: columns of the flat scratch as disjoint and vectorises the evaluation loop without run-time alias checks)
 CHUNK = 32
 STRIDE = 36
-(_DX, _DY, _DZ, _RS, _DVX, _DVY, _DVZ, _WX, _WY, _WZ, _SX, _SY, _SZ, _KN, _CN, _KT, _MU, _CV, _AV, _SH,
- _FX, _FY, _FZ, _CX, _CY, _CZ, _DN, _DT) = range(28)
-_COLUMNS = 28
+(_DX, _DY, _DZ, _RS, _DVX, _DVY, _DVZ, _WX, _WY, _WZ, _SX, _SY, _SZ, _KN, _GN, _KT, _MU, _GT, _GK, _ME, _SH,
+ _FX, _FY, _FZ, _CX, _CY, _CZ, _DN, _DT) = range(29)
+_COLUMNS = 29
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
 def _linear_chunk(buf, dt, dt_disp):
-    """``linear`` + ``linear-history`` (``contact.linear``; geometry: ``pair_kinematics``) for the CHUNK
-    contacts of a chunk's scratch, with the same arithmetic as ``dispatch.contact`` but without a branch
-    (the cap's values selected), so that LLVM vectorises the loop: the contacts' chains of dependent
-    square roots and divisions run side by side instead of one after another."""
-    C = CHUNK
+    """``linear`` + ``linear-history`` for the CHUNK contacts of a chunk's scratch: the geometry of
+    ``pair_kinematics`` (from v_j - v_i and r_i omega_i + r_j omega_j, gathered) and the laws of
+    ``contact.linear`` as ``dispatch.contact`` calls them, in a loop without calls or division checks that
+    LLVM vectorises (the cap's branch if-converted): the contacts' chains of dependent square roots and
+    divisions run side by side instead of one after another."""
     S = STRIDE
-    for q in range(C):
+    for q in range(CHUNK):
         dx = buf[_DX * S + q]
         dy = buf[_DY * S + q]
         dz = buf[_DZ * S + q]
@@ -552,51 +553,20 @@ def _linear_chunk(buf, dt, dt_disp):
         vry = buf[_DVY * S + q] - (wz * kx - wx * kz)
         vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
         vn = vrx * kx + vry * ky + vrz * kz
-        approach = -vn
-        damp = buf[_CN * S + q] * approach
-        fn = buf[_KN * S + q] * (buf[_RS * S + q] - r) + damp
-        dn = damp * approach * dt
+        m_eff = buf[_ME * S + q]
+        fn, dn = linear.normal_force(buf[_KN * S + q], buf[_GN * S + q], buf[_RS * S + q] - r, -vn, dt, m_eff)
         vtx = vrx - vn * kx
         vty = vry - vn * ky
         vtz = vrz - vn * kz
-        dsx = vtx * dt_disp
-        dsy = vty * dt_disp
-        dsz = vtz * dt_disp
-        k_t = buf[_KT * S + q]
-        cvisc = buf[_CV * S + q]
-        sx = buf[_SX * S + q] + dsx
-        sy = buf[_SY * S + q] + dsy
-        sz = buf[_SZ * S + q] + dsz
-        sn = sx * kx + sy * ky + sz * kz
-        sx -= sn * kx
-        sy -= sn * ky
-        sz -= sn * kz
-        tx = k_t * sx + cvisc * vtx
-        ty = k_t * sy + cvisc * vty
-        tz = k_t * sz + cvisc * vtz
-        diss = cvisc * (vtx * dsx + vty * dsy + vtz * dsz) + 0.5 * k_t * sn * sn
-        t2 = tx * tx + ty * ty + tz * tz
-        fmax = buf[_MU * S + q] * abs(fn)
-        slide = t2 > fmax * fmax
-        spring = (sx != 0.0) | (sy != 0.0) | (sz != 0.0)
-        scale = fmax / math.sqrt(t2)
-        a = buf[_AV * S + q]
-        e_before = sx * sx + sy * sy + sz * sz
-        f = scale - 1.0
-        nx = sx + f * (sx + a * vtx)
-        ny = sy + f * (sy + a * vty)
-        nz = sz + f * (sz + a * vtz)
-        d_slide = diss + 0.5 * (k_t * (e_before - (nx * nx + ny * ny + nz * nz)) + f * (tx * dsx + ty * dsy + tz * dsz))
-        moved = slide & spring
-        keep = (scale if spring else 0.0) if slide else 1.0
-        buf[_SX * S + q] = nx if moved else sx
-        buf[_SY * S + q] = ny if moved else sy
-        buf[_SZ * S + q] = nz if moved else sz
-        buf[_DT * S + q] = d_slide if moved else diss
+        tx, ty, tz, dtan, sx, sy, sz = linear.tangential_force(
+            buf[_KT * S + q], buf[_MU * S + q], buf[_GT * S + q], buf[_GK * S + q], kx, ky, kz, vtx * dt_disp,
+            vty * dt_disp, vtz * dt_disp, vtx, vty, vtz, fn, m_eff, buf[_SX * S + q], buf[_SY * S + q],
+            buf[_SZ * S + q])
+        buf[_SX * S + q] = sx
+        buf[_SY * S + q] = sy
+        buf[_SZ * S + q] = sz
         buf[_DN * S + q] = dn
-        tx *= keep
-        ty *= keep
-        tz *= keep
+        buf[_DT * S + q] = dtan
         buf[_CX * S + q] = ky * tz - kz * ty
         buf[_CY * S + q] = kz * tx - kx * tz
         buf[_CZ * S + q] = kx * ty - ky * tx
@@ -676,11 +646,12 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             buf[_SY * S + c] = hist[p, _LC + 1]
             buf[_SZ * S + c] = hist[p, _LC + 2]
             buf[_KN * S + c] = pn[s, 0]
-            buf[_CN * S + c] = m_eff * pn[s, 1]
+            buf[_GN * S + c] = pn[s, 1]
             buf[_KT * S + c] = pt[s, 0]
             buf[_MU * S + c] = pt[s, 1]
-            buf[_CV * S + c] = m_eff * pt[s, 2]
-            buf[_AV * S + c] = m_eff * pt[s, 3]
+            buf[_GT * S + c] = pt[s, 2]
+            buf[_GK * S + c] = pt[s, 3]
+            buf[_ME * S + c] = m_eff
             # i's share of the dissipation: a free sphere touching a frozen one books all of it
             buf[_SH * S + c] = 0.0 if fi else (1.0 if fj else 0.5)
         _linear_chunk(buf, dt, dt_disp)
