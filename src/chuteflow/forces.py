@@ -76,6 +76,28 @@ def rolling_couples(cx, cy, cz, mx, my, mz, ri, rj):
     return cx + mx * ai, cy + my * ai, cz + mz * ai, cx - mx * aj, cy - my * aj, cz - mz * aj
 
 
+@njit(cache=True, inline="always", fastmath={"contract"})
+def add_pair(acc, i, d, fx, fy, fz, cx, cy, cz, cx_j, cy_j, cz_j, dn, dtan, share_i, share_j):
+    """Add a pair's force on i (N), its couples on i and on j (divided by the radii; ``rolling_couples``) and
+    the shares of its dissipation (J) into accumulator rows i and d (j's row or its cross slot)."""
+    acc[i, 0] += fx
+    acc[i, 1] += fy
+    acc[i, 2] += fz
+    acc[i, 3] += cx
+    acc[i, 4] += cy
+    acc[i, 5] += cz
+    acc[i, 6] += share_i * dn
+    acc[i, 7] += share_i * dtan
+    acc[d, 0] -= fx
+    acc[d, 1] -= fy
+    acc[d, 2] -= fz
+    acc[d, 3] += cx_j
+    acc[d, 4] += cy_j
+    acc[d, 5] += cz_j
+    acc[d, 6] += share_j * dn
+    acc[d, 7] += share_j * dtan
+
+
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn):
     """Evaluate every listed pair of the contact table ``tab``, block by block (``plan``), and add its force
@@ -273,23 +295,7 @@ def _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
             cx_j = cx
             cy_j = cy
             cz_j = cz
-        acc[i, 0] += fx
-        acc[i, 1] += fy
-        acc[i, 2] += fz
-        acc[i, 3] += cx
-        acc[i, 4] += cy
-        acc[i, 5] += cz
-        acc[i, 6] += share_i * dn
-        acc[i, 7] += share_i * dtan
-        d = np.uint64(pair_dest[p])
-        acc[d, 0] -= fx
-        acc[d, 1] -= fy
-        acc[d, 2] -= fz
-        acc[d, 3] += cx_j
-        acc[d, 4] += cy_j
-        acc[d, 5] += cz_j
-        acc[d, 6] += share_j * dn
-        acc[d, 7] += share_j * dtan
+        add_pair(acc, i, np.uint64(pair_dest[p]), fx, fy, fz, cx, cy, cz, cx_j, cy_j, cz_j, dn, dtan, share_i, share_j)
         if record:
             pf[p, 0] = fx
             pf[p, 1] = fy
@@ -677,20 +683,4 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             cz = buf[_CZ * S + c]
             dn = buf[_DN * S + c]
             dtan = buf[_DT * S + c]
-            acc[i, 0] += fx
-            acc[i, 1] += fy
-            acc[i, 2] += fz
-            acc[i, 3] += cx
-            acc[i, 4] += cy
-            acc[i, 5] += cz
-            acc[i, 6] += share_i * dn
-            acc[i, 7] += share_i * dtan
-            d = np.uint64(pair_dest[p])
-            acc[d, 0] -= fx
-            acc[d, 1] -= fy
-            acc[d, 2] -= fz
-            acc[d, 3] += cx
-            acc[d, 4] += cy
-            acc[d, 5] += cz
-            acc[d, 6] += share_j * dn
-            acc[d, 7] += share_j * dtan
+            add_pair(acc, i, np.uint64(pair_dest[p]), fx, fy, fz, cx, cy, cz, cx, cy, cz, dn, dtan, share_i, share_j)
