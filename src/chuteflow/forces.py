@@ -215,28 +215,6 @@ def _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_
     return k
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
-def _block_start(tlaw, rlaw, tcol, nhist, sph, tab, plan, prm, dt, record, turn, b, several):
-    """What every block of :func:`pair_forces` does before its contacts: turn its free spheres, clear its
-    recorded pair forces (with ``record``), run the distance pass; returns (p0, k): its contacts are
-    ``plan.contact_pair[p0:k]``."""
-    block_start, row_start, pf = plan.block_start, tab.row_start, tab.pf
-    hi = block_start[b + 1]
-    if turn:
-        turn_block(sph.quat, sph.omg, sph.frozen, dt, block_start[b], hi, turn)
-    p0 = row_start[block_start[b]]
-    p1 = row_start[hi]
-    if record:
-        for p in range(p0, p1):
-            pf[p, 0] = 0.0
-            pf[p, 1] = 0.0
-            pf[p, 2] = 0.0
-    k = _distance_pass(tlaw, rlaw, tcol, nhist, sph.pos, sph.rad, sph.frozen, sph.spc, tab.pair_i, tab.pair_j,
-                       tab.hist, tab.touch, plan.pair_dest, plan.contact_pair, plan.acc, prm.pt, prm.mix, prm.lx,
-                       prm.ly, several, p0, p1)
-    return p0, k
-
-
 @njit(cache=True, fastmath={"contract"})
 def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
     _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
@@ -250,12 +228,25 @@ def _any_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, 
 @njit(cache=True, inline="always", fastmath={"contract"})
 def _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b):
     """Block ``b`` of :func:`pair_forces`."""
-    pos, vel, omg, rad, mass, frozen, spc = sph.pos, sph.vel, sph.omg, sph.rad, sph.mass, sph.frozen, sph.spc
-    pair_i, pair_j, hist, pf = tab.pair_i, tab.pair_j, tab.hist, tab.pf
-    pair_dest, contact_pair, acc = plan.pair_dest, plan.contact_pair, plan.acc
+    pos, vel, omg, quat, rad, mass, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.mass,
+                                                   sph.frozen, sph.spc)
+    pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
+    row_start = tab.row_start
+    block_start, pair_dest, contact_pair, acc = plan.block_start, plan.pair_dest, plan.contact_pair, plan.acc
     pn, pt, mix, lx, ly = prm.pn, prm.pt, prm.mix, prm.lx, prm.ly
     several = mix.shape[0] > 3  # more than one material
-    p0, k = _block_start(tlaw, rlaw, tcol, nhist, sph, tab, plan, prm, dt, record, turn, b, several)
+    hi = block_start[b + 1]
+    if turn:
+        turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
+    p0 = row_start[block_start[b]]
+    p1 = row_start[hi]
+    if record:
+        for p in range(p0, p1):
+            pf[p, 0] = 0.0
+            pf[p, 1] = 0.0
+            pf[p, 2] = 0.0
+    k = _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+                       contact_pair, acc, pt, mix, lx, ly, several, p0, p1)
     # pass 2: the contacts, in pair order
     for q in range(p0, k):
         p_ = contact_pair[q]
@@ -603,11 +594,25 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
     if prm.mix.shape[0] > 3:
         _pair_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
         return
-    pos, vel, omg, rad, mass, frozen = sph.pos, sph.vel, sph.omg, sph.rad, sph.mass, sph.frozen
-    pair_i, pair_j, hist, pf = tab.pair_i, tab.pair_j, tab.hist, tab.pf
-    pair_dest, contact_pair, acc = plan.pair_dest, plan.contact_pair, plan.acc
-    pn, pt, lx, ly, m_uniform = prm.pn, prm.pt, prm.lx, prm.ly, prm.m_uniform
-    p0, k = _block_start(_LT, _LR, _LC, _LH, sph, tab, plan, prm, dt, record, turn, b, False)
+    pos, vel, omg, quat, rad, mass, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.mass,
+                                                   sph.frozen, sph.spc)
+    pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
+    row_start = tab.row_start
+    block_start, pair_dest, contact_pair, acc = plan.block_start, plan.pair_dest, plan.contact_pair, plan.acc
+    pn, pt, mix, lx, ly = prm.pn, prm.pt, prm.mix, prm.lx, prm.ly
+    m_uniform = prm.m_uniform
+    hi = block_start[b + 1]
+    if turn:
+        turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
+    p0 = row_start[block_start[b]]
+    p1 = row_start[hi]
+    if record:
+        for p in range(p0, p1):
+            pf[p, 0] = 0.0
+            pf[p, 1] = 0.0
+            pf[p, 2] = 0.0
+    k = _distance_pass(_LT, _LR, _LC, _LH, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+                       contact_pair, acc, pt, mix, lx, ly, False, p0, p1)
     C = CHUNK
     S = STRIDE
     buf = np.zeros(_COLUMNS * S)
