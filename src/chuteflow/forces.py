@@ -530,20 +530,25 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, wal, prm):
 #: columns of the flat scratch as disjoint and vectorises the evaluation loop without run-time alias checks)
 CHUNK = 32
 STRIDE = 36
-(_DX, _DY, _DZ, _RS, _DVX, _DVY, _DVZ, _WX, _WY, _WZ, _SX, _SY, _SZ, _KN, _GN, _KT, _MU, _GT, _GK, _ME, _SH,
- _FX, _FY, _FZ, _CX, _CY, _CZ, _DN, _DT) = range(29)
-_COLUMNS = 29
+(_DX, _DY, _DZ, _RS, _DVX, _DVY, _DVZ, _WX, _WY, _WZ, _SX, _SY, _SZ, _ROW, _ME, _SH,
+ _FX, _FY, _FZ, _CX, _CY, _CZ, _DN, _DT) = range(24)
+_COLUMNS = 24
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
-def _linear_chunk(buf, dt, dt_disp):
+def _linear_chunk(buf, pn, pt, dt, dt_disp):
     """``linear`` + ``linear-history`` for the CHUNK contacts of a chunk's scratch: the geometry of
     ``pair_kinematics`` (from v_j - v_i and r_i omega_i + r_j omega_j, gathered) and the laws of
     ``contact.linear`` as ``dispatch.contact`` calls them, in a loop without calls or division checks that
     LLVM vectorises (the cap's branch if-converted): the contacts' chains of dependent square roots and
-    divisions run side by side instead of one after another."""
+    divisions run side by side instead of one after another.  A contact's parameters are row 0 or 1 of
+    ``pn``/``pt`` (one material: between free spheres, with a frozen one), selected by its ``_ROW`` column
+    from the two rows' values held in registers: one column gathered instead of six."""
     S = STRIDE
+    kn0, gn0, kt0, mu0, gt0, gk0 = pn[0, 0], pn[0, 1], pt[0, 0], pt[0, 1], pt[0, 2], pt[0, 3]
+    kn1, gn1, kt1, mu1, gt1, gk1 = pn[1, 0], pn[1, 1], pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3]
     for q in range(CHUNK):
+        base = buf[_ROW * S + q] != 0.0
         dx = buf[_DX * S + q]
         dy = buf[_DY * S + q]
         dz = buf[_DZ * S + q]
@@ -560,12 +565,14 @@ def _linear_chunk(buf, dt, dt_disp):
         vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
         vn = vrx * kx + vry * ky + vrz * kz
         m_eff = buf[_ME * S + q]
-        fn, dn = linear.normal_force(buf[_KN * S + q], buf[_GN * S + q], buf[_RS * S + q] - r, -vn, dt, m_eff)
+        fn, dn = linear.normal_force(kn1 if base else kn0, gn1 if base else gn0, buf[_RS * S + q] - r, -vn, dt,
+                                     m_eff)
         vtx = vrx - vn * kx
         vty = vry - vn * ky
         vtz = vrz - vn * kz
         tx, ty, tz, dtan, sx, sy, sz = linear.tangential_force(
-            buf[_KT * S + q], buf[_MU * S + q], buf[_GT * S + q], buf[_GK * S + q], kx, ky, kz, vtx * dt_disp,
+            kt1 if base else kt0, mu1 if base else mu0, gt1 if base else gt0, gk1 if base else gk0, kx, ky, kz,
+            vtx * dt_disp,
             vty * dt_disp, vtz * dt_disp, vtx, vty, vtz, fn, m_eff, buf[_SX * S + q], buf[_SY * S + q],
             buf[_SZ * S + q])
         buf[_SX * S + q] = sx
@@ -651,16 +658,11 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             buf[_SX * S + c] = hist[p, _LC]
             buf[_SY * S + c] = hist[p, _LC + 1]
             buf[_SZ * S + c] = hist[p, _LC + 2]
-            buf[_KN * S + c] = pn[s, 0]
-            buf[_GN * S + c] = pn[s, 1]
-            buf[_KT * S + c] = pt[s, 0]
-            buf[_MU * S + c] = pt[s, 1]
-            buf[_GT * S + c] = pt[s, 2]
-            buf[_GK * S + c] = pt[s, 3]
+            buf[_ROW * S + c] = s
             buf[_ME * S + c] = m_eff
             # i's share of the dissipation: a free sphere touching a frozen one books all of it
             buf[_SH * S + c] = 0.0 if fi else (1.0 if fj else 0.5)
-        _linear_chunk(buf, dt, dt_disp)
+        _linear_chunk(buf, pn, pt, dt, dt_disp)
         if record:  # a loop of its own: the branch in the next one cost 3 ns per sphere-step
             for c in range(m):
                 p = np.uint64(contact_pair[q0 + c])
