@@ -530,23 +530,39 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, wal, prm):
 #: columns of the flat scratch as disjoint and vectorises the evaluation loop without run-time alias checks)
 CHUNK = 32
 STRIDE = 36
-(_DX, _DY, _DZ, _RS, _DVX, _DVY, _DVZ, _WX, _WY, _WZ, _SX, _SY, _SZ, _ROW, _ME, _SH,
- _FX, _FY, _FZ, _CX, _CY, _CZ, _DN, _DT) = range(24)
-_COLUMNS = 24
+(_DX, _DY, _DZ, _RS, _DVX, _DVY, _DVZ, _WX, _WY, _WZ, _SX, _SY, _SZ, _ROW, _ME,
+ _FX, _FY, _FZ, _CX, _CY, _CZ, _DN, _DT) = range(23)
+_COLUMNS = 23
+
+
+@njit(cache=True, inline="always")
+def _pair_code(fi, fj):
+    """A listed pair's frozen sphere: 0.0 none, 1.0 j, 2.0 i (never both: frozen pairs are not listed)."""
+    return 2.0 if fi else (1.0 if fj else 0.0)
+
+
+@njit(cache=True, inline="always")
+def _share_i(code):
+    """i's share of a contact's dissipation from its ``_pair_code``: a free sphere touching a frozen one books
+    all of it (``pair_forces``)."""
+    return 0.5 if code == 0.0 else (1.0 if code == 1.0 else 0.0)
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
-def _linear_chunk(buf, pn, pt, dt, dt_disp):
+def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
     """``linear`` + ``linear-history`` for the CHUNK contacts of a chunk's scratch: the geometry of
     ``pair_kinematics`` (from v_j - v_i and r_i omega_i + r_j omega_j, gathered) and the laws of
     ``contact.linear`` as ``dispatch.contact`` calls them, in a loop without calls or division checks that
     LLVM vectorises (the cap's branch if-converted): the contacts' chains of dependent square roots and
-    divisions run side by side instead of one after another.  A contact's parameters are row 0 or 1 of
-    ``pn``/``pt`` (one material: between free spheres, with a frozen one), selected by its ``_ROW`` column
-    from the two rows' values held in registers: one column gathered instead of six."""
+    divisions run side by side instead of one after another.  A contact's ``_ROW`` column says which of
+    its spheres is frozen (``_pair_code``); its parameters are row 0 or 1 of ``pn``/``pt`` (one material:
+    between free spheres, with a frozen one), selected from the two rows' values held in registers, and its
+    reduced mass, when every sphere has mass ``m_uniform`` (> 0), is m/2 or m (with a frozen sphere); else
+    the ``_ME`` column.  One column gathered instead of eight."""
     S = STRIDE
     kn0, gn0, kt0, mu0, gt0, gk0 = pn[0, 0], pn[0, 1], pt[0, 0], pt[0, 1], pt[0, 2], pt[0, 3]
     kn1, gn1, kt1, mu1, gt1, gk1 = pn[1, 0], pn[1, 1], pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3]
+    half = 0.5 * m_uniform
     for q in range(CHUNK):
         base = buf[_ROW * S + q] != 0.0
         dx = buf[_DX * S + q]
@@ -564,7 +580,7 @@ def _linear_chunk(buf, pn, pt, dt, dt_disp):
         vry = buf[_DVY * S + q] - (wz * kx - wx * kz)
         vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
         vn = vrx * kx + vry * ky + vrz * kz
-        m_eff = buf[_ME * S + q]
+        m_eff = (m_uniform if base else half) if m_uniform > 0.0 else buf[_ME * S + q]
         fn, dn = linear.normal_force(kn1 if base else kn0, gn1 if base else gn0, buf[_RS * S + q] - r, -vn, dt,
                                      m_eff)
         vtx = vrx - vn * kx
@@ -634,17 +650,16 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             rj = rad[j]
             fi = frozen[i]
             fj = frozen[j]
-            s = 1 if (fi | fj) else 0
-            if m_uniform > 0.0:
-                m_eff = m_uniform if (fi | fj) else 0.5 * m_uniform
-            elif fi:
-                m_eff = mass[j]
-            elif fj:
-                m_eff = mass[i]
-            else:
-                mi = mass[i]
-                mj = mass[j]
-                m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+            if m_uniform == 0.0:
+                if fi:
+                    m_eff = mass[j]
+                elif fj:
+                    m_eff = mass[i]
+                else:
+                    mi = mass[i]
+                    mj = mass[j]
+                    m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+                buf[_ME * S + c] = m_eff
             buf[_DX * S + c] = dx
             buf[_DY * S + c] = dy
             buf[_DZ * S + c] = pos[j, 2] - pos[i, 2]
@@ -658,11 +673,8 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             buf[_SX * S + c] = hist[p, _LC]
             buf[_SY * S + c] = hist[p, _LC + 1]
             buf[_SZ * S + c] = hist[p, _LC + 2]
-            buf[_ROW * S + c] = s
-            buf[_ME * S + c] = m_eff
-            # i's share of the dissipation: a free sphere touching a frozen one books all of it
-            buf[_SH * S + c] = 0.0 if fi else (1.0 if fj else 0.5)
-        _linear_chunk(buf, pn, pt, dt, dt_disp)
+            buf[_ROW * S + c] = _pair_code(fi, fj)
+        _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp)
         if record:  # a loop of its own: the branch in the next one cost 3 ns per sphere-step
             for c in range(m):
                 p = np.uint64(contact_pair[q0 + c])
@@ -672,7 +684,7 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
         for c in range(m):
             p = np.uint64(contact_pair[q0 + c])
             i = np.uint64(pair_i[p])
-            share_i = buf[_SH * S + c]
+            share_i = _share_i(buf[_ROW * S + c])
             share_j = 1.0 - share_i  # exact for 0, 1/2, 1
             hist[p, _LC] = buf[_SX * S + c]
             hist[p, _LC + 1] = buf[_SY * S + c]
