@@ -1,14 +1,21 @@
-"""The basal slip and the basal layer's density against base roughness (issue 14), from a finished roughness sweep.
+"""The basal slip and the basal layer's density against base roughness (issue 14), from a roughness sweep.
 
     python docs/roughness/roughness.py ~/chuteflow-studies/roughness > docs/roughness/README.md
 
-For each case: the roughness measure (d_base / d and the areal fraction of the plane its frozen spheres cover;
-0 for the flat plane), the regime, the mean velocity with its 95 % interval, and the flow at the base -- the
-slip velocity (solids-weighted u_x of the 1 d slab above the base's top) and that slab's solids fraction --
-each with a 95 % interval over the averaging window's blocks (profile_blocks.nc; Student t). The verdict on
-"the basal slip decreases as the base gets rougher" compares neighbours in roughness with
-chuteflow.reproduce.evidence.order: it holds when every step up in roughness lowers the slip with disjoint
-intervals, fails when one raises it with disjoint intervals, and is inconclusive otherwise.
+Every case of ``examples/sweeps/roughness.toml`` runs its whole ``run.duration`` (its averaging window is as
+long as the run and ``run.stop_early`` is off), started on the flowing branch, so that each is measured over
+the same window, whatever its regime: the snapshots (``output.snapshot_interval`` apart) from ``WINDOW`` of
+the run on.  For each snapshot: the mean velocity of the free spheres, the basal slip (the mean u_x of the
+free spheres whose centres lie in the 1 d slab above the base's top, ``summary.json``'s ``basal_slab``; all
+spheres have one mass) and that slab's solids fraction by count (their volume over the slab's, L W d).  Each
+series' mean has a 95 % interval from batch means (``chuteflow.measure.steady``: the batches hold about two
+statistical inefficiencies of the series, Sokal's window, at least 4), so a drifting series gets a wide
+interval rather than a false one; each case's regime verdict is listed beside it.
+
+The verdict on "the basal slip decreases as the base gets rougher" compares neighbours in roughness (d_base
+= d, coverage 0 -> 25 -> 50 -> 100 %) with ``chuteflow.reproduce.evidence.order``: it holds when every step up
+lowers the slip with disjoint intervals, fails when one raises it with disjoint intervals, and is
+inconclusive otherwise.
 """
 
 from __future__ import annotations
@@ -20,36 +27,59 @@ from pathlib import Path
 
 import numpy as np
 
-from chuteflow.measure.steady import interval_of_blocks
+from chuteflow.io.dump import list_dumps, read_dump_frame
+from chuteflow.measure.steady import block_interval, blocks_for, inefficiency
 from chuteflow.reproduce.evidence import FAILS, HOLDS, INCONCLUSIVE, order
-from chuteflow.sweep import read_profile_blocks
+
+#: the measured window starts at this fraction of the run (the rest is the start's transient)
+WINDOW = 0.2
 
 
-def basal(profile, top: float) -> tuple[float, float]:
-    """(slip velocity, solids fraction) of the 1 d slab above the base's top ``top`` (m)."""
-    d = profile.diameter
-    sel = (profile.z >= top) & (profile.z < top + d)
-    w = np.nan_to_num(profile.phi[sel])
-    v = np.nan_to_num(profile.vx[sel])
-    return (float((w * v).sum() / w.sum()) if w.sum() > 0 else math.nan), float(np.mean(profile.phi[sel]))
+def snapshot_series(case: Path, top: float, d: float, area: float, t0: float) -> dict[str, np.ndarray]:
+    """Per snapshot at t >= t0 (s): time, mean velocity of the free spheres, basal slip and basal solids
+    fraction (count) of the slab [top, top + d) (m)."""
+    rows = []
+    for path in list_dumps(case):
+        f = read_dump_frame(path, 0)
+        if f.time is None or f.time < t0 - 1e-9:
+            continue
+        free = ~f.frozen
+        z = f.positions[:, 2]
+        vx = f.velocities[:, 0]
+        slab = free & (z >= top) & (z < top + d)
+        vol = float(np.sum(4.0 / 3.0 * math.pi * f.radii[slab] ** 3))
+        rows.append((f.time, float(vx[free].mean()), float(vx[slab].mean()) if slab.any() else math.nan,
+                     vol / (area * d)))
+    a = np.array(rows, dtype=float).reshape(-1, 4)
+    return {"t": a[:, 0], "u": a[:, 1], "slip": a[:, 2], "phi": a[:, 3]}
+
+
+def interval(y: np.ndarray) -> dict:
+    """Mean and 95 % interval of a series from batch means of about two statistical inefficiencies each."""
+    y = y[np.isfinite(y)]
+    g = inefficiency(y) if y.size >= 4 else float(max(y.size, 1))
+    out = block_interval(y, blocks_for(y.size / g))
+    out["n_eff"] = y.size / g
+    return out
 
 
 def row(case: Path) -> dict:
     s = json.loads((case / "summary.json").read_text())
-    label = json.loads((case / "case.json").read_text()).get("label", case.name)
+    c = json.loads((case / "case.json").read_text())
+    cfg = c["config"]
     b = s["base"]
-    top = b["basal_slab"][0]
-    blocks = read_profile_blocks(case)
-    per = [basal(p, top) for p in blocks]
-    slip = interval_of_blocks([x for x, _ in per])
-    phi = interval_of_blocks([y for _, y in per])
-    u = (s.get("intervals") or {}).get("mean_velocity") or {}
-    return {"label": label, "kind": b["kind"], "ratio": b["diameter_ratio"] or 0.0,
-            "areal": b["areal_fraction"] if b["spheres"] else 0.0, "regime": s["regime"],
-            "u": u.get("mean", s.get("final_mean_velocity")), "u_lo": u.get("low"), "u_hi": u.get("high"),
-            "slip": b["slip_velocity"], "slip_lo": slip["low"], "slip_hi": slip["high"],
-            "phi": b["basal_solids_fraction"], "phi_lo": phi["low"], "phi_hi": phi["high"],
-            "t": s["simulated_time"], "blocks": len(blocks)}
+    top, top_d = b["basal_slab"]
+    d = top_d - top
+    chute = cfg["chute"]
+    t_end = s["simulated_time"]
+    ser = snapshot_series(case, top, d, chute["length"] * chute["width"], WINDOW * t_end)
+    r = {"label": c.get("label", case.name), "ratio": b["diameter_ratio"] or 0.0,
+         "areal": b["areal_fraction"] if b["spheres"] else 0.0, "regime": s["regime"], "t": t_end,
+         "t0": WINDOW * t_end, "snapshots": int(ser["t"].size)}
+    for k in ("u", "slip", "phi"):
+        iv = interval(ser[k])
+        r[k], r[f"{k}_lo"], r[f"{k}_hi"], r[f"{k}_neff"] = iv["mean"], iv["low"], iv["high"], iv["n_eff"]
+    return r
 
 
 def g(x) -> str:
@@ -63,10 +93,8 @@ def iv(r: dict, k: str) -> str:
 
 def verdict(series: list[dict]) -> tuple[str, str]:
     """Does the slip fall at each step up in roughness (areal fraction)?"""
-    steps = []
-    for a, b in zip(series, series[1:], strict=False):
-        steps.append(order(b["slip_lo"] or math.nan, b["slip_hi"] or math.nan, a["slip_lo"] or math.nan,
-                           a["slip_hi"] or math.nan))
+    steps = [order(b["slip_lo"], b["slip_hi"], a["slip_lo"], a["slip_hi"]) for a, b in
+             zip(series, series[1:], strict=False)]
     if steps and all(o < 0 for o in steps):
         v = HOLDS
     elif any(o > 0 for o in steps):
@@ -82,19 +110,26 @@ def main(out: Path) -> None:
     rows = [row(c) for c in sorted((out / "cases").iterdir()) if (c / "summary.json").is_file()]
     rows.sort(key=lambda r: (r["ratio"] not in (0.0, 1.0), r["ratio"], r["areal"]))
     print("# Basal slip against base roughness (issue 14)\n")
-    print(f"Sweep `examples/sweeps/roughness.toml` in `{out}` ({len(rows)} cases finished): the rough-base chute of "
-          "Silbert et al. (2001) in reduced units (d = m = g = 1; k_n = 2e5, gamma_n = 50, mu = 0.5 for spheres "
-          "and base), 11 spheres per d^2 at 24 deg in a 6 d cell, started at rest, on the flat plane and on "
-          "frozen bases; velocities in sqrt(g d). Built by `python docs/roughness/roughness.py DIR` (this page is "
-          "its output); intervals are 95 % over the averaging window's blocks (a case that never became "
-          "steady has no interval and its values are the final instant's).\n")
-    print("| case | d_base / d | areal fraction covered | regime | mean velocity [95 %] | basal slip "
-          "[95 %] | slip / mean velocity | basal solids fraction [95 %] | t end (s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    cfg = json.loads((sorted((out / "cases").iterdir())[0] / "case.json").read_text())["config"]
+    ch, pa, run = cfg["chute"], cfg["particles"], cfg["run"]
+    print(f"Sweep `examples/sweeps/roughness.toml` ({len(rows)} cases finished): the rough-base chute of Silbert et "
+          "al. (2001) in reduced units (d = m = g = 1; k_n = 2e5, gamma_n = 50, mu = 0.5 for spheres and base, "
+          f"dt = {run['dt']:g}), {pa['per_area']:g} spheres per d^2 at {ch['angle']:g} deg in a {ch['length']:g} d x "
+          f"{ch['width']:g} d cell, started as a plug at {cfg['init']['mean_velocity']:g} sqrt(g d) (the "
+          "flowing branch), on the flat plane and on frozen bases; velocities in sqrt(g d), times in sqrt(d/g). "
+          "Built by `python docs/roughness/roughness.py DIR` (this page is its output). Every case runs its "
+          "whole duration and is measured over the same window, from "
+          f"{WINDOW:g} of its run to its end, on its snapshots: means with 95 % batch-means intervals "
+          "(n_eff: effective samples of the series), whatever the regime (listed: a drifting series gets a "
+          "wide interval).\n")
+    print("| case | d_base / d | areal fraction covered | regime | window | snapshots | mean velocity [95 %] | "
+          "basal slip [95 %] (n_eff) | slip / mean velocity | basal solids fraction [95 %] |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        ratio = r["slip"] / r["u"] if r["slip"] is not None and r["u"] else math.nan
-        print(f"| {r['label']} | {g(r['ratio'])} | {g(r['areal'])} | {r['regime']} | {iv(r, 'u')} | "
-              f"{iv(r, 'slip')} | {g(ratio)} | {iv(r, 'phi')} | {g(r['t'])} |")
+        ratio = r["slip"] / r["u"] if r["u"] else math.nan
+        print(f"| {r['label']} | {g(r['ratio'])} | {g(r['areal'])} | {r['regime']} | {g(r['t0'])}-{g(r['t'])} | "
+              f"{r['snapshots']} | {iv(r, 'u')} | {iv(r, 'slip')} ({r['slip_neff']:.1f}) | {g(ratio)} | "
+              f"{iv(r, 'phi')} |")
     series = [r for r in rows if r["ratio"] in (0.0, 1.0)]
     v, why = verdict(series)
     print(f"\n**The basal slip decreases as the base gets rougher** (d_base = d, coverage 0 -> 25 -> 50 -> 100 %): "
