@@ -278,3 +278,48 @@ def test_the_pipeline_on_a_tiny_real_study(tmp_path):
     assert flow["status"] == "done" and flow["u_final"] > 0
     if flow["regime"] != "steady":  # the mean velocity with its interval is a steady flow's only
         assert np.isnan(flow["u"])
+
+
+def test_a_real_rough_base_flow_has_a_bagnold_bulk_profile():
+    """Reduced but real (issue 14): Silbert et al.'s chute (the study's MODEL: k_n = 2e5, gamma_n = 50, mu = 0.5,
+    a frozen base of the flow's size) with 13 spheres per d^2 (h ~ 12 d) at 24 deg in an 8 d cell, dt = 2e-4
+    (t_c/25, the quick study's), started as the study starts its flows (a plug near its expected speed).  Its
+    profile, averaged over 100-150 sqrt(d/g) (80 instants in 8 blocks), is fitted better in the bulk by
+    Bagnold's v_b + A (h^(3/2) - (h - z)^(3/2)) than by a straight line, in the average and in at least 75 % of
+    the blocks (claim 2's criterion), at a dense flow's bulk solids fraction.  (Measured on this machine: the
+    line's weighted residual 10x the Bagnold form's, in 8 of 8 blocks, free exponent 1.63 [1.51, 1.76], bulk
+    phi 0.567; with init.seed = 1 9x, 7 of 8, 1.39 [1.29, 1.50]; over 60-100 sqrt(d/g) that flow was still
+    developing, 2x and 5 of 8.)  ~40 s of one core."""
+    from chuteflow import Simulation
+    from chuteflow.config import Config
+    from chuteflow.measure.profiles import ProfileAccumulator, Profiles
+    from chuteflow.measure.snapshot import Snapshot
+    from chuteflow.reproduce.silbert2001.study import MODEL, start_velocity
+
+    n = 13.0
+    cfg = {sec: dict(v) for sec, v in MODEL.items()}
+    cfg["particles"]["per_area"] = n
+    cfg["chute"].update(angle=24.0, length=8.0, width=8.0)
+    cfg["init"]["mean_velocity"] = start_velocity(n)
+    cfg["run"] = {"dt": 2e-4}
+    sim = Simulation(Config.from_dict(cfg))
+    sim.run(duration=100.0)
+    profiles = Profiles(z_top=2.0 * n, diameter=1.0, order=False)
+    blocks = []
+    for _ in range(8):
+        acc = ProfileAccumulator()
+        for _ in range(10):
+            sim.run(duration=0.625)
+            profiles.compute(**Snapshot.from_simulation(sim).profile_args())
+            acc.add(profiles, sim.time)
+        blocks.append(acc)
+
+    def profile(acc: ProfileAccumulator) -> Profile:
+        av = acc.average
+        return Profile(z=np.asarray(av.z), vx=np.asarray(av.velocity)[:, 0], phi=np.asarray(av.solids_fraction),
+                       diameter=1.0, averaged=True)
+
+    m = profile_measures(profile(ProfileAccumulator.merged(blocks)), [profile(b) for b in blocks], 1.0)
+    assert m["bulk_slabs"] >= 8
+    assert m["chi2_bagnold"] < m["chi2_linear"] and m["bagnold_blocks"] >= 0.75
+    assert 0.54 < m["phi_bulk"] < 0.60
