@@ -26,7 +26,15 @@ import numpy as np
 from numba import njit, prange
 
 from .contact import linear
-from .contact.dispatch import ROLLING_NONE, contact, normal_energy, rolling_contact, rolling_energy, tangential_energy
+from .contact.dispatch import (
+    ROLLING_NONE,
+    contact,
+    normal_energy,
+    reduced_mass,
+    rolling_contact,
+    rolling_energy,
+    tangential_energy,
+)
 from .contact.registry import get_model
 from .geometry import minimum_image, separation
 from .integrate import advance, store_advanced, turn_block
@@ -261,21 +269,16 @@ def _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
         r, kx, ky, kz, vrx, vry, vrz = pair_kinematics(dx, dy, dz, ri, rj, vel[i, 0], vel[i, 1], vel[i, 2],
                                                        vel[j, 0], vel[j, 1], vel[j, 2], omg[i, 0], omg[i, 1],
                                                        omg[i, 2], omg[j, 0], omg[j, 1], omg[j, 2])
+        m_eff = reduced_mass(mass[i], mass[j], frozen[i], frozen[j])
         if frozen[i]:
-            m_eff = mass[j]
             s = mix[spc[i], spc[j]] if several else 1
             share_i = 0.0
             share_j = 1.0
         elif frozen[j]:
-            m_eff = mass[i]
             s = mix[spc[i], spc[j]] if several else 1
             share_i = 1.0
             share_j = 0.0
         else:
-            mi = mass[i]
-            mj = mass[j]
-            # equal masses (every monodisperse bed): m/2 exactly, and no division
-            m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
             s = mix[spc[i], spc[j]] if several else 0
             share_i = 0.5
             share_j = 0.5
@@ -651,15 +654,7 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             fi = frozen[i]
             fj = frozen[j]
             if m_uniform == 0.0:
-                if fi:
-                    m_eff = mass[j]
-                elif fj:
-                    m_eff = mass[i]
-                else:
-                    mi = mass[i]
-                    mj = mass[j]
-                    m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
-                buf[_ME * S + c] = m_eff
+                buf[_ME * S + c] = reduced_mass(mass[i], mass[j], fi, fj)
             buf[_DX * S + c] = dx
             buf[_DY * S + c] = dy
             buf[_DZ * S + c] = pos[j, 2] - pos[i, 2]

@@ -81,6 +81,18 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
 
 
 @njit(cache=True, inline="always")
+def reduced_mass(mi, mj, fi, fj):
+    """m* (kg) of a pair of spheres of masses mi, mj (kg), ``fi``/``fj`` whether each is frozen (infinite
+    mass): mj when i is frozen, mi when j is, else mi mj / (mi + mj), which for equal masses (every
+    monodisperse bed) is mi / 2 exactly, without a division."""
+    if fi:
+        return mj
+    if fj:
+        return mi
+    return 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+
+
+@njit(cache=True, inline="always")
 def reduced_radius(ri, rj):
     """R* = ri rj / (ri + rj) (m); ri against the base plane (rj = 0)."""
     if rj == 0.0:

@@ -23,7 +23,7 @@ import math
 
 from numba import cuda, float64
 
-from ..contact.dispatch import ROLLING_NONE, contact, rolling_contact, rolling_energy, tangential_energy
+from ..contact.dispatch import ROLLING_NONE, contact, reduced_mass, rolling_contact, rolling_energy, tangential_energy
 from ..errors import ChuteflowError
 from ..forces import pair_kinematics, rolling_couples, wall_velocity
 from ..geometry import minimum_image
@@ -150,14 +150,7 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, ra
         r, kx, ky, kz, vrx, vry, vrz = pair_kinematics(dx, dy, dz, ri, rj, vel[i, 0], vel[i, 1], vel[i, 2], vel[j, 0],
                                                        vel[j, 1], vel[j, 2], omg[i, 0], omg[i, 1], omg[i, 2],
                                                        omg[j, 0], omg[j, 1], omg[j, 2])
-        if fi:
-            m_eff = mass[j]
-        elif fj:
-            m_eff = mass[i]
-        else:
-            mi = mass[i]
-            mj = mass[j]
-            m_eff = 0.5 * mi if mi == mj else mi * mj / (mi + mj)
+        m_eff = reduced_mass(mass[i], mass[j], fi, fj)
         cfx, cfy, cfz, cx, cy, cz, cdn, cdt = contact(nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
                                                       (pt8[0], pt8[1], pt8[2], pt8[3]), rs - r, kx, ky, kz, vrx, vry,
                                                       vrz, m_eff, ri, rj, dt, dt_disp, h, 0)
