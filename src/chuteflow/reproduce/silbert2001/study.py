@@ -72,9 +72,10 @@ FULL = Settings(
     tilt_to=16.0, tilt_rate=-0.02, duration=2000.0, steady_window=50.0, averaging=100.0, checkpoint_interval=10.0,
     notes=("full: cell 10 d x 10 d (Silbert et al. used 20 d x 10 d); heights N/d^2 = 11, 16.5, 22 (h = 10-20 "
            "d) at 24 deg, angles 22-25 deg at N/d^2 = 16.5 (h = 15 d), h_stop from 6 heights x 2 seeds lowered "
-           "from 27 deg at 0.02 deg per sqrt(d/g); steady runs of at most 2000 sqrt(d/g) (2e7 steps), averaged "
-           "over 100: the mean velocity of such a cell decorrelates over ~40-80 sqrt(d/g) (77 in a 6 d cell), and "
-           "the steady test needs 10 effective samples, a window of 20 correlation times",))
+           "from 27 deg at 0.02 deg per sqrt(d/g); steady runs of at most 2000 sqrt(d/g) (2e7 steps), each "
+           "averaged over at least 100 and until its window holds 10 effective samples of its slowest series: "
+           "the mean velocity of such a cell decorrelates over ~20-40 sqrt(d/g) (77 in a 6 d cell), and the "
+           "steady test needs 10 effective samples, a window of 20 correlation times",))
 
 QUICK = Settings(
     name="quick", cell=6.0, angle=23.0, heights=(9.0, 13.0, 17.5), angles=(22.0, 23.0, 24.0),
