@@ -94,31 +94,39 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
 
 
 @njit
-def _blocks(sph, tab, plan, prm, dt, generic):
-    """Every block of ``pair_forces`` in order, through the linear set's kernel or the generic one."""
-    ids = forces.LINEAR_IDS
+def _blocks(sph, tab, plan, prm, dt, generic, walton):
+    """Every block of ``pair_forces`` in order, through a law set's own kernel or the generic one."""
+    ids = forces.WALTON_IDS if walton else forces.LINEAR_IDS
     for b in range(plan.block_start.shape[0] - 1):
         if generic:
             forces._any_block(ids[0], ids[1], ids[2], ids[3], ids[4], sph, tab, plan, prm, dt, dt, True, 0, b)
+        elif walton:
+            forces._walton_block(sph, tab, plan, prm, dt, dt, True, 0, b)
         else:
             forces._linear_block(sph, tab, plan, prm, dt, dt, True, 0, b)
 
 
+_LAWS = {"linear": ("linear", "linear-history"), "walton": ("walton-braun", "walton")}
+
+
 @pytest.mark.parametrize("particles", [{}, {"distribution": "uniform", "spread": 0.3}],
                          ids=["equal-masses", "polydisperse"])
-def test_the_vectorised_linear_kernel_agrees_with_the_generic_one(particles, monkeypatch):
-    """``_linear_block`` (contacts gathered into chunks, evaluated without branches, vectorised) against
-    ``_any_block`` (the generic two-pass kernel): the same flags, and forces, dissipation shares, histories and
-    recorded pair forces to round-off, on a bed over a frozen base with sliding, new and ending contacts, with
-    equal masses (the reduced mass from ``m_uniform``) and with a size distribution.  Not to the bit: where
-    a sum of two products may fuse either one (``fastmath={"contract"}``), LLVM's choice depends on the code
-    around it, and the generic kernel's differs from the linear kernels' in the last bit of a few contacts
-    (the linear kernel of before this one and ``_linear_block`` give the same runs bit for bit: the notes of
-    ``benchmarks/README.md``, session 22)."""
+@pytest.mark.parametrize("model", ["linear", "walton"])
+def test_the_vectorised_kernels_agree_with_the_generic_one(model, particles, monkeypatch):
+    """``_linear_block`` and ``_walton_block`` (contacts gathered into chunks, evaluated in loops that LLVM
+    vectorises) against ``_any_block`` (the generic two-pass kernel): the same flags, and forces, dissipation
+    shares, histories and recorded pair forces to round-off, on a bed over a frozen base with sliding, new and
+    ending contacts (and, for Walton's law, contacts on Eq. (1)'s softened branch, 0 < K_T < K0), with equal
+    masses (the linear law's reduced mass from ``m_uniform``) and with a size distribution.  Not to the bit:
+    where a sum of two products may fuse either one (``fastmath={"contract"}``), LLVM's choice depends on
+    the code around it, and the generic kernel's may differ from the specialised kernels' in the last bit of
+    a few contacts (the specialised kernels of before the chunks and after give the same runs bit for bit:
+    the notes of ``benchmarks/README.md``, sessions 22 and 24)."""
     monkeypatch.setattr(neighbors, "BLOCK_MIN", 30)
     monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
+    normal, tangential = _LAWS[model]
     sim = Simulation(Config.from_dict({"particles": {"per_area": 6.0, **particles}, "base": {"kind": "frozen"},
-                                       "contact": {"normal": "linear", "tangential": "linear-history"},
+                                       "contact": {"normal": normal, "tangential": tangential},
                                        "init": {"seed": 3}}))
     sim.run(steps=400)
     sim.pos += 20 * sim.dt * sim.vel
@@ -129,7 +137,7 @@ def test_the_vectorised_linear_kernel_agrees_with_the_generic_one(particles, mon
     out = []
     for generic in (True, False):
         pl.history[:], pl.touch[:], sp.acc[:] = start
-        _blocks(sph, tab, plan, prm, sim.dt, generic)
+        _blocks(sph, tab, plan, prm, sim.dt, generic, model == "walton")
         out.append((sp.acc.copy(), pl.history.copy(), pl.touch.copy(), pl.pair_force.copy()))
     for a, b in zip(out[0][:2] + out[0][3:], out[1][:2] + out[1][3:], strict=True):
         scale = np.abs(a).max(axis=0)  # each column's
@@ -148,8 +156,11 @@ def test_the_vectorised_linear_kernel_agrees_with_the_generic_one(particles, mon
     f = out[0][3][touching]
     fn = np.einsum("ij,ij->i", f, k)
     ft = np.linalg.norm(f - fn[:, None] * k, axis=1)
-    slides = np.sum(np.abs(ft - sim.pt[0, 1] * np.abs(fn)) < 1e-9 * np.abs(fn))
-    assert slides > 0
+    slides = np.abs(ft - sim.pt[0, 1] * np.abs(fn)) < 1e-9 * np.abs(fn)
+    assert slides.sum() > 0
+    if model == "walton":  # and some stick below the cap with a tangential force already loaded
+        t_old = np.linalg.norm(start[0][:, 1:4], axis=1)[touching]
+        assert np.sum(~slides & (t_old > 0) & (ft > 0)) > 0
 
 
 def test_the_plane_force_is_recorded_where_it_was_recovered_and_an_older_checkpoint_recovers_it(tmp_path):

@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .contact import linear
+from .contact import linear, walton, walton_braun
 from .contact.dispatch import (
     ROLLING_NONE,
     contact,
@@ -154,21 +154,23 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
     of a run (tests); they differ from an FMA-free build in the last bits.
 
-    Each block runs a kernel compiled for its law set: Walton's model through ``_pair_block`` with its ids as
-    constants (the other laws' code folds away: 6-10 % of the step), ``linear`` + ``linear-history`` with
-    one material through ``_linear_block`` (its contacts evaluated in vectorised chunks: 15 % of this kernel
-    on the chute bed, AMD EPYC), any other set through ``_pair_block`` with the ids as arguments.  The
-    arithmetic is the same in every copy, and the runs of the default, frozen-base, linear and
-    linear-on-frozen-base configurations kept their bits through each change of these kernels; where a sum of
-    two products may fuse either one, LLVM's choice depends on the code around it, so the generic copy can
-    differ from a specialised one in the last bit of a contact (``tests/test_forces.py``).
+    Each block runs a kernel compiled for its law set, with one material in vectorised chunks
+    (``_chunked_block``): Walton's model through ``_walton_block`` (its ids as constants: the other laws'
+    code folds away, 6-10 % of the step; chunks: 7 % of the step on a dense bed, 1.7 contacts per sphere),
+    ``linear`` + ``linear-history`` through ``_linear_block`` (chunks: 15 % of this kernel on the chute bed,
+    AMD EPYC); with several materials either runs ``_pair_block`` with its ids as constants, and any other
+    set runs ``_pair_block`` with the ids as arguments.  The arithmetic is the same in every copy, and the
+    runs of the default, frozen-base, dense Walton, linear and linear-on-frozen-base configurations kept
+    their bits through each change of these kernels; where a sum of two products may fuse either one, LLVM's
+    choice depends on the code around it, so the generic copy can differ from a specialised one in the last
+    bit of a contact (``tests/test_forces.py``).
     """
-    linear = LINEAR_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
-    walton = WALTON_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
+    use_linear = LINEAR_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
+    use_walton = WALTON_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
     for b in prange(plan.block_start.shape[0] - 1):
-        if linear:
+        if use_linear:
             _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
-        elif walton:
+        elif use_walton:
             _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
         else:
             _any_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
@@ -176,8 +178,8 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
 
 # One block of pair_forces, compiled apart from its parallel loop (one call per block: the parfor pass then
 # sees a small loop body; with the three copies inlined into it a fresh build took 350 s and 6 GB, not 134 s
-# and 1.9 GB): Walton's model with its law ids as constants, any other set with the ids as arguments (and
-# linear + linear-history, ``_linear_block`` below, with several materials).
+# and 1.9 GB): ``_pair_block`` for any law set (its ids as arguments, or as constants from ``_walton_block``
+# and ``_linear_block`` with several materials), ``_chunked_block`` below for those two with one material.
 @njit(cache=True, inline="always", fastmath={"contract"})
 def _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
                    contact_pair, acc, pt, mix, lx, ly, several, p0, p1):
@@ -221,11 +223,6 @@ def _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_
         contact_pair[k] = p_
         k += touch[np.uint64(p_)]
     return k
-
-
-@njit(cache=True, fastmath={"contract"})
-def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
-    _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
 
 
 @njit(cache=True, fastmath={"contract"})
@@ -552,6 +549,52 @@ def _share_i(code):
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
+def _gather_pair(buf, c, pos, vel, omg, rad, frozen, hist, p, i, j, lx, ly, tc):
+    """Contact ``c`` of a chunk's scratch: pair p = (i, j)'s separation, contact distance r_i + r_j, v_j - v_i,
+    r_i omega_i + r_j omega_j, its tangential spring vector (history columns tc..tc+2) and ``_pair_code``."""
+    S = STRIDE
+    dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+    ri = rad[i]
+    rj = rad[j]
+    buf[_DX * S + c] = dx
+    buf[_DY * S + c] = dy
+    buf[_DZ * S + c] = pos[j, 2] - pos[i, 2]
+    buf[_RS * S + c] = ri + rj
+    buf[_DVX * S + c] = vel[j, 0] - vel[i, 0]
+    buf[_DVY * S + c] = vel[j, 1] - vel[i, 1]
+    buf[_DVZ * S + c] = vel[j, 2] - vel[i, 2]
+    buf[_WX * S + c] = ri * omg[i, 0] + rj * omg[j, 0]
+    buf[_WY * S + c] = ri * omg[i, 1] + rj * omg[j, 1]
+    buf[_WZ * S + c] = ri * omg[i, 2] + rj * omg[j, 2]
+    buf[_SX * S + c] = hist[p, tc]
+    buf[_SY * S + c] = hist[p, tc + 1]
+    buf[_SZ * S + c] = hist[p, tc + 2]
+    buf[_ROW * S + c] = _pair_code(frozen[i], frozen[j])
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _chunk_geometry(buf, q):
+    """Contact q of a chunk: (r (m), k (3), v_rel (3, m/s), v_rel . k (m/s)) as ``pair_kinematics`` computes
+    them, from the gathered separation, v_j - v_i and r_i omega_i + r_j omega_j."""
+    S = STRIDE
+    dx = buf[_DX * S + q]
+    dy = buf[_DY * S + q]
+    dz = buf[_DZ * S + q]
+    r = math.sqrt(dx * dx + dy * dy + dz * dz)
+    inv = 1.0 / r
+    kx = dx * inv
+    ky = dy * inv
+    kz = dz * inv
+    wx = buf[_WX * S + q]
+    wy = buf[_WY * S + q]
+    wz = buf[_WZ * S + q]
+    vrx = buf[_DVX * S + q] - (wy * kz - wz * ky)
+    vry = buf[_DVY * S + q] - (wz * kx - wx * kz)
+    vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
+    return r, kx, ky, kz, vrx, vry, vrz, vrx * kx + vry * ky + vrz * kz
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
 def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
     """``linear`` + ``linear-history`` for the CHUNK contacts of a chunk's scratch: the geometry of
     ``pair_kinematics`` (from v_j - v_i and r_i omega_i + r_j omega_j, gathered) and the laws of
@@ -568,21 +611,7 @@ def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
     half = 0.5 * m_uniform
     for q in range(CHUNK):
         base = buf[_ROW * S + q] != 0.0
-        dx = buf[_DX * S + q]
-        dy = buf[_DY * S + q]
-        dz = buf[_DZ * S + q]
-        r = math.sqrt(dx * dx + dy * dy + dz * dz)
-        inv = 1.0 / r
-        kx = dx * inv
-        ky = dy * inv
-        kz = dz * inv
-        wx = buf[_WX * S + q]
-        wy = buf[_WY * S + q]
-        wz = buf[_WZ * S + q]
-        vrx = buf[_DVX * S + q] - (wy * kz - wz * ky)
-        vry = buf[_DVY * S + q] - (wz * kx - wx * kz)
-        vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
-        vn = vrx * kx + vry * ky + vrz * kz
+        r, kx, ky, kz, vrx, vry, vrz, vn = _chunk_geometry(buf, q)
         m_eff = (m_uniform if base else half) if m_uniform > 0.0 else buf[_ME * S + q]
         fn, dn = linear.normal_force(kn1 if base else kn0, gn1 if base else gn0, buf[_RS * S + q] - r, -vn, dt,
                                      m_eff)
@@ -609,17 +638,35 @@ def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
-    """Block ``b`` of :func:`pair_forces` for ``linear`` + ``linear-history`` without rolling.  With one
-    material: pass 1 as ``_pair_block``, then the contacts in chunks of CHUNK, their inputs gathered into a
-    structure of arrays, evaluated by ``_linear_chunk`` (vectorised), their forces added in pair order;
-    the same arithmetic in the same order as ``_pair_block``, which runs with several materials.
-    ``error_model="numpy"`` spares the division-by-zero checks that keep LLVM from vectorising.
-
-    A pair's reduced mass is m/2 (or m with a frozen sphere) when every sphere has mass m
-    (``prm.m_uniform``), with the bits of the general expression, without loading the masses."""
+    """Block ``b`` of :func:`pair_forces` for ``linear`` + ``linear-history`` without rolling: with one
+    material ``_chunked_block``, with several ``_pair_block``.  A pair's reduced mass is m/2 (or m with a
+    frozen sphere) when every sphere has mass m (``prm.m_uniform``), with the bits of the general
+    expression, without loading the masses."""
     if prm.mix.shape[0] > 3:
         _pair_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
-        return
+    else:
+        _chunked_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    """Block ``b`` of :func:`pair_forces` for Walton's model (``walton-braun`` + ``walton``, no rolling): with
+    one material ``_chunked_block``, with several ``_pair_block``."""
+    if prm.mix.shape[0] > 3:
+        _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+    else:
+        _chunked_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+
+
+@njit(cache=True, inline="always", fastmath={"contract"}, error_model="numpy")
+def _chunked_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    """Block ``b`` of :func:`pair_forces` with one material for a law set that has a chunk kernel (the ids of
+    ``linear`` + ``linear-history`` or of Walton's model, as constants: the other set's code folds away): pass
+    1 as ``_pair_block``, then the contacts in chunks of CHUNK, their inputs gathered into a structure of
+    arrays, evaluated by ``_linear_chunk`` or ``_walton_chunk`` (vectorised), their forces added in pair
+    order: the same arithmetic in the same order as ``_pair_block``.  ``error_model="numpy"`` spares the
+    division-by-zero checks that keep LLVM from vectorising."""
+    is_walton = nlaw == _WN
     pos, vel, omg, quat, rad, mass, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.mass,
                                                    sph.frozen, sph.spc)
     pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
@@ -637,39 +684,29 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             pf[p, 0] = 0.0
             pf[p, 1] = 0.0
             pf[p, 2] = 0.0
-    k = _distance_pass(_LT, _LR, _LC, _LH, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+    k = _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
                        contact_pair, acc, pt, mix, lx, ly, False, p0, p1)
     C = CHUNK
     S = STRIDE
-    buf = np.zeros(_COLUMNS * S)
+    buf = np.zeros((_WALTON_COLUMNS if is_walton else _COLUMNS) * S)
     for q0 in range(p0, k, C):
         m = min(C, k - q0)
         for c in range(m):
             p = np.uint64(contact_pair[q0 + c])
             i = np.uint64(pair_i[p])
             j = np.uint64(pair_j[p])
-            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
-            ri = rad[i]
-            rj = rad[j]
-            fi = frozen[i]
-            fj = frozen[j]
-            if m_uniform == 0.0:
-                buf[_ME * S + c] = reduced_mass(mass[i], mass[j], fi, fj)
-            buf[_DX * S + c] = dx
-            buf[_DY * S + c] = dy
-            buf[_DZ * S + c] = pos[j, 2] - pos[i, 2]
-            buf[_RS * S + c] = ri + rj
-            buf[_DVX * S + c] = vel[j, 0] - vel[i, 0]
-            buf[_DVY * S + c] = vel[j, 1] - vel[i, 1]
-            buf[_DVZ * S + c] = vel[j, 2] - vel[i, 2]
-            buf[_WX * S + c] = ri * omg[i, 0] + rj * omg[j, 0]
-            buf[_WY * S + c] = ri * omg[i, 1] + rj * omg[j, 1]
-            buf[_WZ * S + c] = ri * omg[i, 2] + rj * omg[j, 2]
-            buf[_SX * S + c] = hist[p, _LC]
-            buf[_SY * S + c] = hist[p, _LC + 1]
-            buf[_SZ * S + c] = hist[p, _LC + 2]
-            buf[_ROW * S + c] = _pair_code(fi, fj)
-        _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp)
+            if is_walton:
+                buf[_AM * S + c] = hist[p, 0]
+                buf[_TS * S + c] = hist[p, tcol + 3]
+                buf[_FP * S + c] = hist[p, tcol + 4]
+                buf[_DIR * S + c] = hist[p, tcol + 5]
+            elif m_uniform == 0.0:
+                buf[_ME * S + c] = reduced_mass(mass[i], mass[j], frozen[i], frozen[j])
+            _gather_pair(buf, c, pos, vel, omg, rad, frozen, hist, p, i, j, lx, ly, tcol)
+        if is_walton:
+            _walton_chunk(buf, pn, pt, m, dt_disp)
+        else:
+            _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp)
         if record:  # a loop of its own: the branch in the next one cost 3 ns per sphere-step
             for c in range(m):
                 p = np.uint64(contact_pair[q0 + c])
@@ -681,9 +718,14 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             i = np.uint64(pair_i[p])
             share_i = _share_i(buf[_ROW * S + c])
             share_j = 1.0 - share_i  # exact for 0, 1/2, 1
-            hist[p, _LC] = buf[_SX * S + c]
-            hist[p, _LC + 1] = buf[_SY * S + c]
-            hist[p, _LC + 2] = buf[_SZ * S + c]
+            if is_walton:
+                hist[p, 0] = buf[_AM * S + c]
+                hist[p, tcol + 3] = buf[_TS * S + c]
+                hist[p, tcol + 4] = buf[_FP * S + c]
+                hist[p, tcol + 5] = buf[_DIR * S + c]
+            hist[p, tcol] = buf[_SX * S + c]
+            hist[p, tcol + 1] = buf[_SY * S + c]
+            hist[p, tcol + 2] = buf[_SZ * S + c]
             fx = buf[_FX * S + c]
             fy = buf[_FY * S + c]
             fz = buf[_FZ * S + c]
@@ -693,3 +735,84 @@ def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             dn = buf[_DN * S + c]
             dtan = buf[_DT * S + c]
             add_pair(acc, i, np.uint64(pair_dest[p]), fx, fy, fz, cx, cy, cz, cx, cy, cz, dn, dtan, share_i, share_j)
+
+
+# -- Walton's model in chunks: the same scratch, its own columns after the shared ones (_SX.._SZ hold T) --------
+(_AM, _TS, _FP, _DIR, _KX, _KY, _KZ, _FN, _UX, _UY, _UZ, _DSX, _DSY, _DSZ, _TM, _DPAR, _LIM, _KT) = (
+    _ME, *range(_COLUMNS, _COLUMNS + 17))
+_WALTON_COLUMNS = _COLUMNS + 17
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def _walton_chunk(buf, pn, pt, m, dt_disp):
+    """``walton-braun`` + ``walton`` for the CHUNK contacts of a chunk's scratch, in three loops: the geometry
+    (``_chunk_geometry``), the normal force and ``walton.project`` (vectorised: square roots and divisions of
+    four contacts per instruction); Eq. (1)'s ``walton.stiffness`` for the first ``m`` (its cube root or power
+    is a libm call, which no loop around it vectorises); ``walton.load`` (vectorised).  The parameters are
+    row 0 or 1 of ``pn``/``pt`` by the contact's ``_ROW`` (as ``_linear_chunk``).  The arithmetic of
+    ``dispatch.contact``'s call of the same functions, value for value."""
+    S = STRIDE
+    k10, k20, ls0, k00, mu0, ga0 = pn[0, 0], pn[0, 1], pn[0, 2], pt[0, 0], pt[0, 1], pt[0, 2]
+    k11, k21, ls1, k01, mu1, ga1 = pn[1, 0], pn[1, 1], pn[1, 2], pt[1, 0], pt[1, 1], pt[1, 2]
+    for q in range(CHUNK):
+        base = buf[_ROW * S + q] != 0.0
+        r, kx, ky, kz, vrx, vry, vrz, vn = _chunk_geometry(buf, q)
+        fn, dn, a_max = walton_braun.force(k11 if base else k10, k21 if base else k20, ls1 if base else ls0,
+                                           buf[_RS * S + q] - r, buf[_AM * S + q])
+        dsx = (vrx - vn * kx) * dt_disp
+        dsy = (vry - vn * ky) * dt_disp
+        dsz = (vrz - vn * kz) * dt_disp
+        ux, uy, uz, tx, ty, tz, t_mag, t_star, direction, d_par, limit, fabs = walton.project(
+            mu1 if base else mu0, kx, ky, kz, dsx, dsy, dsz, fn, buf[_SX * S + q], buf[_SY * S + q],
+            buf[_SZ * S + q], buf[_TS * S + q], buf[_FP * S + q], buf[_DIR * S + q])
+        buf[_AM * S + q] = a_max
+        buf[_DN * S + q] = dn
+        buf[_FN * S + q] = fn
+        buf[_KX * S + q] = kx
+        buf[_KY * S + q] = ky
+        buf[_KZ * S + q] = kz
+        buf[_DSX * S + q] = dsx
+        buf[_DSY * S + q] = dsy
+        buf[_DSZ * S + q] = dsz
+        buf[_UX * S + q] = ux
+        buf[_UY * S + q] = uy
+        buf[_UZ * S + q] = uz
+        buf[_SX * S + q] = tx
+        buf[_SY * S + q] = ty
+        buf[_SZ * S + q] = tz
+        buf[_TM * S + q] = t_mag
+        buf[_TS * S + q] = t_star
+        buf[_DIR * S + q] = direction
+        buf[_DPAR * S + q] = d_par
+        buf[_LIM * S + q] = limit
+        buf[_FP * S + q] = fabs
+    for q in range(m):
+        base = buf[_ROW * S + q] != 0.0
+        t_mag = buf[_TM * S + q]
+        k0 = k01 if base else k00
+        buf[_KT * S + q] = k0 if t_mag <= 0.0 else walton.stiffness(
+            k0, ga1 if base else ga0, t_mag, buf[_TS * S + q], buf[_LIM * S + q], buf[_DIR * S + q] > 0.0)
+    for q in range(CHUNK):
+        base = buf[_ROW * S + q] != 0.0
+        kx = buf[_KX * S + q]
+        ky = buf[_KY * S + q]
+        kz = buf[_KZ * S + q]
+        fn = buf[_FN * S + q]
+        tx, ty, tz, dtan, t_star, f_prev, direction = walton.load(
+            k01 if base else k00, buf[_KT * S + q], buf[_UX * S + q], buf[_UY * S + q], buf[_UZ * S + q],
+            buf[_DSX * S + q], buf[_DSY * S + q], buf[_DSZ * S + q], buf[_SX * S + q], buf[_SY * S + q],
+            buf[_SZ * S + q], buf[_TM * S + q], buf[_TS * S + q], buf[_DIR * S + q], buf[_DPAR * S + q],
+            buf[_LIM * S + q], buf[_FP * S + q])
+        buf[_SX * S + q] = tx
+        buf[_SY * S + q] = ty
+        buf[_SZ * S + q] = tz
+        buf[_TS * S + q] = t_star
+        buf[_FP * S + q] = f_prev
+        buf[_DIR * S + q] = direction
+        buf[_DT * S + q] = dtan
+        buf[_CX * S + q] = ky * tz - kz * ty
+        buf[_CY * S + q] = kz * tx - kx * tz
+        buf[_CZ * S + q] = kx * ty - ky * tx
+        buf[_FX * S + q] = tx - fn * kx
+        buf[_FY * S + q] = ty - fn * ky
+        buf[_FZ * S + q] = tz - fn * kz

@@ -67,8 +67,21 @@ def force(k0, friction, gamma, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star
 
     k0 = K0 (N/m), friction = mu, gamma (dimensionless); k the contact normal, ds the surface displacement
     this step (m), fn = F_N (N); the history is T_old (N, vector), T* (N), F_N of the previous step (N) and
-    the loading direction.  The new T is also the new history vector.
+    the loading direction.  The new T is also the new history vector.  Steps 1-3 (``project``), Eq. (1)
+    (``stiffness``), steps 4-6 (``load``): apart, so that a vectorised kernel can evaluate the two ends for
+    many contacts at once and the stiffness's libm power in a loop of its own.
     """
+    ux, uy, uz, tx, ty, tz, t_mag, t_star, direction, d_par, limit, fabs = project(
+        friction, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star, f_prev, direction)
+    k_t = stiffness(k0, gamma, t_mag, t_star, limit, direction > 0.0) if t_mag > 0.0 else k0
+    return load(k0, k_t, ux, uy, uz, dsx, dsy, dsz, tx, ty, tz, t_mag, t_star, direction, d_par, limit, fabs)
+
+
+@njit(cache=True, inline="always")
+def project(friction, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star, f_prev, direction):
+    """Steps 1-3 of ``force``: return (t (3), T_old rotated into the tangent plane (3, N), |T_old| (N), T* (N)
+    scaled with F_N and turned, the loading direction, ds . t (m), mu |F_N| (N), |F_N| (N)); t = 0, |T| = 0
+    and ds . t = 0 for a contact without tangential force."""
     mu = friction
     fabs = abs(fn)
     limit = mu * fabs
@@ -101,6 +114,7 @@ def force(k0, friction, gamma, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star
     else:
         t_star = 0.0
 
+    d_par = 0.0
     if t_mag > 0.0:
         d_par = dsx * ux + dsy * uy + dsz * uz
         # 3. turning points
@@ -113,8 +127,15 @@ def force(k0, friction, gamma, kx, ky, kz, dsx, dsy, dsz, fn, tx, ty, tz, t_star
         if direction != 0.0 and new_dir != direction:
             t_star = t_mag
         direction = new_dir
+    return ux, uy, uz, tx, ty, tz, t_mag, t_star, direction, d_par, limit, fabs
+
+
+@njit(cache=True, inline="always")
+def load(k0, k_t, ux, uy, uz, dsx, dsy, dsz, tx, ty, tz, t_mag, t_star, direction, d_par, limit, fabs):
+    """Steps 4-6 of ``force`` from ``project``'s results and K_T (N/m, Eq. (1); unused where |T_old| = 0):
+    return what ``force`` returns."""
+    if t_mag > 0.0:
         # 4. Eq. (1)
-        k_t = stiffness(k0, gamma, t_mag, t_star, limit, direction > 0.0)
         t_par = t_mag + k_t * d_par
         if d_par < 0.0 and t_par < 0.0:
             t_star = -t_star
