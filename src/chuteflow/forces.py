@@ -154,11 +154,11 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     every kick by the same inlined code, so the results stay the same for any thread count and any chunking
     of a run (tests); they differ from an FMA-free build in the last bits.
 
-    Each block runs a kernel compiled for its law set, with one material in vectorised chunks
-    (``_chunked_block``): Walton's model through ``_walton_block`` (its ids as constants: the other laws'
-    code folds away, 6-10 % of the step; chunks: 7 % of the step on a dense bed, 1.7 contacts per sphere),
-    ``linear`` + ``linear-history`` through ``_linear_block`` (chunks: 15 % of this kernel on the chute bed,
-    AMD EPYC); with several materials either runs ``_pair_block`` with its ids as constants, and any other
+    Each block runs a kernel compiled for its law set, with one material in vectorised chunks: Walton's
+    model through ``_walton_block`` (its ids as constants: the other laws' code folds away, 6-10 % of the
+    step; chunks: 7 % of the step on a dense bed, 1.7 contacts per sphere), ``linear`` + ``linear-history``
+    through ``_linear_block`` (chunks: 15 % of this kernel on the chute bed, AMD EPYC); with several
+    materials either runs ``_pair_block`` with its ids as constants, and any other
     set runs ``_pair_block`` with the ids as arguments.  The arithmetic is the same in every copy, and the
     runs of the default, frozen-base, dense Walton, linear and linear-on-frozen-base configurations kept
     their bits through each change of these kernels; where a sum of two products may fuse either one, LLVM's
@@ -179,7 +179,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
 # One block of pair_forces, compiled apart from its parallel loop (one call per block: the parfor pass then
 # sees a small loop body; with the three copies inlined into it a fresh build took 350 s and 6 GB, not 134 s
 # and 1.9 GB): ``_pair_block`` for any law set (its ids as arguments, or as constants from ``_walton_block``
-# and ``_linear_block`` with several materials), ``_chunked_block`` below for those two with one material.
+# and ``_linear_block`` with several materials), the chunks of those two below with one material.
 @njit(cache=True, inline="always", fastmath={"contract"})
 def _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
                    contact_pair, acc, pt, mix, lx, ly, several, p0, p1):
@@ -611,7 +611,21 @@ def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
     half = 0.5 * m_uniform
     for q in range(CHUNK):
         base = buf[_ROW * S + q] != 0.0
-        r, kx, ky, kz, vrx, vry, vrz, vn = _chunk_geometry(buf, q)
+        dx = buf[_DX * S + q]
+        dy = buf[_DY * S + q]
+        dz = buf[_DZ * S + q]
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        inv = 1.0 / r
+        kx = dx * inv
+        ky = dy * inv
+        kz = dz * inv
+        wx = buf[_WX * S + q]
+        wy = buf[_WY * S + q]
+        wz = buf[_WZ * S + q]
+        vrx = buf[_DVX * S + q] - (wy * kz - wz * ky)
+        vry = buf[_DVY * S + q] - (wz * kx - wx * kz)
+        vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
+        vn = vrx * kx + vry * ky + vrz * kz
         m_eff = (m_uniform if base else half) if m_uniform > 0.0 else buf[_ME * S + q]
         fn, dn = linear.normal_force(kn1 if base else kn0, gn1 if base else gn0, buf[_RS * S + q] - r, -vn, dt,
                                      m_eff)
@@ -638,35 +652,17 @@ def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
-    """Block ``b`` of :func:`pair_forces` for ``linear`` + ``linear-history`` without rolling: with one
-    material ``_chunked_block``, with several ``_pair_block``.  A pair's reduced mass is m/2 (or m with a
-    frozen sphere) when every sphere has mass m (``prm.m_uniform``), with the bits of the general
-    expression, without loading the masses."""
+    """Block ``b`` of :func:`pair_forces` for ``linear`` + ``linear-history`` without rolling.  With one
+    material: pass 1 as ``_pair_block``, then the contacts in chunks of CHUNK, their inputs gathered into a
+    structure of arrays, evaluated by ``_linear_chunk`` (vectorised), their forces added in pair order;
+    the same arithmetic in the same order as ``_pair_block``, which runs with several materials.
+    ``error_model="numpy"`` spares the division-by-zero checks that keep LLVM from vectorising.
+
+    A pair's reduced mass is m/2 (or m with a frozen sphere) when every sphere has mass m
+    (``prm.m_uniform``), with the bits of the general expression, without loading the masses."""
     if prm.mix.shape[0] > 3:
         _pair_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
-    else:
-        _chunked_block(_LN, _LT, _LC, _LH, _LR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
-
-
-@njit(cache=True, fastmath={"contract"}, error_model="numpy")
-def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
-    """Block ``b`` of :func:`pair_forces` for Walton's model (``walton-braun`` + ``walton``, no rolling): with
-    one material ``_chunked_block``, with several ``_pair_block``."""
-    if prm.mix.shape[0] > 3:
-        _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
-    else:
-        _chunked_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
-
-
-@njit(cache=True, inline="always", fastmath={"contract"}, error_model="numpy")
-def _chunked_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b):
-    """Block ``b`` of :func:`pair_forces` with one material for a law set that has a chunk kernel (the ids of
-    ``linear`` + ``linear-history`` or of Walton's model, as constants: the other set's code folds away): pass
-    1 as ``_pair_block``, then the contacts in chunks of CHUNK, their inputs gathered into a structure of
-    arrays, evaluated by ``_linear_chunk`` or ``_walton_chunk`` (vectorised), their forces added in pair
-    order: the same arithmetic in the same order as ``_pair_block``.  ``error_model="numpy"`` spares the
-    division-by-zero checks that keep LLVM from vectorising."""
-    is_walton = nlaw == _WN
+        return
     pos, vel, omg, quat, rad, mass, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.mass,
                                                    sph.frozen, sph.spc)
     pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
@@ -684,29 +680,39 @@ def _chunked_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_di
             pf[p, 0] = 0.0
             pf[p, 1] = 0.0
             pf[p, 2] = 0.0
-    k = _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+    k = _distance_pass(_LT, _LR, _LC, _LH, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
                        contact_pair, acc, pt, mix, lx, ly, False, p0, p1)
     C = CHUNK
     S = STRIDE
-    buf = np.zeros((_WALTON_COLUMNS if is_walton else _COLUMNS) * S)
+    buf = np.zeros(_COLUMNS * S)
     for q0 in range(p0, k, C):
         m = min(C, k - q0)
         for c in range(m):
             p = np.uint64(contact_pair[q0 + c])
             i = np.uint64(pair_i[p])
             j = np.uint64(pair_j[p])
-            if is_walton:
-                buf[_AM * S + c] = hist[p, 0]
-                buf[_TS * S + c] = hist[p, tcol + 3]
-                buf[_FP * S + c] = hist[p, tcol + 4]
-                buf[_DIR * S + c] = hist[p, tcol + 5]
-            elif m_uniform == 0.0:
-                buf[_ME * S + c] = reduced_mass(mass[i], mass[j], frozen[i], frozen[j])
-            _gather_pair(buf, c, pos, vel, omg, rad, frozen, hist, p, i, j, lx, ly, tcol)
-        if is_walton:
-            _walton_chunk(buf, pn, pt, m, dt_disp)
-        else:
-            _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp)
+            dx, dy = minimum_image(pos[j, 0] - pos[i, 0], pos[j, 1] - pos[i, 1], lx, ly)
+            ri = rad[i]
+            rj = rad[j]
+            fi = frozen[i]
+            fj = frozen[j]
+            if m_uniform == 0.0:
+                buf[_ME * S + c] = reduced_mass(mass[i], mass[j], fi, fj)
+            buf[_DX * S + c] = dx
+            buf[_DY * S + c] = dy
+            buf[_DZ * S + c] = pos[j, 2] - pos[i, 2]
+            buf[_RS * S + c] = ri + rj
+            buf[_DVX * S + c] = vel[j, 0] - vel[i, 0]
+            buf[_DVY * S + c] = vel[j, 1] - vel[i, 1]
+            buf[_DVZ * S + c] = vel[j, 2] - vel[i, 2]
+            buf[_WX * S + c] = ri * omg[i, 0] + rj * omg[j, 0]
+            buf[_WY * S + c] = ri * omg[i, 1] + rj * omg[j, 1]
+            buf[_WZ * S + c] = ri * omg[i, 2] + rj * omg[j, 2]
+            buf[_SX * S + c] = hist[p, _LC]
+            buf[_SY * S + c] = hist[p, _LC + 1]
+            buf[_SZ * S + c] = hist[p, _LC + 2]
+            buf[_ROW * S + c] = _pair_code(fi, fj)
+        _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp)
         if record:  # a loop of its own: the branch in the next one cost 3 ns per sphere-step
             for c in range(m):
                 p = np.uint64(contact_pair[q0 + c])
@@ -718,14 +724,9 @@ def _chunked_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_di
             i = np.uint64(pair_i[p])
             share_i = _share_i(buf[_ROW * S + c])
             share_j = 1.0 - share_i  # exact for 0, 1/2, 1
-            if is_walton:
-                hist[p, 0] = buf[_AM * S + c]
-                hist[p, tcol + 3] = buf[_TS * S + c]
-                hist[p, tcol + 4] = buf[_FP * S + c]
-                hist[p, tcol + 5] = buf[_DIR * S + c]
-            hist[p, tcol] = buf[_SX * S + c]
-            hist[p, tcol + 1] = buf[_SY * S + c]
-            hist[p, tcol + 2] = buf[_SZ * S + c]
+            hist[p, _LC] = buf[_SX * S + c]
+            hist[p, _LC + 1] = buf[_SY * S + c]
+            hist[p, _LC + 2] = buf[_SZ * S + c]
             fx = buf[_FX * S + c]
             fy = buf[_FY * S + c]
             fz = buf[_FZ * S + c]
@@ -735,6 +736,67 @@ def _chunked_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_di
             dn = buf[_DN * S + c]
             dtan = buf[_DT * S + c]
             add_pair(acc, i, np.uint64(pair_dest[p]), fx, fy, fz, cx, cy, cz, cx, cy, cz, dn, dtan, share_i, share_j)
+
+
+@njit(cache=True, fastmath={"contract"}, error_model="numpy")
+def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
+    """Block ``b`` of :func:`pair_forces` for Walton's model (``walton-braun`` + ``walton``, no rolling).  With
+    one material: pass 1 as ``_pair_block``, then the contacts in chunks of CHUNK, their inputs gathered into
+    a structure of arrays (``_gather_pair`` and the normal law's and Walton's scalar history), evaluated by
+    ``_walton_chunk`` (vectorised), their forces added in pair order: the same arithmetic in the same order
+    as ``_pair_block``, which runs with several materials.  ``error_model="numpy"`` spares the
+    division-by-zero checks that keep LLVM from vectorising.  (``_linear_block`` keeps a copy of this frame
+    rather than sharing it: with the two law sets in one inlined frame LLVM compiled the linear set's loops
+    otherwise, and its step measured 5 % slower.)"""
+    if prm.mix.shape[0] > 3:
+        _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+        return
+    pos, vel, omg, quat, rad, frozen, spc = sph.pos, sph.vel, sph.omg, sph.quat, sph.rad, sph.frozen, sph.spc
+    pair_i, pair_j, hist, touch, pf = tab.pair_i, tab.pair_j, tab.hist, tab.touch, tab.pf
+    block_start, pair_dest, contact_pair, acc = plan.block_start, plan.pair_dest, plan.contact_pair, plan.acc
+    hi = block_start[b + 1]
+    if turn:
+        turn_block(quat, omg, frozen, dt, block_start[b], hi, turn)
+    p0 = tab.row_start[block_start[b]]
+    p1 = tab.row_start[hi]
+    if record:
+        pf[p0:p1] = 0.0
+    k = _distance_pass(_WT, _WR, _WC, _WH, pos, rad, frozen, spc, pair_i, pair_j, hist, touch, pair_dest,
+                       contact_pair, acc, prm.pt, prm.mix, prm.lx, prm.ly, False, p0, p1)
+    S = STRIDE
+    c3 = _WC + 3
+    buf = np.zeros(_WALTON_COLUMNS * S)
+    for q0 in range(p0, k, CHUNK):
+        m = min(CHUNK, k - q0)
+        for c in range(m):
+            p = np.uint64(contact_pair[q0 + c])
+            _gather_pair(buf, c, pos, vel, omg, rad, frozen, hist, p, np.uint64(pair_i[p]), np.uint64(pair_j[p]),
+                         prm.lx, prm.ly, _WC)
+            buf[_AM * S + c] = hist[p, 0]
+            buf[_TS * S + c] = hist[p, c3]
+            buf[_FP * S + c] = hist[p, c3 + 1]
+            buf[_DIR * S + c] = hist[p, c3 + 2]
+        _walton_chunk(buf, prm.pn, prm.pt, m, dt_disp)
+        for c in range(m):
+            p = np.uint64(contact_pair[q0 + c])
+            if record:
+                pf[p, 0] = buf[_FX * S + c]
+                pf[p, 1] = buf[_FY * S + c]
+                pf[p, 2] = buf[_FZ * S + c]
+            hist[p, 0] = buf[_AM * S + c]
+            hist[p, _WC] = buf[_SX * S + c]
+            hist[p, _WC + 1] = buf[_SY * S + c]
+            hist[p, _WC + 2] = buf[_SZ * S + c]
+            hist[p, c3] = buf[_TS * S + c]
+            hist[p, c3 + 1] = buf[_FP * S + c]
+            hist[p, c3 + 2] = buf[_DIR * S + c]
+            cx = buf[_CX * S + c]
+            cy = buf[_CY * S + c]
+            cz = buf[_CZ * S + c]
+            share_i = _share_i(buf[_ROW * S + c])
+            add_pair(acc, np.uint64(pair_i[p]), np.uint64(pair_dest[p]), buf[_FX * S + c], buf[_FY * S + c],
+                     buf[_FZ * S + c], cx, cy, cz, cx, cy, cz, buf[_DN * S + c], buf[_DT * S + c], share_i,
+                     1.0 - share_i)
 
 
 # -- Walton's model in chunks: the same scratch, its own columns after the shared ones (_SX.._SZ hold T) --------
