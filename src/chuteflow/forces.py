@@ -156,7 +156,7 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
 
     Each block runs a kernel compiled for its law set, with one material in vectorised chunks: Walton's
     model through ``_walton_block`` (its ids as constants: the other laws' code folds away, 6-10 % of the
-    step; chunks: 7 % of the step on a dense bed, 1.7 contacts per sphere), ``linear`` + ``linear-history``
+    step; chunks: -5 % of this kernel on a dense bed, 1.8 contacts per sphere), ``linear`` + ``linear-history``
     through ``_linear_block`` (chunks: 15 % of this kernel on the chute bed, AMD EPYC); with several
     materials either runs ``_pair_block`` with its ids as constants, and any other
     set runs ``_pair_block`` with the ids as arguments.  The arithmetic is the same in every copy, and the
@@ -746,8 +746,9 @@ def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
     ``_walton_chunk`` (vectorised), their forces added in pair order: the same arithmetic in the same order
     as ``_pair_block``, which runs with several materials.  ``error_model="numpy"`` spares the
     division-by-zero checks that keep LLVM from vectorising.  (``_linear_block`` keeps a copy of this frame
-    rather than sharing it: with the two law sets in one inlined frame LLVM compiled the linear set's loops
-    otherwise, and its step measured 5 % slower.)"""
+    rather than sharing it: inlined into one frame for both law sets, or given this one's gather, the linear
+    chunk's loop was compiled otherwise, its reduced-mass choice no longer hoisted out of the loop but
+    evaluated per contact with masked loads and blends.)"""
     if prm.mix.shape[0] > 3:
         _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
         return
