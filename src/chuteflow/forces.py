@@ -611,21 +611,7 @@ def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
     half = 0.5 * m_uniform
     for q in range(CHUNK):
         base = buf[_ROW * S + q] != 0.0
-        dx = buf[_DX * S + q]
-        dy = buf[_DY * S + q]
-        dz = buf[_DZ * S + q]
-        r = math.sqrt(dx * dx + dy * dy + dz * dz)
-        inv = 1.0 / r
-        kx = dx * inv
-        ky = dy * inv
-        kz = dz * inv
-        wx = buf[_WX * S + q]
-        wy = buf[_WY * S + q]
-        wz = buf[_WZ * S + q]
-        vrx = buf[_DVX * S + q] - (wy * kz - wz * ky)
-        vry = buf[_DVY * S + q] - (wz * kx - wx * kz)
-        vrz = buf[_DVZ * S + q] - (wx * ky - wy * kx)
-        vn = vrx * kx + vry * ky + vrz * kz
+        r, kx, ky, kz, vrx, vry, vrz, vn = _chunk_geometry(buf, q)
         m_eff = (m_uniform if base else half) if m_uniform > 0.0 else buf[_ME * S + q]
         fn, dn = linear.normal_force(kn1 if base else kn0, gn1 if base else gn0, buf[_RS * S + q] - r, -vn, dt,
                                      m_eff)
@@ -746,9 +732,10 @@ def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
     ``_walton_chunk`` (vectorised), their forces added in pair order: the same arithmetic in the same order
     as ``_pair_block``, which runs with several materials.  ``error_model="numpy"`` spares the
     division-by-zero checks that keep LLVM from vectorising.  (``_linear_block`` keeps a copy of this frame
-    rather than sharing it: inlined into one frame for both law sets, or given this one's gather, the linear
-    chunk's loop was compiled otherwise, its reduced-mass choice no longer hoisted out of the loop but
-    evaluated per contact with masked loads and blends.)"""
+    rather than sharing it, and its own gather rather than ``_gather_pair``: inlined into one frame for both
+    law sets, or given ``_gather_pair`` (with the frozen flags loaded in it or before it), the linear block
+    was compiled otherwise, its chunk's reduced-mass choice no longer hoisted out of the loop but evaluated
+    per contact with masked loads and blends; with ``_chunk_geometry`` its machine code is unchanged.)"""
     if prm.mix.shape[0] > 3:
         _pair_block(_WN, _WT, _WC, _WH, _WR, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
         return
