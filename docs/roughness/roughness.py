@@ -15,7 +15,8 @@ interval rather than a false one; each case's regime verdict is listed beside it
 The verdict on "the basal slip decreases as the base gets rougher" compares neighbours in roughness (d_base
 = d, coverage 0 -> 25 -> 50 -> 100 %) with ``chuteflow.reproduce.evidence.order``: it holds when every step up
 lowers the slip with disjoint intervals, fails when one raises it with disjoint intervals, and is
-inconclusive otherwise.
+inconclusive otherwise.  The fully covered bases of other sphere sizes are compared the same way (an
+observation: no claim is tested on them).
 """
 
 from __future__ import annotations
@@ -75,7 +76,8 @@ def row(case: Path) -> dict:
     ser = snapshot_series(case, top, d, chute["length"] * chute["width"], WINDOW * t_end)
     r = {"label": c.get("label", case.name), "ratio": b["diameter_ratio"] or 0.0,
          "areal": b["areal_fraction"] if b["spheres"] else 0.0, "regime": s["regime"], "t": t_end,
-         "t0": WINDOW * t_end, "snapshots": int(ser["t"].size)}
+         "t0": WINDOW * t_end, "snapshots": int(ser["t"].size),
+         "coverage": cfg["base"]["coverage"] if b["spheres"] else 0.0}
     for k in ("u", "slip", "phi"):
         iv = interval(ser[k])
         r[k], r[f"{k}_lo"], r[f"{k}_hi"], r[f"{k}_neff"] = iv["mean"], iv["low"], iv["high"], iv["n_eff"]
@@ -134,6 +136,15 @@ def main(out: Path) -> None:
     v, why = verdict(series)
     print(f"\n**The basal slip decreases as the base gets rougher** (d_base = d, coverage 0 -> 25 -> 50 -> 100 %): "
           f"**{v}** ({why}).")
+    sizes = sorted((r for r in rows if r["ratio"] > 0.0 and r["coverage"] == 1.0), key=lambda r: r["ratio"])
+    if len(sizes) > 1:
+        words = {-1: "lower", 1: "higher", 0: "not resolved at 95 %"}
+        steps = [order(b["slip_lo"], b["slip_hi"], a["slip_lo"], a["slip_hi"]) for a, b in
+                 zip(sizes, sizes[1:], strict=False)]
+        print("\nBy the base spheres' size at full coverage (an observation, no claim of the paper): the basal "
+              "slip " + " -> ".join(f"{iv(r, 'slip')} (d_base / d = {g(r['ratio'])})" for r in sizes) + ": "
+              + "; ".join(f"{g(a['ratio'])} -> {g(b['ratio'])}: {words[o]}" for a, b, o in
+                          zip(sizes, sizes[1:], steps, strict=False)) + ".")
 
 
 if __name__ == "__main__":
