@@ -1,23 +1,7 @@
-"""The main job: ``chuteflow run`` on the built-in default (the paper's base case), run once per session."""
+"""The main job: ``chuteflow run`` on the built-in default (the paper's base case), run once per session
+(the ``default_run`` fixture of ``conftest.py``)."""
 
-import json
 import math
-import subprocess
-import sys
-import time
-
-import pytest
-
-
-@pytest.fixture(scope="session")
-def default_run(tmp_path_factory):
-    out = tmp_path_factory.mktemp("default") / "run"
-    t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "run", "--out", str(out), "--quiet"],
-                          capture_output=True, text=True, timeout=1200)  # a hang guard, not a speed target
-    wall = time.perf_counter() - t0
-    assert proc.returncode == 0, proc.stderr
-    return out, json.loads((out / "summary.json").read_text()), wall
 
 
 def test_default_run_finishes_with_positive_mean_velocity(default_run):

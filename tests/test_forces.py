@@ -94,16 +94,18 @@ def test_pair_kernel_equals_pair_by_pair_evaluation(model, monkeypatch):
 
 
 @njit
-def _blocks(sph, tab, plan, prm, dt, generic, walton):
-    """Every block of ``pair_forces`` in order, through a law set's own kernel or the generic one."""
+def _blocks(sph, tab, plan, prm, dt, generic, walton, record, turn):
+    """Every block of ``pair_forces`` in order, through a law set's own kernel or the generic one (with the
+    argument types ``pair_forces`` passes, so that the blocks' cached builds serve, not new ones)."""
     ids = forces.WALTON_IDS if walton else forces.LINEAR_IDS
-    for b in range(plan.block_start.shape[0] - 1):
+    for b_ in range(plan.block_start.shape[0] - 1):
+        b = np.uint64(b_)
         if generic:
-            forces._any_block(ids[0], ids[1], ids[2], ids[3], ids[4], sph, tab, plan, prm, dt, dt, True, 0, b)
+            forces._any_block(ids[0], ids[1], ids[2], ids[3], ids[4], sph, tab, plan, prm, dt, dt, record, turn, b)
         elif walton:
-            forces._walton_block(sph, tab, plan, prm, dt, dt, True, 0, b)
+            forces._walton_block(sph, tab, plan, prm, dt, dt, record, turn, b)
         else:
-            forces._linear_block(sph, tab, plan, prm, dt, dt, True, 0, b)
+            forces._linear_block(sph, tab, plan, prm, dt, dt, record, turn, b)
 
 
 _LAWS = {"linear": ("linear", "linear-history"), "walton": ("walton-braun", "walton")}
@@ -137,7 +139,7 @@ def test_the_vectorised_kernels_agree_with_the_generic_one(model, particles, mon
     out = []
     for generic in (True, False):
         pl.history[:], pl.touch[:], sp.acc[:] = start
-        _blocks(sph, tab, plan, prm, sim.dt, generic, model == "walton")
+        _blocks(sph, tab, plan, prm, sim.dt, generic, model == "walton", True, 0)
         out.append((sp.acc.copy(), pl.history.copy(), pl.touch.copy(), pl.pair_force.copy()))
     for a, b in zip(out[0][:2] + out[0][3:], out[1][:2] + out[1][3:], strict=True):
         scale = np.abs(a).max(axis=0)  # each column's

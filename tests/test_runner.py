@@ -39,8 +39,9 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
     assert s["mean_velocity"] is None and s["final_mean_velocity"] > 0.2  # no steady average
 
 
-def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(tmp_path):
-    """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 16 s; ~3-5 min).
+def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(default_run):
+    """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 16 s; ~3-5 min; run once
+    for this and ``tests/test_cli.py``).
 
     Its mean velocity falls from the 1 m/s start to ~0.8 m/s (a relaxation U + A exp(-t/tau), tau ~ 0.2 s)
     and then wanders by ~3 %.  It is steady only after it stopped falling: what is left of the fitted
@@ -50,15 +51,15 @@ def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(
     left); and over the averaging window the base traction ratio -F_x/F_z of the plane is within 1.5 % of tan
     17 deg (the momentum balance of a steady bed).  The verdict is confirmed over the whole steady span, and
     the averages carry 95 % intervals."""
-    cfg = Config.from_dict({"output": {"plots": False, "snapshot_interval": None, "order": False}})
-    s = run_case(cfg, tmp_path / "default", quiet=True)
+    out, s, _ = default_run  # the CLI's run of the built-in default (conftest.py)
+    cfg = Config()
     assert s["regime"] == "steady" and s["steady_confirmed"] is True
     t0, t1 = s["steady_from"], s["steady_detected_at"]
     assert 0.0 < t0 < t1 <= cfg.run.duration - cfg.run.averaging + 0.02
     import xarray as xr
     from scipy.optimize import curve_fit
 
-    ts = xr.open_dataset(tmp_path / "default" / "timeseries.nc")
+    ts = xr.open_dataset(out / "timeseries.nc")
     t, u = ts["time"].values, ts["mean_velocity"].values
     first = u[(t >= t0) & (t < t0 + 1.0)].mean()
     avg = s["intervals"]["mean_velocity"]
@@ -76,7 +77,7 @@ def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(
     assert av["t_end"] - av["t_start"] >= max(cfg.run.averaging, av["required"]) - 0.02
     tau = s["evidence"]["final_check"]["slowest_correlation_time"]
     assert av["required"] == pytest.approx(max(cfg.run.averaging, 2 * 10 * tau)) and av["correlation_time"] == tau
-    blocks = xr.open_dataset(tmp_path / "default" / "profile_blocks.nc")
+    blocks = xr.open_dataset(out / "profile_blocks.nc")
     assert blocks.sizes["block"] == av["blocks"] >= 4
     trac = s["base_traction"]
     assert abs(trac["relative_deviation"]) < 0.015, trac

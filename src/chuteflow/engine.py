@@ -11,6 +11,7 @@ from __future__ import annotations
 from functools import partial
 from types import SimpleNamespace
 
+import numpy as np
 from numba import njit
 
 from .contact.registry import ContactModel
@@ -32,7 +33,9 @@ def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, wal, prm, dt, 
     turn of the orientations (``integrate.turn_mode``; 0 if no drift came before).  The state:
     :mod:`chuteflow.state`."""
     pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn)
-    gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, False, 0.0, 0.0, 0.0,
+    # kick as a bool, not the literal False: run_steps's compiled gather, not a second build of it (and of
+    # its side walls) specialised on the constant
+    gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, np.bool_(False), 0.0, 0.0, 0.0,
            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
 
 

@@ -167,7 +167,8 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     """
     use_linear = LINEAR_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
     use_walton = WALTON_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
-    for b in prange(plan.block_start.shape[0] - 1):
+    for b_ in prange(plan.block_start.shape[0] - 1):
+        b = np.uint64(b_)  # the parfor's own index type: typed as int64 first, each block would compile twice
         if use_linear:
             _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
         elif use_walton:
@@ -470,8 +471,10 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                                   (0.0, 0.0, -1.0), a, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce,
                                   (fx, fy, fz, tx, ty, tz, dn, dtan))
             if nw > 1:
-                totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, waxis, wside, wat, wnormal, wcolumn, a,
-                                    spc, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce, totals)
+                # a as the parfor's index type (typed as int64 first, side_walls would compile twice)
+                totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, waxis, wside, wat, wnormal, wcolumn,
+                                    np.uint64(a), spc, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce,
+                                    totals)
             fx, fy, fz, tx, ty, tz, dn, dtan = totals
             energy[a, 1] += dn
             energy[a, 2] += dtan
