@@ -14,7 +14,10 @@ stepping, the case's rate over its whole wall time, the share of that wall time 
 (measurements, output, rebuild bookkeeping in Python), the case's rebuild interval, and the ratio case /
 bench (issue 15's target: >= 0.8, with measurements <= 10 %).  Then the full study's upper-bound wall time
 on ``--workers`` cores, each of its cases at the measured whole-run rate of the nearest measured count
-(every case to its run.duration; cases that end early take less).
+(every case to its run.duration; cases that end early take less).  The measurements' share is the
+summary's ``timing`` (the runner times the time series, profiles, q6 and regime tests after each chunk, the
+output files, the rebuilds and the stepping apart); the set-up (placing the spheres, the first list) is
+the case's wall time before its runner starts.
 
 The case's start is a loose column collapsing onto the plane, where rebuilds are most frequent, so a short
 ``--duration`` understates its steady rate; the bench bed is a settled flow at 1 sqrt(g d), slower in d per
@@ -58,7 +61,8 @@ def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
     rebuilds = checkpoint.load(out / "checkpoint.h5")[0].rebuilds
     return dict(label=case.label, n=n, steps=steps, stepping=s["wall_time"], wall=wall,
                 rate_stepping=n * steps / s["wall_time"], rate_total=n * steps / wall,
-                outside=1.0 - s["wall_time"] / wall, rebuild_every=steps / max(rebuilds, 1))
+                outside=1.0 - s["wall_time"] / wall, rebuild_every=steps / max(rebuilds, 1), timing=s["timing"],
+                fixed=wall - s["timing"]["total"])
 
 
 def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
@@ -134,12 +138,17 @@ def main(argv: list[str] | None = None) -> int:
             c = study_case_rate(depth, args.duration, Path(tmp))
             b = bench_rate(c["n"], c["steps"])
             rows.append((depth, c, b))
+            tm = c["timing"]
+            sh = tm["share"]
             print(f"N/d^2 = {depth:g} ({c['n']} spheres, {c['steps']} steps): study case {c['rate_stepping']:.3g} "
                   f"particle-steps/s stepping, {c['rate_total']:.3g} over its whole run ({100 * c['outside']:.1f} % "
                   f"outside the stepping; a rebuild every {c['rebuild_every']:.0f} steps); bench bed "
                   f"({b['n']} spheres) {b['rate']:.3g} (a rebuild every {b['rebuild_every']:.0f} steps): "
                   f"case / bench = {c['rate_total'] / b['rate']:.2f} (target >= 0.8), measurements "
-                  f"{100 * c['outside']:.1f} % (target <= 10 %)", flush=True)
+                  f"{100 * sh['measurements']:.1f} % (target <= 10 %); the run's timing: stepping "
+                  f"{100 * sh['stepping']:.1f} %, rebuilds {100 * sh['rebuilds']:.1f} %, output "
+                  f"{100 * sh['output']:.1f} % ({tm['output']:.2f} s), other {100 * sh['other']:.1f} %; set-up "
+                  f"{c['fixed']:.2f} s", flush=True)
     measured = sorted((c["n"], c["rate_total"]) for _, c, _ in rows)
     total, cases = 0.0, 0
     for case in study_spec(FULL).expand():

@@ -188,6 +188,26 @@ def test_run_directory_holds_the_files_users_open(tmp_path):
     assert Config.from_toml(d / "config.toml") == cfg
 
 
+def test_the_summary_says_where_the_wall_clock_went(tmp_path, capsys):
+    """``timing``: stepping, rebuilds, measurements, output and the rest of this invocation, each timed where it
+    happens, adding up to the total measured around the run; the CLI's last line gives the shares."""
+    from rich.console import Console
+
+    cfg = small(run={"duration": 0.05, "stop_early": False}, output={"snapshot_interval": 0.01})
+    console = Console(stderr=True, width=200)
+    t0 = time.perf_counter()
+    s = run_case(cfg, tmp_path / "t", console=console)
+    wall = time.perf_counter() - t0
+    tm = s["timing"]
+    parts = [tm[k] for k in ("stepping", "rebuilds", "measurements", "output", "other")]
+    assert all(v > 0 for v in parts[:4]) and tm["other"] > -1e-6
+    assert sum(parts) == pytest.approx(tm["total"], rel=1e-9) and tm["total"] < wall
+    assert tm["stepping"] + tm["rebuilds"] == pytest.approx(s["wall_time"], rel=1e-9)  # one invocation
+    assert sum(tm["share"].values()) == pytest.approx(1.0)
+    err = capsys.readouterr().err
+    assert "time: stepping" in err and "measurements" in err and "(summary.json: timing)" in err
+
+
 def test_resume_of_a_finished_run_continues_or_says_why_not(tmp_path):
     from chuteflow.runner import Runner, _reopen
 

@@ -157,6 +157,10 @@ class Runner:
     def __init__(self, sim: Simulation, out: Path, state: dict | None = None):
         self.sim = sim
         self.out = out
+        # wall clock of this invocation (s): measurements (observe, decide) and output (files), timed in the
+        # loop; the stepping and rebuilds from the Simulation's clocks, from these marks on (``timing``)
+        self._clock = {"start": time.perf_counter(), "wall": sim.wall_time, "rebuilds": sim.rebuild_time,
+                       "measurements": 0.0, "output": 0.0}
         cfg, p = sim.config, sim.params
         o = cfg.output
         dt = sim.dt
@@ -228,15 +232,19 @@ class Runner:
                 st["chunks"] += 1
                 if not np.isfinite(sim.pos).all():
                     raise ChuteflowError("the simulation became unstable (non-finite positions); reduce run.dt")
+                t0 = time.perf_counter()
                 self._observe()
                 self._decide()
+                self._clock["measurements"] += time.perf_counter() - t0
                 if progress is not None:
                     self._report(progress, task)
                 if st["chunks"] % THERMO_EVERY == 0 or st["finished"]:
                     self._thermo(progress)
                 if self.checkpoint_every and st["chunks"] % self.checkpoint_every == 0 and not st["finished"]:
+                    t0 = time.perf_counter()
                     self.save_checkpoint()
                     self.write_series()  # timeseries.nc can be opened (and plotted) while the run goes on
+                    self._clock["output"] += time.perf_counter() - t0
                 if self._signal is None and _STOP[0] is not None:
                     self._signal = _STOP[0]
                 if self._signal is not None:
@@ -248,7 +256,9 @@ class Runner:
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
+        t0 = time.perf_counter()
         self.save_checkpoint()
+        self._clock["output"] += time.perf_counter() - t0
         return self.finish()
 
     def _on_signal(self, signum, frame) -> None:
@@ -264,7 +274,11 @@ class Runner:
             st["accumulator"].add(self.profiles, sim.time)
             self._add_block(sim.time)
         if self.snapshot_every and (initial or c % self.snapshot_every == 0):
+            t0 = time.perf_counter()
             self._snapshot()
+            spent = time.perf_counter() - t0  # output, not measurement (the caller times both together)
+            self._clock["output"] += spent
+            self._clock["measurements"] -= spent
 
     def _add_block(self, time: float) -> None:
         """Add the current profiles to their block of the averaging window (see PROFILE_BLOCKS_MAX)."""
@@ -479,6 +493,7 @@ class Runner:
 
     def finish(self) -> dict:
         sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
+        self._clock["finish"] = time.perf_counter()
         self.write_series()
         acc = st["accumulator"]
         if acc.samples == 0:
@@ -513,6 +528,26 @@ class Runner:
 
             plot_run(self.out)
         return summary
+
+    def timing(self) -> dict:
+        """Where this invocation's wall clock went (s; a resumed run: since its resume), as LAMMPS's timing
+        breakdown at the end of a run: ``stepping`` (the kernels), ``rebuilds`` (the neighbour lists and the
+        forces after each; None on the GPU engine, which rebuilds on the device inside its stepping),
+        ``measurements`` (the time series, profiles, q6 and the regime tests after each chunk), ``output``
+        (checkpoints, snapshots and the files written so far, up to this summary; the plots after it are not
+        counted), ``other`` (the rest: progress and thermo lines, Python between chunks), with each one's
+        ``share`` of ``total``."""
+        c, sim = self._clock, self.sim
+        now = time.perf_counter()
+        total = now - c["start"]
+        gpu = sim.config.run.engine == "gpu"
+        rebuilds = None if gpu else sim.rebuild_time - c["rebuilds"]
+        stepping = sim.wall_time - c["wall"] - (rebuilds or 0.0)
+        output = c["output"] + (now - c["finish"] if "finish" in c else 0.0)
+        parts = {"stepping": stepping, "rebuilds": rebuilds, "measurements": c["measurements"], "output": output}
+        parts["other"] = total - sum(v for v in parts.values() if v is not None)
+        return {"total": total, **parts,
+                "share": {k: (v / total if total > 0 else None) if v is not None else None for k, v in parts.items()}}
 
     def summary(self) -> dict:
         sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
@@ -580,6 +615,7 @@ class Runner:
             "simulated_time": sim.time,
             "wall_time": sim.wall_time,
             "particle_steps_per_second": sim.n_mobile * sim.step / max(sim.wall_time, 1e-12),
+            "timing": self.timing(),
             "mean_velocity": mean["mean_velocity"],
             "final_mean_velocity": final["mean_velocity"],
             "final": final,
@@ -674,6 +710,9 @@ def _drive(runner: Runner, console: Console, quiet: bool) -> dict:
     console.print(
         f"done: {summary['regime']} ({summary['stop_reason']}), {runner.sim.step} steps in "
         f"{time.perf_counter() - t0:.1f} s, {speed} -> {runner.out}", highlight=False)
+    share = summary["timing"]["share"]
+    console.print("time: " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in share.items() if v is not None)
+                  + " (summary.json: timing)", highlight=False)
     return summary
 
 

@@ -80,6 +80,7 @@ class Simulation:
         self.plan: neighbors.SummationPlan | None = None
         self.rebuilds = 0
         self.wall_time = 0.0
+        self.rebuild_time = 0.0  # of wall_time, in this process: the rebuilds and the forces after them (s)
         self._gpu = self._gpu_engine()  # refuses a GPU run where none can run, before anything else
         self._rebuild()
         self._check_overlaps()
@@ -166,6 +167,7 @@ class Simulation:
         sim.step = state["step"]
         sim.rebuilds = state["rebuilds"]
         sim.wall_time = state["wall_time"]
+        sim.rebuild_time = 0.0  # this process's (not kept in checkpoints)
         sim.base_plane = True
         sim.rng = np.random.default_rng()
         sim.rng.bit_generator.state = state["rng"]
@@ -429,10 +431,12 @@ class Simulation:
             left -= done
             self.step += done
             if rebuild:
+                t0 = time.perf_counter()
                 self._rebuild()
                 # the orientations still owe the turn of the last step begun (see engine.run_steps)
                 self._compute_forces(self.dt, record=left == 0,
                                      turn=integrate.turn_mode(self.config.run.orientations, self.step - 1))
+                self.rebuild_time += time.perf_counter() - t0
 
     # ---- observation -------------------------------------------------------------------------------
     @property
