@@ -726,7 +726,7 @@ def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | Non
     resources.check_run(cfg)
     existing_run(out, overwrite)  # refuse before the (slow) set-up
     with console.status(f"placing {cfg.resolved().count} spheres and loading the kernels (the first run after "
-                        "an install compiles them: about a minute)", spinner="dots"):
+                        "an install compiles them: 3-4 minutes on 2 cores)", spinner="dots"):
         sim = Simulation(cfg)
     out = prepare_out(out, overwrite=overwrite)
     _banner(sim, console, "run")
