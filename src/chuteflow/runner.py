@@ -710,9 +710,9 @@ def _drive(runner: Runner, console: Console, quiet: bool) -> dict:
     console.print(
         f"done: {summary['regime']} ({summary['stop_reason']}), {runner.sim.step} steps in "
         f"{time.perf_counter() - t0:.1f} s, {speed} -> {runner.out}", highlight=False)
-    share = summary["timing"]["share"]
-    console.print("time: " + ", ".join(f"{k} {100 * v:.1f} %" for k, v in share.items() if v is not None)
-                  + " (summary.json: timing)", highlight=False)
+    tm = summary["timing"]
+    console.print("time: " + ", ".join(f"{k} {tm[k]:.3g} s ({100 * v:.1f} %)" for k, v in tm["share"].items()
+                                       if v is not None) + " (summary.json: timing)", highlight=False)
     return summary
 
 
