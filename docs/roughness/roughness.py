@@ -93,18 +93,26 @@ def iv(r: dict, k: str) -> str:
     return f"{g(r[k])} [{g(lo)}, {g(hi)}]" if lo is not None and math.isfinite(lo) else g(r[k])
 
 
+#: a step's outcome (``evidence.order``) in words
+WORDS = {-1: "lower", 1: "higher", 0: "not resolved at 95 %"}
+
+
+def slip_steps(series: list[dict]) -> list[int]:
+    """``evidence.order`` of the slip at each step from one case of ``series`` to the next."""
+    return [order(b["slip_lo"], b["slip_hi"], a["slip_lo"], a["slip_hi"]) for a, b in
+            zip(series, series[1:], strict=False)]
+
+
 def verdict(series: list[dict]) -> tuple[str, str]:
     """Does the slip fall at each step up in roughness (areal fraction)?"""
-    steps = [order(b["slip_lo"], b["slip_hi"], a["slip_lo"], a["slip_hi"]) for a, b in
-             zip(series, series[1:], strict=False)]
+    steps = slip_steps(series)
     if steps and all(o < 0 for o in steps):
         v = HOLDS
     elif any(o > 0 for o in steps):
         v = FAILS
     else:
         v = INCONCLUSIVE
-    words = {-1: "lower", 1: "higher", 0: "unresolved"}
-    return v, "; ".join(f"{a['label']} -> {b['label']}: {words[o]}" for a, b, o in
+    return v, "; ".join(f"{a['label']} -> {b['label']}: {WORDS[o]}" for a, b, o in
                         zip(series, series[1:], steps, strict=False))
 
 
@@ -138,12 +146,10 @@ def main(out: Path) -> None:
           f"**{v}** ({why}).")
     sizes = sorted((r for r in rows if r["ratio"] > 0.0 and r["coverage"] == 1.0), key=lambda r: r["ratio"])
     if len(sizes) > 1:
-        words = {-1: "lower", 1: "higher", 0: "not resolved at 95 %"}
-        steps = [order(b["slip_lo"], b["slip_hi"], a["slip_lo"], a["slip_hi"]) for a, b in
-                 zip(sizes, sizes[1:], strict=False)]
+        steps = slip_steps(sizes)
         print("\nBy the base spheres' size at full coverage (an observation, no claim of the paper): the basal "
               "slip " + " -> ".join(f"{iv(r, 'slip')} (d_base / d = {g(r['ratio'])})" for r in sizes) + ": "
-              + "; ".join(f"{g(a['ratio'])} -> {g(b['ratio'])}: {words[o]}" for a, b, o in
+              + "; ".join(f"{g(a['ratio'])} -> {g(b['ratio'])}: {WORDS[o]}" for a, b, o in
                           zip(sizes, sizes[1:], steps, strict=False)) + ".")
 
 

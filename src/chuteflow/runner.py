@@ -11,6 +11,7 @@ step 0, so a resumed run sees exactly the steps an uninterrupted one does.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 import math
@@ -157,8 +158,8 @@ class Runner:
     def __init__(self, sim: Simulation, out: Path, state: dict | None = None):
         self.sim = sim
         self.out = out
-        # wall clock of this invocation (s): measurements (observe, decide) and output (files), timed in the
-        # loop; the stepping and rebuilds from the Simulation's clocks, from these marks on (``timing``)
+        # wall clock of this invocation (s): measurements and output, each timed where it happens
+        # (``_clocked``); the stepping and rebuilds from the Simulation's clocks, from these marks on
         self._clock = {"start": time.perf_counter(), "wall": sim.wall_time, "rebuilds": sim.rebuild_time,
                        "measurements": 0.0, "output": 0.0}
         cfg, p = sim.config, sim.params
@@ -232,19 +233,17 @@ class Runner:
                 st["chunks"] += 1
                 if not np.isfinite(sim.pos).all():
                     raise ChuteflowError("the simulation became unstable (non-finite positions); reduce run.dt")
-                t0 = time.perf_counter()
                 self._observe()
-                self._decide()
-                self._clock["measurements"] += time.perf_counter() - t0
+                with self._clocked("measurements"):
+                    self._decide()
                 if progress is not None:
                     self._report(progress, task)
                 if st["chunks"] % THERMO_EVERY == 0 or st["finished"]:
                     self._thermo(progress)
                 if self.checkpoint_every and st["chunks"] % self.checkpoint_every == 0 and not st["finished"]:
-                    t0 = time.perf_counter()
-                    self.save_checkpoint()
-                    self.write_series()  # timeseries.nc can be opened (and plotted) while the run goes on
-                    self._clock["output"] += time.perf_counter() - t0
+                    with self._clocked("output"):
+                        self.save_checkpoint()
+                        self.write_series()  # timeseries.nc can be opened (and plotted) while the run goes on
                 if self._signal is None and _STOP[0] is not None:
                     self._signal = _STOP[0]
                 if self._signal is not None:
@@ -256,29 +255,35 @@ class Runner:
         finally:
             for s, h in old.items():
                 signal.signal(s, h)
-        t0 = time.perf_counter()
-        self.save_checkpoint()
-        self._clock["output"] += time.perf_counter() - t0
+        with self._clocked("output"):
+            self.save_checkpoint()
         return self.finish()
 
     def _on_signal(self, signum, frame) -> None:
         self._signal = signum
 
+    @contextlib.contextmanager
+    def _clocked(self, part: str):
+        """Add the wall clock of the block to ``part`` of this invocation's ``timing``."""
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self._clock[part] += time.perf_counter() - t0
+
     def _observe(self, initial: bool = False) -> None:
         sim, st = self.sim, self.state
-        snap = Snapshot.from_simulation(sim)
-        st["series"].record(**snap.series_args(), angle=self.angle)
         c = st["chunks"]
-        if st["steady_from"] is not None and c % self.profile_every == 0:
-            self._profile(snap)
-            st["accumulator"].add(self.profiles, sim.time)
-            self._add_block(sim.time)
+        with self._clocked("measurements"):
+            snap = Snapshot.from_simulation(sim)
+            st["series"].record(**snap.series_args(), angle=self.angle)
+            if st["steady_from"] is not None and c % self.profile_every == 0:
+                self._profile(snap)
+                st["accumulator"].add(self.profiles, sim.time)
+                self._add_block(sim.time)
         if self.snapshot_every and (initial or c % self.snapshot_every == 0):
-            t0 = time.perf_counter()
-            self._snapshot()
-            spent = time.perf_counter() - t0  # output, not measurement (the caller times both together)
-            self._clock["output"] += spent
-            self._clock["measurements"] -= spent
+            with self._clocked("output"):
+                self._snapshot()
 
     def _add_block(self, time: float) -> None:
         """Add the current profiles to their block of the averaging window (see PROFILE_BLOCKS_MAX)."""
@@ -547,7 +552,7 @@ class Runner:
         parts = {"stepping": stepping, "rebuilds": rebuilds, "measurements": c["measurements"], "output": output}
         parts["other"] = total - sum(v for v in parts.values() if v is not None)
         return {"total": total, **parts,
-                "share": {k: (v / total if total > 0 else None) if v is not None else None for k, v in parts.items()}}
+                "share": {k: v / total if v is not None and total > 0 else None for k, v in parts.items()}}
 
     def summary(self) -> dict:
         sim, st, cfg, p = self.sim, self.state, self.sim.config, self.sim.params
