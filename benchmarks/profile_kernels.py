@@ -86,19 +86,21 @@ def build_parts(sim, reps: int) -> dict:
     out["wrap_positions"] = timeit(lambda: nb.wrap_positions(pos, image, lx, ly), reps)
     out["cell_list"] = timeit(lambda: nb._cell_list(pos, cell_size, lx, ly), reps)
     cell, counts, members, ncx, ncy, ncz = nb._cell_list(pos, cell_size, lx, ly)
+    slot = nb._slots(members)
     old = sim.pairs
     cap = int(np.diff(old.row_start).max()) + 4
     out_j = np.empty((n, cap + 1), dtype=np.int32)
     found = np.zeros(n, dtype=np.int64)
-    out["scan (one pass)"] = timeit(lambda: nb._scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy,
-                                                     ncz, out_j, found), reps)
+    out["scan (one pass)"] = timeit(lambda: nb._scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx,
+                                                     ncy, ncz, out_j, found), reps)
     row_start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(found, out=row_start[1:])
-    pair_j = np.empty(int(row_start[-1]), dtype=np.int32)
-    pair_i = np.empty_like(pair_j)
-    gap = np.empty(pair_j.shape[0])
-    out["compact (rows sorted by gap)"] = timeit(lambda: nb._compact(out_j, row_start, pair_j, pair_i, pos, rad, lx, ly,
-                                                                     gap), reps)
+    raw_j = np.empty(int(found.sum()), dtype=np.int32)
+    out["transpose (rows by lower i)"] = timeit(lambda: nb._transpose(out_j, found, row_start, raw_j), reps)
+    pair_j = np.empty_like(raw_j)
+    pair_i = np.empty_like(raw_j)
+    gap = np.empty(pair_j.shape[0], dtype=np.float32)
+    out["compact (rows sorted by gap)"] = timeit(lambda: nb._compact(raw_j, row_start, pair_j, pair_i, pos, rad, lx,
+                                                                     ly, gap), reps)
     hist = np.zeros((pair_j.shape[0], nhist))
     touch = np.zeros(pair_j.shape[0], dtype=np.uint8)
     out["transfer_history"] = timeit(lambda: nb._transfer(row_start, pair_j, old.row_start, old.pair_j, old.history,

@@ -46,6 +46,27 @@ def test_half_list_equals_brute_force(rng, skin):
         assert np.diff(pl.row_start).max() > 16
 
 
+@pytest.mark.parametrize(("lx", "ly", "grid"), [(2.6, 2.6, (2, 2)), (3.9, 2.6, (3, 2)), (5.2, 3.9, (4, 3)),
+                                               (9.1, 7.8, (7, 6)), (3.9, np.inf, (3, 4)), (9.1, np.inf, (7, 4))])
+def test_the_half_stencil_finds_every_pair_once_on_any_grid(rng, lx, ly, grid):
+    """The scan visits the forward half of each sphere's stencil: on grids of 2, 3 and more periodic cells in
+    x and y (with 2 the next cell is also the previous one) and with y between walls, polydisperse and with
+    frozen spheres, the list is brute force's, each pair once, in rows by the lower index."""
+    n = 250
+    width = 6.0 if ly == np.inf else ly
+    pos = rng.uniform([0, 0, 0.0], [lx, width, 7.0], (n, 3))
+    rad = rng.uniform(0.3, 0.55, n)
+    frozen = pos[:, 2] < 1.0
+    skin = 0.2
+    assert neighbors._cell_list(pos, 2 * rad.max() + skin, lx, ly)[3:5] == grid  # cells in x and y
+    pl, _ = neighbors.build(pos, rad, frozen, skin, lx, ly, 3)
+    found = list(zip(pl.pair_i.tolist(), pl.pair_j.tolist(), strict=True))
+    assert len(set(found)) == len(found) == pl.size
+    assert set(found) == _brute(pos, rad, frozen, skin, lx, ly)
+    assert np.all(pl.pair_i < pl.pair_j) and np.all(np.diff(pl.pair_i) >= 0)
+    np.testing.assert_array_equal(pl.row_start, np.searchsorted(pl.pair_i, np.arange(n + 1)))
+
+
 @pytest.mark.parametrize("ny", [2, 7])  # y between walls: 2 cells (no stencil wrap) or several
 def test_an_aperiodic_y_lists_no_pair_across_it(rng, ny):
     """y of period inf (side walls): the list equals brute force without an image in y, so spheres near

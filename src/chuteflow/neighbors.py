@@ -183,77 +183,147 @@ def _periodic(c, n, periodic):
 
 
 @njit(cache=True, inline="always")
-def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, fi, lx, ly, out, k, cap):
-    """Candidates ``members[lo:hi]`` of i's row: each j > i within reach is written at ``out[i, k]`` and k
-    counts it.  No branch on the outcome (a third of the candidates pass, at random): the slot is written
-    anyway and k advances by the test's truth value.  Column ``cap`` of ``out`` takes the writes past the
-    capacity (the row is then scanned again, wider)."""
+def _forward(c, n, periodic):
+    """The cell after c in a direction of n cells for the forward half of the stencil, or -1 where it has
+    none: beyond the end of an aperiodic direction, and with 2 periodic cells from cell 1 (whose next cell,
+    0, is also its previous one: the pairs between the two are found from cell 0 alone)."""
+    if c + 1 < n:
+        return c + 1 if (n >= 3 or not periodic or c == 0) else -1
+    return 0 if (periodic and n >= 3) else -1
+
+
+@njit(cache=True, inline="always")
+def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly, out, k, cap):
+    """Candidates ``members[lo:hi]`` of sphere i: each j within reach is written at ``out[i, k]`` and k counts
+    it.  No branch on the outcome (a third of the candidates pass, at random): the slot is written anyway and
+    k advances by the test's truth value.  Column ``cap`` of ``out`` takes the writes past the capacity (the
+    scan then runs again, wider).  The reach is (r_a + s) + r_b with a the lower index of the two, whichever
+    sphere finds the pair: the same number, bit for bit, as a scan of rows by the lower index.  Unsigned
+    indices spare numba's negative-index wrap on every access (0.89 against 1.20 ms a scan of 4,000
+    spheres)."""
     for m in range(lo, hi):
-        j = members[m]
+        j = np.uint64(members[np.uint64(m)])
         dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
         dz = pos[j, 2] - zi
-        cut = ri + rad[j]
-        ok = (j > i) & (dx * dx + dy * dy + dz * dz < cut * cut) & (not (fi & frozen[j]))
-        out[i, min(k, cap)] = j
+        rj = rad[j]
+        cut = (ri + skin + rj) if i < j else (rj + skin + ri)
+        ok = (dx * dx + dy * dy + dz * dz < cut * cut) & (not (fi & frozen[j]))
+        out[i, np.uint64(min(k, cap))] = j
         k += ok
     return k
 
 
+@njit(cache=True, inline="always")
+def _take_cells(i, row, cx, inner, sx, ncx, counts, members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+                out, k, cap):
+    """The candidates of the cells cx - 1, cx, cx + 1 of one row of cells (``row``: the row's first cell):
+    one run of ``members`` away from the periodic seam (``inner``), else cell by cell."""
+    if inner:
+        return _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, skin,
+                     fi, lx, ly, out, k, cap)
+    for ox in sx:
+        c = row + _periodic(cx + ox, ncx, True)
+        k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly, out, k,
+                  cap)
+    return k
+
+
+@njit(cache=True)
+def _slots(members):
+    """Each sphere's position in ``members`` (its cell's run, in increasing index)."""
+    slot = np.empty(members.shape[0], dtype=np.int64)
+    for m in range(members.shape[0]):
+        slot[members[m]] = m
+    return slot
+
+
 @njit(cache=True, parallel=True)
-def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found):
-    """Neighbours j > i of every i into ``out[i, :found[i]]`` (``found`` may exceed the capacity,
-    ``out.shape[1] - 1``).
+def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found):
+    """The neighbours of every sphere i in the forward half of its stencil into ``out[i, :found[i]]``
+    (``found`` may exceed the capacity, ``out.shape[1] - 1``): the 9 cells of the layer above, the 3 of the
+    next row in its own layer, the spheres after i in its own cell and the next cell in x.  Every pair is
+    found once, by one of its two spheres (either index first); :func:`_transpose` files it under the lower.
+    Half the candidates of the full 27-cell stencil (0.89 against 1.94 ms a scan of the 4,000-sphere Walton
+    column, AMD EPYC, 1 thread).
 
     Cells are numbered x fastest, so the three x-neighbours of a cell away from the periodic seam are one
-    run of ``members``: nine runs per sphere instead of 27 cells (the scan's short loops were its cost).
+    run of ``members`` (and a sphere's successors in its cell run on into the next cell): five runs per
+    sphere (the scan's short loops were its cost).
     """
     n = pos.shape[0]
     cap = out.shape[1] - 1  # the last column is scratch (see _take)
     sx = _stencil(ncx)
     py = ly < math.inf
     sy = _stencil(ncy) if py else np.array([-1, 0, 1])
-    for i in prange(n):
+    for i_ in prange(n):
+        i = np.uint64(i_)
         k = 0
         xi = pos[i, 0]
         yi = pos[i, 1]
         zi = pos[i, 2]
-        ri = rad[i] + skin
+        ri = rad[i]
         fi = frozen[i]
         cx = cell[i, 0]
         cy = cell[i, 1]
         cz = cell[i, 2]
         inner = ncx >= 3 and 0 < cx < ncx - 1
-        for oz in range(-1, 2):
-            iz = cz + oz
-            if iz < 0 or iz >= ncz:
-                continue
+        if cz + 1 < ncz:  # the layer above: all nine cells
             for oy in sy:
                 cyy = _periodic(cy + oy, ncy, py)
-                if cyy < 0:
-                    continue
-                row = (iz * ncy + cyy) * ncx
-                if inner:
-                    k = _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi,
-                              ri, fi, lx, ly, out, k, cap)
-                else:
-                    for ox in sx:
-                        c = row + _periodic(cx + ox, ncx, True)
-                        k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, fi, lx,
-                                  ly, out, k, cap)
+                if cyy >= 0:
+                    k = _take_cells(i, ((cz + 1) * ncy + cyy) * ncx, cx, inner, sx, ncx, counts, members, pos, rad,
+                                    frozen, xi, yi, zi, ri, skin, fi, lx, ly, out, k, cap)
+        cyy = _forward(cy, ncy, py)
+        if cyy >= 0:  # the next row of this layer: three cells
+            k = _take_cells(i, (cz * ncy + cyy) * ncx, cx, inner, sx, ncx, counts, members, pos, rad, frozen, xi,
+                            yi, zi, ri, skin, fi, lx, ly, out, k, cap)
+        row = (cz * ncy + cy) * ncx
+        after = slot[i] + 1
+        if inner:  # the spheres after i in its cell, and the next cell
+            k = _take(i, after, counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+                      out, k, cap)
+        else:
+            k = _take(i, after, counts[row + cx + 1], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+                      out, k, cap)
+            cxx = _forward(cx, ncx, True)
+            if cxx >= 0:
+                c = row + cxx
+                k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+                          out, k, cap)
         found[i] = k
 
 
+@njit(cache=True)
+def _transpose(out, found, row_start, raw_j):
+    """The scan's pairs filed under their lower index: ``row_start`` (CSR) and the higher index of each in
+    ``raw_j``, rows unsorted (serial: two sweeps of the pairs, ~8 ns per pair)."""
+    n = found.shape[0]
+    row_start[:] = 0
+    for i in range(n):
+        for q in range(found[i]):
+            row_start[min(i, out[i, q]) + 1] += 1
+    for a in range(n):
+        row_start[a + 1] += row_start[a]
+    fill = row_start[:-1].copy()
+    for i in range(n):
+        for q in range(found[i]):
+            j = out[i, q]
+            a = min(i, j)
+            raw_j[fill[a]] = i + j - a
+            fill[a] += 1
+
+
 @njit(cache=True, parallel=True)
-def _compact(out, row_start, pair_j, pair_i, pos, rad, lx, ly, gap):
-    """Rows into CSR, each sorted by the gap |x_j - x_i| - r_i - r_j (then by j): a canonical order in which
-    the pairs in contact come first.  It paid (7 %) when the force kernel walked rows with a branch on
-    contact; the two-pass kernel no longer depends on it (the sort costs ~0.5 ns per sphere-step, amortised),
-    and the order of the pairs fixes each sphere's order of summation."""
-    for i in prange(out.shape[0]):
+def _compact(raw_j, row_start, pair_j, pair_i, pos, rad, lx, ly, gap):
+    """Each row sorted by the gap |x_j - x_i| - r_i - r_j (then by j): a canonical order, whatever the order
+    the scan found the pairs in, in which the pairs in contact come first.  It paid (7 %) when the force
+    kernel walked rows with a branch on contact; the two-pass kernel no longer depends on it (the sort costs
+    ~0.5 ns per sphere-step, amortised), and the order of the pairs fixes each sphere's order of summation."""
+    for i in prange(row_start.shape[0] - 1):
         base = row_start[i]
         end = row_start[i + 1]
         for q in range(base, end):
-            j = out[i, q - base]
+            j = raw_j[q]
             dx, dy, dz = separation(pos, i, j, lx, ly)
             g = math.sqrt(dx * dx + dy * dy + dz * dz) - rad[i] - rad[j]
             r = q
@@ -333,22 +403,25 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     n = pos.shape[0]
     cell_size = 2.0 * float(rad.max()) + skin if n else skin
     cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
+    slot = _slots(members)
     found = np.zeros(n, dtype=np.int64)
     while True:
         out = np.empty((n, cap + 1), dtype=np.int32)
-        _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, ncx, ncy, ncz, out, found)
+        _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found)
         most = int(found.max()) if n else 0
         if most <= cap:
             break
         cap = most
-    del cell, counts, members
-    row_start = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(found, out=row_start[1:])
-    npairs = int(row_start[-1])
+    del cell, counts, members, slot
+    npairs = int(found.sum())
+    row_start = np.empty(n + 1, dtype=np.int64)
+    raw_j = np.empty(npairs, dtype=np.int32)
+    _transpose(out, found, row_start, raw_j)
+    del out
     pair_j = np.empty(npairs, dtype=np.int32)
     pair_i = np.empty(npairs, dtype=np.int32)
     gap = np.empty(npairs, dtype=np.float32)  # float32: 4 B per pair
-    _compact(out, row_start, pair_j, pair_i, pos, rad, lx, ly, gap)
+    _compact(raw_j, row_start, pair_j, pair_i, pos, rad, lx, ly, gap)
     return row_start, pair_i, pair_j, gap, (ncx, ncy, ncz)
 
 
