@@ -839,12 +839,19 @@ def _walton_chunk(buf, pn, pt, m, dt_disp):
         buf[_DPAR * S + q] = d_par
         buf[_LIM * S + q] = limit
         buf[_FP * S + q] = fabs
-    for q in range(m):
-        base = buf[_ROW * S + q] != 0.0
-        t_mag = buf[_TM * S + q]
-        k0 = k01 if base else k00
-        buf[_KT * S + q] = k0 if t_mag <= 0.0 else walton.stiffness(
-            k0, ga1 if base else ga0, t_mag, buf[_TS * S + q], buf[_LIM * S + q], buf[_DIR * S + q] > 0.0)
+    if ga0 == walton.ONE_THIRD and ga1 == walton.ONE_THIRD:  # the default gamma, vectorised (stiffness_one_third)
+        for q in range(CHUNK):
+            k0 = k01 if buf[_ROW * S + q] != 0.0 else k00
+            kt = walton.stiffness_one_third(k0, buf[_TM * S + q], buf[_TS * S + q], buf[_LIM * S + q],
+                                            buf[_DIR * S + q] > 0.0)
+            buf[_KT * S + q] = k0 if buf[_TM * S + q] <= 0.0 else kt
+    else:
+        for q in range(m):
+            base = buf[_ROW * S + q] != 0.0
+            t_mag = buf[_TM * S + q]
+            k0 = k01 if base else k00
+            buf[_KT * S + q] = k0 if t_mag <= 0.0 else walton.stiffness(
+                k0, ga1 if base else ga0, t_mag, buf[_TS * S + q], buf[_LIM * S + q], buf[_DIR * S + q] > 0.0)
     for q in range(CHUNK):
         base = buf[_ROW * S + q] != 0.0
         kx = buf[_KX * S + q]

@@ -30,10 +30,12 @@ import math
 import numpy as np
 from numba import njit
 
+from .cube_root import cube_root
+
 NAME = "walton"
 HISTORY = 6  # Tx, Ty, Tz, T*, F_N(previous), direction
 VECTOR_COLUMNS = (0, 1, 2)
-_ONE_THIRD = 1.0 / 3.0
+ONE_THIRD = 1.0 / 3.0
 
 
 def parameters(species) -> np.ndarray:
@@ -56,9 +58,22 @@ def stiffness(k0, gamma, t, t_star, limit, increasing):
         return 0.0
     if base >= 1.0:
         return k0
-    if gamma == _ONE_THIRD:  # the default: a cube root costs half of a general power
+    if gamma == ONE_THIRD:  # the default: a cube root costs half of a general power
         return k0 * np.cbrt(base)
     return k0 * base**gamma
+
+
+@njit(cache=True, inline="always")
+def stiffness_one_third(k0, t, t_star, limit, increasing):
+    """:func:`stiffness` for gamma = 1/3 (the default), value for value, in a form a loop vectorises: both
+    directions' ratios evaluated and the case selected, the cube root :func:`cube_root.cube_root`'s
+    (libm's ``cbrt``, bit for bit): the same result for every finite input."""
+    den = limit - t_star if increasing else limit + t_star
+    num = t - t_star if increasing else t_star - t
+    base = 1.0 - num / den
+    root = k0 * cube_root(base)
+    inside = root if base < 1.0 else k0
+    return inside if (den > 0.0 and base > 0.0) else 0.0
 
 
 @njit(cache=True, inline="always")
