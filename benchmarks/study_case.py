@@ -19,6 +19,11 @@ summary's ``timing`` (the runner times the time series, profiles, q6 and regime 
 output files, the rebuilds and the stepping apart); the set-up (placing the spheres, the first list) is
 the case's wall time before its runner starts.
 
+A sphere's cost is mostly its contacts', so each line also gives the contacts per sphere of both beds (the
+case's at its end) and the ratio per contact-step, (rate x contacts per sphere) case / bench: the study's
+deep beds carry twice the bench bed's contacts per sphere (2.05 against 0.97 at 4,000 spheres), which the
+per-particle ratio, issue 15's measure, charges to the engine.
+
 The case's start is a loose column collapsing onto the plane, where rebuilds are most frequent, so a short
 ``--duration`` understates its steady rate; the bench bed is a settled flow at 1 sqrt(g d), slower in d per
 step than a study case (2-4 m/s is 20-40 sqrt(g d)), so its rebuilds are ~10x rarer.
@@ -40,6 +45,12 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 
+def contacts_per_sphere(sim) -> float:
+    """Pairs in contact per sphere at the simulation's current positions (the touch flags of a force pass)."""
+    sim._compute_forces(sim.dt, record=False)
+    return float(sim.pairs.touch.sum()) / sim.pos.shape[0]
+
+
 def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
     from chuteflow.reproduce.walton1993.study import FULL, start_velocity, study_spec
     from chuteflow.runner import run_case
@@ -58,8 +69,10 @@ def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
     s = run_case(cfg, out, quiet=True)
     wall = time.perf_counter() - t
     n, steps = s["particles"], s["steps"]
-    rebuilds = checkpoint.load(out / "checkpoint.h5")[0].rebuilds
+    end = checkpoint.load(out / "checkpoint.h5")[0]
+    rebuilds = end.rebuilds
     return dict(label=case.label, n=n, steps=steps, stepping=s["wall_time"], wall=wall,
+                contacts=contacts_per_sphere(end),
                 rate_stepping=n * steps / s["wall_time"], rate_total=n * steps / wall,
                 outside=1.0 - s["wall_time"] / wall, rebuild_every=steps / max(rebuilds, 1), timing=s["timing"],
                 fixed=wall - s["timing"]["total"])
@@ -77,7 +90,8 @@ def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
     t = time.perf_counter()
     sim.run(steps=steps)
     wall = time.perf_counter() - t
-    return dict(n=sim.n_mobile, rate=sim.n_mobile * steps / wall, rebuild_every=steps / max(sim.rebuilds - r0, 1))
+    return dict(n=sim.n_mobile, rate=sim.n_mobile * steps / wall, rebuild_every=steps / max(sim.rebuilds - r0, 1),
+                contacts=contacts_per_sphere(sim))
 
 
 def steady_rates(path: Path, skins: list[float], steps: int) -> list[dict]:
@@ -100,7 +114,7 @@ def steady_rates(path: Path, skins: list[float], steps: int) -> list[dict]:
         n = sim.pos.shape[0]
         rows.append(dict(skin=skin, n=n, model=sim.config.contact.normal, rate=n * steps / wall,
                          rebuild_every=steps / max(sim.rebuilds - r0, 1), pairs=sim.pairs.size / n,
-                         velocity=sim.mean_velocity()))
+                         velocity=sim.mean_velocity(), contacts=contacts_per_sphere(sim)))
     return rows
 
 
@@ -125,8 +139,10 @@ def main(argv: list[str] | None = None) -> int:
         for r in rows:
             print(f"{args.steady}: {r['n']} spheres at {r['velocity']:.3g} (mean velocity), skin {r['skin']:g} d: "
                   f"{r['rate']:.3g} particle-steps/s, a rebuild every {r['rebuild_every']:.1f} steps, "
-                  f"{r['pairs']:.2f} listed pairs per sphere; bench bed ({b['n']} spheres, {model}) {b['rate']:.3g}: "
-                  f"case / bench = {r['rate'] / b['rate']:.2f} (target >= 0.8)", flush=True)
+                  f"{r['pairs']:.2f} listed pairs and {r['contacts']:.2f} contacts per sphere; bench bed ({b['n']} "
+                  f"spheres, {model}, {b['contacts']:.2f} contacts per sphere) {b['rate']:.3g}: case / bench = "
+                  f"{r['rate'] / b['rate']:.2f} (target >= 0.8); per contact-step "
+                  f"{r['rate'] * r['contacts'] / (b['rate'] * b['contacts']):.2f}", flush=True)
         return 0
     from chuteflow.reproduce.walton1993.study import FULL, study_spec
     from chuteflow.sweep import estimate_seconds
@@ -148,7 +164,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"{100 * sh['measurements']:.1f} % (target <= 10 %); the run's timing: stepping "
                   f"{100 * sh['stepping']:.1f} %, rebuilds {100 * sh['rebuilds']:.1f} %, output "
                   f"{100 * sh['output']:.1f} % ({tm['output']:.2f} s), other {100 * sh['other']:.1f} %; set-up "
-                  f"{c['fixed']:.2f} s", flush=True)
+                  f"{c['fixed']:.2f} s; contacts per sphere at the end {c['contacts']:.2f} (bench bed "
+                  f"{b['contacts']:.2f}): per contact-step at the end's density, case / bench = "
+                  f"{c['rate_total'] * c['contacts'] / (b['rate'] * b['contacts']):.2f}", flush=True)
     measured = sorted((c["n"], c["rate_total"]) for _, c, _ in rows)
     total, cases = 0.0, 0
     for case in study_spec(FULL).expand():
