@@ -768,12 +768,14 @@ def _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b):
             buf[_FP * S + c] = hist[p, c3 + 1]
             buf[_DIR * S + c] = hist[p, c3 + 2]
         _walton_chunk(buf, prm.pn, prm.pt, m, dt_disp)
-        for c in range(m):
-            p = np.uint64(contact_pair[q0 + c])
-            if record:
+        if record:  # a loop of its own, as in _linear_block
+            for c in range(m):
+                p = np.uint64(contact_pair[q0 + c])
                 pf[p, 0] = buf[_FX * S + c]
                 pf[p, 1] = buf[_FY * S + c]
                 pf[p, 2] = buf[_FZ * S + c]
+        for c in range(m):
+            p = np.uint64(contact_pair[q0 + c])
             hist[p, 0] = buf[_AM * S + c]
             hist[p, _WC] = buf[_SX * S + c]
             hist[p, _WC + 1] = buf[_SY * S + c]
@@ -858,7 +860,7 @@ def _walton_chunk(buf, pn, pt, m, dt_disp):
         ky = buf[_KY * S + q]
         kz = buf[_KZ * S + q]
         fn = buf[_FN * S + q]
-        tx, ty, tz, dtan, t_star, f_prev, direction = walton.load(
+        tx, ty, tz, dtan, t_star, _, direction = walton.load(  # its F_N' is |F_N|, stored at _FP above
             k01 if base else k00, buf[_KT * S + q], buf[_UX * S + q], buf[_UY * S + q], buf[_UZ * S + q],
             buf[_DSX * S + q], buf[_DSY * S + q], buf[_DSZ * S + q], buf[_SX * S + q], buf[_SY * S + q],
             buf[_SZ * S + q], buf[_TM * S + q], buf[_TS * S + q], buf[_DIR * S + q], buf[_DPAR * S + q],
@@ -867,7 +869,6 @@ def _walton_chunk(buf, pn, pt, m, dt_disp):
         buf[_SY * S + q] = ty
         buf[_SZ * S + q] = tz
         buf[_TS * S + q] = t_star
-        buf[_FP * S + q] = f_prev
         buf[_DIR * S + q] = direction
         buf[_DT * S + q] = dtan
         buf[_CX * S + q] = ky * tz - kz * ty
