@@ -8,7 +8,7 @@ contact costs.  :func:`cube_root` runs the same arithmetic as GNU libc's double 
 u ~ x_m^(1/3); one Halley step u (u^3 + 2 x_m) / (2 u^3 + x_m); times 2^(r/3) for r = e mod 3 and
 2^(e div 3), division truncated as C's) with the exponent taken apart by bit casts: 3.8 ns per value, four
 to an AVX2 instruction.  The polynomial's coefficients are glibc's, so that the result is libm's, not just
-as accurate (up to 3.3 ulp, measured); ``tests/contact/test_cube_root.py`` compares the two on 12 million
+as accurate (up to 3.3 ulp, measured); ``tests/contact/test_cube_root.py`` compares the two on 7.5 million
 values where the C library is glibc.
 
 Compiled with ``fastmath=False`` stated: a callee without its own setting inherits its caller's flags in
