@@ -802,10 +802,12 @@ _WALTON_COLUMNS = _COLUMNS + 17
 def _walton_chunk(buf, pn, pt, m, dt_disp):
     """``walton-braun`` + ``walton`` for the CHUNK contacts of a chunk's scratch, in three loops: the geometry
     (``_chunk_geometry``), the normal force and ``walton.project`` (vectorised: square roots and divisions of
-    four contacts per instruction); Eq. (1)'s ``walton.stiffness`` for the first ``m`` (its cube root or power
-    is a libm call, which no loop around it vectorises); ``walton.load`` (vectorised).  The parameters are
-    row 0 or 1 of ``pn``/``pt`` by the contact's ``_ROW`` (as ``_linear_chunk``).  The arithmetic of
-    ``dispatch.contact``'s call of the same functions, value for value."""
+    four contacts per instruction); Eq. (1)'s stiffness: at the default gamma = 1/3 vectorised
+    (``walton.stiffness_one_third``, whose ``cube_root`` is libm's ``cbrt`` bit for bit: 23 -> 3.9 ns a
+    contact), at any other gamma ``walton.stiffness`` for the first ``m`` (a general power is a libm call, which
+    no loop around it vectorises); ``walton.load`` (vectorised).  The parameters are row 0 or 1 of
+    ``pn``/``pt`` by the contact's ``_ROW`` (as ``_linear_chunk``).  The arithmetic of ``dispatch.contact``'s
+    call of the same functions, value for value."""
     S = STRIDE
     k10, k20, ls0, k00, mu0, ga0 = pn[0, 0], pn[0, 1], pn[0, 2], pt[0, 0], pt[0, 1], pt[0, 2]
     k11, k21, ls1, k01, mu1, ga1 = pn[1, 0], pn[1, 1], pn[1, 2], pt[1, 0], pt[1, 1], pt[1, 2]
