@@ -20,9 +20,10 @@ output files, the rebuilds and the stepping apart); the set-up (placing the sphe
 the case's wall time before its runner starts.
 
 A sphere's cost is mostly its contacts', so each line also gives the contacts per sphere of both beds (the
-case's at its end) and the ratio per contact-step, (rate x contacts per sphere) case / bench: the study's
-deep beds carry twice the bench bed's contacts per sphere (2.05 against 0.97 at 4,000 spheres), which the
-per-particle ratio, issue 15's measure, charges to the engine.
+case's at its end, the bench bed's at its start and end) and, with ``--steady``, the ratio per contact-step,
+(rate x contacts per sphere) case / bench: the study's deep beds carry twice the bench bed's contacts per
+sphere (2.10 against 1.06 at 4,000 spheres, the case at 2.5 s), which the per-particle ratio, issue 15's
+measure, charges to the engine.
 
 The case's start is a loose column collapsing onto the plane, where rebuilds are most frequent, so a short
 ``--duration`` understates its steady rate; the bench bed is a settled flow at 1 sqrt(g d), slower in d per
@@ -86,12 +87,13 @@ def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
     bed = _beds.tile(unit, tx, ty, order="random")
     sim = _beds.start(_beds.bed_config(bed, model=model, threads=1), bed)
     sim.run(steps=20)
+    first = contacts_per_sphere(sim)
     r0 = sim.rebuilds
     t = time.perf_counter()
     sim.run(steps=steps)
     wall = time.perf_counter() - t
     return dict(n=sim.n_mobile, rate=sim.n_mobile * steps / wall, rebuild_every=steps / max(sim.rebuilds - r0, 1),
-                contacts=contacts_per_sphere(sim))
+                contacts=contacts_per_sphere(sim), contacts_first=first)
 
 
 def steady_rates(path: Path, skins: list[float], steps: int) -> list[dict]:
@@ -165,8 +167,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"{100 * sh['stepping']:.1f} %, rebuilds {100 * sh['rebuilds']:.1f} %, output "
                   f"{100 * sh['output']:.1f} % ({tm['output']:.2f} s), other {100 * sh['other']:.1f} %; set-up "
                   f"{c['fixed']:.2f} s; contacts per sphere at the end {c['contacts']:.2f} (bench bed "
-                  f"{b['contacts']:.2f}): per contact-step at the end's density, case / bench = "
-                  f"{c['rate_total'] * c['contacts'] / (b['rate'] * b['contacts']):.2f}", flush=True)
+                  f"{b['contacts_first']:.2f} at its start, {b['contacts']:.2f} at its end: its flow evolves over a "
+                  f"long run; --steady compares developed states)", flush=True)
     measured = sorted((c["n"], c["rate_total"]) for _, c, _ in rows)
     total, cases = 0.0, 0
     for case in study_spec(FULL).expand():
