@@ -47,8 +47,9 @@ sys.path.insert(0, str(HERE))
 
 
 def contacts_per_sphere(sim) -> float:
-    """Pairs in contact per sphere at the simulation's current positions (the touch flags of a force pass)."""
-    sim._compute_forces(sim.dt, record=False)
+    """Touching pairs per sphere at the last step run (the touch flags its distance pass set: the pairs the
+    kernel evaluates, unloaded Walton-Braun contacts with zero force included; no force pass of its own,
+    which would advance the springs of a bed about to be timed)."""
     return float(sim.pairs.touch.sum()) / sim.pos.shape[0]
 
 
@@ -72,6 +73,7 @@ def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
     n, steps = s["particles"], s["steps"]
     end = checkpoint.load(out / "checkpoint.h5")[0]
     rebuilds = end.rebuilds
+    end.run(steps=1)  # a loaded table's touch flags are inferred from its history (this copy is thrown away)
     return dict(label=case.label, n=n, steps=steps, stepping=s["wall_time"], wall=wall,
                 contacts=contacts_per_sphere(end),
                 rate_stepping=n * steps / s["wall_time"], rate_total=n * steps / wall,
