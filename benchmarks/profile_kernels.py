@@ -58,14 +58,14 @@ def kernel_args(sim):
     ids = (m.normal.id, m.tangential.id, m.normal.history, m.history, m.rolling.id)
     gx, gy, gz = p.gravity
     turn = 1 if sim.config.run.orientations else 0
-    frame = skin.skin_check(sim.drift, sim.dt, sim.reach, sim.params.skin)[0]  # the run's frame, a step on
+    frame = skin.skin_check(sim.drift, sim.dt, sim.reach, sim.check_skin)[0]  # the run's frame, a step on
     kd = (sim.pos, sim.vel, sim.omg, sim.force, sim.torque, sim.mass, sim.reciprocal, sim.frozen, gx, gy, gz,
-          sim.dt, sim.x_ref, frame, sim.energy)
+          sim.dt, sim.x_ref, frame, sim.energy, sim.skin_scale)
     sph, tab, plan, wal, prm = sim._kernel_state()
     pf = ids + (sph, tab, plan, prm, sim.dt, sim.dt, False, turn)
 
     def ga(kick):
-        return ids + (sph, plan, wal, prm, sim.dt, sim.dt, kick, gx, gy, gz, frame)
+        return ids + (sph, plan, wal, prm, sim.dt, sim.dt, kick, gx, gy, gz, frame, sim.skin_scale)
 
     return ids, kd, pf, ga(False), ga(True)
 
@@ -78,9 +78,9 @@ def build_parts(sim, reps: int) -> dict:
 
     p = sim.params
     pos, rad, frozen = sim.pos, sim.radius, sim.frozen
-    skin, lx, ly, nhist = p.skin, p.length, p.width, sim.model.history
+    skins, lx, ly, nhist = sim.skins, p.length, p.width, sim.model.history
     n = pos.shape[0]
-    cell_size = 2.0 * float(rad.max()) + skin
+    cell_size = 2.0 * float(rad.max()) + float(skins.max())
     out = {}
     image = sim.image.copy()
     out["wrap_positions"] = timeit(lambda: nb.wrap_positions(pos, image, lx, ly), reps)
@@ -91,7 +91,7 @@ def build_parts(sim, reps: int) -> dict:
     cap = int(np.diff(old.row_start).max()) + 4
     out_j = np.empty((n, cap + 1), dtype=np.int32)
     found = np.zeros(n, dtype=np.int64)
-    out["scan (one pass)"] = timeit(lambda: nb._scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx,
+    out["scan (one pass)"] = timeit(lambda: nb._scan(pos, rad, frozen, skins, lx, ly, cell, counts, members, slot, ncx,
                                                      ncy, ncz, out_j, found), reps)
     row_start = np.zeros(n + 1, dtype=np.int64)
     raw_j = np.empty(int(found.sum()), dtype=np.int32)
@@ -107,7 +107,7 @@ def build_parts(sim, reps: int) -> dict:
                                                           old.touch, hist, touch, gap), reps)
     nblocks = sim.plan.block_start.size - 1
     out["blocks and cross slots"] = timeit(lambda: nb._cross(n, nblocks, row_start, pair_j), reps)
-    out["neighbors.build (all)"] = timeit(lambda: nb.build(pos, rad, frozen, skin, lx, ly, nhist, old,
+    out["neighbors.build (all)"] = timeit(lambda: nb.build(pos, rad, frozen, skins, lx, ly, nhist, old,
                                                            sim.block_axis), reps)
     return out
 
@@ -188,7 +188,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def steps(k):
         eng.run_steps(k, *work._kernel_state(), gx, gy, gz, work.dt, work.drift, work.since, never, work.reach,
-                      False, work.config.run.orientations, work.step)
+                      False, work.config.run.orientations, work.step, work.skin_scale)
 
     t_step = timeit(lambda: steps(10), max(5, args.reps // 3)) / 10
     amort = t_rebuild * rebuilds / args.steps

@@ -2,7 +2,8 @@
 
     python benchmarks/study_case.py                    # depths 5, 10, 20 per d^2 (500, 1,000, 2,000 spheres)
     python benchmarks/study_case.py --depths 5,40 --duration 0.2 --workers 2
-    python benchmarks/study_case.py --steady RUN/checkpoint.h5 --skins 0.1,0.2,0.4   # a developed flow
+    python benchmarks/study_case.py --steady RUN/checkpoint.h5 --skins 0.1,0.2,0.4a   # a developed flow
+    python benchmarks/study_case.py --depths 20,40 --adaptive 0.4   # per-sphere skins, 0.4 d the largest
 
 For each depth, one process runs (1) the study's own case (``reproduce.walton1993.study_spec(FULL)`` settings
 in Walton's 10 d cell: walton-braun + walton, its start velocity, skin, dt = t_c/100, every default
@@ -31,7 +32,9 @@ step than a study case (2-4 m/s is 20-40 sqrt(g d)), so its rebuilds are ~10x ra
 
 ``--steady CHECKPOINT`` measures a developed flow instead: the state of a run's checkpoint (e.g. a deep study
 case after its start) stepped ``--steps`` steps at each Verlet skin of ``--skins`` (diameters; the physics is
-the same at every skin, the bits are not), against the bench bed of its model's count.
+the same at every skin, the bits are not), against the bench bed of its model's count; a skin ending in ``a``
+(``0.4a``) is per-sphere (``neighbors.adaptive``, that skin for the fastest layer, skin_min = skin / 8).
+``--adaptive S`` runs the study cases so (``neighbors.adaptive = true``, ``neighbors.skin`` = S d).
 """
 
 from __future__ import annotations
@@ -53,7 +56,7 @@ def contacts_per_sphere(sim) -> float:
     return float(sim.pairs.touch.sum()) / sim.pos.shape[0]
 
 
-def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
+def study_case_rate(depth: float, duration: float, tmp: Path, adaptive: float | None = None) -> dict:
     from chuteflow.reproduce.walton1993.study import FULL, start_velocity, study_spec
     from chuteflow.runner import run_case
 
@@ -64,7 +67,10 @@ def study_case_rate(depth: float, duration: float, tmp: Path) -> dict:
                 and c.overrides.get("init.mean_velocity") == start_velocity(depth) and "seed=" not in c.label)
     # Walton's 10 d cell at every depth (the study runs its deepest beds in a 5 d cell)
     cfg = case.config.with_overrides([f"run.duration={duration}", "run.stop_early=false", "run.threads=1",
-                                      "chute.length=0.01", "chute.width=0.01"])
+                                      "chute.length=0.01", "chute.width=0.01"]
+                                     + ([] if adaptive is None else
+                                        ["neighbors.adaptive=true",
+                                         f"neighbors.skin={adaptive * case.config.particles.diameter!r}"]))
     out = tmp / f"case-{depth:g}"
     out.parent.mkdir(parents=True, exist_ok=True)
     t = time.perf_counter()
@@ -98,8 +104,9 @@ def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
                 contacts=contacts_per_sphere(sim), contacts_first=first)
 
 
-def steady_rates(path: Path, skins: list[float], steps: int) -> list[dict]:
-    """A checkpoint's state stepped at each skin (diameters), from the same start each time."""
+def steady_rates(path: Path, skins: list[str], steps: int) -> list[dict]:
+    """A checkpoint's state stepped at each skin (diameters; ``a`` after it: per-sphere skins), from the same
+    start each time."""
     import dataclasses
 
     from chuteflow.io import checkpoint
@@ -107,7 +114,9 @@ def steady_rates(path: Path, skins: list[float], steps: int) -> list[dict]:
     rows = []
     for skin in skins:
         sim = checkpoint.load(path)[0]
-        sim.params = dataclasses.replace(sim.params, skin=skin * sim.config.particles.diameter)
+        adaptive = skin.endswith("a")
+        s = float(skin.rstrip("a")) * sim.config.particles.diameter
+        sim.params = dataclasses.replace(sim.params, skin=s, adaptive=adaptive, skin_min=s / 8 if adaptive else s)
         sim._rebuild()
         sim._compute_forces(sim.dt)
         sim.run(steps=200)
@@ -128,8 +137,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=0.3, help="simulated seconds of each study case")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--steady", type=Path, default=None, help="a run's checkpoint.h5: measure that developed flow")
-    ap.add_argument("--skins", type=lambda s: [float(x) for x in s.split(",")], default=[0.1, 0.2, 0.4],
-                    help="Verlet skins (diameters) for --steady")
+    ap.add_argument("--skins", type=lambda s: s.split(","), default=["0.1", "0.2", "0.4"],
+                    help="Verlet skins (diameters) for --steady; 0.4a: per-sphere skins, 0.4 d the largest")
+    ap.add_argument("--adaptive", type=float, default=None,
+                    help="run the study cases with per-sphere skins, this (diameters) the largest")
     ap.add_argument("--steps", type=int, default=3000, help="timed steps for --steady")
     args = ap.parse_args(argv)
 
@@ -141,7 +152,7 @@ def main(argv: list[str] | None = None) -> int:
         model = "linear" if rows[0]["model"] == "linear" else "walton"
         b = bench_rate(rows[0]["n"], args.steps, model)
         for r in rows:
-            print(f"{args.steady}: {r['n']} spheres at {r['velocity']:.3g} (mean velocity), skin {r['skin']:g} d: "
+            print(f"{args.steady}: {r['n']} spheres at {r['velocity']:.3g} (mean velocity), skin {r['skin']} d: "
                   f"{r['rate']:.3g} particle-steps/s, a rebuild every {r['rebuild_every']:.1f} steps, "
                   f"{r['pairs']:.2f} listed pairs and {r['contacts']:.2f} contacts per sphere; bench bed ({b['n']} "
                   f"spheres, {model}, {b['contacts']:.2f} contacts per sphere) {b['rate']:.3g}: case / bench = "
@@ -155,7 +166,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         study_case_rate(args.depths[0], 0.005, Path(tmp) / "warm")  # loads every kernel once (not timed)
         for depth in args.depths:
-            c = study_case_rate(depth, args.duration, Path(tmp))
+            c = study_case_rate(depth, args.duration, Path(tmp), args.adaptive)
             b = bench_rate(c["n"], c["steps"])
             rows.append((depth, c, b))
             tm = c["timing"]

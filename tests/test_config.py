@@ -129,3 +129,22 @@ def test_config_files_that_are_not_text_or_not_files(monkeypatch, capsys, tmp_pa
 def test_union_fields_do_not_leak_pydantic_names(monkeypatch, capsys, tmp_path):
     code, err = run_cli(monkeypatch, capsys, "run", "--set", "run.dt=-1", "--out", str(tmp_path / "o"))
     assert code == 2 and "run.dt = -1" in err and "constrained" not in err and "float" not in err
+
+
+def test_adaptive_skins_resolve_and_bad_ones_are_refused():
+    d = 1e-3
+    p = Config.from_dict({"neighbors": {"adaptive": True}}).resolved()
+    assert p.adaptive and p.skin == pytest.approx(0.4 * d) and p.skin_min == pytest.approx(0.05 * d)
+    p = Config().resolved()
+    assert not p.adaptive and p.skin == p.skin_min == pytest.approx(0.1 * d)
+    p = Config.from_dict({"neighbors": {"adaptive": True, "skin": 3e-4, "skin_min": 1e-4}}).resolved()
+    assert (p.skin, p.skin_min) == (3e-4, 1e-4)
+    for data, match in (({"skin_min": 1e-5}, r"neighbors.skin_min = 1e-05: only with neighbors.adaptive = true"),
+                        ({"adaptive": True, "skin": 1e-4, "skin_min": 2e-4}, r"skin_min = 0.0002: must be <= "
+                         r"neighbors.skin = 0.0001"),
+                        ({"adaptive": True, "skin_min": 5e-4}, r"neighbors.skin_min = 0.0005: must be <= "
+                         r"neighbors.skin = 0.0004")):
+        with pytest.raises(ChuteflowError, match=match):
+            Config.from_dict({"neighbors": data}).resolved()
+    with pytest.raises(ChuteflowError, match=r"neighbors.adaptive = true: the GPU engine"):
+        Config.from_dict({"neighbors": {"adaptive": True}, "run": {"engine": "gpu"}})

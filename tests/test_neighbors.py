@@ -46,6 +46,32 @@ def test_half_list_equals_brute_force(rng, skin):
         assert np.diff(pl.row_start).max() > 16
 
 
+@pytest.mark.parametrize("ly", [5.0, np.inf])
+def test_per_sphere_skins_list_every_pair_within_the_mean_of_its_two(rng, ly):
+    """Skins of their own (neighbors.adaptive): pair (i, j) is listed iff |r| < r_i + r_j + (s_i + s_j) / 2, as
+    brute force finds it, each once, whichever sphere's scan finds it; one skin for all gives the scalar's list."""
+    n, lx = 400, 6.0
+    pos = rng.uniform([0, 0, 0.5], [lx, 5.0, 8.0], (n, 3))
+    rad = rng.uniform(0.35, 0.5, n)
+    frozen = pos[:, 2] < 1.0
+    skins = rng.uniform(0.02, 0.8, n)
+    pl, _ = neighbors.build(pos, rad, frozen, skins, lx, ly, 3)
+    found = set(zip(pl.pair_i.tolist(), pl.pair_j.tolist(), strict=True))
+    assert len(found) == pl.size
+    want = set()
+    for i, j in _brute(pos, rad, frozen, 0.8, lx, ly):  # candidates within the widest skin
+        d = pos[j] - pos[i]
+        d[0] -= lx * np.rint(d[0] / lx)
+        if ly < np.inf:
+            d[1] -= ly * np.rint(d[1] / ly)
+        if np.sqrt((d * d).sum()) < rad[i] + rad[j] + 0.5 * (skins[i] + skins[j]):
+            want.add((i, j))
+    assert found == want and len(want) > n
+    one = neighbors.build(pos, rad, frozen, np.full(n, 0.3), lx, ly, 3)[0]
+    scalar = neighbors.build(pos, rad, frozen, 0.3, lx, ly, 3)[0]
+    assert np.array_equal(one.pair_j, scalar.pair_j) and np.array_equal(one.row_start, scalar.row_start)
+
+
 @pytest.mark.parametrize(("lx", "ly", "grid"), [(2.6, 2.6, (2, 2)), (3.9, 2.6, (3, 2)), (5.2, 3.9, (4, 3)),
                                                (9.1, 7.8, (7, 6)), (3.9, np.inf, (3, 4)), (9.1, np.inf, (7, 4))])
 def test_the_half_stencil_finds_every_pair_once_on_any_grid(rng, lx, ly, grid):

@@ -443,9 +443,27 @@ class Output(_Section):
 
 
 class Neighbors(_Section):
-    """Verlet list: ``skin`` (m; default 0.1 d)."""
+    """Verlet list: ``skin`` (m; default 0.1 d, with ``adaptive`` 0.4 d).
+
+    ``adaptive``: each sphere gets a skin of its own at every rebuild, in proportion to the largest speed
+    relative to the skin check's frame in its layer, ``skin`` for the fastest layer and at least ``skin_min``
+    (m; default skin / 8) (:mod:`chuteflow.skin`): a flow whose fast layer is thin (a basal shear layer under a
+    plug) lists fewer pairs and rebuilds less often.  CPU engine only."""
 
     skin: Positive | None = None
+    adaptive: bool = False
+    skin_min: Positive | None = None
+
+    @model_validator(mode="after")
+    def _check_skins(self) -> Neighbors:
+        if self.skin_min is None:
+            return self
+        if not self.adaptive:
+            raise ValueError(f"neighbors.skin_min = {self.skin_min!r}: only with neighbors.adaptive = true")
+        if self.skin is not None and self.skin_min > self.skin:
+            raise ValueError(f"neighbors.skin_min = {self.skin_min!r}: must be <= neighbors.skin = {self.skin!r} "
+                             "(the fastest layer's skin)")
+        return self
 
 
 class Config(_Section):
@@ -462,6 +480,13 @@ class Config(_Section):
     output: Output = Field(default_factory=Output)
     materials: dict[str, Material] = Field(default_factory=dict)
     mixed: list[Mixed] = Field(default_factory=list)
+
+    @model_validator(mode="after")
+    def _check_adaptive_engine(self) -> Config:
+        if self.neighbors.adaptive and self.run.engine == "gpu":
+            raise ValueError("neighbors.adaptive = true: the GPU engine (run.engine = 'gpu') builds its lists with "
+                             "one skin; set neighbors.adaptive = false or run.engine = 'cpu'")
+        return self
 
     @model_validator(mode="after")
     def _check_window(self) -> Config:
@@ -737,6 +762,9 @@ class Resolved:
     material_of_size: tuple[int, ...] = (0,)
     #: each material's density (kg/m^3), None where [particles]' masses apply
     densities: tuple[float | None, ...] = (None,)
+    #: per-sphere skins (neighbors.adaptive) and the smallest a sphere gets (m; = skin without adaptive)
+    adaptive: bool = False
+    skin_min: float = 0.0
 
     @property
     def periodic(self) -> tuple[bool, bool, bool]:
@@ -876,7 +904,12 @@ def resolve(cfg: Config) -> Resolved:
 
     m = p.reference_mass
     speed = impact_speed(cfg)
-    skin = cfg.neighbors.skin if cfg.neighbors.skin is not None else 0.1 * d
+    nb = cfg.neighbors
+    skin = nb.skin if nb.skin is not None else (0.4 if nb.adaptive else 0.1) * d
+    skin_min = (nb.skin_min if nb.skin_min is not None else skin / 8) if nb.adaptive else skin
+    if skin_min > skin:
+        raise ConfigError("neighbors.skin_min", skin_min, f"must be <= neighbors.skin = {skin!r} m (the default "
+                          "skin with adaptive is 0.4 d)")
     mats = _materials(cfg, g, speed)
     pair, base, walls = mats.rows[0], mats.rows[1], (mats.rows[2] if cfg.walls.kind != "none" else None)
     tc = mats.contact_time
@@ -891,7 +924,8 @@ def resolve(cfg: Config) -> Resolved:
     bd = cfg.base.diameter if cfg.base.diameter is not None else d
     return Resolved(
         diameter=d, radius=r, mass=m, inertia=0.4 * m * r * r, count=count,
-        length=length, width=width, gravity=gvec, skin=skin, pair=pair, base=base,
+        length=length, width=width, gravity=gvec, skin=skin, adaptive=nb.adaptive, skin_min=skin_min, pair=pair,
+        base=base,
         contact_time=tc, dt=dt, base_diameter=bd, impact_speed=speed, walls=walls, period_y=period_y,
         material_names=mats.names, rows=mats.rows, mix=mats.mix, material_of_size=mats.of_size,
         densities=mats.densities,

@@ -36,12 +36,12 @@ def compute_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, wal, prm, dt, 
     # kick as a bool, not the literal False: run_steps's compiled gather, not a second build of it (and of
     # its side walls) specialised on the constant
     gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, np.bool_(False), 0.0, 0.0, 0.0,
-           (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+           (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), None)
 
 
 @njit(cache=True)
 def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, gx, gy, gz, dt, drift, since,
-              skin, reach, record, orientations, step):
+              skin, reach, record, orientations, step, skin_scale):
     """Advance up to nsteps steps; return (steps begun, rebuild needed before this step's forces).
 
     Each step is kick-drift, then the pair forces (whose pass also turns the orientations by the step just
@@ -50,8 +50,9 @@ def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, g
     of steps done before this call (the quaternions are renormalised on fixed step numbers, so that neither
     chunking nor restarts change a bit).  After an early return, the turn of the last step begun is still
     to make (by ``compute_forces``).  The skin check: ``drift``, the frame of :mod:`chuteflow.skin` (7
-    numbers), ``since``: steps since the last rebuild, ``skin`` (m), ``reach``: the largest contact
-    distance (m).  The state: :mod:`chuteflow.state`.
+    numbers), ``since``: steps since the last rebuild, ``skin`` (m; with per-sphere skins the smallest),
+    ``reach``: the largest contact distance (m), ``skin_scale``: each sphere's factor on its squared
+    displacement, or None with one skin for all (:mod:`chuteflow.skin`).  The state: :mod:`chuteflow.state`.
     """
     if nsteps <= 0:
         return 0, False
@@ -59,7 +60,7 @@ def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, g
     t = since[0] * dt
     frame, lim2 = skin_check(drift, t, reach, skin)
     d2 = kick_drift(sph.pos, sph.vel, sph.omg, sph.force, sph.torque, sph.mass, sph.reciprocal, sph.frozen, gx, gy,
-                    gz, dt, sph.x_ref, frame, sph.energy)
+                    gz, dt, sph.x_ref, frame, sph.energy, skin_scale)
     for s in range(nsteps):
         if d2 > lim2:
             return s + 1, True
@@ -71,5 +72,6 @@ def run_steps(nlaw, tlaw, tcol, nhist, rlaw, nsteps, sph, tab, plan, wal, prm, g
             since[0] += 1
         t = since[0] * dt
         frame, lim2 = skin_check(drift, t, reach, skin)
-        d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt, not last, gx, gy, gz, frame)
+        d2 = gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt, not last, gx, gy, gz, frame,
+                    skin_scale)
     return nsteps, False

@@ -387,7 +387,7 @@ def side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, axis, side, at, norma
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick, gx, gy, gz, frame):
+def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick, gx, gy, gz, frame, skin_scale):
     """Each sphere's total: its accumulator, then its cross slots in order, then its contacts with the walls of
     the wall table ``wal`` (:class:`chuteflow.state.Walls`: the base plane, then any side walls).  Clears the
     accumulator and the slots for the next step (a slot whose pair is out of contact holds zeros, which add
@@ -413,7 +413,8 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
     rather than recovered from the total by subtraction.  With ``kick``, each free sphere instead takes its
     next leap-frog step at once (as ``integrate.kick_drift``, whose arguments follow; ``force`` and
     ``torque`` are left as they are, which spares 48 B of stores per sphere-step), and the result is
-    max |x - c|^2 (m^2) for the skin check (c: each sphere's reference in ``frame``, :mod:`chuteflow.skin`).
+    max |x - c|^2 q (m^2) for the skin check (c: each sphere's reference in ``frame``, q its ``skin_scale``,
+    :mod:`chuteflow.skin`; None: q = 1, one skin for all).
     """
     pos, vel, omg, rad, mass, reciprocal, frozen, spc = (sph.pos, sph.vel, sph.omg, sph.rad, sph.mass,
                                                          sph.reciprocal, sph.frozen, sph.spc)
@@ -491,6 +492,8 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                 torque[a, 1] = ty
                 torque[a, 2] = tz
                 d2 = 0.0
+        if skin_scale is not None:  # per-sphere skins (None: one for all, this branch compiled away)
+            d2 *= skin_scale[np.uint64(a)]
         dmax = max(dmax, d2)
     return dmax
 

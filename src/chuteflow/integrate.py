@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from .skin import frame_shift
@@ -132,10 +133,11 @@ def advance(vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, mass, im, ii, gx, gy
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
-def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, frame, energy):
+def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, gz, dt, x_ref, frame, energy,
+               skin_scale):
     """One leap-frog kick and drift for every free sphere (the turn of its orientation is left to the next
-    force pass); returns max |x - c|^2 (m^2) for the skin check, c each sphere's reference in the skin
-    check's ``frame`` (:mod:`chuteflow.skin`).
+    force pass); returns max |x - c|^2 q (m^2) for the skin check, c each sphere's reference in the skin
+    check's ``frame`` and q its ``skin_scale`` (:mod:`chuteflow.skin`; None: q = 1, one skin for all).
 
     ``energy[:, 0]`` accumulates the work done by gravity (J); ``reciprocal[a]`` = (1/m, 1/I) (see ``advance``).
     """
@@ -151,6 +153,8 @@ def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, g
                                                    torque[a, 1], torque[a, 2], mass[a], reciprocal[a, 0],
                                                    reciprocal[a, 1], gx, gy, gz, dt)
             d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
+        if skin_scale is not None:  # per-sphere skins (None: one for all, this branch compiled away)
+            d2 *= skin_scale[np.uint64(a)]
         dmax = max(dmax, d2)
     return dmax
 

@@ -1,8 +1,9 @@
 """Neighbour search: cell list + Verlet half list with a skin, and the contact table it carries.
 
-The pair list holds each pair (i < j) whose minimum-image distance is below r_i + r_j + skin when it is
-built; it stays valid while no two spheres have moved by more than ``skin`` relative to each other, which
-the step loop checks as max |dx - u| > skin / 2 for a common drift u of the whole bed.  Pairs are stored as
+The pair list holds each pair (i < j) whose minimum-image distance is below r_i + r_j + s_ij when it is
+built (s_ij the skin: one for all, or with ``neighbors.adaptive`` the mean of the two spheres' own); it stays
+valid while no two spheres have moved by more than s_ij relative to each other, which the step loop checks
+in the frame of :mod:`chuteflow.skin`.  Pairs are stored as
 CSR rows by i, each sorted by the gap between the spheres (touching pairs first), then by j.  Contact
 history moves with the pair at every rebuild, including across the periodic seams (the image is recomputed
 each step, the pair keeps its identity).
@@ -193,7 +194,7 @@ def _forward(c, n, periodic):
 
 
 @njit(cache=True, inline="always")
-def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly, out, k, cap):
+def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly, out, k, cap):
     """Candidates ``members[lo:hi]`` of sphere i: each j within reach is written at ``out[i, k]`` and k counts
     it.  No branch on the outcome (a third of the candidates pass, at random): the slot is written anyway and
     k advances by the test's truth value.  Column ``cap`` of ``out`` takes the writes past the capacity (the
@@ -206,7 +207,8 @@ def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly
         dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
         dz = pos[j, 2] - zi
         rj = rad[j]
-        cut = (ri + skin + rj) if i < j else (rj + skin + ri)
+        s = 0.5 * (si + skins[j])  # the pair's skin: one value whichever sphere finds it (s when all are s)
+        cut = (ri + s + rj) if i < j else (rj + s + ri)
         ok = (dx * dx + dy * dy + dz * dz < cut * cut) & (not (fi & frozen[j]))
         out[i, np.uint64(min(k, cap))] = j
         k += ok
@@ -214,16 +216,16 @@ def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly
 
 
 @njit(cache=True, inline="always")
-def _take_cells(i, row, cx, inner, sx, ncx, counts, members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+def _take_cells(i, row, cx, inner, sx, ncx, counts, members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly,
                 out, k, cap):
     """The candidates of the cells cx - 1, cx, cx + 1 of one row of cells (``row``: the row's first cell):
     one run of ``members`` away from the periodic seam (``inner``), else cell by cell."""
     if inner:
-        return _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, skin,
-                     fi, lx, ly, out, k, cap)
+        return _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, si,
+                     skins, fi, lx, ly, out, k, cap)
     for ox in sx:
         c = row + _periodic(cx + ox, ncx, True)
-        k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly, out, k,
+        k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly, out, k,
                   cap)
     return k
 
@@ -238,7 +240,7 @@ def _slots(members):
 
 
 @njit(cache=True, parallel=True)
-def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found):
+def _scan(pos, rad, frozen, skins, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found):
     """The neighbours of every sphere i in the forward half of its stencil into ``out[i, :found[i]]``
     (``found`` may exceed the capacity, ``out.shape[1] - 1``): the 9 cells of the layer above, the 3 of the
     next row in its own layer, the spheres after i in its own cell and the next cell in x.  Every pair is
@@ -262,6 +264,7 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx, ncy,
         yi = pos[i, 1]
         zi = pos[i, 2]
         ri = rad[i]
+        si = skins[i]
         fi = frozen[i]
         cx = cell[i, 0]
         cy = cell[i, 1]
@@ -272,23 +275,23 @@ def _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx, ncy,
                 cyy = _periodic(cy + oy, ncy, py)
                 if cyy >= 0:
                     k = _take_cells(i, ((cz + 1) * ncy + cyy) * ncx, cx, inner, sx, ncx, counts, members, pos, rad,
-                                    frozen, xi, yi, zi, ri, skin, fi, lx, ly, out, k, cap)
+                                    frozen, xi, yi, zi, ri, si, skins, fi, lx, ly, out, k, cap)
         cyy = _forward(cy, ncy, py)
         if cyy >= 0:  # the next row of this layer: three cells
             k = _take_cells(i, (cz * ncy + cyy) * ncx, cx, inner, sx, ncx, counts, members, pos, rad, frozen, xi,
-                            yi, zi, ri, skin, fi, lx, ly, out, k, cap)
+                            yi, zi, ri, si, skins, fi, lx, ly, out, k, cap)
         row = (cz * ncy + cy) * ncx
         after = slot[i] + 1
         if inner:  # the spheres after i in its cell, and the next cell
-            k = _take(i, after, counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+            k = _take(i, after, counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly,
                       out, k, cap)
         else:
-            k = _take(i, after, counts[row + cx + 1], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+            k = _take(i, after, counts[row + cx + 1], members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly,
                       out, k, cap)
             cxx = _forward(cx, ncx, True)
             if cxx >= 0:
                 c = row + cxx
-                k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, skin, fi, lx, ly,
+                k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly,
                           out, k, cap)
         found[i] = k
 
@@ -398,16 +401,19 @@ def _cross(n, nb, row_start, pair_j):
 
 
 def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
-    """Pairs j > i closer than r_i + r_j + skin as CSR rows by i, rows sorted by gap; the gaps (float32, m:
-    the build's history transfer reads them) and the cell grid."""
+    """Pairs j > i closer than r_i + r_j + s_ij as CSR rows by i, rows sorted by gap; the gaps (float32, m:
+    the build's history transfer reads them) and the cell grid.  ``skin``: one skin (m) for all, or each
+    sphere's (N,), s_ij = (s_i + s_j) / 2 (:mod:`chuteflow.skin`)."""
     n = pos.shape[0]
-    cell_size = 2.0 * float(rad.max()) + skin if n else skin
+    skins = np.ascontiguousarray(np.broadcast_to(np.asarray(skin, dtype=float), (n,)))
+    widest = float(skins.max()) if n else float(np.max(skin))
+    cell_size = 2.0 * float(rad.max()) + widest if n else widest
     cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
     slot = _slots(members)
     found = np.zeros(n, dtype=np.int64)
     while True:
         out = np.empty((n, cap + 1), dtype=np.int32)
-        _scan(pos, rad, frozen, skin, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found)
+        _scan(pos, rad, frozen, skins, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found)
         most = int(found.max()) if n else 0
         if most <= cap:
             break
@@ -425,7 +431,7 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     return row_start, pair_i, pair_j, gap, (ncx, ncy, ncz)
 
 
-def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float, lx: float, ly: float,
+def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float | np.ndarray, lx: float, ly: float,
           nhist: int, old: ContactTable | None = None, axis: int = 2) -> tuple[ContactTable, SummationPlan]:
     """Build the Verlet half list for the (already wrapped) positions, carrying ``old``'s history, and its
     summation plan.

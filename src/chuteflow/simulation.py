@@ -184,6 +184,10 @@ class Simulation:
                                  f"has 3 (older checkpoints) or {skin.FRAME_SIZE}")
         sim._reciprocals()
         p = sim.params
+        if "skins" not in particles:  # a checkpoint from before per-sphere skins: its list had the one skin
+            sim.skins = np.full(sim.pos.shape[0], p.skin)
+        sim.skins = np.ascontiguousarray(sim.skins, dtype=float)
+        sim._skin_check()
         if "species" not in particles:  # a checkpoint from before materials: one material
             sim.species = np.where(sim.frozen, p.base_species, 0).astype(np.int32)
         sim.species = np.ascontiguousarray(sim.species, dtype=np.int32)
@@ -315,6 +319,8 @@ class Simulation:
         self.x_ref = self.pos.copy()
         self.drift = np.zeros(skin.FRAME_SIZE)  # the skin check's frame (chuteflow.skin)
         self.since = np.zeros(1, dtype=np.int64)
+        self.skins = np.full(n, p.skin)  # each sphere's skin at the last rebuild (m; neighbors.adaptive)
+        self._skin_check()
 
     @classmethod
     def _threads(cls, threads: int | None, n: int) -> None:
@@ -331,7 +337,7 @@ class Simulation:
     SORT_EVERY = 20
     SORT_MIN = 2 * neighbors.BLOCK_MIN
     _PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "mass", "inertia", "reciprocal",
-                        "frozen", "species", "ids", "image", "energy", "x_ref")
+                        "frozen", "species", "ids", "image", "energy", "x_ref", "skins")
 
     def _sort(self) -> None:
         """Spatial re-ordering for memory locality; the contact table follows, history intact."""
@@ -342,6 +348,7 @@ class Simulation:
         for name in self._PARTICLE_ARRAYS:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[perm]))
         self.walls.permute(perm)
+        self._skin_check()  # the factors follow the skins
         if self.pairs is not None:
             self.pairs = neighbors.reindexed(self.pairs, inverse, self.model.vector_columns)
 
@@ -352,12 +359,30 @@ class Simulation:
             self._sort()
         if self.pairs is not None:  # only rows, history and touch flags carry over: free the rest first
             self.pairs.pair_force = self.pairs.pair_i = self.plan = None
-        self.pairs, self.plan = neighbors.build(self.pos, self.radius, self.frozen, p.skin, p.length, p.period_y,
-                                                self.model.history, self.pairs, self.block_axis)
-        self.x_ref[:] = self.pos
         self.drift[:] = skin.skin_frame(self.pos, self.vel, self.frozen, self.reach)
+        if p.adaptive:
+            skin.sphere_skins(self.pos, self.vel, self.frozen, tuple(self.drift), self.reach, p.skin, p.skin_min,
+                              self.skins)
+        else:  # (a resumed adaptive run's skins give way to the one skin)
+            self.skins[:] = p.skin
+        self._skin_check()
+        self.pairs, self.plan = neighbors.build(self.pos, self.radius, self.frozen, self.skins, p.length,
+                                                p.period_y, self.model.history, self.pairs, self.block_axis)
+        self.x_ref[:] = self.pos
         self.since[0] = 0
         self.rebuilds += 1
+
+    def _skin_check(self) -> None:
+        """``skin_scale`` and ``check_skin`` (m) of the step loop's skin check from ``skins``
+        (:func:`chuteflow.skin.skin_scales`); with one skin for all, no factors: None, for which the kernels
+        are compiled without the multiplication by 1 and its load (~1 % of a step, AMD EPYC)."""
+        s = self.skins
+        if s.size == 0 or bool((s == s[0]).all()):
+            self.skin_scale = None
+            self.check_skin = float(s[0]) if s.size else float(self.params.skin)
+            return
+        self.skin_scale = np.empty_like(s)
+        self.check_skin = float(skin.skin_scales(s, self.skin_scale))
 
     def _check_overlaps(self) -> None:
         pl = self.pairs
@@ -426,8 +451,8 @@ class Simulation:
         while left > 0:
             # the last step records its pair forces (pairs.pair_force) for measurements
             done, rebuild = self._eng.run_steps(left, *self._kernel_state(), gx, gy, gz, self.dt, self.drift,
-                                                self.since, float(p.skin), self.reach, True,
-                                                self.config.run.orientations, self.step)
+                                                self.since, self.check_skin, self.reach, True,
+                                                self.config.run.orientations, self.step, self.skin_scale)
             left -= done
             self.step += done
             if rebuild:

@@ -22,6 +22,24 @@ a Verlet list (the list: Verlet, Phys. Rev. 159, 98, 1967) in a translating fram
 part covers any gradient in z: the shear of a chute flow (du_x/dz, du_y/dz) and the compaction of a
 collapsing column (du_z/dz).  The x and y gradients are left out: those directions are periodic.
 
+**Per-sphere skins** (``neighbors.adaptive``).  Sphere a may have a skin s_a of its own: a pair is listed
+while |r(0)| < r_i + r_j + s_ij, s_ij = (s_i + s_j) / 2, and each sphere is held to
+R_a = |e_a| <= L_a(t) = ((rho + s_a) / f - rho) / 2.  Then R_i + R_j <= (rho + s_ij) / f - rho, so
+f (rho_ij + R_i + R_j) <= rho_ij + s_ij - (f - 1)(rho - rho_ij) <= rho_ij + s_ij (rho_ij = r_i + r_j <= rho,
+f >= 1): an unlisted pair is still apart, as above.  The step loop tests one number, the largest scaled
+displacement max_a |e_a|^2 (s_ref / s_a)^2 against R_lim(t)^2 at the smallest skin s_ref = min_a s_a: since
+(s_a / s_ref) R_lim(s_ref) = L_a - rho (s_a / s_ref - 1)(1 - 1/f) / 2 <= L_a, passing it keeps every sphere
+within its own L_a.  With one skin for all, (s_ref / s_a)^2 = 1 exactly and the test is the one above, bit for
+bit (the kernels then skip the factor: ``Simulation.skin_scale`` is None).
+
+:func:`sphere_skins` chooses the skins at each rebuild: each sphere's in proportion to the largest residual
+speed |v - c'| in its layer (one reach thick, with the layers above and below), the fastest layer's being
+``neighbors.skin``, none below ``neighbors.skin_min``.  Every layer then takes about as long to use up its
+skin as the fastest, so the list lasts about as long as with ``skin`` everywhere, and the slow layers (a chute
+flow's plug over its fast basal layer) list fewer pairs: the 4,000-sphere Walton case at 2.5 s (its bottom
+2 d at 2.5 +- 0.48 m/s under a plug at 3.1-3.7 +- 0.01-0.05 m/s) rebuilt every 45.5 steps with 3.50 listed
+pairs per sphere at s = 0.4 d, s_min = s / 8, against every 24.1 steps with 4.59 at one skin of 0.2 d.
+
 At each rebuild :func:`skin_frame` fits u and g to the mobile spheres' velocities by least squares in z and
 keeps, of the three frames at rest, translating and affine, the one whose predicted rate of approach to the
 limit, 2 max |v_a - c'_a| (+ |g| rho for the affine frame), is the smallest (at rest first, then
@@ -33,6 +51,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 #: the frame's numbers: u (m/s, 3), g = du/dz (1/s, 3), z0 (m)
@@ -135,3 +154,73 @@ def skin_check(drift, t, reach, skin):
     One definition for every engine."""
     frame = (drift[0] * t, drift[1] * t, drift[2] * t, drift[3] * t, drift[4] * t, drift[5] * t, drift[6])
     return frame, skin_limit2(frame[3], frame[4], frame[5], reach, skin, (0.5 * skin) ** 2)
+
+
+@njit(cache=True)
+def sphere_skins(pos, vel, frozen, frame, reach, skin, skin_min, skins):
+    """Each sphere's skin (m) into ``skins`` for the list about to be built (module docstring): the largest
+    residual speed w_a = |v_a - (u + g (z_a - z0))| (m/s; a frozen sphere's v = 0) in the frame ``frame`` (the
+    7 numbers of :func:`skin_frame`) over layers of height ``reach``, each layer's taken with its neighbours
+    above and below (a sphere's partners are in them); s_a = ``skin`` w_layer / w_max, clipped to
+    [``skin_min``, ``skin``]; ``skin`` for all when nothing moves.  Serial: the same skins on any thread count."""
+    n = pos.shape[0]
+    if n == 0:
+        return
+    zmin = pos[0, 2]
+    zmax = pos[0, 2]
+    for a in range(n):
+        zmin = min(zmin, pos[a, 2])
+        zmax = max(zmax, pos[a, 2])
+    width = reach
+    nl = int((zmax - zmin) / width) + 1
+    cap = 4 * n + 8
+    if nl > cap:  # spheres flung far up: coarser layers keep the table small (as the cell list does)
+        nl = cap
+        width = (zmax - zmin) / (nl - 1) * (1.0 + 1e-12)
+    top = np.zeros(nl)
+    layer = np.empty(n, dtype=np.int64)
+    ux, uy, uz, gx, gy, gz, z0 = frame
+    for a in range(n):
+        h = pos[a, 2] - z0
+        if frozen[a]:
+            vx = vy = vz = 0.0
+        else:
+            vx = vel[a, 0]
+            vy = vel[a, 1]
+            vz = vel[a, 2]
+        ex = vx - (ux + gx * h)
+        ey = vy - (uy + gy * h)
+        ez = vz - (uz + gz * h)
+        b = min(int((pos[a, 2] - zmin) / width), nl - 1)
+        layer[a] = b
+        top[b] = max(top[b], math.sqrt(ex * ex + ey * ey + ez * ez))
+    wmax = 0.0
+    for b in range(nl):
+        wmax = max(wmax, top[b])
+    if wmax == 0.0:
+        skins[:] = skin
+        return
+    for a in range(n):
+        b = layer[a]
+        w = top[b]
+        if b > 0:
+            w = max(w, top[b - 1])
+        if b + 1 < nl:
+            w = max(w, top[b + 1])
+        skins[a] = min(skin, max(skin_min, skin * (w / wmax)))
+
+
+@njit(cache=True)
+def skin_scales(skins, scale):
+    """(s_ref / s_a)^2 of each sphere into ``scale`` (the step loop's factor on |e_a|^2) and s_ref = min_a s_a (m),
+    the skin of the check (module docstring); 1 exactly for every sphere when all skins are equal."""
+    n = skins.shape[0]
+    if n == 0:
+        return 0.0
+    ref = skins[0]
+    for a in range(n):
+        ref = min(ref, skins[a])
+    for a in range(n):
+        q = ref / skins[a]
+        scale[a] = q * q
+    return ref

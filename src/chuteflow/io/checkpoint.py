@@ -37,9 +37,9 @@ PARTICLE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "radius", "ma
 PAIR_ARRAYS = ("pair_i", "pair_j", "history", "pair_force", "block_start")
 #: the side walls' histories and forces (written when the run has side walls; older checkpoints have none)
 WALL_ARRAYS = ("wall_lo", "wall_hi", "wall_force")
-#: written by every run; a checkpoint from before materials or the recorded plane force has none (derived on
-#: restore: one material, the plane's force recovered from the total)
-OPTIONAL_ARRAYS = ("species", "base_force")
+#: written by every run; a checkpoint from before materials, the recorded plane force or per-sphere skins has
+#: none (derived on restore: one material, the plane's force recovered from the total, the one skin)
+OPTIONAL_ARRAYS = ("species", "base_force", "skins")
 
 
 def _digest(a: np.ndarray) -> str:

@@ -34,6 +34,7 @@ def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 LATER_FIELDS = {"output": {"dump_columns": [], "contact_dump": False}, "run": {"engine": "cpu"},
                 "chute": {"tilt_rate": None, "tilt_step": None, "tilt_every": None, "tilt_to": None},
                 "base": {"coverage": 1.0, "rolling_friction": None},
+                "neighbors": {"adaptive": False, "skin_min": None},
                 "contact": {"rolling": "none", "k_rolling": None, "damping_rolling": None, "rolling_friction": None},
                 "particles": {"density": None, "distribution": "monodisperse", "spread": 0.0, "sizes": [],
                               "fractions": [], "by": "number", "materials": []}}
