@@ -164,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        study_case_rate(args.depths[0], 0.005, Path(tmp) / "warm")  # loads every kernel once (not timed)
+        # loads every kernel once (not timed), with the cases' skins (per-sphere skins compile kernels of their own)
+        study_case_rate(args.depths[0], 0.005, Path(tmp) / "warm", args.adaptive)
         for depth in args.depths:
             c = study_case_rate(depth, args.duration, Path(tmp), args.adaptive)
             b = bench_rate(c["n"], c["steps"])

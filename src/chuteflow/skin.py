@@ -58,6 +58,14 @@ from numba import njit
 FRAME_SIZE = 7
 
 
+@njit(cache=True, inline="always")
+def _velocity(vel, frozen, a):
+    """Sphere a's velocity (m/s) as the skin check sees it: zero for a frozen sphere."""
+    if frozen[a]:
+        return 0.0, 0.0, 0.0
+    return vel[a, 0], vel[a, 1], vel[a, 2]
+
+
 @njit(cache=True)
 def skin_frame(pos, vel, frozen, reach):
     """The frame of the skin check from the velocities at a rebuild (see the module docstring).
@@ -97,12 +105,7 @@ def skin_frame(pos, vel, frozen, reach):
     # the largest residual speed in each frame (m/s, squared); a frozen sphere is at rest
     w0 = w1 = w2 = 0.0
     for a in range(n):
-        if frozen[a]:
-            vx = vy = vz = 0.0
-        else:
-            vx = vel[a, 0]
-            vy = vel[a, 1]
-            vz = vel[a, 2]
+        vx, vy, vz = _velocity(vel, frozen, a)
         h = pos[a, 2] - z0
         w0 = max(w0, vx * vx + vy * vy + vz * vz)
         ex = vx - ux
@@ -182,12 +185,7 @@ def sphere_skins(pos, vel, frozen, frame, reach, skin, skin_min, skins):
     ux, uy, uz, gx, gy, gz, z0 = frame
     for a in range(n):
         h = pos[a, 2] - z0
-        if frozen[a]:
-            vx = vy = vz = 0.0
-        else:
-            vx = vel[a, 0]
-            vy = vel[a, 1]
-            vz = vel[a, 2]
+        vx, vy, vz = _velocity(vel, frozen, a)
         ex = vx - (ux + gx * h)
         ey = vy - (uy + gy * h)
         ez = vz - (uz + gz * h)
