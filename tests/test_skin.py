@@ -303,3 +303,17 @@ def test_a_checkpoint_without_skins_resumes_with_the_one_skin(tmp_path):
     old.run(steps=300)
     sim.run(steps=300)
     assert np.array_equal(old.pos, sim.pos)
+
+
+def test_adaptive_skins_miss_no_contact_between_side_walls_with_unequal_spheres():
+    """Per-sphere skins with unequal spheres (uniform in [0.7 d, 1.3 d]) on a frozen base between side walls (y
+    not periodic): no touching pair is ever missing (brute force every 250 steps over 15,000 steps)."""
+    cfg = Config.from_dict({"particles": {"per_area": 10.0, "distribution": "uniform", "spread": 0.3},
+                            "chute": {"length": 0.005, "width": 0.005}, "walls": {"kind": "flat"},
+                            "base": {"kind": "frozen"}, "init": {"seed": 7, "mean_velocity": 2.0},
+                            "run": {"threads": 1}, "neighbors": {"adaptive": True}})
+    sim = Simulation(cfg)
+    for _ in range(60):
+        sim.run(steps=250)
+        assert _missed_contacts(sim) == 0
+    assert sim.rebuilds > 50 and sim.skins.min() < sim.skins.max()
