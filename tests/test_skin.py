@@ -317,3 +317,17 @@ def test_adaptive_skins_miss_no_contact_between_side_walls_with_unequal_spheres(
         sim.run(steps=250)
         assert _missed_contacts(sim) == 0
     assert sim.rebuilds > 50 and sim.skins.min() < sim.skins.max()
+
+
+def test_a_sphere_flung_far_up_coarsens_the_layers_but_not_the_rule():
+    """Layers are capped at 4 N + 8 (a sphere flung a million reaches up): the skins stay within
+    [s_min, S], the flier's own layer gets S, and a bed at rest far below keeps s_min."""
+    rho, S, smin = 1e-3, 4e-4, 5e-5
+    pos = np.zeros((4, 3))
+    pos[:3, 2] = [0.5e-3, 1.5e-3, 2.5e-3]
+    pos[3, 2] = 1e6 * rho
+    vel = np.zeros_like(pos)
+    vel[3] = [0.0, 0.0, 30.0]
+    out = np.empty(4)
+    skin.sphere_skins(pos, vel, np.zeros(4, dtype=np.bool_), (0.0,) * 7, rho, S, smin, out)
+    assert out[3] == S and (out[:3] == smin).all()
