@@ -107,16 +107,15 @@ def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
 def steady_rates(path: Path, skins: list[str], steps: int) -> list[dict]:
     """A checkpoint's state stepped at each skin (diameters; ``a`` after it: per-sphere skins), from the same
     start each time."""
-    import dataclasses
-
     from chuteflow.io import checkpoint
 
     rows = []
     for skin in skins:
         sim = checkpoint.load(path)[0]
-        adaptive = skin.endswith("a")
         s = float(skin.rstrip("a")) * sim.config.particles.diameter
-        sim.params = dataclasses.replace(sim.params, skin=s, adaptive=adaptive, skin_min=s / 8 if adaptive else s)
+        # the config's own resolution of the skins (skin_min's default included); the rest of the run as saved
+        sim.params = sim.config.with_overrides([f"neighbors.adaptive={str(skin.endswith('a')).lower()}",
+                                                f"neighbors.skin={s!r}"]).resolved()
         sim._rebuild()
         sim._compute_forces(sim.dt)
         sim.run(steps=200)

@@ -460,10 +460,7 @@ class Neighbors(_Section):
             return self
         if not self.adaptive:
             raise ValueError(f"neighbors.skin_min = {self.skin_min!r}: only with neighbors.adaptive = true")
-        if self.skin is not None and self.skin_min > self.skin:
-            raise ValueError(f"neighbors.skin_min = {self.skin_min!r}: must be <= neighbors.skin = {self.skin!r} "
-                             "(the fastest layer's skin)")
-        return self
+        return self  # skin_min <= skin: checked by resolve(), where the default skin is known
 
 
 class Config(_Section):
@@ -908,8 +905,8 @@ def resolve(cfg: Config) -> Resolved:
     skin = nb.skin if nb.skin is not None else (0.4 if nb.adaptive else 0.1) * d
     skin_min = (nb.skin_min if nb.skin_min is not None else skin / 8) if nb.adaptive else skin
     if skin_min > skin:
-        raise ConfigError("neighbors.skin_min", skin_min, f"must be <= neighbors.skin = {skin!r} m (the default "
-                          "skin with adaptive is 0.4 d)")
+        raise ConfigError("neighbors.skin_min", skin_min, f"must be <= neighbors.skin = {skin!r} m (the fastest "
+                          "layer's skin; 0.4 d by default with adaptive)")
     mats = _materials(cfg, g, speed)
     pair, base, walls = mats.rows[0], mats.rows[1], (mats.rows[2] if cfg.walls.kind != "none" else None)
     tc = mats.contact_time

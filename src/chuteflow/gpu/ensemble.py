@@ -87,13 +87,13 @@ class Ensemble:
                                  f"(got {len(keys)} kinds; group them with chuteflow.gpu.ensemble.compatible)")
         for s in self.sims:
             kernels.check_history(s)
-            if s.params.adaptive or s.skin_scale is not None:
+            if s.params.adaptive:
+                raise ChuteflowError("neighbors.adaptive = true: the GPU engine builds its lists with one skin; "
+                                     "set neighbors.adaptive = false or run.engine = 'cpu'")
+            if s.skin_scale is not None:
                 # its list (from a checkpoint of an adaptive run) has per-sphere skins, which this engine's
                 # skin check and rebuild do not know: the one skin's list first (the forces F^n stand; the
                 # recorded pair forces come back at the next kept step)
-                if s.params.adaptive:
-                    raise ChuteflowError("neighbors.adaptive = true: the GPU engine builds its lists with one skin; "
-                                         "set neighbors.adaptive = false or run.engine = 'cpu'")
                 s._rebuild()
         self.cuda, self.k, self.device = cuda, kernels, why
         self.simulator = bool(nconfig.ENABLE_CUDASIM)
