@@ -35,6 +35,16 @@ case after its start) stepped ``--steps`` steps at each Verlet skin of ``--skins
 the same at every skin, the bits are not), against the bench bed of its model's count; a skin ending in ``a``
 (``0.4a``) is per-sphere (``neighbors.adaptive``, that skin for the fastest layer, skin_min = skin / 8).
 ``--adaptive S`` runs the study cases so (``neighbors.adaptive = true``, ``neighbors.skin`` = S d).
+
+``--costs`` (with ``--steady``) takes both beds' steps apart, per sphere-step, to bound the per-particle
+ratio: the spheres' part (gather + kick-drift, and the pair pass's own per sphere), the contacts', the
+other listed pairs' and the rebuilds'.  The pair pass is timed on each bed's list and again on a list of
+its touching pairs only (a rebuild at a skin of 1e-9 d): the difference over the pairs dropped is a
+non-touching listed pair's cost; the two touch-only times (one bed of ~2 contacts per sphere, one of ~1)
+give the per-sphere and per-contact costs as two equations in two unknowns.  With T = S + C c + L l + B
+(per sphere-step: spheres, contacts C at c each, other listed pairs L at l each, rebuilds B), the ratio
+T_bench / T_case reaches 0.8 only if c <= (S_b + L_b l_b + B_b - 0.8 (S_c + L_c l_c + B_c)) / (0.8 C_c - C_b):
+printed, with the ratio the case would reach if its rebuilds cost nothing and if its contacts did.
 """
 
 from __future__ import annotations
@@ -87,7 +97,7 @@ def study_case_rate(depth: float, duration: float, tmp: Path, adaptive: float | 
                 fixed=wall - s["timing"]["total"])
 
 
-def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
+def bench_rate(n: int, steps: int, model: str = "walton", keep: bool = False) -> dict:
     import _beds
 
     unit = _beds.developed_tile(threads=1)
@@ -101,7 +111,74 @@ def bench_rate(n: int, steps: int, model: str = "walton") -> dict:
     sim.run(steps=steps)
     wall = time.perf_counter() - t
     return dict(n=sim.n_mobile, rate=sim.n_mobile * steps / wall, rebuild_every=steps / max(sim.rebuilds - r0, 1),
-                contacts=contacts_per_sphere(sim), contacts_first=first)
+                contacts=contacts_per_sphere(sim), contacts_first=first, sim=sim if keep else None)
+
+
+def step_costs(sim, rebuild_every: float, counted: int, reps: int = 30) -> dict:
+    """A state's step apart (seconds; see ``--costs``): the pair pass on its list and on its touching pairs
+    only, gather + kick-drift, one rebuild with its forces; each timed on a copy of the state (the pair pass
+    moves no sphere, the kick-drift does), the median of ``reps`` calls.  ``counted``: the spheres its rate
+    counts (the bench bed's mobile ones)."""
+    from profile_kernels import clone, kernel_args, timeit
+
+    from chuteflow import forces
+
+    n = sim.pos.shape[0]
+    work = clone(sim)
+    pf, gk = kernel_args(work)[2], kernel_args(work)[4]
+    pass_full = timeit(lambda: forces.pair_forces(*pf), reps)
+    listed, contacts = work.pairs.size, int(work.pairs.touch.sum())
+    work = clone(sim)
+    gk = kernel_args(work)[4]
+    spheres = timeit(lambda: forces.gather(*gk), reps)
+    work = clone(sim)
+    rebuild = timeit(lambda: (work._rebuild(), work._compute_forces(work.dt)), max(5, reps // 3))
+    work = clone(sim)
+    work.params = work.config.with_overrides([f"neighbors.skin={1e-9 * work.config.particles.diameter!r}",
+                                              "neighbors.adaptive=false"]).resolved()
+    work._rebuild()
+    work._compute_forces(work.dt)
+    pf = kernel_args(work)[2]
+    pass_touch = timeit(lambda: forces.pair_forces(*pf), reps)
+    return dict(n=n, counted=counted, pass_full=pass_full, pass_touch=pass_touch, spheres=spheres, rebuild=rebuild,
+                rebuild_every=rebuild_every, listed=listed, contacts=contacts, touch_listed=work.pairs.size,
+                touch_contacts=int(work.pairs.touch.sum()))
+
+
+def cost_bound(case: dict, bench: dict, target: float = 0.8) -> dict:
+    """Per sphere-step costs of both beds from :func:`step_costs` and the contact cost ``target`` needs (ns;
+    see ``--costs``)."""
+    import numpy as np
+
+    # touch-only pair pass = q n + c C on both beds: q per sphere, c per contact
+    a = np.array([[case["n"], case["touch_contacts"]], [bench["n"], bench["touch_contacts"]]], dtype=float)
+    q, c = np.linalg.solve(a, [case["pass_touch"], bench["pass_touch"]])
+    out = dict(q=q, c=c)
+    for name, r in (("case", case), ("bench", bench)):
+        n = r["counted"]  # per sphere-step as the rates count them
+        drop = r["listed"] - r["touch_listed"]
+        l = (r["pass_full"] - r["pass_touch"]) / max(drop, 1)
+        out[name] = dict(S=(r["spheres"] + q * r["n"]) / n, C=r["contacts"] / n, l=l,
+                         L=(r["listed"] - r["contacts"]) / n, B=r["rebuild"] / r["rebuild_every"] / n)
+    b, k = out["bench"], out["case"]
+
+    def ratio(c_, rebuilds=True):
+        tb = b["S"] + b["C"] * c_ + b["L"] * b["l"] + b["B"]
+        tk = k["S"] + k["C"] * c_ + k["L"] * k["l"] + (k["B"] if rebuilds else 0.0)
+        return tb / tk
+
+    def needed(extra_case):
+        num = b["S"] + b["L"] * b["l"] + b["B"] - target * (k["S"] + extra_case)
+        den = target * k["C"] - b["C"]
+        return num / den if den > 0 else float("inf")
+
+    # as measured, and with the case's other listed pairs and rebuilds costing what the bench bed's do
+    same = b["L"] * b["l"] + b["B"]
+    tb = b["S"] + b["C"] * c + same
+    out.update(ratio=ratio(c), free_rebuilds=ratio(c, False), free_contacts=ratio(0.0),
+               needed=needed(k["L"] * k["l"] + k["B"]), same_overheads=tb / (k["S"] + k["C"] * c + same),
+               needed_same=needed(same))
+    return out
 
 
 def steady_rates(path: Path, skins: list[str], steps: int) -> list[dict]:
@@ -126,8 +203,40 @@ def steady_rates(path: Path, skins: list[str], steps: int) -> list[dict]:
         n = sim.pos.shape[0]
         rows.append(dict(skin=skin, n=n, model=sim.config.contact.normal, rate=n * steps / wall,
                          rebuild_every=steps / max(sim.rebuilds - r0, 1), pairs=sim.pairs.size / n,
-                         velocity=sim.mean_velocity(), contacts=contacts_per_sphere(sim)))
+                         velocity=sim.mean_velocity(), contacts=contacts_per_sphere(sim), sim=sim))
     return rows
+
+
+def print_costs(rows: list[dict], b: dict) -> None:
+    """``--costs``: each steady run's step apart against the bench bed's, and the bound; for scale, a contact
+    of the linear spring-dashpot (the bench bed under the linear law, its pass on its touching pairs less
+    the fit's per-sphere part)."""
+    bench = step_costs(b["sim"], b["rebuild_every"], b["n"])
+    lin = step_costs(bench_rate(b["n"], 200, "linear", keep=True)["sim"], 1.0, b["n"])
+    for r in rows:
+        case = step_costs(r["sim"], r["rebuild_every"], r["n"])
+        k = cost_bound(case, bench)
+        print(f"\nskin {r['skin']} d: the fit's sphere cost in the pair pass {1e9 * k['q']:.1f} ns, a contact "
+              f"{1e9 * k['c']:.1f} ns; per sphere-step (ns)")
+        print(f"{'':>7} {'spheres':>8} {'contacts':>15} {'other listed':>16} {'rebuilds':>9} {'sum':>6}")
+        for name in ("case", "bench"):
+            x = k[name]
+            tot = x["S"] + x["C"] * k["c"] + x["L"] * x["l"] + x["B"]
+            print(f"{name:>7} {1e9 * x['S']:>8.1f} {x['C']:>5.2f} x {1e9 * k['c']:>4.1f} = "
+                  f"{1e9 * x['C'] * k['c']:>5.1f} {x['L']:>4.2f} x {1e9 * x['l']:>4.1f} = "
+                  f"{1e9 * x['L'] * x['l']:>4.1f} {1e9 * x['B']:>9.1f} "
+                  f"{1e9 * tot:>6.1f}")
+        c_lin = (lin["pass_touch"] - k["q"] * lin["n"]) / lin["touch_contacts"]
+
+        def verdict(need):
+            return (f"a contact at <= {1e9 * need:.1f} ns" if need > 0 else
+                    "nothing: below 0.8 even if contacts cost nothing")
+
+        print(f"case / bench from these costs {k['ratio']:.2f} (0.8 needs {verdict(k['needed'])}); if the case's "
+              f"rebuilds cost nothing {k['free_rebuilds']:.2f}; if contacts cost nothing {k['free_contacts']:.2f}; "
+              f"if the case's other listed pairs and rebuilds cost what the bench bed's do {k['same_overheads']:.2f} "
+              f"(0.8 needs {verdict(k['needed_same'])}); now a Walton contact {1e9 * k['c']:.1f} ns, a linear "
+              f"one {1e9 * c_lin:.1f} ns", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -141,6 +250,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--adaptive", type=float, default=None,
                     help="run the study cases with per-sphere skins, this (diameters) the largest")
     ap.add_argument("--steps", type=int, default=3000, help="timed steps for --steady")
+    ap.add_argument("--costs", action="store_true",
+                    help="with --steady: both beds' steps apart, per sphere-step, and the bound they set")
     args = ap.parse_args(argv)
 
     import numba
@@ -149,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.steady is not None:
         rows = steady_rates(args.steady, args.skins, args.steps)
         model = "linear" if rows[0]["model"] == "linear" else "walton"
-        b = bench_rate(rows[0]["n"], args.steps, model)
+        b = bench_rate(rows[0]["n"], args.steps, model, keep=args.costs)
         for r in rows:
             print(f"{args.steady}: {r['n']} spheres at {r['velocity']:.3g} (mean velocity), skin {r['skin']} d: "
                   f"{r['rate']:.3g} particle-steps/s, a rebuild every {r['rebuild_every']:.1f} steps, "
@@ -157,6 +268,8 @@ def main(argv: list[str] | None = None) -> int:
                   f"spheres, {model}, {b['contacts']:.2f} contacts per sphere) {b['rate']:.3g}: case / bench = "
                   f"{r['rate'] / b['rate']:.2f} (target >= 0.8); per contact-step "
                   f"{r['rate'] * r['contacts'] / (b['rate'] * b['contacts']):.2f}", flush=True)
+        if args.costs:
+            print_costs(rows, b)
         return 0
     from chuteflow.reproduce.walton1993.study import FULL, study_spec
     from chuteflow.sweep import estimate_seconds
