@@ -4,6 +4,8 @@
     python benchmarks/study_case.py --depths 5,40 --duration 0.2 --workers 2
     python benchmarks/study_case.py --steady RUN/checkpoint.h5 --skins 0.1,0.2,0.4a   # a developed flow
     python benchmarks/study_case.py --depths 20,40 --adaptive 0.4   # per-sphere skins, 0.4 d the largest
+    python benchmarks/study_case.py --depths 20 --duration 1.5 --keep ~/cases     # keeps case-20/checkpoint.h5
+    python benchmarks/study_case.py --steady ~/cases/case-20/checkpoint.h5 --skins 0.2,0.4a --costs
 
 For each depth, one process runs (1) the study's own case (``reproduce.walton1993.study_spec(FULL)`` settings
 in Walton's 10 d cell: walton-braun + walton, its start velocity, skin, dt = t_c/100, every default
@@ -250,6 +252,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--adaptive", type=float, default=None,
                     help="run the study cases with per-sphere skins, this (diameters) the largest")
     ap.add_argument("--steps", type=int, default=3000, help="timed steps for --steady")
+    ap.add_argument("--keep", type=Path, default=None,
+                    help="write the study cases' run directories here (DIR/case-<depth>: checkpoint.h5 for --steady)")
     ap.add_argument("--costs", action="store_true",
                     help="with --steady: both beds' steps apart, per sphere-step, and the bound they set")
     args = ap.parse_args(argv)
@@ -275,11 +279,16 @@ def main(argv: list[str] | None = None) -> int:
     from chuteflow.sweep import estimate_seconds
 
     rows = []
+    if args.keep is not None:
+        taken = [args.keep / f"case-{d:g}" for d in args.depths if (args.keep / f"case-{d:g}").exists()]
+        if taken:
+            print(f"--keep: {', '.join(map(str, taken))} already exist(s); give an empty folder", file=sys.stderr)
+            return 2
     with tempfile.TemporaryDirectory() as tmp:
         # loads every kernel once (not timed), with the cases' skins (per-sphere skins compile kernels of their own)
         study_case_rate(args.depths[0], 0.005, Path(tmp) / "warm", args.adaptive)
         for depth in args.depths:
-            c = study_case_rate(depth, args.duration, Path(tmp), args.adaptive)
+            c = study_case_rate(depth, args.duration, Path(tmp) if args.keep is None else args.keep, args.adaptive)
             b = bench_rate(c["n"], c["steps"])
             rows.append((depth, c, b))
             tm = c["timing"]
