@@ -40,13 +40,16 @@ the same at every skin, the bits are not), against the bench bed of its model's 
 
 ``--costs`` (with ``--steady``) takes both beds' steps apart, per sphere-step, to bound the per-particle
 ratio: the spheres' part (gather + kick-drift, and the pair pass's own per sphere), the contacts', the
-other listed pairs' and the rebuilds'.  The pair pass is timed on each bed's list and again on a list of
-its touching pairs only (a rebuild at a skin of 1e-9 d): the difference over the pairs dropped is a
-non-touching listed pair's cost; the two touch-only times (one bed of ~2 contacts per sphere, one of ~1)
-give the per-sphere and per-contact costs as two equations in two unknowns.  With T = S + C c + L l + B
-(per sphere-step: spheres, contacts C at c each, other listed pairs L at l each, rebuilds B), the ratio
-T_bench / T_case reaches 0.8 only if c <= (S_b + L_b l_b + B_b - 0.8 (S_c + L_c l_c + B_c)) / (0.8 C_c - C_b):
-printed, with the ratio the case would reach if its rebuilds cost nothing and if its contacts did.
+other listed pairs' and the rebuilds'.  Each bed's pair pass is timed three times: on its list, on a list
+of its touching pairs only (a rebuild at a skin of 1e-9 d) and on the bed stretched 100-fold in height
+(touch-only again: its spheres apart but for the few pairs within 0.01 d in height).  A contact costs the
+touch-only less the stretched time over the contacts between them, a non-touching listed pair the full
+less the touch-only time over the pairs dropped, and the stretched time less its few contacts is the pass's
+own per-sphere work.  With T = S + C c + L l + B per sphere-step (spheres; contacts C at c each; other
+listed pairs L at l each; rebuilds B), the ratio T_bench / T_case reaches 0.8 with every contact's cost
+scaled by x = (A_b - 0.8 A_c) / (0.8 C_c c_c - C_b c_b), A = S + L l + B: printed, with the ratio the case
+would reach if its rebuilds cost nothing, if contacts cost nothing, and if its other listed pairs and
+rebuilds cost what the bench bed's do; for scale, a linear spring-dashpot contact on the same bench bed.
 """
 
 from __future__ import annotations
@@ -116,71 +119,79 @@ def bench_rate(n: int, steps: int, model: str = "walton", keep: bool = False) ->
                 contacts=contacts_per_sphere(sim), contacts_first=first, sim=sim if keep else None)
 
 
-def step_costs(sim, rebuild_every: float, counted: int, reps: int = 30) -> dict:
-    """A state's step apart (seconds; see ``--costs``): the pair pass on its list and on its touching pairs
-    only, gather + kick-drift, one rebuild with its forces; each timed on a copy of the state (the pair pass
-    moves no sphere, the kick-drift does), the median of ``reps`` calls.  ``counted``: the spheres its rate
-    counts (the bench bed's mobile ones)."""
+def _touch_only(sim, stretch: float = 1.0):
+    """A copy of ``sim`` listing its touching pairs only (a rebuild at a skin of 1e-9 d), its heights first
+    multiplied by ``stretch`` (100: the spheres apart but for the few pairs within 0.01 d in height)."""
+    from profile_kernels import clone
+
+    work = clone(sim)
+    work.pos[:, 2] *= stretch
+    work.params = work.config.with_overrides([f"neighbors.skin={1e-9 * work.config.particles.diameter!r}",
+                                              "neighbors.adaptive=false"]).resolved()
+    work._rebuild()
+    work._compute_forces(work.dt)
+    return work
+
+
+def step_costs(sim, rebuild_every: float, counted: int, reps: int = 10, rounds: int = 7) -> dict:
+    """A state's step apart per sphere-step (seconds; see ``--costs``), each piece timed on a copy of the
+    state (the pair pass moves no sphere; the kick-drift does, harmlessly for its timing): the pair pass on
+    its list, on its touching pairs only and on the bed stretched 100-fold in height (its spheres apart), and
+    gather + kick-drift, in turn ``rounds`` times (each the median of ``reps`` calls; the median of the
+    rounds); one rebuild with its forces.  ``counted``: the spheres its rate counts (the bench bed's mobile
+    ones)."""
+    import statistics
+
     from profile_kernels import clone, kernel_args, timeit
 
     from chuteflow import forces
 
     n = sim.pos.shape[0]
+    works = [clone(sim), _touch_only(sim), _touch_only(sim, 100.0), clone(sim)]
+    calls = [(forces.pair_forces, kernel_args(w)[2]) for w in works[:3]] + [(forces.gather, kernel_args(works[3])[4])]
+    times = [[] for _ in calls]
+    for _ in range(rounds):  # in turn: a slow spell of the machine falls on every piece
+        for t, (fn, a) in zip(times, calls, strict=True):
+            t.append(timeit(lambda fn=fn, a=a: fn(*a), reps))
+    full, touch, apart, spheres = (statistics.median(t) for t in times)
+    listed, contacts = works[0].pairs.size, int(works[0].pairs.touch.sum())
+    touching, left = (int(w.pairs.touch.sum()) for w in works[1:3])
     work = clone(sim)
-    pf, gk = kernel_args(work)[2], kernel_args(work)[4]
-    pass_full = timeit(lambda: forces.pair_forces(*pf), reps)
-    listed, contacts = work.pairs.size, int(work.pairs.touch.sum())
-    work = clone(sim)
-    gk = kernel_args(work)[4]
-    spheres = timeit(lambda: forces.gather(*gk), reps)
-    work = clone(sim)
-    rebuild = timeit(lambda: (work._rebuild(), work._compute_forces(work.dt)), max(5, reps // 3))
-    work = clone(sim)
-    work.params = work.config.with_overrides([f"neighbors.skin={1e-9 * work.config.particles.diameter!r}",
-                                              "neighbors.adaptive=false"]).resolved()
-    work._rebuild()
-    work._compute_forces(work.dt)
-    pf = kernel_args(work)[2]
-    pass_touch = timeit(lambda: forces.pair_forces(*pf), reps)
-    return dict(n=n, counted=counted, pass_full=pass_full, pass_touch=pass_touch, spheres=spheres, rebuild=rebuild,
-                rebuild_every=rebuild_every, listed=listed, contacts=contacts, touch_listed=work.pairs.size,
-                touch_contacts=int(work.pairs.touch.sum()))
+    rebuild = timeit(lambda: (work._rebuild(), work._compute_forces(work.dt)), 2 * rounds)
+    c = (touch - apart) / max(touching - left, 1)  # a contact
+    q = max(apart - c * left, 0.0) / n  # the pair pass's own per sphere (orientations, rows, blocks)
+    l = (full - touch) / max(listed - touching, 1)  # a listed pair not touching
+    m = counted
+    return dict(c=c, q=q, l=l, S=(spheres + q * n) / m, C=contacts / m, L=(listed - contacts) / m,
+                B=rebuild / rebuild_every / m)
 
 
 def cost_bound(case: dict, bench: dict, target: float = 0.8) -> dict:
-    """Per sphere-step costs of both beds from :func:`step_costs` and the contact cost ``target`` needs (ns;
-    see ``--costs``)."""
-    import numpy as np
+    """The per-particle ratio bench / case from both beds' :func:`step_costs`, T = S + C c + L l + B per
+    sphere-step, as measured and with every contact's cost scaled by x; the x at which it reaches
+    ``target`` (a fraction of today's cost; <= 0: out of reach at any contact cost)."""
+    b, k = bench, case
 
-    # touch-only pair pass = q n + c C on both beds: q per sphere, c per contact
-    a = np.array([[case["n"], case["touch_contacts"]], [bench["n"], bench["touch_contacts"]]], dtype=float)
-    q, c = np.linalg.solve(a, [case["pass_touch"], bench["pass_touch"]])
-    out = dict(q=q, c=c)
-    for name, r in (("case", case), ("bench", bench)):
-        n = r["counted"]  # per sphere-step as the rates count them
-        drop = r["listed"] - r["touch_listed"]
-        l = (r["pass_full"] - r["pass_touch"]) / max(drop, 1)
-        out[name] = dict(S=(r["spheres"] + q * r["n"]) / n, C=r["contacts"] / n, l=l,
-                         L=(r["listed"] - r["contacts"]) / n, B=r["rebuild"] / r["rebuild_every"] / n)
-    b, k = out["bench"], out["case"]
+    def parts(r, rebuilds=True):
+        return r["S"] + r["L"] * r["l"] + (r["B"] if rebuilds else 0.0), r["C"] * r["c"]
 
-    def ratio(c_, rebuilds=True):
-        tb = b["S"] + b["C"] * c_ + b["L"] * b["l"] + b["B"]
-        tk = k["S"] + k["C"] * c_ + k["L"] * k["l"] + (k["B"] if rebuilds else 0.0)
-        return tb / tk
+    def ratio(x=1.0, rebuilds=True, same=False):
+        ab, kb = parts(b)
+        ac, kc = parts(k, rebuilds)
+        if same:  # the case's other listed pairs and rebuilds at the bench bed's cost
+            ac = k["S"] + b["L"] * b["l"] + b["B"]
+        return (ab + x * kb) / (ac + x * kc)
 
-    def needed(extra_case):
-        num = b["S"] + b["L"] * b["l"] + b["B"] - target * (k["S"] + extra_case)
-        den = target * k["C"] - b["C"]
-        return num / den if den > 0 else float("inf")
+    def needed(same=False):
+        ab, kb = parts(b)
+        ac, kc = parts(k)
+        if same:
+            ac = k["S"] + b["L"] * b["l"] + b["B"]
+        den = target * kc - kb
+        return (ab - target * ac) / den if den > 0 else float("inf")
 
-    # as measured, and with the case's other listed pairs and rebuilds costing what the bench bed's do
-    same = b["L"] * b["l"] + b["B"]
-    tb = b["S"] + b["C"] * c + same
-    out.update(ratio=ratio(c), free_rebuilds=ratio(c, False), free_contacts=ratio(0.0),
-               needed=needed(k["L"] * k["l"] + k["B"]), same_overheads=tb / (k["S"] + k["C"] * c + same),
-               needed_same=needed(same))
-    return out
+    return dict(ratio=ratio(), free_rebuilds=ratio(rebuilds=False), free_contacts=ratio(0.0),
+                same_overheads=ratio(same=True), needed=needed(), needed_same=needed(True))
 
 
 def steady_rates(path: Path, skins: list[str], steps: int) -> list[dict]:
@@ -211,34 +222,29 @@ def steady_rates(path: Path, skins: list[str], steps: int) -> list[dict]:
 
 def print_costs(rows: list[dict], b: dict) -> None:
     """``--costs``: each steady run's step apart against the bench bed's, and the bound; for scale, a contact
-    of the linear spring-dashpot (the bench bed under the linear law, its pass on its touching pairs less
-    the fit's per-sphere part)."""
+    of the linear spring-dashpot (the bench bed under the linear law)."""
     bench = step_costs(b["sim"], b["rebuild_every"], b["n"])
     lin = step_costs(bench_rate(b["n"], 200, "linear", keep=True)["sim"], 1.0, b["n"])
     for r in rows:
         case = step_costs(r["sim"], r["rebuild_every"], r["n"])
         k = cost_bound(case, bench)
-        print(f"\nskin {r['skin']} d: the fit's sphere cost in the pair pass {1e9 * k['q']:.1f} ns, a contact "
-              f"{1e9 * k['c']:.1f} ns; per sphere-step (ns)")
+        print(f"\nskin {r['skin']} d, per sphere-step (ns; a contact and a non-touching listed pair each bed's own):")
         print(f"{'':>7} {'spheres':>8} {'contacts':>15} {'other listed':>16} {'rebuilds':>9} {'sum':>6}")
-        for name in ("case", "bench"):
-            x = k[name]
-            tot = x["S"] + x["C"] * k["c"] + x["L"] * x["l"] + x["B"]
-            print(f"{name:>7} {1e9 * x['S']:>8.1f} {x['C']:>5.2f} x {1e9 * k['c']:>4.1f} = "
-                  f"{1e9 * x['C'] * k['c']:>5.1f} {x['L']:>4.2f} x {1e9 * x['l']:>4.1f} = "
-                  f"{1e9 * x['L'] * x['l']:>4.1f} {1e9 * x['B']:>9.1f} "
-                  f"{1e9 * tot:>6.1f}")
-        c_lin = (lin["pass_touch"] - k["q"] * lin["n"]) / lin["touch_contacts"]
+        for name, x in (("case", case), ("bench", bench)):
+            tot = x["S"] + x["C"] * x["c"] + x["L"] * x["l"] + x["B"]
+            print(f"{name:>7} {1e9 * x['S']:>8.1f} {x['C']:>5.2f} x {1e9 * x['c']:>4.1f} = "
+                  f"{1e9 * x['C'] * x['c']:>5.1f} {x['L']:>4.2f} x {1e9 * x['l']:>4.1f} = "
+                  f"{1e9 * x['L'] * x['l']:>4.1f} {1e9 * x['B']:>9.1f} {1e9 * tot:>6.1f}")
 
-        def verdict(need):
-            return (f"a contact at <= {1e9 * need:.1f} ns" if need > 0 else
-                    "nothing: below 0.8 even if contacts cost nothing")
+        def verdict(x, c=case["c"]):
+            return (f"contacts at <= {x:.2f} of their cost (a Walton contact <= {1e9 * x * c:.1f} ns)"
+                    if x > 0 else "nothing: below 0.8 even if contacts cost nothing")
 
         print(f"case / bench from these costs {k['ratio']:.2f} (0.8 needs {verdict(k['needed'])}); if the case's "
               f"rebuilds cost nothing {k['free_rebuilds']:.2f}; if contacts cost nothing {k['free_contacts']:.2f}; "
               f"if the case's other listed pairs and rebuilds cost what the bench bed's do {k['same_overheads']:.2f} "
-              f"(0.8 needs {verdict(k['needed_same'])}); now a Walton contact {1e9 * k['c']:.1f} ns, a linear "
-              f"one {1e9 * c_lin:.1f} ns", flush=True)
+              f"(0.8 needs {verdict(k['needed_same'])}); a linear contact {1e9 * lin['c']:.1f} ns on the same "
+              f"bench bed", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:
