@@ -162,7 +162,7 @@ def step_costs(sim, rebuild_every: float, counted: int, reps: int = 10, rounds: 
     q = max(apart - c * left, 0.0) / n  # the pair pass's own per sphere (orientations, rows, blocks)
     l = (full - touch) / max(listed - touching, 1)  # a listed pair not touching
     m = counted
-    return dict(c=c, q=q, l=l, S=(spheres + q * n) / m, C=contacts / m, L=(listed - contacts) / m,
+    return dict(c=c, l=l, S=(spheres + q * n) / m, C=contacts / m, L=(listed - contacts) / m,
                 B=rebuild / rebuild_every / m)
 
 
@@ -172,26 +172,25 @@ def cost_bound(case: dict, bench: dict, target: float = 0.8) -> dict:
     ``target`` (a fraction of today's cost; <= 0: out of reach at any contact cost)."""
     b, k = bench, case
 
-    def parts(r, rebuilds=True):
-        return r["S"] + r["L"] * r["l"] + (r["B"] if rebuilds else 0.0), r["C"] * r["c"]
+    def sides(rebuilds=True, same=False):
+        """(A_b, C_b c_b, A_c, C_c c_c); ``same``: the case's other listed pairs and rebuilds at the bench
+        bed's cost."""
+        ab = b["S"] + b["L"] * b["l"] + b["B"]
+        other = (b["L"] * b["l"], b["B"]) if same else (k["L"] * k["l"], k["B"] if rebuilds else 0.0)
+        ac = k["S"] + other[0] + other[1]
+        return ab, b["C"] * b["c"], ac, k["C"] * k["c"]
 
-    def ratio(x=1.0, rebuilds=True, same=False):
-        ab, kb = parts(b)
-        ac, kc = parts(k, rebuilds)
-        if same:  # the case's other listed pairs and rebuilds at the bench bed's cost
-            ac = k["S"] + b["L"] * b["l"] + b["B"]
+    def ratio(x=1.0, **kw):
+        ab, kb, ac, kc = sides(**kw)
         return (ab + x * kb) / (ac + x * kc)
 
-    def needed(same=False):
-        ab, kb = parts(b)
-        ac, kc = parts(k)
-        if same:
-            ac = k["S"] + b["L"] * b["l"] + b["B"]
+    def needed(**kw):
+        ab, kb, ac, kc = sides(**kw)
         den = target * kc - kb
         return (ab - target * ac) / den if den > 0 else float("inf")
 
     return dict(ratio=ratio(), free_rebuilds=ratio(rebuilds=False), free_contacts=ratio(0.0),
-                same_overheads=ratio(same=True), needed=needed(), needed_same=needed(True))
+                same_overheads=ratio(same=True), needed=needed(), needed_same=needed(same=True))
 
 
 def steady_rates(path: Path, skins: list[str], steps: int) -> list[dict]:
@@ -236,8 +235,10 @@ def print_costs(rows: list[dict], b: dict) -> None:
                   f"{1e9 * x['C'] * x['c']:>5.1f} {x['L']:>4.2f} x {1e9 * x['l']:>4.1f} = "
                   f"{1e9 * x['L'] * x['l']:>4.1f} {1e9 * x['B']:>9.1f} {1e9 * tot:>6.1f}")
 
-        def verdict(x, c=case["c"]):
-            return (f"contacts at <= {x:.2f} of their cost (a Walton contact <= {1e9 * x * c:.1f} ns)"
+        law = f"{r['sim'].config.contact.normal} + {r['sim'].config.contact.tangential}"
+
+        def verdict(x, c=case["c"], law=law):
+            return (f"contacts at <= {x:.2f} of their cost (a {law} contact <= {1e9 * x * c:.1f} ns)"
                     if x > 0 else "nothing: below 0.8 even if contacts cost nothing")
 
         print(f"case / bench from these costs {k['ratio']:.2f} (0.8 needs {verdict(k['needed'])}); if the case's "
