@@ -327,3 +327,21 @@ def test_a_run_in_a_thread_stops_on_request_stop_with_a_checkpoint_and_resumes(t
     assert (out / "checkpoint.h5").is_file() and not (out / "summary.json").is_file()
     s = resume_case(out, quiet=True)
     assert s["simulated_time"] == pytest.approx(0.2, abs=1e-5)  # whole steps of dt = 2.5e-6 s
+
+
+@pytest.mark.parametrize("stop_early", [True, False])
+def test_stop_early_false_runs_on_past_an_averaged_steady_state(tmp_path, stop_early):
+    """A steady state averaged long enough ends the run only with ``run.stop_early``; without it the run goes
+    on (its next look at the steady span scheduled 25 % later) to ``run.duration``."""
+    from chuteflow.runner import Runner
+
+    sim = Simulation(small(run={"duration": 1.0, "averaging": 0.01, "stop_early": stop_early}))
+    r = Runner(sim, tmp_path)
+    sim.run(steps=r.averaging_steps + 1)
+    r.state.update(regime="steady", steady_from=0.0, detected_at=0.0, detected_step=0)
+    r._confirm = lambda: {"verdict": True, "slowest_correlation_time": 1e-4}
+    r._decide()
+    assert r.state["finished"] is stop_early
+    assert r.state["stop_reason"] == ("averaged" if stop_early else None)
+    if not stop_early:
+        assert r.state["averaging_until"] == pytest.approx(1.25 * sim.time)

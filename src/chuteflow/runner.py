@@ -360,10 +360,10 @@ class Runner:
             # needs; a window still too short is looked at again once it has the length this look asked for
             check = self._confirm()
             need = self._averaging_need(check)
-            if check["verdict"] and sim.time - st["detected_at"] >= need - 0.5 * sim.dt:
+            if check["verdict"] and sim.time - st["detected_at"] >= need - 0.5 * sim.dt and cfg.run.stop_early:
                 st["finished"] = True
                 st["stop_reason"] = "averaged"
-            elif check["verdict"]:  # look again when it is long enough, but at least 25 % later (few looks)
+            elif check["verdict"]:  # (with stop_early = false a run averaged enough goes on to run.duration)  # look again when it is long enough, but at least 25 % later (few looks)
                 st["averaging_until"] = st["detected_at"] + max(need, 1.25 * (sim.time - st["detected_at"]))
             else:
                 # the steady state declared at detected_at did not survive its averaging window: revoke it

@@ -1,0 +1,81 @@
+"""Writes the deep study's configs (issue 38): ``cases/<name>/config.toml``, one per run.
+
+Each run is the full study's case (``chuteflow.reproduce.walton1993.study``: its cell, skin, outputs and
+start velocity, 1.25 x the expected speed) or the same case started at 1 m/s, with three changes:
+
+- ``run.duration`` is the cap of its depth (below) and ``run.stop_early = false``: every run goes to its cap,
+  and its verdict is computed afterwards from its whole record (time series, snapshots);
+- a snapshot every 0.25 s (LAMMPS-style dump files), so that the profiles of any window chosen afterwards
+  (after the relaxation has ended) can be averaged from the record;
+- the polydisperse control draws its diameters uniformly from [0.9 d, 1.1 d].
+
+Caps: a velocity change diffuses through a bed of height h in about t_D = h^2 / (d sqrt(g d)), with h the
+bed's height (~N/0.6 d at solids fraction 0.6): t_D ~ 3 s at 10, ~11 s at 20, ~40 s at 40 per d^2.  A cap of
+about four diffusion times plus the relaxation seen in the earlier long runs (10-18 s at 20 per d^2):
+30 s at 10, 60 s at 20 (stiffer spheres too: the diffusion time does not depend on the stiffness) and the
+issue's ceiling of 150 s at 40 per d^2.
+
+``python docs/walton1993/deep/make_cases.py`` rewrites the configs; ``run_study.sh`` runs them.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from chuteflow.config import Config
+from chuteflow.reproduce.walton1993.study import FULL, study_case, study_spec
+
+HERE = Path(__file__).resolve().parent
+SNAPSHOT_INTERVAL = 0.25  # s
+CAP = {10.0: 30.0, 20.0: 60.0, 40.0: 150.0}  # s, by spheres per d^2
+
+#: (name, spheres per d^2, K1 multiple, start: None = the study's 1.25 x expected speed, or m/s, spread),
+#: in the order they run: the 20 per d^2 pair first (claims 6, 9, 13), then 10 per d^2 (12, 13), the stiffer
+#: spheres (17, 18), 40 per d^2 (6, 9, 13, 20), the polydisperse control, K1 x 100 last (10x the steps)
+RUNS = (
+    ("N20-fast", 20.0, 1.0, None, 0.0),
+    ("N20-v1", 20.0, 1.0, 1.0, 0.0),
+    ("N10-fast", 10.0, 1.0, None, 0.0),
+    ("N10-v1", 10.0, 1.0, 1.0, 0.0),
+    ("N20-K10-fast", 20.0, 10.0, None, 0.0),
+    ("N40-fast", 40.0, 1.0, None, 0.0),
+    ("N20-K10-v1", 20.0, 10.0, 1.0, 0.0),
+    ("N40-v1", 40.0, 1.0, 1.0, 0.0),
+    ("N20-poly-fast", 20.0, 1.0, None, 0.1),
+    ("N20-poly-v1", 20.0, 1.0, 1.0, 0.1),
+    ("N20-K100-fast", 20.0, 100.0, None, 0.0),
+)
+
+
+def config(n: float, k: float, start: float | None, spread: float) -> Config:
+    """The full study's case of ``n`` spheres per d^2 and K1 x ``k``, run to its depth's cap."""
+    spec = study_spec(FULL)
+    data = {sec: dict(v) for sec, v in spec.base.items()}
+    _, over = study_case(FULL, n, k=k, start=start, duration=CAP[n])
+    over.update({"run.stop_early": False, "output.snapshot_interval": SNAPSHOT_INTERVAL, "output.dump": True})
+    if spread:
+        over.update({"particles.distribution": "uniform", "particles.spread": spread})
+    for key, value in over.items():
+        sec, name = key.split(".")
+        data.setdefault(sec, {})[name] = value
+    cfg = Config.from_dict(data)
+    cfg.resolved()
+    return cfg
+
+
+def main() -> int:
+    for name, n, k, start, spread in RUNS:
+        d = HERE / "cases" / name
+        d.mkdir(parents=True, exist_ok=True)
+        cfg = config(n, k, start, spread)
+        (d / "config.toml").write_text(cfg.to_toml())
+        p = cfg.resolved()
+        steps = cfg.run.duration / p.dt
+        print(f"{name:14s} {p.count:5d} spheres  {cfg.run.duration:5.0f} s  {steps:.3g} steps  "
+              f"{p.count * steps:.3g} particle-steps  v0 = {cfg.init.mean_velocity:g} m/s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

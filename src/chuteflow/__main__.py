@@ -1,0 +1,5 @@
+"""``python -m chuteflow``: the command line, as the ``chuteflow`` script."""
+
+from .cli import main
+
+main()
