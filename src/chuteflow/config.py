@@ -389,7 +389,8 @@ class Run(_Section):
     ``duration`` is ignored; the banner says so); with ``stop_early`` it ends earlier once steady state has
     been found (automatically) and averaged, or once the regime is clearly accelerating or arrested;
     ``stop_early = false`` runs to the end whatever the verdict (the steady span is still tested and may be
-    revoked), so that a long study can decide afterwards from its whole record.  The averaging window after the verdict lasts at least ``averaging`` (s) and holds at
+    revoked), so that a long study can decide afterwards from its whole record.  The averaging window after
+    the verdict lasts at least ``averaging`` (s) and holds at
     least ``averaging_samples`` effective samples of the slowest tested series: its length is
     max(averaging, 2 averaging_samples tau_int), with tau_int the integrated correlation time measured over
     the whole steady span (``measure.steady``), so a deep flow whose mean velocity decorrelates over seconds

@@ -363,7 +363,8 @@ class Runner:
             if check["verdict"] and sim.time - st["detected_at"] >= need - 0.5 * sim.dt and cfg.run.stop_early:
                 st["finished"] = True
                 st["stop_reason"] = "averaged"
-            elif check["verdict"]:  # (with stop_early = false a run averaged enough goes on to run.duration)  # look again when it is long enough, but at least 25 % later (few looks)
+            elif check["verdict"]:  # look again when it is long enough, but at least 25 % later (few looks;
+                # with stop_early = false a run averaged long enough goes on to run.duration)
                 st["averaging_until"] = st["detected_at"] + max(need, 1.25 * (sim.time - st["detected_at"]))
             else:
                 # the steady state declared at detected_at did not survive its averaging window: revoke it
