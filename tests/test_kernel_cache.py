@@ -23,13 +23,33 @@ def test_a_users_numba_cache_dir_is_respected(tmp_path):
     assert out.stdout.strip() == str(tmp_path)
 
 
-def test_editing_a_source_changes_the_hash(tmp_path, monkeypatch):
-    pkg = tmp_path / "pkg"
+def test_the_hash_follows_the_kernels_sources_and_nothing_else(tmp_path):
+    """A kernel module, a module it imports (here through ``from .. import`` and ``from chuteflow.x import``)
+    and the packages on the way change the hash; a module no kernel imports (a plot, the CLI) does not."""
+    pkg = tmp_path / "chuteflow"
     (pkg / "contact").mkdir(parents=True)
-    (pkg / "_kernel_cache.py").write_text("")
-    law = pkg / "contact" / "law.py"
-    law.write_text("K = 1\n")
-    monkeypatch.setattr(_kernel_cache, "__file__", str(pkg / "_kernel_cache.py"))
-    before = _kernel_cache.source_hash()
-    law.write_text("K = 2\n")
-    assert _kernel_cache.source_hash() != before
+    files = {"__init__.py": "from . import plots\n", "plots.py": "LABEL = 'a'\n",
+             "contact/__init__.py": "", "contact/law.py": "K = 1\n", "units.py": "G = 9.8\n",
+             "forces.py": "from numba import njit\nfrom .contact import law\nfrom chuteflow.units import G\n\n"
+                          "@njit(cache=True)\ndef f(x):\n    return law.K * x * G\n"}
+    for name, text in files.items():
+        (pkg / name).write_text(text)
+    names = {p.relative_to(pkg).as_posix() for p in _kernel_cache.kernel_sources(pkg)}
+    assert names == {"forces.py", "contact/__init__.py", "contact/law.py", "units.py"}
+    h = _kernel_cache.source_hash(pkg)
+    (pkg / "plots.py").write_text("LABEL = 'b'\n")
+    assert _kernel_cache.source_hash(pkg) == h
+    for name, text in (("contact/law.py", "K = 2\n"), ("units.py", "G = 9.81\n"), ("forces.py", "# kernel\n")):
+        (pkg / name).write_text(text)
+        assert _kernel_cache.source_hash(pkg) != h
+        h = _kernel_cache.source_hash(pkg)
+
+
+def test_the_packages_kernels_are_all_in_the_hash():
+    from pathlib import Path
+
+    root = Path(_kernel_cache.__file__).parent
+    names = {p.relative_to(root).as_posix() for p in _kernel_cache.kernel_sources()}
+    assert {"forces.py", "integrate.py", "neighbors.py", "contact/walton.py", "contact/hertz.py",
+            "contact/registry.py", "gpu/kernels.py", "measure/profiles.py"} <= names
+    assert not names & {"cli.py", "plots.py", "runner.py", "reproduce/walton1993/report.py"}

@@ -2,25 +2,91 @@
 
 numba's disk cache keys a kernel on its own source file only: a force kernel that inlines a contact law from
 another file would be loaded stale after that law is edited, and silently run the old physics.  chuteflow
-therefore keeps its kernels in a folder named by a hash of all of its source files
-(``$XDG_CACHE_HOME/chuteflow/numba-<hash>``, default ``~/.cache``), so any edit recompiles everything once.
-A ``NUMBA_CACHE_DIR`` set by the user is left alone (and is then the user's to clear after edits).
+therefore keeps its kernels in a folder named by a hash of the sources they are built from
+(``$XDG_CACHE_HOME/chuteflow/numba-<hash>``, default ``~/.cache``): every module that defines a kernel (a
+``@njit``, ``@numba.jit``, ``@cuda.jit``, ``@vectorize`` ... decorator) and every package module those import,
+transitively (a kernel can only inline code or freeze a global from a module its own imports).  Editing a plot
+label, the CLI or a report keeps the compiled kernels; editing a law, a kernel or anything they import
+recompiles.  A ``NUMBA_CACHE_DIR`` set by the user is left alone (and is then the user's to clear after edits).
 """
 
 from __future__ import annotations
 
+import ast
 import hashlib
 import os
+import re
 from pathlib import Path
 
 import numba
 
+#: a decorator that compiles a kernel: njit, jit, vectorize, guvectorize, stencil, cfunc, cuda.jit
+KERNEL = re.compile(r"^\s*@\s*(?:numba\.|cuda\.|nb\.)*(?:njit|jit|vectorize|guvectorize|stencil|cfunc)\b", re.M)
 
-def source_hash() -> str:
-    """A short hash of every ``.py`` file of the package (names and contents)."""
-    root = Path(__file__).resolve().parent
+
+def _module_path(root: Path, name: str) -> Path | None:
+    """The file of the package module ``name`` (dotted, relative to the package), if any."""
+    base = root.joinpath(*name.split(".")) if name else root
+    for p in (base.with_suffix(".py"), base / "__init__.py"):
+        if p.is_file():
+            return p
+    return None
+
+
+def _imports(root: Path, path: Path) -> set[Path]:
+    """The package's own modules that ``path`` imports (relative or ``chuteflow.`` imports, anywhere in it)."""
+    here = path.parent.relative_to(root).parts
+    out: set[Path] = set()
+    try:
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+    except (SyntaxError, UnicodeDecodeError):
+        return out
+    for node in ast.walk(tree):
+        names: list[str] = []
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                parts = list(here)[:len(here) - (node.level - 1)] if node.level > 1 else list(here)
+                mod = ".".join(parts + ([node.module] if node.module else []))
+            elif node.module and node.module.split(".")[0] == root.name:
+                mod = ".".join(node.module.split(".")[1:])
+            else:
+                continue
+            names = [mod] + [f"{mod}.{a.name}" if mod else a.name for a in node.names]
+        elif isinstance(node, ast.Import):
+            names = [".".join(a.name.split(".")[1:]) for a in node.names if a.name.split(".")[0] == root.name]
+        for name in names:
+            p = _module_path(root, name)
+            if p is not None:
+                out.add(p)
+            # a package's __init__ runs when one of its modules is imported
+            parts = name.split(".")
+            for i in range(1, len(parts)):
+                init = root.joinpath(*parts[:i], "__init__.py")
+                if init.is_file():
+                    out.add(init)
+    return out
+
+
+def kernel_sources(root: Path | None = None) -> list[Path]:
+    """The files the kernels are built from: the modules that define one, and the package modules they import
+    (transitively), sorted."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
+    todo = [p for p in sorted(root.rglob("*.py")) if KERNEL.search(p.read_text(encoding="utf-8", errors="replace"))]
+    seen: set[Path] = set()
+    while todo:
+        p = todo.pop()
+        if p in seen:
+            continue
+        seen.add(p)
+        todo.extend(_imports(root, p) - seen)
+    return sorted(seen)
+
+
+def source_hash(root: Path | None = None) -> str:
+    """A short hash of the kernels' sources (:func:`kernel_sources`: names and contents)."""
+    root = Path(__file__).resolve().parent if root is None else Path(root)
     h = hashlib.sha256()
-    for path in sorted(root.rglob("*.py")):
+    for path in kernel_sources(root):
         h.update(str(path.relative_to(root)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
