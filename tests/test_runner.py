@@ -102,6 +102,9 @@ def test_high_friction_arrests(tmp_path):
 
 #: a polydisperse bed (uniform diameters in [0.7 d, 1.3 d]): its radii and masses must survive the checkpoint
 POLY = {"distribution": "uniform", "spread": 0.3}
+#: a bed of 5 per d^2 started slow (0.2 m/s): landed by 0.05 s, with dozens of enduring contacts
+DENSE = {"per_area": 5.0}
+SLOW = {"mean_velocity": 0.2}
 #: Hertz-Mindlin on unequal spheres: the Mindlin history's contact-radius column must survive it too
 HERTZ = {"normal": "hertz", "tangential": "mindlin", "youngs_modulus": 1e7, "damping_tangential": 0.5}
 
@@ -112,20 +115,24 @@ def test_resume_is_bit_identical(tmp_path, monkeypatch, blocks, sizes):
         monkeypatch.setattr(neighbors, "BLOCK_MIN", 8)
         monkeypatch.setattr(neighbors, "BLOCK_LAYERS", 1)
         monkeypatch.setattr(Simulation, "SORT_MIN", 0)
-    part = POLY if sizes in ("poly", "hertz") else {}
+    # a slow bed of 5 per d^2 that has landed by 0.05 s: 70-90 of its pairs touch at 0.05 and 0.1 s (Hertz),
+    # so the contact history checked below exists whatever round-off a CPU's vector paths give the start (a
+    # 2 per d^2 bed at 1 m/s had 2-4 touching pairs at 0.06 s, and none on some CPUs)
+    part = {**DENSE, **(POLY if sizes in ("poly", "hertz") else {})}
     law = HERTZ if sizes == "hertz" else {}
-    cfg = small(run={"duration": 0.06}, particles=part, contact=law)
+    cfg = small(run={"duration": 0.1}, particles=part, contact=law, init=SLOW)
     run_case(cfg, tmp_path / "full", quiet=True)
-    # the same run stopped at 0.03 s, then resumed to 0.06 s
-    run_case(small(run={"duration": 0.03}, particles=part, contact=law), tmp_path / "part", quiet=True)
-    resume_case(tmp_path / "part", ["run.duration=0.06"], quiet=True)
+    # the same run stopped at 0.05 s, then resumed to 0.1 s
+    run_case(small(run={"duration": 0.05}, particles=part, contact=law, init=SLOW), tmp_path / "part", quiet=True)
+    resume_case(tmp_path / "part", ["run.duration=0.1"], quiet=True)
     a, _, _ = checkpoint.load(tmp_path / "full" / "checkpoint.h5")
     b, _, _ = checkpoint.load(tmp_path / "part" / "checkpoint.h5")
     assert a.step == b.step > 0
     for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "base_hist", "radius", "mass"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert (np.ptp(a.radius) > 0.1 * a.params.radius) == (sizes != "mono")
-    assert (a.pairs.history.shape[1] == 4) == (sizes == "hertz") and np.any(a.pairs.history)
+    assert (a.pairs.history.shape[1] == 4) == (sizes == "hertz")
+    assert np.count_nonzero(np.any(a.pairs.history != 0, axis=1)) >= 20  # contacts with a history to keep
     assert np.array_equal(a.pairs.history, b.pairs.history)
     assert np.array_equal(a.plan.block_start, b.plan.block_start)
     assert (a.plan.block_start.size > 3) == blocks

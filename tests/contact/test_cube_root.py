@@ -1,6 +1,8 @@
 """The vectorisable cube root of Walton's Eq. (1) against the C library's, and the branch-free stiffness
 against ``walton.stiffness``."""
 
+import ctypes
+import ctypes.util
 import platform
 
 import numpy as np
@@ -13,6 +15,18 @@ from chuteflow.contact import walton
 from chuteflow.contact.cube_root import cube_root
 
 GLIBC = platform.libc_ver()[0] == "glibc"
+#: the C library's own cbrt, called from a kernel through ctypes: numpy's np.cbrt is not a reference, as it
+#: takes its own SIMD path on CPUs with AVX-512 (it differed from libm on 27,850 of 50,000 values on one)
+_LIBM = ctypes.CDLL(ctypes.util.find_library("m")) if GLIBC else None
+if _LIBM is not None:
+    _libm_cbrt = _LIBM.cbrt
+    _libm_cbrt.argtypes, _libm_cbrt.restype = [ctypes.c_double], ctypes.c_double
+
+
+    @njit
+    def _libm_roots(x, out):
+        for i in range(x.shape[0]):
+            out[i] = _libm_cbrt(x[i])
 
 
 @njit(fastmath={"contract"}, error_model="numpy")
@@ -37,7 +51,10 @@ def test_cube_root_is_libm_cbrt_bit_for_bit():
     x = _samples(3_000_000)
     out = np.empty_like(x)
     _roots(x, out)
-    assert np.array_equal(out, np.cbrt(x))  # np.cbrt calls libm's cbrt
+    ref = np.empty_like(x)
+    _libm_roots(x, ref)
+    assert ref[:3].tolist() == [_libm_cbrt(v) for v in x[:3].tolist()]  # the kernel calls libm's cbrt
+    assert np.array_equal(out, ref)
 
 
 @pytest.mark.skipif(np.finfo(np.longdouble).eps >= np.finfo(float).eps, reason="needs an extended long double")
