@@ -88,3 +88,34 @@ def test_data_files_honour_the_umask(tmp_path):
     assert {p.suffix for p in files} >= {".nc", ".pvd", ".json", ".h5", ".vtu"}
     for p in files:
         assert stat.S_IMODE(p.stat().st_mode) == 0o644, (p.name, oct(p.stat().st_mode))
+
+
+def _help_rows(*args):
+    proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", *args, "--help"], capture_output=True, text=True,
+                          timeout=120, env={**os.environ, "COLUMNS": "200", "NO_COLOR": "1", "TERM": "dumb"})
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout.splitlines()
+
+
+@pytest.mark.parametrize("command,flags", [("run", ("--quiet", "--overwrite")), ("resume", ("--quiet",))])
+def test_quiet_and_overwrite_are_plain_flags_in_the_help(command, flags):
+    rows = _help_rows(command)
+    for flag in flags:
+        (row,) = [r for r in rows if f" {flag} " in r]
+        assert "<bool>" not in row and "--no-" not in row, row  # no value shown, no negative form
+    (row,) = [r for r in rows if " --set " in r]
+    assert "<list[str]>" in row, row  # (the help does show the value of an option that takes one)
+
+
+def test_quiet_is_a_flag_on_the_command_line(monkeypatch, capsys, tmp_path):
+    seen = []
+    monkeypatch.setattr("chuteflow.runner.run_case", lambda cfg, out, **kw: seen.append(("run", kw)))
+    monkeypatch.setattr("chuteflow.runner.resume_case", lambda d, sets, **kw: seen.append(("resume", kw)))
+    for args in (("run", "--quiet", "--overwrite"), ("run",), ("resume", str(tmp_path), "--quiet")):
+        code, err = run_cli(monkeypatch, capsys, *args, "--out", str(tmp_path)) if args[0] == "run" else \
+            run_cli(monkeypatch, capsys, *args)
+        assert code == 0, err
+    assert [(c, kw["quiet"], kw.get("overwrite")) for c, kw in seen] == [
+        ("run", True, True), ("run", False, False), ("resume", True, None)]
+    code, err = run_cli(monkeypatch, capsys, "run", "--quiet=true", "--out", str(tmp_path))
+    assert code == 2 and "does not take a value" in err and len(err.strip().splitlines()) == 1

@@ -148,3 +148,98 @@ def test_adaptive_skins_resolve_and_bad_ones_are_refused():
             Config.from_dict({"neighbors": data}).resolved()
     with pytest.raises(ChuteflowError, match=r"neighbors.adaptive = true: the GPU engine"):
         Config.from_dict({"neighbors": {"adaptive": True}, "run": {"engine": "gpu"}})
+
+
+NOT_FINITE = [
+    ("chute.angle=nan", "chute.angle = nan", "not a number (NaN)", "give a finite number >= 0 and < 90"),
+    ("chute.angle=inf", "chute.angle = inf", "not finite", "give a finite number >= 0 and < 90"),
+    ("contact.restitution=-inf", "contact.restitution = -inf", "not finite", "give a finite number > 0 and <= 1"),
+    ("contact.friction=nan", "contact.friction = nan", "not a number (NaN)", "give a finite number >= 0"),
+    ("run.dt=nan", "run.dt = nan", "not a number (NaN)", "give a finite number > 0 (or 'auto')"),
+    ("init.seed=nan", "init.seed = nan", "not a number (NaN)", "an integer >= 0"),
+    ("contact.k_load=nan", "contact.k_load = nan", "not a number (NaN)", "finite stiffness > 0"),
+]
+
+
+@pytest.mark.parametrize("override,field,what,allowed", NOT_FINITE, ids=[b[0] for b in NOT_FINITE])
+def test_nan_and_inf_are_named_as_such(monkeypatch, capsys, tmp_path, override, field, what, allowed):
+    """A NaN fails a bound first in pydantic ("less than 90"): the line says it is not a number instead."""
+    code, err = run_cli(monkeypatch, capsys, "run", "--set", override, "--out", str(tmp_path / "o"), "--quiet")
+    lines = [x for x in err.strip().splitlines() if x.strip()]
+    assert code == 2 and len(lines) == 1, err
+    assert field in lines[0] and what in lines[0] and allowed in lines[0], lines[0]
+    assert "less than" not in lines[0] and "greater than" not in lines[0], lines[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_nan_in_a_toml_file_is_named_as_such(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text("[chute]\nangle = nan\n[particles]\nsizes = [inf]\n")
+    with pytest.raises(ChuteflowError) as exc:
+        Config.from_toml(f)
+    assert "chute.angle = nan: not a number (NaN); give a finite number >= 0 and < 90" in str(exc.value)
+    f.write_text("[particles]\ndistribution = 'mixture'\nsizes = [inf]\nfractions = [1.0]\n")
+    with pytest.raises(ChuteflowError, match=r"particles.sizes\[0\] = inf: not finite \(inf\); give a finite number "
+                                             r"> 0$"):
+        Config.from_toml(f)
+
+
+def test_mistyped_key_gets_a_did_you_mean(monkeypatch, capsys, tmp_path):
+    code, err = run_cli(monkeypatch, capsys, "run", "--set", "contact.fricton=0.5", "--out", str(tmp_path / "o"))
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1, err
+    assert "contact.fricton: unknown key; did you mean contact.friction" in lines[0]
+    assert "keys of [contact]: normal, tangential," in lines[0] and "restitution" in lines[0]
+    code, err = run_cli(monkeypatch, capsys, "run", "--set", "contact.angle=20", "--out", str(tmp_path / "o"))
+    assert code == 2 and "contact.angle: unknown key; did you mean chute.angle?" in err  # another section's key
+    code, err = run_cli(monkeypatch, capsys, "run", "--set", "contcat.friction=0.5", "--out", str(tmp_path / "o"))
+    assert code == 2 and "contcat: unknown key (not a section); did you mean contact?" in err
+    assert "sections: particles, contact, base," in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_mistyped_keys_and_sections_in_a_toml_file(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text("[contcat]\nfriction = 0.5\n")
+    with pytest.raises(ChuteflowError, match=r"^contcat: unknown key \(not a section\); did you mean contact\? "
+                                             r"\(sections: particles, contact, "):
+        Config.from_toml(f)
+    f.write_text("[chute]\nangel = 20.0\n")
+    with pytest.raises(ChuteflowError, match=r"^chute.angel: unknown key; did you mean chute.angle\? \(keys of "
+                                             r"\[chute\]: angle, length, width, gravity, "):
+        Config.from_toml(f)
+    f.write_text("[particles]\nmaterials = ['a']\n[materials.a]\nfricton = 0.3\n")
+    with pytest.raises(ChuteflowError, match=r"materials.a.fricton: unknown key; did you mean materials.a.friction"):
+        Config.from_toml(f)
+    f.write_text("[particles]\nmaterials = ['a', 'b']\n[materials.a]\n[materials.b]\n[[mixed]]\n"
+                 "materials = ['a', 'b']\nfricton = 0.3\n")
+    with pytest.raises(ChuteflowError, match=r"mixed\[0\].fricton: unknown key; did you mean mixed\[0\].friction.* "
+                                             r"\(keys of \[\[mixed\]\]: friction, "):
+        Config.from_toml(f)
+
+
+INTERVALS = ("timeseries_interval", "profile_interval", "snapshot_interval", "checkpoint_interval")
+
+
+@pytest.mark.parametrize("name", INTERVALS)
+def test_sampling_intervals_below_dt_are_refused(name):
+    dt = Config().resolved().dt  # run.dt = "auto": t_c/100
+    cfg = Config.from_dict({"output": {name: 1e-9}})  # (run.steady_window follows timeseries_interval: fine)
+    with pytest.raises(ChuteflowError) as exc:
+        cfg.resolved()
+    line = str(exc.value)
+    assert line.startswith(f"output.{name} = 1e-09: shorter than the time step dt = {dt:.4g} s (run.dt = 'auto'")
+    assert "\n" not in line
+    given = Config.from_dict({"run": {"dt": 2e-6}, "output": {name: 1.5e-6}})
+    with pytest.raises(ChuteflowError, match=rf"output.{name} = 1.5e-06: shorter than the time step dt = 2e-06 s "
+                                             r"\(run.dt\)"):
+        given.resolved()
+    assert Config.from_dict({"run": {"dt": 2e-6}, "output": {name: 2e-6}}).resolved().dt == 2e-6  # one step: fine
+
+
+def test_sampling_interval_below_dt_on_the_command_line(monkeypatch, capsys, tmp_path):
+    code, err = run_cli(monkeypatch, capsys, "run", "--set", "output.timeseries_interval=1e-9", "--out",
+                        str(tmp_path / "o"), "--quiet")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "output.timeseries_interval = 1e-09" in lines[0] and "dt = " in lines[0]
+    assert not (tmp_path / "o").exists()

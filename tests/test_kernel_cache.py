@@ -53,3 +53,23 @@ def test_the_packages_kernels_are_all_in_the_hash():
     assert {"forces.py", "integrate.py", "neighbors.py", "contact/walton.py", "contact/hertz.py",
             "contact/registry.py", "gpu/kernels.py", "measure/profiles.py"} <= names
     assert not names & {"cli.py", "plots.py", "runner.py", "reproduce/walton1993/report.py"}
+
+
+def test_a_compile_is_announced_at_its_start_and_end_and_a_cached_kernel_is_not():
+    from numba import njit
+
+    @njit
+    def inner(x):
+        return x + 1
+
+    @njit
+    def outer(x):
+        return inner(x) * 2
+
+    lines = []
+    with _kernel_cache.compile_log(lines.append):
+        assert outer(3) == 8
+        assert outer(4) == 10  # compiled already: nothing more to say
+    assert len(lines) == 2, lines  # the nested compile of ``inner`` is part of ``outer``'s
+    assert lines[0].startswith("compiling kernel 1: tests.test_kernel_cache.") and "outer" in lines[0]
+    assert "outer compiled in" in lines[1]

@@ -209,7 +209,8 @@ def test_the_summary_says_where_the_wall_clock_went(tmp_path, capsys):
     parts = [tm[k] for k in ("stepping", "rebuilds", "measurements", "output", "other")]
     assert all(v > 0 for v in parts[:4]) and tm["other"] > -1e-6
     assert sum(parts) == pytest.approx(tm["total"], rel=1e-9) and tm["total"] < wall
-    assert tm["stepping"] + tm["rebuilds"] == pytest.approx(s["wall_time"], rel=1e-9)  # one invocation
+    assert tm["stepping"] + tm["rebuilds"] == pytest.approx(s["stepping_time"], rel=1e-9)  # one invocation
+    assert s["wall_time"] == pytest.approx(tm["total"], rel=1e-9) and s["wall_time"] > s["stepping_time"]
     assert sum(tm["share"].values()) == pytest.approx(1.0)
     err = capsys.readouterr().err
     assert "time: stepping" in err and "measurements" in err and "(summary.json: timing)" in err
@@ -352,3 +353,54 @@ def test_stop_early_false_runs_on_past_an_averaged_steady_state(tmp_path, stop_e
     assert r.state["stop_reason"] == ("averaged" if stop_early else None)
     if not stop_early:
         assert r.state["averaging_until"] == pytest.approx(1.25 * sim.time)
+
+
+@pytest.mark.skipif(__import__("numba").config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
+def test_threads_above_the_idle_cores_warn_with_the_measured_cost(tmp_path, monkeypatch):
+    """An explicit run.threads above the idle cores: the first steps are timed on those threads and on one,
+    the warning gives both costs, and the run's bits are those of a run on one thread."""
+    import chuteflow.threads
+
+    monkeypatch.setattr(chuteflow.threads, "idle_cores", lambda *a, **k: 1)
+    cfg = small(run={"steps": 100, "threads": 2})
+    run_case(cfg, tmp_path / "two", quiet=True)
+    log = (tmp_path / "two" / "log.txt").read_text()
+    assert "warning: run.threads = 2 on 1 idle core: a step took" in log and "ms on 1 (" in log
+    run_case(small(run={"steps": 100, "threads": 1}), tmp_path / "one", quiet=True)
+    a, _, _ = checkpoint.load(tmp_path / "two" / "checkpoint.h5")
+    b, _, _ = checkpoint.load(tmp_path / "one" / "checkpoint.h5")
+    assert a.step == b.step and np.array_equal(a.pos, b.pos) and np.array_equal(a.vel, b.vel)
+    assert "warning" not in (tmp_path / "one" / "log.txt").read_text()
+
+
+def test_the_state_column_says_what_is_known_and_the_eta_is_an_upper_bound(tmp_path):
+    from chuteflow.runner import Runner
+
+    sim = Simulation(small(run={"duration": 1.0}))
+    r = Runner(sim, tmp_path)
+    assert r.state_text() == "undecided" and r.time_left() is None
+    r.state["evidence"] = {"steady": {"from": 0.42}}
+    assert r.state_text() == "testing the window from 0.42 s"
+    r.state.update(steady_from=0.42, detected_at=8.61, regime="steady")
+    assert r.state_text() == "steady from 0.42 s: shown at 8.61 s, averaging"
+    r.state.update(finished=True, stop_reason="averaged")
+    assert r.state_text() == "steady from 0.42 s: shown at 8.61 s (stop: averaged)"
+    sim.run(steps=100)
+    left = r.time_left()
+    spent = time.perf_counter() - r._clock["start"]
+    assert left == pytest.approx((r.max_steps - 100) * spent / 100, rel=0.2)
+
+
+def test_console_lines_are_not_wrapped_through_a_pipe(tmp_path):
+    """Through a pipe (CI, nohup) rich has no width: no line of the run may be cut at 80 columns."""
+    out = subprocess.run([sys.executable, "-m", "chuteflow", "run", "--out", str(tmp_path / "r"), "--set",
+                          "run.duration=0.01", "--set", "particles.per_area=1", "--set", "chute.length=0.005",
+                          "--set", "chute.width=0.005", "--set", "output.plots=false"],
+                         capture_output=True, text=True, timeout=900)
+    assert out.returncode == 0, out.stderr
+    lines = out.stderr.splitlines()
+    banner = [ln for ln in lines if ln.startswith("chuteflow ") and " run: " in ln]
+    assert len(banner) == 1 and len(banner[0]) > 80 and banner[0].rstrip().endswith("thread")
+    done = [ln for ln in lines if ln.startswith("done: ")]
+    assert len(done) == 1 and done[0].rstrip().endswith(str(tmp_path / "r"))
+    assert lines[0].startswith("placing 25 spheres and loading the kernels")

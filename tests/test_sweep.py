@@ -132,6 +132,28 @@ def test_sweep_figures_are_figure_objects():
         assert isinstance(fig, Figure) and fig.axes
 
 
+
+@pytest.mark.parametrize("x,kw", [("chute.angle", {}), ("particles.per_area", {"tan_angle": 17.0})])
+def test_regime_map_legend_lies_outside_the_axes(x, kw):
+    """The legend's markers are no cases: the legend sits beside the axes, not over the data, and inside the
+    figure (the constrained layout makes room for it)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    t = _table([{"particles.per_area": n, "contact.friction": mu, "chute.angle": a, "regime": r, "status": "done"}
+                for n in (1.24, 5.0) for a in (15.0, 25.0)
+                for mu, r in ((0.2, "accelerating"), (0.5, "steady"), (0.9, "arrested"))])
+    fig = plot_regime_map(t, x, "contact.friction", title="regimes", **kw)
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    (ax,) = fig.axes
+    legend = ax.get_legend()
+    assert legend is not None and len(legend.get_texts()) >= 5  # three regimes and the two tan lines
+    box, axes = legend.get_window_extent(renderer), ax.get_window_extent(renderer)
+    assert not box.overlaps(axes), (box, axes)
+    assert box.x0 >= axes.x1  # to the right of the axes
+    assert fig.bbox.x0 <= box.x0 and box.x1 <= fig.bbox.x1 and fig.bbox.y0 <= box.y0 and box.y1 <= fig.bbox.y1
+
+
 # ---- running ---------------------------------------------------------------------------------------
 def test_killed_sweep_started_again_redoes_nothing_finished(tmp_path):
     """SIGKILL the sweep after its first case finished; the rerun skips the finished ones and completes."""

@@ -13,9 +13,12 @@ recompiles.  A ``NUMBA_CACHE_DIR`` set by the user is left alone (and is then th
 from __future__ import annotations
 
 import ast
+import contextlib
 import hashlib
 import os
 import re
+import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numba
@@ -98,3 +101,45 @@ def configure() -> None:
         return
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "chuteflow"
     numba.config.CACHE_DIR = str(base / f"numba-{source_hash()}")
+
+
+class _CompileLog:
+    """A numba event listener that reports each top-level kernel compile (numba fires the event only on a
+    cache miss: a warm start says nothing)."""
+
+    def __init__(self, say):
+        from numba.core import event
+
+        class Listener(event.Listener):
+            def on_start(inner, ev) -> None:
+                self.depth += 1
+                if self.depth == 1:
+                    self.t0 = time.perf_counter()
+                    self.count += 1
+                    self.say(f"compiling kernel {self.count}: {_name(ev)} (once per install or kernel edit; "
+                             f"{self.t0 - self.start:.0f} s since the start)")
+
+            def on_end(inner, ev) -> None:
+                if self.depth == 1:
+                    self.say(f"  {_name(ev)} compiled in {time.perf_counter() - self.t0:.1f} s")
+                self.depth -= 1
+
+        self.say, self.depth, self.count, self.t0 = say, 0, 0, 0.0
+        self.start = time.perf_counter()
+        self.listener = Listener()
+
+
+def _name(ev) -> str:
+    d = ev.data.get("dispatcher") if isinstance(ev.data, dict) else None
+    f = getattr(d, "py_func", None)
+    return f"{f.__module__.removeprefix('chuteflow.')}.{f.__qualname__}" if f is not None else "a kernel"
+
+
+@contextlib.contextmanager
+def compile_log(say) -> Iterator[None]:
+    """Within the block, ``say(line)`` at the start and the end of every top-level kernel compile."""
+    from numba.core import event
+
+    log = _CompileLog(say)
+    with event.install_listener("numba:compile", log.listener):
+        yield

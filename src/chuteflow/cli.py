@@ -14,7 +14,8 @@ from .errors import ChuteflowError
 app = typer.Typer(add_completion=False, no_args_is_help=False, invoke_without_command=True,
                   context_settings={"help_option_names": ["-h", "--help"]},
                   help="Discrete-element simulation of granular flow down inclined chutes.")
-console = Console(stderr=True)
+#: soft_wrap: a line is never broken by rich (a pipe, nohup or CI log has no width: it would be cut at 80)
+console = Console(stderr=True, soft_wrap=True)
 USAGE = ("chuteflow [--version] [-h] COMMAND [ARGS]...  (commands: run, resume, plot, contacts, rheology, verify, "
          "sweep, reproduce)")
 
@@ -25,6 +26,13 @@ def _version(value: bool) -> None:
 
         print(f"chuteflow {__version__}")
         raise typer.Exit(0)
+
+
+def _flag(name: str, help: str):
+    """A plain on/off option (``--quiet``: no value, no ``--no-quiet``; a bool with one name is a flag to typer).
+    typer 0.29 shows ``<bool>`` beside a flag in the help, as if it took a value, unless its metavar is empty
+    (its ``is_flag`` is deprecated and changes nothing here)."""
+    return typer.Option(name, metavar="", help=help)
 
 
 @app.callback()
@@ -42,10 +50,11 @@ def _group(ctx: typer.Context,
 def run(
     config: Annotated[Path | None, typer.Argument(help="TOML config; the paper's base case if omitted")] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override: section.key=value")] = None,
-    out: Annotated[Path, typer.Option(help="output directory")] = Path("out"),
-    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
-    overwrite: Annotated[bool, typer.Option("--overwrite", help="replace a run already in OUT (its files are "
-                                                                "removed first)")] = False,
+    # a str, not a Path: Path("") is ".", and --out '' must be refused, not turned into this folder
+    out: Annotated[str, typer.Option(help="output directory")] = "out",
+    quiet: Annotated[bool, _flag("--quiet", "no progress bar")] = False,
+    overwrite: Annotated[bool, _flag("--overwrite", "replace a run already in OUT (its files are removed "
+                                                    "first)")] = False,
 ) -> None:
     """Run a chute-flow simulation and write its results to OUT."""
     from .config import Config
@@ -89,7 +98,7 @@ def verify(
 def resume(
     directory: Annotated[Path, typer.Argument(help="run directory with a checkpoint.h5")],
     set_: Annotated[list[str] | None, typer.Option("--set", help="e.g. run.duration=5")] = None,
-    quiet: Annotated[bool, typer.Option("--quiet", help="no progress bar")] = False,
+    quiet: Annotated[bool, _flag("--quiet", "no progress bar")] = False,
 ) -> None:
     """Continue a run from its latest checkpoint (bit-identical to a run that never stopped)."""
     from .runner import resume_case
@@ -167,7 +176,7 @@ def sweep(
     scheduler: Annotated[str | None, typer.Option(help="a running Dask scheduler, e.g. tcp://host:8786")] = None,
     workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
     out: Annotated[Path | None, typer.Option(help="output directory (default: out/<sweep name>)")] = None,
-    ensemble: Annotated[bool, typer.Option("--ensemble", help="run the cases together on one GPU (run.engine = "
+    ensemble: Annotated[bool, _flag("--ensemble", "run the cases together on one GPU (run.engine = "
                                                               "\"gpu\"), not one process per case")] = False,
 ) -> None:
     """Run a parameter sweep on Dask, one directory per case; gather sweep.nc, sweep.csv and figures.
@@ -186,14 +195,14 @@ def sweep(
 @app.command()
 def reproduce(
     study: Annotated[str, typer.Argument(help="the study: walton1993 or silbert2001")],
-    quick: Annotated[bool, typer.Option("--quick", help="a reduced study (walton1993: 5-10 min, silbert2001: "
+    quick: Annotated[bool, _flag("--quick", "a reduced study (walton1993: 5-10 min, silbert2001: "
                                                         "under 15 min on 2 cores)")] = False,
     out: Annotated[Path | None, typer.Option(help="output directory (default: out/<study>[-quick])")] = None,
     scheduler: Annotated[str | None, typer.Option(help="a running Dask scheduler, e.g. tcp://host:8786")] = None,
     workers: Annotated[int | None, typer.Option(help="local worker processes (default: one per core)")] = None,
-    report_only: Annotated[bool, typer.Option("--report-only", help="run nothing: report on the cases finished so "
+    report_only: Annotated[bool, _flag("--report-only", "run nothing: report on the cases finished so "
                                                                       "far")] = False,
-    ensemble: Annotated[bool, typer.Option("--ensemble", help="every case on one GPU, all in one ensemble "
+    ensemble: Annotated[bool, _flag("--ensemble", "every case on one GPU, all in one ensemble "
                                                               "(run.engine = \"gpu\"; use its own --out)")] = False,
 ) -> None:
     """Reproduce a paper's study as a sweep and write report.md and report.html (claims, figures, cases)."""

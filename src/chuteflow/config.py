@@ -12,7 +12,8 @@ import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from types import UnionType
+from typing import Annotated, Any, Literal, Union, get_args, get_origin
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -45,7 +46,10 @@ def _parse_stiffness(value: float | str, field: str, mass: float, diameter: floa
         k = k_star * mass * gravity / diameter
     else:
         k = float(value)
-    if not (k > 0 and math.isfinite(k)):
+    if not math.isfinite(k):
+        raise ConfigError(field, value, f"{_not_finite(k)}; give a finite stiffness > 0 (N/m, or a reduced one like "
+                          "'6840 K*')")
+    if not k > 0:
         raise ConfigError(field, value, "must be a finite stiffness > 0")
     return k
 
@@ -679,11 +683,164 @@ def apply_override(data: dict[str, Any], item: str) -> None:
     section[parts[-1]] = value
 
 
+#: the names pydantic gives the members of a union in an error's location (``run.dt.constrained-float``)
+_UNION_MEMBER = re.compile(r"(constrained-)?(float|str|int|bool|literal\[.*\])")
+
+
+def _clean_loc(loc: tuple) -> tuple:
+    """An error's location without pydantic's internal names: validators (``function-after[...]``) and the
+    member of a union that failed (a union reports one error per member: the field is named once)."""
+    parts = tuple(x for x in loc if not str(x).startswith("function-"))
+    if parts and isinstance(parts[-1], str) and _UNION_MEMBER.fullmatch(parts[-1]):
+        parts = parts[:-1]
+    return parts
+
+
+def _dotted(path: tuple) -> str:
+    """``contact.friction``, ``mixed[0].friction``: a location as the messages name it."""
+    return "".join(f"[{x}]" if isinstance(x, int) else (f".{x}" if i else str(x)) for i, x in enumerate(path))
+
+
+def _node_at(path: tuple) -> Any:
+    """The type at ``path`` in :class:`Config` (a section's model, a field's annotation, a table of
+    [materials] or [[mixed]]), or None where the path leads nowhere."""
+    node: Any = Config
+    for part in path:
+        node = _unwrap(node)
+        if isinstance(node, type) and issubclass(node, BaseModel):
+            info = node.model_fields.get(part) if isinstance(part, str) else None
+            if info is None:
+                return None
+            node = info.annotation
+        elif get_origin(node) is dict:
+            node = get_args(node)[1]
+        elif get_origin(node) is list:
+            node = get_args(node)[0]
+        else:
+            return None
+    return _unwrap(node)
+
+
+def _unwrap(node: Any) -> Any:
+    """``X`` of ``X | None`` and of ``Annotated[X, ...]`` (a section or a container: what :func:`_node_at`
+    steps into)."""
+    while True:
+        if get_origin(node) is Annotated:
+            node = get_args(node)[0]
+            continue
+        args = [a for a in get_args(node) if a is not type(None)]
+        if get_origin(node) in (Union, UnionType) and len(args) == 1:
+            node = args[0]
+            continue
+        return node
+
+
+def _field_types(path: tuple) -> tuple[set, list, list]:
+    """What the field at ``path`` accepts: its scalar types, its literal choices and its bounds (the
+    ``gt``/``ge``/``lt``/``le`` of its annotation, of a list's element for an element's path)."""
+    import annotated_types as at
+    from pydantic.fields import FieldInfo
+
+    if not path:
+        return set(), [], []
+    *parent, name = path
+    info = None
+    model = _node_at(tuple(parent))
+    if isinstance(model, type) and issubclass(model, BaseModel) and isinstance(name, str):
+        info = model.model_fields.get(name)
+    elif isinstance(name, int) and len(parent) >= 1:  # an element of a list field
+        return _field_types(tuple(parent))
+    if info is None:
+        return set(), [], []
+    types: set = set()
+    choices: list = []
+    bounds: list = []
+
+    def visit(obj):
+        if isinstance(obj, FieldInfo):
+            for m in obj.metadata:
+                visit(m)
+        elif isinstance(obj, (at.Gt, at.Ge, at.Lt, at.Le)):
+            bounds.append(obj)
+        elif get_origin(obj) is Literal:
+            choices.extend(get_args(obj))
+        elif obj in (float, int, str, bool):
+            types.add(obj)
+        else:
+            for a in get_args(obj):
+                visit(a)
+
+    visit(info.annotation)
+    for m in info.metadata:
+        visit(m)
+    return types, choices, bounds
+
+
+def _not_finite(value: float) -> str:
+    return "not a number (NaN)" if math.isnan(value) else f"not finite ({value!r})"
+
+
+def _finite_needed(path: tuple, value: float) -> str | None:
+    """``field = nan: not a number (NaN); give a finite number > 0`` for a NaN or an infinity given to a
+    numeric field, with the field's bounds; None for a field that takes no number."""
+    types, choices, bounds = _field_types(path)
+    if not types & {float, int}:
+        return None
+    what = "a finite number" if float in types else "an integer"
+    limits = []
+    for b in bounds:
+        for attr, sign in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
+            if hasattr(b, attr):
+                limits.append(f"{sign} {getattr(b, attr)!r}")
+    text = what + (" " + " and ".join(limits) if limits else "")
+    if choices:
+        text += " (or " + " or ".join(repr(c) for c in choices) + ")"
+    return f"{_dotted(path)} = {value!r}: {_not_finite(value)}; give {text}"
+
+
+def _unknown_key(path: tuple) -> str:
+    """``contact.fricton: unknown key; did you mean contact.friction? (keys of [contact]: ...)``: the
+    allowed names beside the mistyped one, the closest first (difflib), else the sections holding a key of
+    that name."""
+    import difflib
+
+    *parent, name = path
+    parent = tuple(parent)
+    loc = _dotted(path)
+    model = _node_at(parent)
+    if not (isinstance(model, type) and issubclass(model, BaseModel)):
+        return f"{loc}: unknown key (not a chuteflow setting)"
+    allowed = list(model.model_fields)
+    prefix = _dotted(parent) + "." if parent else ""
+    close = [prefix + k for k in difflib.get_close_matches(str(name), allowed, n=3, cutoff=0.6)]
+    if not close:  # a key of another section (contact.angle: chute.angle), or a key outside its table
+        close = [f"{s}.{name}" for s, info in Config.model_fields.items()
+                 if isinstance(_unwrap(info.annotation), type) and issubclass(_unwrap(info.annotation), BaseModel)
+                 and str(name) in _unwrap(info.annotation).model_fields]
+    table = f"[[{_dotted(parent[:-1])}]]" if parent and isinstance(parent[-1], int) else f"[{_dotted(parent)}]"
+    where = "sections" if not parent else f"keys of {table}"
+    what = "unknown key (not a section)" if not parent else "unknown key"
+    hint = f"; did you mean {' or '.join(close)}?" if close else ""
+    return f"{loc}: {what}{hint} ({where}: {', '.join(allowed)})"
+
+
 def format_validation_error(exc: ValidationError) -> str:
     """One line per problem: ``field = value: what is allowed``."""
     lines = []
-    for err in exc.errors():
-        loc = ".".join(str(x) for x in err["loc"] if not str(x).startswith("function-"))
+    errors = exc.errors()
+    # a NaN or an infinity fails a bound first ("less than 90"): say it is not finite, once per field (a
+    # union reports it once per member)
+    finite: dict[tuple, str | None] = {}
+    for err in errors:
+        value, loc = err.get("input"), _clean_loc(err["loc"])
+        if isinstance(value, float) and not math.isfinite(value) and loc not in finite:
+            finite[loc] = _finite_needed(loc, value)
+    for err in errors:
+        path = _clean_loc(err["loc"])
+        if finite.get(path):
+            lines.append(finite[path])
+            continue
+        loc = _dotted(path)
         msg = err["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
@@ -691,12 +848,9 @@ def format_validation_error(exc: ValidationError) -> str:
                 lines.append(msg)
                 continue
         if err["type"] == "extra_forbidden":
-            lines.append(f"{loc}: unknown key (not a chuteflow setting)")
+            lines.append(_unknown_key(path))
             continue
         value = err.get("input")
-        # a union type reports one error per member (pydantic names them, e.g. ``constrained-float``): name
-        # the field once, without pydantic's internal names
-        loc = re.sub(r"\.(constrained-)?(float|str|int|literal\[[^\]]*\])$", "", loc)
         lines.append(f"{loc} = {value!r}: {msg[0].lower() + msg[1:]}")
     seen: list[str] = []
     for line in lines:
@@ -920,6 +1074,7 @@ def resolve(cfg: Config) -> Resolved:
         bound = DT_SAFE_FRACTION * tc
         if dt > bound:
             raise ConfigError("run.dt", dt, f"exceeds the safe bound t_c/10 = {bound:.4g} s (t_c = {tc:.4g} s)")
+    _check_intervals(cfg.output, dt, "run.dt = 'auto': t_c/100" if cfg.run.dt == "auto" else "run.dt")
     bd = cfg.base.diameter if cfg.base.diameter is not None else d
     return Resolved(
         diameter=d, radius=r, mass=m, inertia=0.4 * m * r * r, count=count,
@@ -929,6 +1084,20 @@ def resolve(cfg: Config) -> Resolved:
         material_names=mats.names, rows=mats.rows, mix=mats.mix, material_of_size=mats.of_size,
         densities=mats.densities,
     )
+
+
+#: the sampling intervals (s) of [output]: none may be shorter than a time step
+INTERVALS = ("timeseries_interval", "profile_interval", "snapshot_interval", "checkpoint_interval")
+
+
+def _check_intervals(out: Output, dt: float, source: str) -> None:
+    """Refuse a sampling interval shorter than the time step ``dt`` (s; ``source`` says where it comes from):
+    a run samples at most once a step, so it would silently sample every step instead."""
+    for name in INTERVALS:
+        value = getattr(out, name)
+        if value is not None and value < dt * (1 - 1e-9):
+            raise ConfigError(f"output.{name}", value, f"shorter than the time step dt = {dt:.4g} s ({source}); "
+                              "give at least dt (a run samples at most once a step)")
 
 
 @dataclass(frozen=True)

@@ -26,9 +26,10 @@ import numba
 import numpy as np
 from pydantic import BaseModel, ConfigDict, NonNegativeInt, ValidationError
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.progress import BarColumn, Progress, TextColumn
 
-from . import __version__, resources, sizes, tilt
+from . import __version__, resources, rundir, sizes, tilt
+from ._kernel_cache import compile_log
 from .config import Config
 from .errors import ChuteflowError
 from .io import checkpoint
@@ -44,8 +45,8 @@ from .measure.timeseries import energy_residual, layer_arrays
 from .simulation import Simulation
 from .units import reduced_time
 
-CHECKPOINT = "checkpoint.h5"
-LOG = "log.txt"
+CHECKPOINT = rundir.CHECKPOINT
+LOG = rundir.LOG
 #: a thermo line (console and log.txt) every this many time-series intervals (0.1 s by default)
 THERMO_EVERY = 10
 THERMO_HEADER = (f"{'time_s':>10} {'v_mean_m/s':>11} {'kinetic_J':>11} {'contacts':>9} {'overlap/d':>10} "
@@ -56,6 +57,8 @@ THERMO_HEADER = (f"{'time_s':>10} {'v_mean_m/s':>11} {'kinetic_J':>11} {'contact
 #: keeps 16-32 equal blocks); ``profile_blocks.nc`` regroups them into the time series' B interval blocks
 PROFILE_BLOCKS = 8
 PROFILE_BLOCKS_MAX = 16
+#: steps timed on the run's threads and as many on one, when run.threads exceeds the idle cores
+PROBE_STEPS = 20
 
 
 class RunState(BaseModel):
@@ -76,6 +79,7 @@ class RunState(BaseModel):
     tilt: dict[str, Any] = {}
     averaging_until: float | None = None  # the next look at an averaging window still too short (s)
     profile_block_length: float | None = None  # (s) of the averaging window's blocks; None before the first
+    wall_clock: float = 0.0  # (s) the wall time of the run's invocations before the current one
 
 
 _ARRAY_STATE = ("series", "accumulator", "profile_blocks")
@@ -102,41 +106,9 @@ def write_json_atomic(path: Path, data: dict) -> None:
     write_text(path, json.dumps(data, indent=2, default=json_default, allow_nan=False))
 
 
-#: what a run writes into its directory (``--overwrite`` removes exactly these, and the snapshots folder)
-RUN_FILES = ("config.toml", "summary.json", CHECKPOINT, CHECKPOINT + ".tmp", "timeseries.nc", "profiles.nc",
-             "profile_blocks.nc", "particles.pvd", "fig1.png", "timeseries.png", LOG)
-
-
-def existing_run(out: Path, overwrite: bool = False) -> list[str]:
-    """The files of a run already in ``out``; refused (resume it, or choose another) unless ``overwrite``."""
-    from .io.dump import SNAPSHOT_DIR
-
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ChuteflowError(f"--out {str(out)!r} is a file, not a directory")
-    old = [n for n in (*RUN_FILES, SNAPSHOT_DIR) if (out / n).exists()] if out.is_dir() else []
-    if old and not overwrite:
-        raise ChuteflowError(f"--out {str(out)!r} holds a run already ({', '.join(old[:4])}"
-                             f"{', ...' if len(old) > 4 else ''}): continue it with `chuteflow resume {out}`, "
-                             "choose another --out, or give --overwrite to replace it")
-    return old
-
-
-def prepare_out(out: Path, overwrite: bool = False) -> Path:
-    """The run directory ``out``, created; one that holds a run already is refused (:func:`existing_run`),
-    unless ``overwrite``, which first removes that run's files so that none is left stale."""
-    import shutil
-
-    out = Path(out)
-    old = existing_run(out, overwrite)
-    try:
-        for n in old:
-            p = out / n
-            shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ChuteflowError(f"--out {str(out)!r}: cannot prepare the directory ({exc.strerror})") from None
-    return out
+def existing_run(out: Path, overwrite: bool = False) -> list[Path]:
+    """The run already in ``out`` (:func:`chuteflow.rundir.existing_run`)."""
+    return rundir.existing_run(out, overwrite)
 
 
 def provenance() -> dict:
@@ -208,6 +180,11 @@ class Runner:
                                        gravity=cfg.chute.gravity, angle=cfg.chute.angle,
                                        friction=cfg.base.friction if cfg.base.kind == "flat" else None)
         self._signal: int | None = None
+        self._idle = 0
+        self._wall_before = float(self.state.get("wall_clock") or 0.0)
+        self._first_step = sim.step  # this invocation's first step (its rate gives time_left)
+        #: warnings found while running, shown above the progress bar and kept in log.txt
+        self.notes: list[str] = []
 
     # ---- the loop ----------------------------------------------------------------------------------
     def run(self, progress: Progress | None = None, task=None) -> dict:
@@ -215,6 +192,11 @@ class Runner:
         if sim.step == 0 and st["chunks"] == 0:
             self._observe(initial=True)
         self._thermo(progress, header=True)
+        with self._clocked("measurements"):
+            # the profile kernels (q6 among them) at the start, where a first run's compile log shows them,
+            # not at the steady verdict, where their compile froze the display for 10-20 s
+            self._profile(Snapshot.from_simulation(sim))
+        probe = self._threads_on_busy_cores()
         # signal handlers belong to the main thread; a case thread of an ensemble run (sweep.case.ensemble_main)
         # is stopped through request_stop by the main thread's handler instead
         main = threading.current_thread() is threading.main_thread()
@@ -229,6 +211,10 @@ class Runner:
                 if sim.config.chute.tilted:
                     n = min(n, self.chunk - sim.step % self.chunk)  # up to the next step of the angle grid
                     self._tilt()
+                if probe:
+                    n -= self._probe_threads(n)
+                    probe = False
+                    self._flush_notes(progress)
                 sim.run(steps=n)
                 st["chunks"] += 1
                 if not np.isfinite(sim.pos).all():
@@ -258,6 +244,50 @@ class Runner:
         with self._clocked("output"):
             self.save_checkpoint()
         return self.finish()
+
+    def _threads_on_busy_cores(self) -> bool:
+        """Whether ``run.threads`` asks for more threads than there are idle cores (the step cost is then
+        measured at the start, :meth:`_probe_threads`)."""
+        from .threads import idle_cores
+
+        n = numba.get_num_threads()
+        if self.sim.config.run.threads is None or n <= 1 or self.sim.config.run.engine != "cpu":
+            return False
+        self._idle = idle_cores()
+        return n > self._idle
+
+    def _probe_threads(self, n: int) -> int:
+        """Time :data:`PROBE_STEPS` steps on the run's threads and as many on one (a run's bits do not depend on
+        its thread count, nor on how its steps are split), and note the cost; returns the steps taken."""
+        sim, k = self.sim, min(PROBE_STEPS, n // 2)
+        if k < 1:
+            return 0
+        threads = numba.get_num_threads()
+        t0 = time.perf_counter()
+        sim.run(steps=k)
+        t1 = time.perf_counter()
+        numba.set_num_threads(1)
+        try:
+            sim.run(steps=k)
+        finally:
+            numba.set_num_threads(threads)
+        t2 = time.perf_counter()
+        many, one = (t1 - t0) / k, (t2 - t1) / k
+        self.notes.append(
+            f"warning: run.threads = {threads} on {self._idle} idle core{'s' if self._idle != 1 else ''}: a step "
+            f"took {many * 1e3:.3g} ms on {threads} threads against {one * 1e3:.3g} ms on 1 ({many / one:.3g}x) "
+            f"over {k} steps each; a thread on a busy core stalls every step: give run.threads = {self._idle} or "
+            "leave it unset (the idle cores are then used)")
+        return 2 * k
+
+    def _flush_notes(self, progress: Progress | None) -> None:
+        """Show the pending notes (above the progress bar, or on stderr when it is off) and log them."""
+        for text in self.notes:
+            with open(self.out / LOG, "a", encoding="utf-8") as fh:
+                fh.write(f"# {text}\n")
+            if progress is not None:
+                progress.console.print(text, highlight=False, markup=False, soft_wrap=True)
+        self.notes.clear()
 
     def _on_signal(self, signum, frame) -> None:
         self._signal = signum
@@ -437,9 +467,7 @@ class Runner:
         else:
             r = st["series"].latest
             rate = sim.n_mobile * sim.step / max(sim.wall_time, 1e-9)
-            state = st["regime"] if st["steady_from"] is None else f"steady since {st['steady_from']:.4g} s"
-            if st["finished"]:
-                state += f" (stop: {st['stop_reason']})"
+            state = self.state_text()
             text = (f"{sim.time:10.4f} {r['mean_velocity']:11.5g} {r['kinetic']:11.5g} {r['contacts']:9.0f} "
                     f"{r['max_overlap'] / sim.params.diameter:10.4g} {rate:10.3g}  {state}")
         with open(self.out / LOG, "a", encoding="utf-8") as fh:
@@ -454,23 +482,48 @@ class Runner:
                          running=int(not self.state["finished"]))
         write_dataset(tsd, self.out / "timeseries.nc")
 
+    def state_text(self) -> str:
+        """What is known of the regime, for the thermo lines and the progress bar: the window under test until
+        the verdict, then when it was shown (and, once finished, why the run stopped)."""
+        st = self.state
+        if st["steady_from"] is not None:
+            text = f"steady from {st['steady_from']:.4g} s: shown at {st['detected_at']:.4g} s"
+            if not st["finished"]:
+                text += ", averaging"
+        elif st["regime"] in ("accelerating", "arrested"):
+            text = st["regime"]
+        else:
+            t0 = (st.get("evidence") or {}).get("steady", {}).get("from")
+            text = f"testing the window from {t0:.4g} s" if isinstance(t0, float) and math.isfinite(t0) \
+                else "undecided"
+        if st["finished"]:
+            text += f" (stop: {st['stop_reason']})"
+        return text
+
+    def time_left(self) -> float | None:
+        """An upper bound of the wall time to ``run.duration`` (s; the run may stop earlier) from the rate
+        measured over this invocation's steps, None before it is measured."""
+        sim, c = self.sim, self._clock
+        steps = sim.step - self._first_step
+        spent = time.perf_counter() - c["start"]
+        if steps <= 0 or spent <= 0:
+            return None
+        return (self.max_steps - sim.step) * spent / steps
+
     def _report(self, progress: Progress, task) -> None:
         sim, st = self.sim, self.state
         rate = sim.n_mobile * sim.step / max(sim.wall_time, 1e-9)
         v = st["series"].latest["mean_velocity"]
-        status = st["regime"] if st["steady_from"] is None else f"steady since {st['steady_from']:.3g} s"
-        total = self.max_steps
-        if st["steady_from"] is not None:
-            until = st["averaging_until"]
-            steps = self.averaging_steps if until is None else \
-                max(self.averaging_steps, int(round((until - st["detected_at"]) / sim.dt)))
-            total = min(total, st["detected_step"] + steps)
-        progress.update(task, completed=sim.step, total=total,
-                        status=f"t = {sim.time:.3f} s  <v> = {v:.3f} m/s  {rate:.3g} p-steps/s  {status}")
+        left = self.time_left()
+        eta = "" if left is None else f"  <= {_clock(left)} to run.duration"
+        progress.update(task, completed=sim.step, total=self.max_steps,
+                        status=f"t = {sim.time:.3f} s  <v> = {v:.3f} m/s  {rate:.3g} p-steps/s  {self.state_text()}"
+                               f"{eta}")
 
     # ---- outputs -----------------------------------------------------------------------------------
     def save_checkpoint(self) -> Path:
         st = self.state
+        st["wall_clock"] = self._wall_before + time.perf_counter() - self._clock["start"]
         arrays = {"series": st["series"].state(), "accumulator": st["accumulator"].state(),
                   "profile_blocks": {str(i): b.state() for i, b in enumerate(st.get("profile_blocks", []))}}
         scalars = json.loads(json.dumps({k: v for k, v in st.items() if k not in _ARRAY_STATE},
@@ -619,9 +672,11 @@ class Runner:
             "dt": sim.dt,
             "dt_over_contact_time": sim.dt / p.contact_time,
             "simulated_time": sim.time,
-            "wall_time": sim.wall_time,
+            # the run's wall clock over all its invocations (s); the kernels' share of it is stepping_time
+            "wall_time": (timing := self.timing())["total"] + self._wall_before,
+            "stepping_time": sim.wall_time,
             "particle_steps_per_second": sim.n_mobile * sim.step / max(sim.wall_time, 1e-12),
-            "timing": self.timing(),
+            "timing": timing,
             "mean_velocity": mean["mean_velocity"],
             "final_mean_velocity": final["mean_velocity"],
             "final": final,
@@ -672,10 +727,17 @@ def _nan(x):
     return math.nan if x is None else float(x)
 
 
+def _clock(seconds: float) -> str:
+    """h:mm:ss."""
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
 def _progress(console: Console, quiet: bool) -> Progress:
+    # no TimeRemainingColumn: its rate follows the bar's total, which is the cap (run.duration); the status
+    # gives the bound from the measured step rate (Runner.time_left)
     return Progress(TextColumn("[progress.description]{task.description}"), BarColumn(),
-                    TextColumn("{task.fields[status]}"), TimeRemainingColumn(), console=console,
-                    disable=quiet, transient=True)
+                    TextColumn("{task.fields[status]}"), console=console, disable=quiet, transient=True)
 
 
 def _banner(sim: Simulation, console: Console, what: str) -> None:
@@ -722,22 +784,30 @@ def _drive(runner: Runner, console: Console, quiet: bool) -> dict:
     return summary
 
 
-def run_case(cfg: Config, out: Path, quiet: bool = False, console: Console | None = None,
+def run_case(cfg: Config, out: Path | str, quiet: bool = False, console: Console | None = None,
              overwrite: bool = False) -> dict:
-    """Run ``cfg`` into the directory ``out`` (refused if it holds a run, unless ``overwrite``); returns the
-    summary."""
+    """Run ``cfg`` into the directory ``out`` (refused if it holds a run, unless ``overwrite``: see
+    :mod:`chuteflow.rundir`); returns the summary."""
     console = console or Console(stderr=True, quiet=quiet)
+    out = rundir.check_out(out)
     cfg.resolved()  # refuse bad input before anything is written
     resources.check_simulation(cfg)
     resources.check_run(cfg)
     existing_run(out, overwrite)  # refuse before the (slow) set-up
-    with console.status(f"placing {cfg.resolved().count} spheres and loading the kernels (the first run after "
-                        "an install compiles them: 3-4 minutes on 2 cores)", spinner="dots"):
+    say = _sayer(console)
+    with compile_log(say):
+        say(f"placing {cfg.resolved().count} spheres and loading the kernels")
         sim = Simulation(cfg)
-    out = prepare_out(out, overwrite=overwrite)
-    _banner(sim, console, "run")
-    (out / "config.toml").write_text(cfg.to_toml())
-    return _drive(Runner(sim, out), console, quiet)
+        with rundir.lock(out, notice=say):
+            out = rundir.prepare(out, overwrite=overwrite)
+            _banner(sim, console, "run")
+            write_text(out / "config.toml", cfg.to_toml())
+            return _drive(Runner(sim, out), console, quiet)
+
+
+def _sayer(console: Console):
+    """A plain line on ``console`` (no markup, no wrapping)."""
+    return lambda text: console.print(text, highlight=False, markup=False, soft_wrap=True)
 
 
 def _reopen(runner: Runner, where: str) -> None:
@@ -775,11 +845,14 @@ def resume_case(out: Path, overrides: list[str] | None = None, quiet: bool = Fal
     out = Path(out)
     if not out.is_dir():
         raise ChuteflowError(f"run directory {str(out)!r} does not exist")
-    sim, observers, meta = checkpoint.load(out / CHECKPOINT, overrides)
-    state = Runner.state_from_checkpoint(sim, observers, meta, str(out / CHECKPOINT))
-    runner = Runner(sim, out, state)
-    if state["finished"]:
-        _reopen(runner, str(out))
-    write_text(out / "config.toml", sim.config.to_toml())  # the config as it now runs: files agree
-    _banner(sim, console, f"resume at t = {sim.time:.4g} s")
-    return _drive(runner, console, quiet)
+    say = _sayer(console)
+    with rundir.lock(out, notice=say), compile_log(say):
+        sim, observers, meta = checkpoint.load(out / CHECKPOINT, overrides)
+        state = Runner.state_from_checkpoint(sim, observers, meta, str(out / CHECKPOINT))
+        runner = Runner(sim, out, state)
+        if state["finished"]:
+            _reopen(runner, str(out))
+        rundir.write_manifest(out)  # a run of an older chuteflow, without one, is a run: its checkpoint says so
+        write_text(out / "config.toml", sim.config.to_toml())  # the config as it now runs: files agree
+        _banner(sim, console, f"resume at t = {sim.time:.4g} s")
+        return _drive(runner, console, quiet)

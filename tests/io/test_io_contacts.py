@@ -25,6 +25,8 @@ def test_contact_table_splits_each_pair_force_exactly(tmp_path):
     step, back = read_contacts(path)
     assert step == sim.step and np.array_equal(back, table) and path.read_text().splitlines()[8].split()[2:] == \
         list(COLUMNS)
+    raw = np.loadtxt(path, skiprows=9, usecols=(0, 1))  # the file's ids are LAMMPS's, from 1
+    assert np.array_equal(raw, table[:, :2] + 1) and raw.min() >= 1
 
 
 def test_cli_writes_the_contacts_of_a_checkpoint(tmp_path):
@@ -38,8 +40,10 @@ def test_cli_writes_the_contacts_of_a_checkpoint(tmp_path):
     assert proc.returncode == 0, proc.stderr
     (path,) = out.glob("contacts.*.lammpstrj")
     _, table = read_contacts(path)
+    # the particle dump's ids and the contact dump's are the same numbers in the files (both from 1)
     ids = set(np.loadtxt(sorted((out / "snapshots").glob("dump.*"))[-1], skiprows=11, usecols=0).astype(int))
-    assert len(table) > 2 and set(table[:, 0].astype(int)) | set(table[:, 1].astype(int)) <= ids
+    raw = np.loadtxt(path, skiprows=9, usecols=(0, 1)).astype(int)
+    assert len(table) > 2 and set(raw.ravel()) <= ids and min(ids) == 1
 
 
 def test_snapshot_columns_and_contact_dump_agree_with_each_other(tmp_path):

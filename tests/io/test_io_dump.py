@@ -24,7 +24,8 @@ def test_round_trip_is_exact(tmp_path, make_state):
     assert fr.length == 0.01 and fr.width == 0.008
     assert fr.bounds[2, 0] == 0.0 and fr.bounds[2, 1] == pytest.approx(np.max(st.positions[:, 2] + st.radii))
     order = np.argsort(st.ids)
-    np.testing.assert_array_equal(fr.ids, st.ids[order])  # rows sorted by id
+    np.testing.assert_array_equal(fr.ids, st.ids[order])  # rows sorted by id, 0-based again
+    assert [int(x.split()[0]) for x in text[11:]] == (st.ids[order] + 1).tolist()  # the file's: from 1, as LAMMPS
     np.testing.assert_array_equal(fr.types, np.where(st.frozen, 2, 1)[order])
     np.testing.assert_array_equal(fr.frozen, st.frozen[order])
     for got, want in ((fr.positions, st.positions), (fr.velocities, st.velocities),
@@ -83,7 +84,7 @@ def test_ovito_reads_the_dump(tmp_path, make_state):
     p = data.particles
     order = np.argsort(np.asarray(p["Particle Identifier"]))
     ref = np.argsort(st.ids)
-    np.testing.assert_array_equal(np.asarray(p["Particle Identifier"])[order], np.sort(st.ids))
+    np.testing.assert_array_equal(np.asarray(p["Particle Identifier"])[order], np.sort(st.ids) + 1)  # LAMMPS's
     np.testing.assert_allclose(np.asarray(p["Position"])[order], st.positions[ref], rtol=1e-15)
     # OVITO may keep per-particle properties other than positions in single precision
     np.testing.assert_allclose(np.asarray(p["Radius"])[order], st.radii[ref], rtol=1e-6)
@@ -93,3 +94,44 @@ def test_ovito_reads_the_dump(tmp_path, make_state):
     q = np.asarray(p["Orientation"])[order]  # OVITO stores (x, y, z, w)
     np.testing.assert_allclose(q[:, [3, 0, 1, 2]], st.orientations[ref], rtol=1e-6)
     np.testing.assert_array_equal(np.asarray(p["Particle Type"])[order], np.where(st.frozen, 2, 1)[ref])
+
+
+def _file_ids(path):
+    lines = path.read_text().splitlines()
+    head = next(i for i, x in enumerate(lines) if x.startswith("ITEM: ATOMS"))
+    return [int(x.split()[0]) for x in lines[head + 1:]]
+
+
+def test_ids_in_the_file_start_at_1_as_in_lammps(tmp_path):
+    from chuteflow import Config, Simulation
+
+    st = Simulation(Config.from_dict({"particles": {"per_area": 1.0}})).state  # ids 0 .. n-1
+    n = len(st.ids)
+    assert sorted(st.ids.tolist()) == list(range(n))
+    f = dump.write_dump(tmp_path / "a.lammpstrj", st, 0, 0.01, 0.01)
+    assert _file_ids(f) == list(range(1, n + 1))
+    (fr,) = dump.read_dump(f)
+    np.testing.assert_array_equal(fr.ids, np.arange(n))  # 0-based again
+    np.testing.assert_array_equal(fr.columns["id"], np.arange(n))
+    np.testing.assert_array_equal(fr.positions, st.positions[np.argsort(st.ids)])
+
+
+def test_old_dumps_with_ids_from_0_still_read(tmp_path, make_state):
+    """A dump of an older chuteflow holds the 0-based ids: a frame whose smallest id is 0 is read as it is."""
+    st = make_state()
+    st.ids[:] = np.arange(len(st.ids))[::-1]
+    new = dump.write_dump(tmp_path / "new.lammpstrj", st, 5, 0.01, 0.008)
+    lines = new.read_text().splitlines()
+    head = next(i for i, x in enumerate(lines) if x.startswith("ITEM: ATOMS"))
+    old_lines = lines[:head + 1] + [" ".join([str(int(x.split()[0]) - 1), *x.split()[1:]]) for x in lines[head + 1:]]
+    old = tmp_path / "old.lammpstrj"
+    old.write_text("\n".join(old_lines) + "\n")
+    assert min(_file_ids(old)) == 0 and min(_file_ids(new)) == 1
+    (a,), (b,) = dump.read_dump(old), dump.read_dump(new)
+    np.testing.assert_array_equal(a.ids, np.arange(len(st.ids)))
+    np.testing.assert_array_equal(a.ids, b.ids)
+    for name in a.columns:
+        np.testing.assert_array_equal(a.columns[name], b.columns[name])
+    both = tmp_path / "both.lammpstrj"  # frames told apart one by one
+    both.write_text(old.read_text() + new.read_text())
+    assert [fr.ids.min() for fr in dump.read_dump(both)] == [0, 0]

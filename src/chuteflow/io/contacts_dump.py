@@ -12,8 +12,11 @@ One frame::
     0 0.0123
     ITEM: ENTRIES id1 id2 overlap fnx fny fnz ftx fty ftz fn ft
 
-``id1 id2`` are the spheres' ids (as in the particle dumps, so OVITO's "Load trajectory" or a LAMMPS
-``read_dump``-style reader can make them bonds for force chains), ``overlap`` r_1 + r_2 - |x_2 - x_1| (m), the
+``id1 id2`` are the spheres' ids as in the particle dumps (from 1, as LAMMPS numbers atoms: a sphere's
+0-based id + 1), so that OVITO's "Load trajectory" or a LAMMPS ``read_dump``-style reader can make them bonds
+for force chains; :func:`read_contacts` gives the 0-based ids back.  (Contact dumps of chuteflow 0.1 before
+this numbering hold the 0-based ids, which :func:`read_contacts` returns 1 lower: add 1 to read one of those.)
+``overlap`` r_1 + r_2 - |x_2 - x_1| (m), the
 force on sphere 1 split into its normal part (along the unit vector k from 1 to 2, minimum image) and its
 tangential rest (N), and their magnitudes ``fn`` (>= 0 pushes apart) and ``ft``.  SI units; floats written
 with ``repr`` (exact).
@@ -62,15 +65,17 @@ def write_contacts(path: str | os.PathLike, table: np.ndarray, step: int, length
             "ITEM: BOX BOUNDS " + " ".join(boundary(periodic_y)), f"{0.0!r} {float(length)!r}",
             f"{0.0!r} {float(width)!r}",
             f"{0.0!r} {float(z_top)!r}", "ITEM: ENTRIES " + " ".join(COLUMNS)]
-    body = [f"{int(r[0])} {int(r[1])} " + " ".join(map(repr, r[2:].tolist())) for r in table]
+    body = [f"{int(r[0]) + 1} {int(r[1]) + 1} " + " ".join(map(repr, r[2:].tolist())) for r in table]
     return write_text(path, "\n".join(head + body) + "\n")
 
 
 def read_contacts(path: str | os.PathLike) -> tuple[int, np.ndarray]:
-    """(timestep, (P, 11) table) of a contact frame written by :func:`write_contacts`."""
+    """(timestep, (P, 11) table) of a contact frame written by :func:`write_contacts` (0-based ids)."""
     lines = Path(path).read_text().splitlines()
     step, n = int(lines[1]), int(lines[3])
     if lines[8].split()[2:] != list(COLUMNS):
         raise ValueError(f"{path}: not a chuteflow contact dump (columns {lines[8]!r})")
     rows = [list(map(float, line.split())) for line in lines[9:9 + n]]
-    return step, np.array(rows, dtype=float).reshape(n, len(COLUMNS))
+    table = np.array(rows, dtype=float).reshape(n, len(COLUMNS))
+    table[:, :2] -= 1.0  # the file's ids are LAMMPS's, from 1
+    return step, table

@@ -26,6 +26,14 @@ the number of materials, for a frozen sphere).
 Rows are sorted by id; floats are printed with ``repr`` (shortest exact form) so reading a dump back is
 exact.  SI units.
 
+Atom ids start at 1, as LAMMPS numbers atoms: the file's ``id`` is a sphere's id + 1 (chuteflow's own ids,
+``Simulation.ids``, start at 0), and :func:`read_dump` gives the 0-based ids back (:attr:`DumpFrame.ids`, the
+``id`` column), so a round trip keeps them.  Dumps written before this change hold the 0-based ids
+themselves; the reader tells them apart frame by frame by the smallest id: a frame whose smallest id is 0 is
+such an old one and is read as it is (a new frame has no id below 1).  A run's spheres are numbered 0 .. N-1,
+so every old frame of a run holds id 0; only an old dump of a hand-made state whose ids left out 0 (a
+:class:`ParticleState` built by hand and given to :func:`write_dump`) would read one too low.
+
 Layout chosen for runs: one file per snapshot, ``snapshots/dump.<step, 10 digits>.lammpstrj``
 (:func:`dump_path`); OVITO opens the series through the wildcard ``dump.*.lammpstrj``.  A file is written
 to a temporary name and renamed, so a crash never leaves half a frame.  ``append=True`` adds a frame to an
@@ -100,6 +108,7 @@ class DumpFrame:
 
     @property
     def ids(self) -> np.ndarray:
+        """The spheres' 0-based ids (the file's ids start at 1, as LAMMPS's)."""
         return self.columns["id"]
 
     @property
@@ -226,7 +235,8 @@ def format_frame(state: ParticleState, step: int, length: float, width: float,
              "ITEM: ATOMS " + " ".join(COLUMNS + tuple(extra_names))]
     img = getattr(state, "images", None)
     img = np.zeros((n, 3), dtype=np.int64) if img is None else np.asarray(img, dtype=np.int64).reshape(n, 3)
-    rows = zip(ids[order].tolist(), types[order].tolist(), floats[order].tolist(), img[order].tolist(), strict=True)
+    rows = zip((ids[order] + 1).tolist(), types[order].tolist(), floats[order].tolist(), img[order].tolist(),
+               strict=True)  # ids from 1, as LAMMPS
     body = [f"{i} {t} " + " ".join(map(repr, row[:4])) + f" {im[0]} {im[1]} {im[2]} " + " ".join(map(repr, row[4:]))
             for i, t, row, im in rows]
     if extra_names:
@@ -252,8 +262,19 @@ def write_dump(path: str | os.PathLike, state: ParticleState, step: int, length:
     return write_text(path, text)
 
 
+def _zero_based(ids: np.ndarray) -> np.ndarray:
+    """The 0-based ids of a frame's ``id`` column: the file's ids - 1 (LAMMPS's, from 1), unless the frame's
+    smallest id is 0 (a dump of an older chuteflow, which wrote the 0-based ids)."""
+    if ids.size and ids.min() > 0:
+        return ids - 1
+    return ids
+
+
 def read_dump(path: str | os.PathLike) -> list[DumpFrame]:
-    """Parse every frame of a LAMMPS text dump (any columns; ``id`` and ``type`` as int, others float)."""
+    """Parse every frame of a LAMMPS text dump (any columns; ``id`` and ``type`` as int, others float).
+
+    ``id`` comes back 0-based, as chuteflow numbers spheres: the file's ids start at 1 (LAMMPS's), or at 0 in a
+    dump of an older chuteflow (see the module's notes)."""
     lines = Path(path).read_text().splitlines()
     frames: list[DumpFrame] = []
     i, n_lines = 0, len(lines)
@@ -303,6 +324,8 @@ def read_dump(path: str | os.PathLike) -> list[DumpFrame]:
             cols = {}
             for c, name in enumerate(names):
                 cols[name] = table[:, c].astype(np.int64 if name in _INT_COLUMNS else float)
+            if "id" in cols:
+                cols["id"] = _zero_based(cols["id"])
             frames.append(DumpFrame(cur["timestep"], cur.get("bounds", np.zeros((3, 2))),
                                     cur.get("boundary", ("pp", "pp", "pp")), cols, cur["time"]))
             cur = {}

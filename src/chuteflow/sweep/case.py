@@ -192,6 +192,7 @@ def ensemble_main(case_dirs: list[str]) -> int:
 
 
 def _run_one(d: Path) -> int:
+    from ..rundir import write_manifest
     from ..runner import Interrupted, resume_case, run_case
 
     with _locked(d):  # a case process left over from a killed sweep finishes its checkpoint first
@@ -209,7 +210,8 @@ def _run_one(d: Path) -> int:
                 except Exception as exc:
                     print(f"cannot resume ({exc}); starting again", flush=True)
             if summary is None:
-                run_case(cfg, d, quiet=True, overwrite=True)  # the sweep owns its case directories
+                write_manifest(d)  # the sweep owns its case directories: what a run wrote there is a run's
+                run_case(cfg, d, quiet=True, overwrite=True)
         except Interrupted as exc:
             print(exc, flush=True)
             return 128 + exc.signum
