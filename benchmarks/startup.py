@@ -1,15 +1,17 @@
 """Start-up time of ``chuteflow run``: from a fresh process to the first step, with numba's disk cache warm.
 
-    python benchmarks/startup.py                   # the built-in default case; target: second run < 3 s
+    python benchmarks/startup.py                   # the built-in default case; target: later runs <= 2 s
     python benchmarks/startup.py --runs 5 --set run.threads=1
-    python benchmarks/startup.py --fresh-cache     # also show a cold start (empty NUMBA_CACHE_DIR in /tmp)
+    python benchmarks/startup.py --fresh-cache     # a cold start first (empty NUMBA_CACHE_DIR in /tmp);
+                                                   # target: <= 60 s to the first step, <= 800 MB peak
 
 Each run is a new Python process running the real CLI, ``chuteflow run [CONFIG] [--set ...] --out TMP
 --quiet``, instrumented from outside the package (nothing in ``src/`` is changed): the process records when
 it starts, how long the imports take, ``Config.from_toml``, ``Simulation.__init__`` (the initial state,
 neighbour list and first forces), the runner's set-up (output directory, observers, the initial
-observation) and, at the first call of the compiled step loop ``run_steps``, the loading of that kernel
-from the cache.  It stops the moment the first step would begin.  Time spent in numba's
+observation) and, at the first call of the compiled step loop ``run_steps`` (the run's own build of it,
+``engine.kernels``), the loading of that kernel from the cache (or its compilation).  It stops the moment the
+first step would begin.  Time spent in numba's
 ``Dispatcher.compile`` (a cache load when the cache is warm, a compilation when it is cold) is counted
 separately in every phase, with the names of any kernel that was compiled rather than loaded.
 
@@ -31,7 +33,9 @@ import tempfile
 import time
 from pathlib import Path
 
-TARGET_S = 3.0
+TARGET_S = 2.0  # a warm start, to the first step (s)
+COLD_TARGET_S = 60.0  # a cold start (empty kernel cache), to the first step (s)
+COLD_TARGET_MB = 800.0  # its peak resident memory (MB)
 
 
 def _probe() -> None:
@@ -97,9 +101,19 @@ def _probe() -> None:
         close("initial_state")
 
     sim_mod.Simulation.__init__ = init
-    real_run_steps = engine_mod.run_steps
+    real_kernels = engine_mod.kernels
 
-    def run_steps(*args):
+    def kernels(ids, parallel):
+        """The run's own build of the step loop (engine.kernels), its run_steps replaced by the probe."""
+        from types import SimpleNamespace
+
+        k = real_kernels(ids, parallel)
+        return SimpleNamespace(run_steps=partial_probe(k.run_steps), compute_forces=k.compute_forces)
+
+    def partial_probe(real_run_steps):
+        return lambda *args: run_steps(real_run_steps, *args)
+
+    def run_steps(real_run_steps, *args):
         close("runner_setup")
         sig = tuple(numba.typeof(a) for a in args)
         start = time.perf_counter()
@@ -109,10 +123,13 @@ def _probe() -> None:
         marks["numba_compiled"] = state["compiled"]
         marks["numba_loaded"] = state["loaded"]
         marks["threads"] = numba.get_num_threads()
+        import resource
+
+        marks["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # kB on Linux
         print("RESULT " + json.dumps(marks), flush=True)
         os._exit(0)
 
-    engine_mod.run_steps = run_steps  # engine() binds it when the Simulation is built
+    engine_mod.kernels = kernels  # engine() binds the run's build when the Simulation first steps
     sys.argv = ["chuteflow"] + json.loads(os.environ["CHUTEFLOW_STARTUP_ARGS"])
     cli.main()
     print("RESULT " + json.dumps({"error": "the run ended before its first step"}), flush=True)
@@ -172,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         r["compiled"] = m["numba_compiled"]
         r["loaded"] = m["numba_loaded"]
         r["threads"] = m["threads"]
+        r["peak_mb"] = m.get("peak_mb", float("nan"))
         rows.append(r)
     head = "run   " + " ".join(f"{label:>14}" for _, label in COLUMNS) + "  kernels"
     print(f"chuteflow start-up (seconds), {' '.join(['chuteflow'] + cli_args[:-3])}"
@@ -179,8 +197,15 @@ def main(argv: list[str] | None = None) -> int:
     print(head)
     print("-" * len(head))
     for k, r in enumerate(rows):
-        what = f"{r['loaded']} loaded" + (f", {len(r['compiled'])} COMPILED" if r["compiled"] else "")
+        what = f"{r['loaded']} loaded" + (f", {len(r['compiled'])} COMPILED" if r["compiled"] else "") + \
+            f", peak {r['peak_mb']:.0f} MB"
         print(f"{'1st' if k == 0 else k + 1:<5} " + " ".join(f"{r[key]:>14.3f}" for key, _ in COLUMNS) + f"  {what}")
+    if args.fresh_cache:
+        cold = rows[0]
+        ok = cold["first_step_at"] <= COLD_TARGET_S and cold["peak_mb"] <= COLD_TARGET_MB
+        print(f"\ncold start (empty kernel cache): {cold['first_step_at']:.1f} s to the first step, peak "
+              f"{cold['peak_mb']:.0f} MB (targets <= {COLD_TARGET_S:g} s, <= {COLD_TARGET_MB:g} MB): "
+              f"{'PASS' if ok else 'FAIL'}")
     later = rows[1:]
     if later:
         totals = [r["first_step_at"] for r in later]

@@ -24,16 +24,27 @@ def rng():
     return np.random.default_rng(12345)
 
 
-@pytest.fixture(scope="session")
-def default_run(tmp_path_factory):
-    """The main job, once per session: ``chuteflow run`` on the built-in default (the paper's base case: 500
-    spheres, up to 16 s, every default output) in a fresh process; (run directory, summary.json, wall s).
-    ``tests/test_cli.py`` checks what it writes and ``tests/test_runner.py`` its physics (one run for both:
-    it is the suite's longest)."""
-    out = tmp_path_factory.mktemp("default") / "run"
+def _main_job(out, *extra: str) -> tuple:
+    """``chuteflow run`` of the built-in default in a fresh process; (run directory, summary.json, wall s)."""
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "run", "--out", str(out), "--quiet"],
+    proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "run", "--out", str(out), "--quiet", *extra],
                           capture_output=True, text=True, timeout=1200)  # a hang guard, not a speed target
     wall = time.perf_counter() - t0
     assert proc.returncode == 0, proc.stderr
     return out, json.loads((out / "summary.json").read_text()), wall
+
+
+@pytest.fixture(scope="session")
+def default_run(tmp_path_factory):
+    """The main job in full, once per session (tier ``mainjob``: ``python -m pytest -m mainjob``):
+    ``chuteflow run`` on the built-in default (the paper's base case: 500 spheres, up to 16 s, every default
+    output; 3-5 min).  ``tests/test_cli.py`` checks its verdict and ``tests/test_runner.py`` its physics."""
+    return _main_job(tmp_path_factory.mktemp("default") / "run")
+
+
+@pytest.fixture(scope="session")
+def short_default_run(tmp_path_factory):
+    """The main job cut to its first second (the default tier): the same command, case and outputs (plots,
+    snapshots, VTU, checkpoint), ``--set run.duration=1``; the relaxation from the 1 m/s start is then still
+    under way, so there is no verdict to check, but every file and the energy balance are."""
+    return _main_job(tmp_path_factory.mktemp("short") / "run", "--set", "run.duration=1")

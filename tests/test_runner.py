@@ -39,6 +39,7 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
     assert s["mean_velocity"] is None and s["final_mean_velocity"] > 0.2  # no steady average
 
 
+@pytest.mark.mainjob
 def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(default_run):
     """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 16 s; ~3-5 min; run once
     for this and ``tests/test_cli.py``).

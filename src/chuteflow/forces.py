@@ -45,6 +45,15 @@ from .skin import frame_shift
 #: gran/hooke/history.  Any other set runs the generic code, the ids as arguments.
 LINEAR_IDS = get_model("linear", "linear-history").ids
 WALTON_IDS = get_model("walton-braun", "walton").ids
+#: which block kernel ``pair_forces`` calls: chosen by the law ids at run time (this module's build), or fixed
+#: at compile time in a build for one law set (``engine.kernels``: numba then compiles only that block)
+BLOCK_RUNTIME, BLOCK_LINEAR, BLOCK_WALTON, BLOCK_ANY = 0, 1, 2, 3
+BLOCK = BLOCK_RUNTIME
+
+
+def block_kind(ids: tuple) -> int:
+    """The block kernel of the law ids ``ids`` (``BLOCK_LINEAR``, ``BLOCK_WALTON`` or ``BLOCK_ANY``)."""
+    return BLOCK_LINEAR if tuple(ids) == LINEAR_IDS else BLOCK_WALTON if tuple(ids) == WALTON_IDS else BLOCK_ANY
 _LN, _LT, _LC, _LH, _LR = LINEAR_IDS
 _WN, _WT, _WC, _WH, _WR = WALTON_IDS
 
@@ -169,7 +178,14 @@ def pair_forces(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
     use_walton = WALTON_IDS == (nlaw, tlaw, tcol, nhist, rlaw)
     for b_ in prange(plan.block_start.shape[0] - 1):
         b = np.uint64(b_)  # the parfor's own index type: typed as int64 first, each block would compile twice
-        if use_linear:
+        # BLOCK, a global, is a constant to numba: a build for one law set (engine.kernels) keeps one branch
+        if BLOCK == BLOCK_LINEAR:
+            _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+        elif BLOCK == BLOCK_WALTON:
+            _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+        elif BLOCK == BLOCK_ANY:
+            _any_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp, record, turn, b)
+        elif use_linear:  # BLOCK_RUNTIME (this module's own build): chosen by the ids at run time
             _linear_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)
         elif use_walton:
             _walton_block(sph, tab, plan, prm, dt, dt_disp, record, turn, b)

@@ -47,6 +47,7 @@ from matplotlib.cm import ScalarMappable
 from matplotlib.figure import Figure
 
 from .errors import ChuteflowError
+from .io.atomic import write_figure
 from .io.dump import ParticleState, latest_dump, read_dump_frame
 from .io.netcdf import read_dataset
 from .measure.profiles import flow_top
@@ -361,8 +362,7 @@ def plot_figure1(profiles: xr.Dataset | None, snapshot: ParticleState | None, pa
             cb.ax.minorticks_off()
         if title:
             fig.suptitle(title, fontsize=9)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=dpi)
+        write_figure(fig, path, dpi=dpi)  # in memory, then atomically: a full disk is one clear error
     return path
 
 
@@ -460,8 +460,7 @@ def plot_timeseries(timeseries: xr.Dataset, path: str | os.PathLike, *, steady_f
             ax_e.set_xlim(min(0.0, float(t.min())), float(t.max()) if t.max() > min(0.0, t.min()) else 1.0)
         if title:
             fig.suptitle(title, fontsize=9)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fig.savefig(path, dpi=dpi)
+        write_figure(fig, path, dpi=dpi)  # in memory, then atomically: a full disk is one clear error
     return path
 
 

@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from .errors import ChuteflowError
-from .io.atomic import write_text
+from .io.atomic import write_error, write_text
 
 MANIFEST = "manifest.json"
 LOCK = ".chuteflow.lock"
@@ -201,11 +201,15 @@ def lock(out: Path, notice: Callable[[str], None] | None = None) -> Iterator[Non
         if m and int(m.group(1)) != os.getpid() and notice is not None:
             state = "no longer running" if not _alive(int(m.group(1))) else "running but not holding it"
             notice(f"took over the lock of {str(out)!r} left by process {m.group(1)} ({state})")
-        fh.seek(0)
-        fh.truncate()
-        fh.write(f"process {os.getpid()} ({' '.join(Path(sys.argv[0]).name.split()[:1] + sys.argv[1:2])}, "
-                 f"since {time.strftime('%Y-%m-%d %H:%M:%S')})\n")
-        fh.flush()
+        try:
+            fh.seek(0)
+            fh.truncate()
+            fh.write(f"process {os.getpid()} ({' '.join(Path(sys.argv[0]).name.split()[:1] + sys.argv[1:2])}, "
+                     f"since {time.strftime('%Y-%m-%d %H:%M:%S')})\n")
+            fh.flush()
+        except OSError as exc:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            raise write_error(path, exc) from None
         try:
             yield
         finally:

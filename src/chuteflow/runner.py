@@ -33,7 +33,7 @@ from ._kernel_cache import compile_log
 from .config import Config
 from .errors import ChuteflowError
 from .io import checkpoint
-from .io.atomic import write_text
+from .io.atomic import append_text, write_text
 from .io.dump import EXTRA_COLUMNS
 from .io.netcdf import write_dataset
 from .io.snapshots import SnapshotWriter
@@ -283,8 +283,7 @@ class Runner:
     def _flush_notes(self, progress: Progress | None) -> None:
         """Show the pending notes (above the progress bar, or on stderr when it is off) and log them."""
         for text in self.notes:
-            with open(self.out / LOG, "a", encoding="utf-8") as fh:
-                fh.write(f"# {text}\n")
+            append_text(self.out / LOG, f"# {text}\n")
             if progress is not None:
                 progress.console.print(text, highlight=False, markup=False, soft_wrap=True)
         self.notes.clear()
@@ -470,8 +469,7 @@ class Runner:
             state = self.state_text()
             text = (f"{sim.time:10.4f} {r['mean_velocity']:11.5g} {r['kinetic']:11.5g} {r['contacts']:9.0f} "
                     f"{r['max_overlap'] / sim.params.diameter:10.4g} {rate:10.3g}  {state}")
-        with open(self.out / LOG, "a", encoding="utf-8") as fh:
-            fh.write(text + "\n")
+        append_text(self.out / LOG, text + "\n")
         if progress is not None and not progress.disable:
             progress.console.print(text, highlight=False, markup=False)
 

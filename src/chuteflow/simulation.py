@@ -63,7 +63,6 @@ class Simulation:
             resources.check_simulation(self.config)  # before the arrays are allocated
         c = self.config.contact
         self.model: ContactModel = get_model(c.normal, c.tangential, c.rolling)
-        self._eng = engine(self.model)
         p = self.params
         self.dt = p.dt
         self.step = 0
@@ -161,7 +160,6 @@ class Simulation:
         sim.params = config.resolved()
         c = config.contact
         sim.model = get_model(c.normal, c.tangential, c.rolling)
-        sim._eng = engine(sim.model)
         sim._threads(config.run.threads, particles["pos"].shape[0])
         sim.dt = state["dt"]
         sim.step = state["step"]
@@ -208,6 +206,12 @@ class Simulation:
         sim.pairs = pl
         sim._gpu = sim._gpu_engine()
         return sim
+
+    @property
+    def _eng(self):
+        """The compiled kernels of this run's laws: serial on one numba thread, parallel on more
+        (:func:`chuteflow.engine.engine`; the thread count may change between calls, the bits do not)."""
+        return engine(self.model, parallel=numba.get_num_threads() > 1)
 
     def _gpu_engine(self):
         """The GPU engine (:mod:`chuteflow.gpu`) with ``run.engine = "gpu"``, else None."""

@@ -30,11 +30,14 @@ def _compare(case: str, steps: int = 200) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.parametrize("case, walls", [  # CI runs the case that loads every kind of partner; each costs ~1 min
-    pytest.param("walton", 1, marks=pytest.mark.slow), ("linear-rolling-walls", 3),
-    pytest.param("hertz-mindlin", 1, marks=pytest.mark.slow)])
-def test_the_gpu_engine_follows_the_cpu_engine_to_round_off(case, walls):
-    d = _compare(case)
+@pytest.mark.parametrize("case, walls, steps", [  # the cudasim tier: 200 steps of each case (~1 min each)
+    pytest.param("walton", 1, 200, marks=pytest.mark.slow),
+    pytest.param("linear-rolling-walls", 3, 200, marks=pytest.mark.cudasim),
+    pytest.param("hertz-mindlin", 1, 200, marks=pytest.mark.slow),
+    # the default tier: the case that loads every kind of partner, over its first 100 steps
+    ("linear-rolling-walls", 3, 100)])
+def test_the_gpu_engine_follows_the_cpu_engine_to_round_off(case, walls, steps):
+    d = _compare(case, steps)
     assert d["device"].startswith("numba's CUDA simulator") or "simulator" not in d["device"]
     # something to compare: touching pairs, and every wall in contact at some chunk's end (the plane under a
     # frozen base is out of reach: its spheres meet frozen ones)

@@ -4,7 +4,8 @@ A checkpoint holds every particle array (positions, half-step velocities, forces
 the whole contact table (pairs and their history, the base-contact history), the Verlet-list reference
 positions, the step, the random-generator state, the config as run, and any observer state the runner adds
 under ``/observers`` (nested groups of plain numeric arrays) and in the ``meta`` attribute (JSON).  It is
-written to ``NAME.tmp`` and renamed, so a crash leaves the previous one intact.
+built in memory, written to a temporary file beside ``NAME`` and renamed, so a crash or a full disk leaves the
+previous one intact.
 
 Nothing in a checkpoint is executed or unpickled: it holds typed arrays and JSON text only, so a checkpoint
 from someone else is as safe to resume as a config file.  Every dataset carries the SHA-256 of its dtype,
@@ -16,6 +17,7 @@ stored the runner's state as a Python pickle and is refused, as is any version n
 from __future__ import annotations
 
 import hashlib
+import io
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -26,7 +28,7 @@ import numpy as np
 from ..config import Config
 from ..errors import ChuteflowError
 from ..simulation import Simulation
-from .atomic import atomic_path
+from .atomic import write_buffer
 
 FORMAT = "chuteflow-checkpoint"
 VERSION = 2
@@ -84,27 +86,36 @@ def _read_tree(group: h5py.Group, path: str) -> dict:
 
 def save(sim: Simulation, path: str | Path, observers: Mapping | None = None, meta: dict | None = None) -> Path:
     """Write ``sim`` to ``path`` atomically, with ``observers`` (name -> numeric array or a nested mapping of
-    them) and ``meta`` (a JSON-able dict)."""
-    path = Path(path)
-    with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
-        f.attrs["format"] = FORMAT
-        f.attrs["version"] = VERSION
-        f.attrs["config"] = json.dumps(sim.config.model_dump(mode="json"))
-        f.attrs["step"] = sim.step
-        f.attrs["rebuilds"] = sim.rebuilds
-        f.attrs["wall_time"] = sim.wall_time
-        f.attrs["dt"] = sim.dt
-        f.attrs["rng"] = json.dumps(sim.rng.bit_generator.state)
-        f.attrs["meta"] = json.dumps(meta or {}, allow_nan=True)
-        f.attrs["attrs_sha256"] = _attrs_digest(f.attrs)
-        names = PARTICLE_ARRAYS + OPTIONAL_ARRAYS + (WALL_ARRAYS if sim.side_walls else ())
-        _write_tree(f.create_group("particles"), {name: getattr(sim, name) for name in names})
-        # the contact table, and the summation plan's blocks (the order of the force sums)
-        _write_tree(f.create_group("contacts"), {name: getattr(sim.plan if name == "block_start" else sim.pairs, name)
-                                                 for name in PAIR_ARRAYS})
-        _write_tree(f.create_group("observers"), observers or {})
-        f.flush()
-    return path
+    them) and ``meta`` (a JSON-able dict).
+
+    The HDF5 file is built in memory and written by :func:`~chuteflow.io.atomic.write_buffer` (synced to the
+    device before the rename): HDF5 never meets a full disk (it crashes on one), and a failed write raises a
+    one-line :class:`~chuteflow.errors.ChuteflowError` with the previous checkpoint intact.
+    """
+    image = io.BytesIO()
+    with h5py.File(image, "w") as f:
+        _fill(f, sim, observers, meta)
+    return write_buffer(Path(path), image, fsync=True)
+
+
+def _fill(f: h5py.File, sim: Simulation, observers: Mapping | None, meta: dict | None) -> None:
+    """Everything a checkpoint holds, into the open file ``f``."""
+    f.attrs["format"] = FORMAT
+    f.attrs["version"] = VERSION
+    f.attrs["config"] = json.dumps(sim.config.model_dump(mode="json"))
+    f.attrs["step"] = sim.step
+    f.attrs["rebuilds"] = sim.rebuilds
+    f.attrs["wall_time"] = sim.wall_time
+    f.attrs["dt"] = sim.dt
+    f.attrs["rng"] = json.dumps(sim.rng.bit_generator.state)
+    f.attrs["meta"] = json.dumps(meta or {}, allow_nan=True)
+    f.attrs["attrs_sha256"] = _attrs_digest(f.attrs)
+    names = PARTICLE_ARRAYS + OPTIONAL_ARRAYS + (WALL_ARRAYS if sim.side_walls else ())
+    _write_tree(f.create_group("particles"), {name: getattr(sim, name) for name in names})
+    # the contact table, and the summation plan's blocks (the order of the force sums)
+    _write_tree(f.create_group("contacts"), {name: getattr(sim.plan if name == "block_start" else sim.pairs, name)
+                                             for name in PAIR_ARRAYS})
+    _write_tree(f.create_group("observers"), observers or {})
 
 
 def _check_header(f: h5py.File, path: Path) -> None:

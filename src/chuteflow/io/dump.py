@@ -50,7 +50,7 @@ from typing import Protocol
 
 import numpy as np
 
-from .atomic import write_text
+from .atomic import append_text, write_error, write_text
 
 COLUMNS = ("id", "type", "radius", "x", "y", "z", "ix", "iy", "iz", "vx", "vy", "vz", "omegax", "omegay",
            "omegaz", "quatw", "quati", "quatj", "quatk")
@@ -253,11 +253,13 @@ def write_dump(path: str | os.PathLike, state: ParticleState, step: int, length:
                time: float | None = None, append: bool = False, periodic_y: bool = True) -> Path:
     """Write one frame of ``state`` to ``path`` (atomically replaced; or appended with ``append=True``)."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     text = format_frame(state, step, length, width, time, periodic_y)
     if append:
-        with open(path, "a") as fh:
-            fh.write(text)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise write_error(path, exc) from None
+        append_text(path, text)
         return path
     return write_text(path, text)
 

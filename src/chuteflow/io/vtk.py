@@ -18,7 +18,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 
-from .atomic import atomic_path
+from .atomic import atomic_path, write_bytes
 from .dump import EXTRA_COLUMNS, FREE, FROZEN, SNAPSHOT_DIR, ParticleState
 
 PVD_NAME = "particles.pvd"
@@ -52,18 +52,21 @@ def particle_mesh(state: ParticleState) -> meshio.Mesh:
 
 
 def write_vtu(path: str | os.PathLike, state: ParticleState) -> Path:
-    """Write ``state`` as a VTU file at ``path`` (binary, zlib-compressed; atomically replaced)."""
+    """Write ``state`` as a VTU file at ``path`` (binary, zlib-compressed; atomically replaced).
+
+    meshio writes only to a path (not to memory): it writes the temporary file of :func:`atomic_path`, which
+    removes it and turns a full disk or any other OSError into one clear error, the previous file intact.
+    """
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    mesh = particle_mesh(state)  # a bad state is refused before anything is written
     with atomic_path(path) as tmp:
-        meshio.write(tmp, particle_mesh(state), file_format="vtu")
+        meshio.write(tmp, mesh, file_format="vtu")
     return path
 
 
 def write_pvd(path: str | os.PathLike, entries: Sequence[tuple[float, str | os.PathLike]]) -> Path:
     """Write a PVD collection listing ``(time in s, VTU file)`` entries; files are stored relative to it."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     root = ET.Element("VTKFile", type="Collection", version="0.1", byte_order="LittleEndian")
     coll = ET.SubElement(root, "Collection")
     for t, f in sorted(entries, key=lambda e: float(e[0])):
@@ -72,9 +75,8 @@ def write_pvd(path: str | os.PathLike, entries: Sequence[tuple[float, str | os.P
         ET.SubElement(coll, "DataSet", timestep=repr(float(t)), group="", part="0",
                       file=Path(rel).as_posix())
     ET.indent(root)
-    with atomic_path(path) as tmp, open(tmp, "wb") as fh:
-        ET.ElementTree(root).write(fh, encoding="utf-8", xml_declaration=True)
-    return path
+    # built in memory and written by write_bytes: the XML is small, and one code path handles a full disk
+    return write_bytes(path, ET.tostring(root, encoding="utf-8", xml_declaration=True))
 
 
 def read_pvd(path: str | os.PathLike) -> list[tuple[float, Path]]:

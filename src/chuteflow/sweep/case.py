@@ -16,6 +16,7 @@ from typing import Any
 
 from ..config import Config
 from ..errors import ChuteflowError
+from ..io.atomic import write_text
 from .names import CASE, CHECKPOINT, ERROR, LOG, RUN, SUMMARY, read_error
 
 _RUNNING: dict[int, tuple[subprocess.Popen, str]] = {}
@@ -122,8 +123,8 @@ def run_case_task(case_dir: str, threads: dict[str, int] | None = None, max_thre
         result.update(status="failed", error=read_error(d) or f"the case process exited with status {rc} "
                       f"(see {d / LOG})")
         if not (d / ERROR).is_file():
-            (d / ERROR).write_text(result["error"] + "\n")
-    (d / RUN).write_text(json.dumps({**result, "exit_status": rc, "numba_threads": n, "host": worker_facts()["host"]},
+            write_text(d / ERROR, result["error"] + "\n")
+    write_text(d / RUN, json.dumps({**result, "exit_status": rc, "numba_threads": n, "host": worker_facts()["host"]},
                                     indent=2))
     return result
 
@@ -216,12 +217,12 @@ def _run_one(d: Path) -> int:
             print(exc, flush=True)
             return 128 + exc.signum
         except ChuteflowError as exc:
-            (d / ERROR).write_text(f"{exc}\n")
+            write_text(d / ERROR, f"{exc}\n")
             return 1
         except Exception as exc:
             import traceback
 
             traceback.print_exc()
-            (d / ERROR).write_text(f"{type(exc).__name__}: {exc}".splitlines()[0] + "\n")
+            write_text(d / ERROR, f"{type(exc).__name__}: {exc}".splitlines()[0] + "\n")
             return 1
     return 0

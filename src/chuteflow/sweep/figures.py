@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ..io.atomic import write_figure
 from ..measure.profiles import flow_top
 from .table import _fmt
 
@@ -133,7 +134,9 @@ def plot_regime_map(table: pd.DataFrame, x: str, y: str, *, title: str | None = 
         ax.set_ylabel(_label(y))
         if logx if logx is not None else x == "particles.per_area":
             ax.set_xscale("log")
-        ax.legend(loc="best")
+        # outside the axes, to their right: a legend marker inside them reads as one more case (the
+        # constrained layout makes room for it, the saved figure included)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         if title:
             ax.set_title(title)
     return fig
@@ -249,11 +252,9 @@ def plot_depth_profiles(case_dirs: Sequence[str | os.PathLike], labels: Sequence
 
 
 def save(fig: Figure, path: str | os.PathLike, dpi: int = 150) -> Path:
-    """Save a figure through the Agg canvas (no pyplot)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    return path
+    """Save a figure through the Agg canvas (no pyplot): rendered in memory, then written atomically, so a full
+    disk is one clear error with the previous figure intact."""
+    return write_figure(fig, path, dpi=dpi)
 
 
 def write_figures(table: pd.DataFrame, out: str | os.PathLike, parameters: Sequence[str]) -> list[Path]:

@@ -21,6 +21,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from ..config import Config
 from ..errors import ChuteflowError
+from ..io.atomic import write_text
 from ..threads import SPHERES_PER_THREAD
 from .case import run_case_task, running_count, terminate_running, worker_facts
 from .figures import write_figures
@@ -72,10 +73,10 @@ def prepare(cases: Sequence[Case], out: Path) -> None:
             info["config"] = c.config.model_dump(mode="json")
         else:
             info["error"] = c.error
-            (d / ERROR).write_text(f"{c.error}\n")
+            write_text(d / ERROR, f"{c.error}\n")
         text = json.dumps(info, indent=2, default=str)
         if not (d / CASE).is_file() or (d / CASE).read_text() != text:
-            (d / CASE).write_text(text)
+            write_text(d / CASE, text)
 
 
 class _Stop(BaseException):
@@ -250,7 +251,7 @@ def _run_all(todo: list[Case], out: Path, scheduler: str | None, workers: int | 
                         r = {"status": "failed", "error": f"{type(exc).__name__}: {exc}".splitlines()[0]}
                         d = out / "cases" / c.key
                         if not (d / SUMMARY).is_file():
-                            (d / ERROR).write_text(r["error"] + "\n")
+                            write_text(d / ERROR, r["error"] + "\n")
                     counts[r["status"]] = counts.get(r["status"], 0) + 1
                     if r["status"] == "failed":
                         progress.console.print(f"  [red]failed[/] {c.key} {_describe(c)}: {r['error']}",
@@ -314,7 +315,7 @@ def _run_ensemble(todo: list[Case], out: Path, console: Console) -> None:
             error = (d / ERROR).read_text().strip() if (d / ERROR).is_file() else \
                 f"the ensemble process exited with status {proc.returncode} (see {out / 'ensemble.log'})"
             if not (d / ERROR).is_file():
-                (d / ERROR).write_text(error + "\n")
+                write_text(d / ERROR, error + "\n")
             console.print(f"  [red]failed[/] {c.key} {_describe(c)}: {error}", highlight=False, soft_wrap=True)
 
 

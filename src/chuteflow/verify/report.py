@@ -10,7 +10,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
-from ..io.atomic import write_text
+from ..io.atomic import write_figure, write_text
 from .core import Check, Report
 
 
@@ -119,7 +119,7 @@ def write_plots(report: Report, out: Path) -> list[Path]:
 
     def save(fig, name):
         path = out / name
-        fig.savefig(path, dpi=120, bbox_inches="tight")
+        write_figure(fig, path, dpi=120, bbox_inches="tight")  # in memory, then atomically
         plt.close(fig)
         written.append(path)
 
