@@ -34,10 +34,27 @@ def test_default_case_is_steady(default_run):
     assert 0 < summary["steady_from"] < summary["simulated_time"]
 
 
-@pytest.mark.parametrize("which", ["short_default_run", pytest.param("default_run", marks=pytest.mark.mainjob)])
-def test_energy_balance_closes(which, request):
+def test_energy_balance_closes_over_the_main_jobs_first_second(short_default_run):
+    """Work by gravity = normal + tangential dissipation + change of kinetic and elastic energy, to 1 %, over
+    the whole record of timeseries.nc (the summary's balance is over a steady window, which 1 s has not)."""
+    import xarray as xr
+
+    out, _, _ = short_default_run
+    ts = xr.load_dataset(out / "timeseries.nc", engine="h5netcdf")
+
+    def change(name):
+        return float(ts[name][-1] - ts[name][0])
+
+    w, dn, dt = change("gravity_work"), change("dissipation_normal"), change("dissipation_tangential")
+    dk, ds = change("kinetic"), change("stored_normal") + change("stored_tangential")
+    assert w > 0 and dn > 0 and dt > 0
+    assert abs(w - dn - dt - dk - ds) < 0.01 * max(abs(w), dn + dt, abs(dk) + abs(ds))
+
+
+@pytest.mark.mainjob
+def test_energy_balance_closes_in_steady_run(default_run):
     """Work by gravity = normal + tangential dissipation + change of kinetic and elastic energy, to 1 %."""
-    _, summary, _ = request.getfixturevalue(which)
+    _, summary, _ = default_run
     e = summary["energy"]
     assert e["gravity_work"] > 0 and e["dissipation_normal"] > 0 and e["dissipation_tangential"] > 0
     assert abs(e["residual_relative"]) < 0.01

@@ -186,7 +186,7 @@ def test_an_override_reaches_a_material():
     ({"materials": {"a": {"rolling_friction": 0.1}, "b": {}}}, "materials.a.rolling_friction"),
     ({"materials": {"a": {"friction": -1.0}, "b": {}}}, "materials.a.friction"),
     ({"mixed": [{"materials": ["a", "z"]}]}, "mixed[0].materials"),
-    ({"mixed": [{"materials": ["a", "a"]}]}, "mixed.0.materials"),
+    ({"mixed": [{"materials": ["a", "a"]}]}, "mixed[0].materials"),
     ({"mixed": [{"materials": ["a", "b"]}, {"materials": ["b", "a"]}]}, "mixed[1].materials"),
     ({"mixed": [{"materials": ["a", "b"], "k_load": 50.0, "k_unload": 10.0}]}, "mixed[0].k_unload"),
 ])

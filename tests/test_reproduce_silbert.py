@@ -280,6 +280,7 @@ def test_the_pipeline_on_a_tiny_real_study(tmp_path):
         assert np.isnan(flow["u"])
 
 
+@pytest.mark.slow
 def test_a_real_rough_base_flow_has_a_bagnold_bulk_profile():
     """Reduced but real (issue 14): Silbert et al.'s chute (the study's MODEL: k_n = 2e5, gamma_n = 50, mu = 0.5,
     a frozen base of the flow's size) with 13 spheres per d^2 (h ~ 12 d) at 24 deg in an 8 d cell, dt = 2e-4
