@@ -73,3 +73,16 @@ def test_a_compile_is_announced_at_its_start_and_end_and_a_cached_kernel_is_not(
     assert len(lines) == 2, lines  # the nested compile of ``inner`` is part of ``outer``'s
     assert lines[0].startswith("compiling kernel 1: tests.test_kernel_cache.") and "outer" in lines[0]
     assert "outer compiled in" in lines[1]
+
+
+def test_a_runs_own_build_of_a_kernel_is_cached_on_disk(tmp_path):
+    """engine._variant's copies are cached as the kernels themselves are: a second process loads, not compiles
+    (njit's ``cache`` is not among a dispatcher's target options, so a copy must ask for it)."""
+    code = ("from chuteflow import engine, integrate\n"
+            "v = engine._variant(integrate.turn_mode, 'turn_mode__cache_check')\n"
+            "v(True, 3)\n"
+            "print(type(v._cache).__name__, sum(v.stats.cache_hits.values()), sum(v.stats.cache_misses.values()))")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+            .stdout.split() for _ in range(2)]
+    assert runs[0] == ["FunctionCache", "0", "1"] and runs[1] == ["FunctionCache", "1", "0"], runs

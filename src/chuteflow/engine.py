@@ -47,11 +47,12 @@ def _variant(kernel, name: str, parallel: bool | None = None, **globals_):
     copy.__qualname__ = name
     copy.__module__ = f.__module__
     copy.__doc__ = f.__doc__
-    options = {k: v for k, v in kernel.targetoptions.items() if k in ("cache", "parallel", "fastmath",
-                                                                       "error_model", "boundscheck")}
+    # the kernel's own options (``cache`` is not one of them: njit turns caching on apart, so it is set here)
+    options = {k: v for k, v in kernel.targetoptions.items() if k in ("parallel", "fastmath", "error_model",
+                                                                       "boundscheck")}
     if parallel is not None and options.get("parallel"):
         options["parallel"] = parallel
-    return njit(**options)(copy)
+    return njit(cache=True, **options)(copy)
 
 
 def kernels(ids: tuple, parallel: bool) -> SimpleNamespace:
