@@ -8,13 +8,14 @@ particles).
 
 A run compiles what it uses (:func:`engine`): the step loop of its law set, whose pair pass calls only that
 set's block kernel (``forces.pair_forces``'s ``BLOCK``: a compile-time constant, so numba prunes the other
-blocks before typing them), and the serial build of the parallel kernels when it runs on one thread (the
-parallel ones only on more).  Measured on the 2-core machine with an empty cache: the default case's
-``compute_forces`` compiled in 182 s at 1.5 GB peak with every block and the parallel kernels, 119 s / 470 MB
-serial with every block, 57 s / 430 MB serial with the Walton block alone.  Each variant is a copy of the
-kernel's function under a name of its own (so numba's disk cache keeps them apart) whose globals name the
-variant's callees; the arithmetic is the same code, so every variant gives the same bits (the block kernels
-are compiled apart, and a parallel loop on one thread does what the serial loop does; tests/test_threads.py).
+blocks before typing them).  :func:`kernels` can also build the parallel kernels serially; a run does not use
+that build (``Simulation._eng``): it gives the same bits but ran 2.7-3.8x slower on one thread than the
+parallel build.  Measured on the 2-core machine with an empty cache: the default case's ``compute_forces``
+compiled in 182 s at 1.5 GB peak with every block and the parallel kernels, 119 s / 470 MB serial with every
+block, 57 s / 430 MB serial with the Walton block alone.  Each variant is a copy of the kernel's function under
+a name of its own (so numba's disk cache keeps them apart) whose globals name the variant's callees; the
+arithmetic is the same code, so every variant gives the same bits (the block kernels are compiled apart, and a
+parallel loop on one thread does what the serial loop does; benchmarks/bits.py, tests/test_threads.py).
 """
 
 from __future__ import annotations

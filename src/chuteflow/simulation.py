@@ -209,9 +209,11 @@ class Simulation:
 
     @property
     def _eng(self):
-        """The compiled kernels of this run's laws: serial on one numba thread, parallel on more
-        (:func:`chuteflow.engine.engine`; the thread count may change between calls, the bits do not)."""
-        return engine(self.model, parallel=numba.get_num_threads() > 1)
+        """The compiled kernels of this run's law set (:func:`chuteflow.engine.engine`), the parallel build on
+        any thread count: on one thread the serial build ran the same bits 2.7-3.8x slower (a 2,000-sphere
+        Walton bed, builds alternated in one process), so it is not used although it compiles in a third of the
+        memory."""
+        return engine(self.model, parallel=True)
 
     def _gpu_engine(self):
         """The GPU engine (:mod:`chuteflow.gpu`) with ``run.engine = "gpu"``, else None."""
