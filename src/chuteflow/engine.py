@@ -33,7 +33,7 @@ from .forces import contact, gather, pair_forces, stored_energy
 from .integrate import kick_drift, turn_mode
 from .skin import skin_check
 
-#: the variants built so far, by (law ids, parallel)
+#: the builds made so far, by (block kernel, parallel), and the bound ones by ("bound", law ids, parallel)
 _VARIANTS: dict[tuple, SimpleNamespace] = {}
 
 
@@ -59,11 +59,13 @@ def _variant(kernel, name: str, parallel: bool | None = None, **globals_):
 def kernels(ids: tuple, parallel: bool) -> SimpleNamespace:
     """The step loop and forces pass for the law ids ``ids``, with the parallel kernels (``pair_forces``,
     ``gather``, ``kick_drift``) built parallel or serial."""
-    key = (tuple(ids), bool(parallel))
+    # keyed by the block kernel, not the ids: every law set of the generic block shares one build (its ids
+    # stay run-time arguments), so a suite of many law sets compiles three step loops, not one per set
+    block = forces.block_kind(ids)
+    key = (block, bool(parallel))
     if key in _VARIANTS:
         return _VARIANTS[key]
     mode = "parallel" if parallel else "serial"
-    block = forces.block_kind(ids)
     law = {forces.BLOCK_LINEAR: "linear", forces.BLOCK_WALTON: "walton", forces.BLOCK_ANY: "any"}[block]
     pf = _variant(forces.pair_forces, f"pair_forces__{law}_{mode}", parallel, BLOCK=block)
     ga = _variant(forces.gather, f"gather__{mode}", parallel)
