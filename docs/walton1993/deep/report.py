@@ -8,7 +8,7 @@ intervals are the fit's 95 % from its covariance, which treats the 0.1 s means a
 narrow where U wanders slowly: a description of the record, not yet a verdict).  The verdicts (steady, the
 claims) wait for the statistics of the audit issue, and are computed from these records once the runs reach
 their caps.  ``series/<case>.csv`` keeps the 0.1 s means of the record (U, flow height, largest overlap,
-the base's traction ratio -F_x/F_z, the four layer velocities) so that the report can be rebuilt, and read,
+the base plane's force F_x and F_z, the four layer velocities) so that the report can be rebuilt, and read,
 without the run directories.
 """
 
@@ -25,8 +25,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 import make_cases  # noqa: E402
 
-COLUMNS = ("mean_velocity", "flow_height", "max_overlap", "traction_ratio", "velocity_layer_1", "velocity_layer_2",
-           "velocity_layer_3", "velocity_layer_4")
+COLUMNS = ("mean_velocity", "flow_height", "max_overlap", "base_force_x", "base_force_z", "velocity_layer_1",
+           "velocity_layer_2", "velocity_layer_3", "velocity_layer_4")
 
 
 def series(run: Path) -> dict | None:
@@ -43,11 +43,7 @@ def series(run: Path) -> dict | None:
         return None
     out = {"time": t[:n].reshape(-1, 10).mean(axis=1)}
     for name in COLUMNS:
-        if name == "traction_ratio":
-            v = -ds["base_force_x"].values / ds["base_force_z"].values
-        else:
-            v = ds[name].values
-        out[name] = v[:n].reshape(-1, 10).mean(axis=1)
+        out[name] = ds[name].values[:n].reshape(-1, 10).mean(axis=1)
     out["diameter"] = 1e-3
     return out
 
@@ -73,6 +69,7 @@ def main(argv: list[str]) -> int:
     (HERE / "series").mkdir(exist_ok=True)
     rows = []
     blocks_md = []
+    shape_md = []
     for name, n, k, _start, spread in make_cases.RUNS:
         cap = make_cases.CAP[n]
         run = study / name
@@ -94,6 +91,11 @@ def main(argv: list[str]) -> int:
         left = abs(fit["a"]) * math.exp(-t[-1] / fit["tau"]) if fit else math.nan
         rows.append(f"| {name} | {n:g} | x{k:g} | {spread:g} | {t[-1]:.1f} / {cap:g} s | {state} | "
                     f"{u[last].mean():.3f} | {fit_text} | {left:.2g} |")
+        layers = ", ".join(f"{s[f'velocity_layer_{i}'][last].mean():.2f}" for i in range(1, 5))
+        d = s["diameter"]
+        shape_md.append(f"| {name} | {layers} | {s['flow_height'][last].mean() / d:.1f} | "
+                        f"{s['max_overlap'][last].mean() / d:.4f} | "
+                        f"{-s['base_force_x'][last].sum() / s['base_force_z'][last].sum():.4f} |")
         edges = np.arange(0.0, t[-1] + 1e-9, 5.0)
         means = [u[(t >= a) & (t < a + 5.0)].mean() for a in edges if ((t >= a) & (t < a + 5.0)).sum() >= 25]
         blocks_md.append(f"| {name} | " + ", ".join(f"{m:.2f}" for m in means) + " |")
@@ -110,7 +112,11 @@ def main(argv: list[str]) -> int:
           "the runs reach their caps.", "",
           "| case | N/d^2 | K1 | spread | simulated | state | U, last 10 s (m/s) | U_inf (m/s) | A (m/s) | "
           "tau_r (s) | left at end (m/s) |", "|---|---|---|---|---|---|---|---|---|---|---|", *rows, "",
-          "U in consecutive 5 s blocks (m/s):", "", "| case | 0-5 s, 5-10 s, ... |", "|---|---|", *blocks_md, ""]
+          "U in consecutive 5 s blocks (m/s):", "", "| case | 0-5 s, 5-10 s, ... |", "|---|---|", *blocks_md, "",
+          "Over the last 10 s of each record (means of the 0.1 s means; tan 17 deg = 0.3057 is the traction "
+          "ratio -<F_x>/<F_z> of a bed at momentum balance):", "",
+          "| case | layer velocities, bottom to top quarter (m/s) | flow height / d | largest overlap / d | "
+          "base traction ratio |", "|---|---|---|---|---|", *shape_md, ""]
     (HERE / "report.md").write_text("\n".join(md))
     print("\n".join(md))
     return 0
