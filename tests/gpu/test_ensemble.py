@@ -27,7 +27,6 @@ def _ensemble(*flags: str) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-@pytest.mark.cudasim
 @pytest.mark.parametrize("flags", [("threads",), pytest.param(("threads", "tight"), marks=pytest.mark.slow),
                                    pytest.param((), marks=pytest.mark.slow)])
 def test_each_system_of_an_ensemble_keeps_the_bits_it_has_alone(flags):
@@ -78,7 +77,6 @@ print(json.dumps({"done": int((res.table["status"] == "done").sum()), "same": sa
 '''
 
 
-@pytest.mark.cudasim
 def test_a_sweep_with_ensemble_runs_its_cases_in_one_process_with_the_bits_of_each_alone(tmp_path):
     """``run_sweep(..., ensemble=True)`` (``chuteflow sweep --ensemble``): both cases finish in one ensemble
     process, batched, and each case's final state equals that of the same case run alone on the GPU engine."""

@@ -14,7 +14,6 @@ import sys
 import pytest
 
 
-@pytest.mark.cudasim
 @pytest.mark.parametrize("case", ["walton", pytest.param("linear-rolling-walls", marks=pytest.mark.slow)])
 def test_the_device_rebuild_gives_the_host_rebuilds_bits_and_table(case):
     env = dict(os.environ, NUMBA_ENABLE_CUDASIM="1", NUMBA_NUM_THREADS="1")
