@@ -307,7 +307,7 @@ class Mixed(_Partner):
     @classmethod
     def _two(cls, v: list[str]) -> list[str]:
         if len(v) != 2 or v[0] == v[1]:
-            raise ValueError(f"{v!r}: name two different materials")
+            raise ValueError("name two different materials")
         return v
 
 
