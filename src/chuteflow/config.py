@@ -444,7 +444,7 @@ class Output(_Section):
     @classmethod
     def _no_repeats(cls, v: list[str]) -> list[str]:
         if len(set(v)) != len(v):
-            raise ValueError(f"{v!r}: each column at most once")
+            raise ValueError("each column at most once")
         return v
 
 
