@@ -2,20 +2,19 @@
 
 ``run_steps`` runs up to ``nsteps`` steps and returns early, with the forces of the last step still to
 compute, when the Verlet list needs rebuilding (the caller rebuilds, then calls ``compute_forces``).
-The kernels take the contact laws' registry ids as their first arguments; ``engine(model, parallel)`` binds
-them.  A step costs two parallel regions: pair forces (by blocks), then gather + the next kick-drift (by
-particles).
+The kernels take the contact laws' registry ids as their first arguments; ``engine(model)`` binds them.
+A step costs two parallel regions: pair forces (by blocks), then gather + the next kick-drift (by particles).
 
 A run compiles what it uses (:func:`engine`): the step loop of its law set, whose pair pass calls only that
 set's block kernel (``forces.pair_forces``'s ``BLOCK``: a compile-time constant, so numba prunes the other
-blocks before typing them).  :func:`kernels` can also build the parallel kernels serially; a run does not use
-that build (``Simulation._eng``): it gives the same bits but ran 2.7-3.8x slower on one thread than the
-parallel build.  Measured on the 2-core machine with an empty cache: the default case's ``compute_forces``
-compiled in 182 s at 1.5 GB peak with every block and the parallel kernels, 119 s / 470 MB serial with every
-block, 57 s / 430 MB serial with the Walton block alone.  Each variant is a copy of the kernel's function under
-a name of its own (so numba's disk cache keeps them apart) whose globals name the variant's callees; the
-arithmetic is the same code, so every variant gives the same bits (the block kernels are compiled apart, and a
-parallel loop on one thread does what the serial loop does; benchmarks/bits.py, tests/test_threads.py).
+blocks before typing them).  Measured on the 2-core machine with an empty cache: the default case's
+``compute_forces`` compiled in 182 s at 1.5 GB peak with every block, 56 s with the Walton block alone.  A
+build is a copy of ``pair_forces``, ``run_steps`` and ``compute_forces`` under names of their own (numba's
+disk cache keys a kernel on its module and qualified name) whose globals name the build's ``BLOCK`` and pair
+pass; the arithmetic is the same code, so every build gives the same bits (the block kernels are compiled
+apart; benchmarks/bits.py).  The parallel kernels are also built parallel on one thread: a serial build
+compiled in a third of the memory but stepped 2.7-3.8x slower (its ``gather`` alone, measured by mixing the
+builds).
 """
 
 from __future__ import annotations
@@ -27,20 +26,19 @@ from types import SimpleNamespace
 import numpy as np
 from numba import njit
 
-from . import forces, integrate
+from . import forces
 from .contact.registry import ContactModel
 from .forces import contact, gather, pair_forces, stored_energy
 from .integrate import kick_drift, turn_mode
 from .skin import skin_check
 
-#: the builds made so far, by (block kernel, parallel), and the bound ones by ("bound", law ids, parallel)
+#: the builds made so far, by block kernel, and the bound ones by ("bound", law ids)
 _VARIANTS: dict[tuple, SimpleNamespace] = {}
 
 
-def _variant(kernel, name: str, parallel: bool | None = None, **globals_):
+def _variant(kernel, name: str, **globals_):
     """A copy of the numba kernel ``kernel`` named ``name`` (numba's disk cache keys a kernel on its module and
-    qualified name), with ``globals_`` replacing module globals it reads (its callees, ``BLOCK``) and, unless
-    None, ``parallel`` replacing its own option."""
+    qualified name), with ``globals_`` replacing module globals it reads (its callees, ``BLOCK``)."""
     f = kernel.py_func
     g = dict(f.__globals__)
     g.update(globals_)
@@ -51,39 +49,31 @@ def _variant(kernel, name: str, parallel: bool | None = None, **globals_):
     # the kernel's own options (``cache`` is not one of them: njit turns caching on apart, so it is set here)
     options = {k: v for k, v in kernel.targetoptions.items() if k in ("parallel", "fastmath", "error_model",
                                                                        "boundscheck")}
-    if parallel is not None and options.get("parallel"):
-        options["parallel"] = parallel
     return njit(cache=True, **options)(copy)
 
 
-def kernels(ids: tuple, parallel: bool) -> SimpleNamespace:
-    """The step loop and forces pass for the law ids ``ids``, with the parallel kernels (``pair_forces``,
-    ``gather``, ``kick_drift``) built parallel or serial."""
+def kernels(ids: tuple) -> SimpleNamespace:
+    """The step loop and forces pass for the law ids ``ids``: their pair pass calls only their block kernel."""
     # keyed by the block kernel, not the ids: every law set of the generic block shares one build (its ids
     # stay run-time arguments), so a suite of many law sets compiles three step loops, not one per set
     block = forces.block_kind(ids)
-    key = (block, bool(parallel))
-    if key in _VARIANTS:
-        return _VARIANTS[key]
-    mode = "parallel" if parallel else "serial"
+    if (block,) in _VARIANTS:
+        return _VARIANTS[(block,)]
     law = {forces.BLOCK_LINEAR: "linear", forces.BLOCK_WALTON: "walton", forces.BLOCK_ANY: "any"}[block]
-    pf = _variant(forces.pair_forces, f"pair_forces__{law}_{mode}", parallel, BLOCK=block)
-    ga = _variant(forces.gather, f"gather__{mode}", parallel)
-    kd = _variant(integrate.kick_drift, f"kick_drift__{mode}", parallel)
-    callees = {"pair_forces": pf, "gather": ga, "kick_drift": kd}
-    v = SimpleNamespace(run_steps=_variant(run_steps, f"run_steps__{law}_{mode}", **callees),
-                        compute_forces=_variant(compute_forces, f"compute_forces__{law}_{mode}", **callees))
-    _VARIANTS[key] = v
+    pf = _variant(forces.pair_forces, f"pair_forces__{law}", BLOCK=block)
+    v = SimpleNamespace(run_steps=_variant(run_steps, f"run_steps__{law}", pair_forces=pf),
+                        compute_forces=_variant(compute_forces, f"compute_forces__{law}", pair_forces=pf))
+    _VARIANTS[(block,)] = v
     return v
 
 
-def engine(model: ContactModel, parallel: bool = True) -> SimpleNamespace:
+def engine(model: ContactModel) -> SimpleNamespace:
     """``run_steps``, ``compute_forces``, ``stored_energy`` and ``contact`` bound to this model's laws, built
-    for it (:func:`kernels`): parallel, or serial for a run on one thread."""
+    for its law set (:func:`kernels`)."""
     ids = model.ids
-    key = ("bound", tuple(ids), bool(parallel))
+    key = ("bound", tuple(ids))
     if key not in _VARIANTS:
-        k = kernels(ids, parallel)
+        k = kernels(ids)
         _VARIANTS[key] = SimpleNamespace(
             run_steps=partial(k.run_steps, *ids), compute_forces=partial(k.compute_forces, *ids),
             stored_energy=partial(stored_energy, *ids), contact=partial(contact, *ids[:3]))

@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from .errors import ChuteflowError
-from .io.atomic import write_error, write_text
+from .io.atomic import existing_folder, write_error, write_text
 
 MANIFEST = "manifest.json"
 LOCK = ".chuteflow.lock"
@@ -58,9 +58,7 @@ def check_out(out: str | os.PathLike) -> Path:
 def check_writable(out: Path) -> None:
     """Refuse early (before a slow set-up) an ``out`` whose nearest existing folder cannot be written; the
     real test is :func:`prepare`'s."""
-    p = Path(out).absolute()
-    while not p.exists() and p != p.parent:
-        p = p.parent
+    p = existing_folder(out)
     if not os.access(p, os.W_OK | os.X_OK):
         import errno
 
@@ -135,8 +133,8 @@ def prepare(out: str | os.PathLike, overwrite: bool = False) -> Path:
     """The run directory ``out``, created and writable, with its manifest; a run already there is refused
     (:func:`existing_run`) unless ``overwrite``, which first removes that run's own files (and
     ``snapshots/`` if nothing else is left in it)."""
-    out = check_out(out)
-    old = existing_run(out, overwrite)
+    old = existing_run(out, overwrite)  # which checks ``out`` (check_out)
+    out = Path(out)
     _probe(out)
     try:
         for p in old:

@@ -106,11 +106,6 @@ def write_json_atomic(path: Path, data: dict) -> None:
     write_text(path, json.dumps(data, indent=2, default=json_default, allow_nan=False))
 
 
-def existing_run(out: Path, overwrite: bool = False) -> list[Path]:
-    """The run already in ``out`` (:func:`chuteflow.rundir.existing_run`)."""
-    return rundir.existing_run(out, overwrite)
-
-
 def provenance() -> dict:
     import subprocess
 
@@ -180,11 +175,8 @@ class Runner:
                                        gravity=cfg.chute.gravity, angle=cfg.chute.angle,
                                        friction=cfg.base.friction if cfg.base.kind == "flat" else None)
         self._signal: int | None = None
-        self._idle = 0
         self._wall_before = float(self.state.get("wall_clock") or 0.0)
         self._first_step = sim.step  # this invocation's first step (its rate gives time_left)
-        #: warnings found while running, shown above the progress bar and kept in log.txt
-        self.notes: list[str] = []
 
     # ---- the loop ----------------------------------------------------------------------------------
     def run(self, progress: Progress | None = None, task=None) -> dict:
@@ -196,7 +188,7 @@ class Runner:
             # the profile kernels (q6 among them) at the start, where a first run's compile log shows them,
             # not at the steady verdict, where their compile froze the display for 10-20 s
             self._profile(Snapshot.from_simulation(sim))
-        probe = self._threads_on_busy_cores()
+        idle = self._idle_cores_if_too_few()
         # signal handlers belong to the main thread; a case thread of an ensemble run (sweep.case.ensemble_main)
         # is stopped through request_stop by the main thread's handler instead
         main = threading.current_thread() is threading.main_thread()
@@ -211,10 +203,9 @@ class Runner:
                 if sim.config.chute.tilted:
                     n = min(n, self.chunk - sim.step % self.chunk)  # up to the next step of the angle grid
                     self._tilt()
-                if probe:
-                    n -= self._probe_threads(n)
-                    probe = False
-                    self._flush_notes(progress)
+                if idle is not None:
+                    n -= self._probe_threads(n, idle, progress)
+                    idle = None
                 sim.run(steps=n)
                 st["chunks"] += 1
                 if not np.isfinite(sim.pos).all():
@@ -245,20 +236,21 @@ class Runner:
             self.save_checkpoint()
         return self.finish()
 
-    def _threads_on_busy_cores(self) -> bool:
-        """Whether ``run.threads`` asks for more threads than there are idle cores (the step cost is then
-        measured at the start, :meth:`_probe_threads`)."""
+    def _idle_cores_if_too_few(self) -> int | None:
+        """The idle cores, when ``run.threads`` asks for more threads than there are (the step cost is then
+        measured at the start, :meth:`_probe_threads`); else None."""
         from .threads import idle_cores
 
         n = numba.get_num_threads()
         if self.sim.config.run.threads is None or n <= 1 or self.sim.config.run.engine != "cpu":
-            return False
-        self._idle = idle_cores()
-        return n > self._idle
+            return None
+        idle = idle_cores()
+        return idle if n > idle else None
 
-    def _probe_threads(self, n: int) -> int:
+    def _probe_threads(self, n: int, idle: int, progress: Progress | None) -> int:
         """Time :data:`PROBE_STEPS` steps on the run's threads and as many on one (a run's bits do not depend on
-        its thread count, nor on how its steps are split), and note the cost; returns the steps taken."""
+        its thread count, nor on how its steps are split), and warn with the cost (above the progress bar and in
+        log.txt); returns the steps taken."""
         sim, k = self.sim, min(PROBE_STEPS, n // 2)
         if k < 1:
             return 0
@@ -273,20 +265,14 @@ class Runner:
             numba.set_num_threads(threads)
         t2 = time.perf_counter()
         many, one = (t1 - t0) / k, (t2 - t1) / k
-        self.notes.append(
-            f"warning: run.threads = {threads} on {self._idle} idle core{'s' if self._idle != 1 else ''}: a step "
-            f"took {many * 1e3:.3g} ms on {threads} threads against {one * 1e3:.3g} ms on 1 ({many / one:.3g}x) "
-            f"over {k} steps each; a thread on a busy core stalls every step: give run.threads = {self._idle} or "
-            "leave it unset (the idle cores are then used)")
+        text = (f"warning: run.threads = {threads} on {idle} idle core{'s' if idle != 1 else ''}: a step took "
+                f"{many * 1e3:.3g} ms on {threads} threads against {one * 1e3:.3g} ms on 1 ({many / one:.3g}x) "
+                f"over {k} steps each; a thread on a busy core stalls every step: give run.threads = {idle} or "
+                "leave it unset (the idle cores are then used)")
+        append_text(self.out / LOG, f"# {text}\n")
+        if progress is not None:
+            progress.console.print(text, highlight=False, markup=False, soft_wrap=True)
         return 2 * k
-
-    def _flush_notes(self, progress: Progress | None) -> None:
-        """Show the pending notes (above the progress bar, or on stderr when it is off) and log them."""
-        for text in self.notes:
-            append_text(self.out / LOG, f"# {text}\n")
-            if progress is not None:
-                progress.console.print(text, highlight=False, markup=False, soft_wrap=True)
-        self.notes.clear()
 
     def _on_signal(self, signum, frame) -> None:
         self._signal = signum
@@ -791,7 +777,7 @@ def run_case(cfg: Config, out: Path | str, quiet: bool = False, console: Console
     cfg.resolved()  # refuse bad input before anything is written
     resources.check_simulation(cfg)
     resources.check_run(cfg)
-    existing_run(out, overwrite)  # refuse before the (slow) set-up
+    rundir.existing_run(out, overwrite)  # refuse before the (slow) set-up
     say = _sayer(console)
     with compile_log(say):
         say(f"placing {cfg.resolved().count} spheres and loading the kernels")

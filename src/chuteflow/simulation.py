@@ -63,6 +63,7 @@ class Simulation:
             resources.check_simulation(self.config)  # before the arrays are allocated
         c = self.config.contact
         self.model: ContactModel = get_model(c.normal, c.tangential, c.rolling)
+        self._eng = engine(self.model)
         p = self.params
         self.dt = p.dt
         self.step = 0
@@ -160,6 +161,7 @@ class Simulation:
         sim.params = config.resolved()
         c = config.contact
         sim.model = get_model(c.normal, c.tangential, c.rolling)
+        sim._eng = engine(sim.model)
         sim._threads(config.run.threads, particles["pos"].shape[0])
         sim.dt = state["dt"]
         sim.step = state["step"]
@@ -206,14 +208,6 @@ class Simulation:
         sim.pairs = pl
         sim._gpu = sim._gpu_engine()
         return sim
-
-    @property
-    def _eng(self):
-        """The compiled kernels of this run's law set (:func:`chuteflow.engine.engine`), the parallel build on
-        any thread count: on one thread the serial build ran the same bits 2.7-3.8x slower (a 2,000-sphere
-        Walton bed, builds alternated in one process), so it is not used although it compiles in a third of the
-        memory."""
-        return engine(self.model, parallel=True)
 
     def _gpu_engine(self):
         """The GPU engine (:mod:`chuteflow.gpu`) with ``run.engine = "gpu"``, else None."""

@@ -47,9 +47,10 @@ def human_bytes(n: float) -> str:
     return f"{n:.1f} {unit}"
 
 
-def _existing_folder(path: Path) -> Path:
-    """The nearest folder above ``path`` that exists (the target's own folder may be what failed to be made)."""
-    folder = path.absolute().parent
+def existing_folder(folder: str | os.PathLike) -> Path:
+    """``folder``, or the nearest folder above it that exists (absolute): where a folder still to be made would
+    be written."""
+    folder = Path(folder).absolute()
     while not folder.is_dir() and folder != folder.parent:
         folder = folder.parent
     return folder
@@ -65,7 +66,7 @@ def _mount_point(folder: Path) -> Path:
 
 def _free_space(path: Path) -> tuple[int | None, str]:
     """(free bytes or None, ``'12.0 kB free on /mnt/x'``) for the filesystem ``path`` is written to."""
-    folder = _existing_folder(path)
+    folder = existing_folder(path.absolute().parent)  # its own folder may be what failed to be made
     try:
         free = shutil.disk_usage(folder).free
     except OSError:
