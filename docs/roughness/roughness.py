@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from chuteflow.io.dump import list_dumps, read_dump_frame
-from chuteflow.measure.steady import block_interval, blocks_for, inefficiency
+from chuteflow.measure.correlation import TRUST, integrated_time
+from chuteflow.measure.steady import block_interval, blocks_for
 from chuteflow.reproduce.evidence import FAILS, HOLDS, INCONCLUSIVE, order
 
 #: the measured window starts at this fraction of the run (the rest is the start's transient)
@@ -58,9 +59,12 @@ def snapshot_series(case: Path, top: float, d: float, area: float, t0: float) ->
 def interval(y: np.ndarray) -> dict:
     """Mean and 95 % interval of a series from batch means of about two statistical inefficiencies each."""
     y = y[np.isfinite(y)]
-    g = inefficiency(y) if y.size >= 4 else float(max(y.size, 1))
+    ct = integrated_time(y)
+    # an unmeasured correlation: its lower bound (at most TRUST effective samples), flagged
+    g = ct.g if ct.measured else max(ct.g, y.size / TRUST)
     out = block_interval(y, blocks_for(y.size / g))
     out["n_eff"] = y.size / g
+    out["n_eff_measured"] = ct.measured
     return out
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from chuteflow.measure.steady import inefficiency
+from chuteflow.measure.correlation import integrated_time
 
 
 def surges(t: np.ndarray, u: np.ndarray, rise: float) -> dict:
@@ -35,9 +35,18 @@ def surges(t: np.ndarray, u: np.ndarray, rise: float) -> dict:
     if inside:
         peaks.append(peak)
     dt = float(t[1] - t[0])
-    g = inefficiency(u)
+    ct = integrated_time(u, dt)
+    # tau_int as a value only where the window measures it, else as its lower bound
     return {"median": med, "share": float(np.mean(u > up)), "count": len(peaks), "peaks": peaks,
-            "window": float(t[-1] - t[0]), "tau": 0.5 * g * dt, "n_eff": len(u) / g}
+            "window": float(t[-1] - t[0]), "tau": ct.tau_int, "tau_bound": ct.bound, "n_eff": ct.n_eff}
+
+
+def _tau(s: dict) -> str:
+    return f"{s['tau']:.2f}" if s["tau"] is not None else f">= {s['tau_bound']:.2f} (not measured)"
+
+
+def _neff(s: dict) -> str:
+    return f"{s['n_eff']:.1f}" if s["n_eff"] is not None else "< 30"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
         v0 = run.name
         peaks = ", ".join(f"{p:.2f}" for p in s["peaks"]) or "-"
         print(f"| {v0} | {s['window']:.1f} | {s['median']:.3f} | {100 * s['share']:.1f} | {s['count']} | {peaks} | "
-              f"{s['tau']:.2f} | {s['n_eff']:.1f} |")
+              f"{_tau(s)} | {_neff(s)} |")
     return 0
 
 

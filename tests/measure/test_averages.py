@@ -31,19 +31,25 @@ def _series(u: np.ndarray) -> dict:
 def test_intervals_cover_the_mean_of_ar1_noise_at_the_nominal_rate(n_eff):
     """With tau_int known (as the runner knows it from the whole steady span), the window holds
     n_eff = T / (2 tau_int) effective samples and the mean's interval covers the true mean (0) in 95 % of
-    realisations: within [0.925, 0.975] over 800 (binomial sd 0.008)."""
+    realisations: within [0.925, 0.975] over 800 (binomial sd 0.008).  The reported interval adds the bound
+    on a relaxation still to come (none here), so it covers at least as often."""
     rng = np.random.default_rng(7)
     n = int(round(n_eff * 2 * TAU / DT)) + 1
     t = np.arange(n) * DT
-    hits, shares = 0, 0
+    hits, hits_total, shares = 0, 0, 0
     for _ in range(800):
         a = steady_averages(t, _series(_ar1(rng, n)), 0.0, angle=17.0, gravity=9.8, correlation_time=TAU)
         iv = a["intervals"]["mean_velocity"]
-        hits += iv["low"] <= 0.0 <= iv["high"]
+        hw = iv["statistical_half_width"]
+        hits += iv["mean"] - hw <= 0.0 <= iv["mean"] + hw
+        hits_total += iv["low"] <= 0.0 <= iv["high"]
+        rb = iv["relaxation_bound"]
+        assert iv["half_width"] == pytest.approx(hw + (rb if math.isfinite(rb) else 0.0), rel=1e-12)
         shares += a["intervals"]["normal_fraction"]["mean"] == pytest.approx(0.25, rel=1e-3)
     assert a["n_eff_velocity"] == pytest.approx(n_eff, rel=0.01) and a["resolved"] and a["widening"] == 1.0
     assert a["correlation_from"] == "steady span" and a["blocks"] == n_eff // 2
     assert 0.925 <= hits / 800 <= 0.975
+    assert hits_total >= hits
     assert shares == 800  # the share over the whole window, its interval about it
 
 
@@ -58,9 +64,10 @@ def test_a_window_too_short_for_its_correlation_is_not_resolved_and_wider():
     for _ in range(400):
         a = steady_averages(t, _series(_ar1(rng, n)), 0.0, angle=17.0, gravity=9.8, correlation_time=TAU)
         iv = a["intervals"]["mean_velocity"]
-        hits += iv["low"] <= 0.0 <= iv["high"]
+        hits += abs(iv["mean"]) <= iv["statistical_half_width"]
     assert not a["resolved"] and a["blocks"] == 4 and a["widening"] > 1.0
     assert hits / 400 >= 0.95
-    # without tau from a longer span, the window measures its own and finds one effective sample
+    # without tau from a longer span, the window measures its own: too short to, so no value, not resolved
     b = steady_averages(t, _series(_ar1(rng, n)), 0.0, angle=17.0, gravity=9.8)
-    assert b["correlation_from"] == "window" and b["n_eff_velocity"] == 1.0 and not b["resolved"]
+    assert b["correlation_from"] == "window, not measured" and b["correlation_time"] is None
+    assert not b["resolved"]

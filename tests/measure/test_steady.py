@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from chuteflow.measure import RegimeDetector, trend
+from chuteflow.measure.correlation import integrated_time
 from chuteflow.measure.steady import (
     block_interval,
     equivalence,
-    inefficiency,
     stationary_start,
     t_quantile,
     t_sf,
@@ -64,8 +64,8 @@ def test_inefficiency_of_ar1_noise_is_its_closed_form():
     """AR(1) with coefficient phi: g = (1 + phi) / (1 - phi) (within 15 % on 20,000 samples)."""
     rng = np.random.default_rng(1)
     for phi in (0.0, 0.5, 0.9):
-        g = inefficiency(_ar1(rng, 20000, phi, 1.0))
-        assert g == pytest.approx((1 + phi) / (1 - phi), rel=0.15)
+        ct = integrated_time(_ar1(rng, 20000, phi, 1.0))
+        assert ct.measured and ct.g == pytest.approx((1 + phi) / (1 - phi), rel=0.15)
 
 
 def test_trend_false_positive_rate_under_correlated_noise():

@@ -13,6 +13,10 @@ Over the window [t_0, t_end] of the time series (``TimeSeries``):
   mean in 94-96 % of realisations at n_eff = 10-30, batch means of two effective samples in 90-93 %
   (adjacent blocks are correlated; ``tests/measure/test_averages.py``).  A window with n_eff < 2 B = 8 (a run
   cut by ``run.duration`` before its averaging was long enough) is ``resolved = False``;
+- to each half-width is added the relaxation the series still had to make at the window's start, its
+  upper 95 % bound from a fit of c + A exp(-t / tau) over the whole run (``steady.relaxation_bound``):
+  the interval is then that of the settled value, not only of the window's mean (``statistical_half_width``
+  and ``relaxation_bound`` give the two parts; ``n_eff`` the effective samples it rests on);
 - the energy shares D_n / (D_n + D_t) and D_t / (D_n + D_t) from the increments of the cumulative
   dissipation over the window, with the interval of the same blocks' shares (for a window that is not
   resolved, widened by the factor by which U's autocorrelation-corrected half-width exceeds U's block one);
@@ -29,7 +33,7 @@ import math
 
 import numpy as np
 
-from .steady import block_interval, blocks_for, interval_of_blocks, t_quantile, trend
+from .steady import block_interval, blocks_for, interval_of_blocks, relaxation_bound, t_quantile, trend
 
 AVERAGED = ("mean_velocity", "mass_flux", "flow_height", "height_99", "max_overlap", "kinetic",
             "kinetic_translational", "kinetic_rotational", "contacts_per_particle")
@@ -70,7 +74,9 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
         tau, n_eff, source = float(correlation_time), min(float(n), n * spacing / (2.0 * correlation_time)), \
             "steady span"
     else:
-        tau, n_eff, source = tr["correlation_time"], tr["n_eff"], "window"
+        # the window's own: a value only where it measures it (else tau_int None, the estimate's n_eff)
+        tau, n_eff, source = tr["correlation_time"], tr["n_eff"], \
+            "window" if tr["measured"] else "window, not measured"
     blocks = blocks_for(n_eff)
     resolved = bool(n_eff >= 2 * blocks)
     t975 = t_quantile(0.975, max(n_eff - 1.0, 1.0))
@@ -84,12 +90,19 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
             hw = t975 * float(np.std(y, ddof=1)) / math.sqrt(n_eff)
             if not math.isfinite(iv["half_width"]) or hw > iv["half_width"]:
                 iv = _with_half_width(iv, hw)
-        intervals[name] = iv
+        # the relaxation still to come at the window's start, bounded from the whole run (``steady.
+        # relaxation_bound``), is added to the half-width: the average is then unbiased at its precision
+        rel = relaxation_bound(t, np.asarray(series[name], dtype=float), float(t[idx[0]]))
+        rb = rel["bound"] if math.isfinite(rel["bound"]) else math.nan
+        stat_hw = iv["half_width"]
+        if math.isfinite(rb):
+            iv = _with_half_width(iv, stat_hw + rb)
+        intervals[name] = {**iv, "statistical_half_width": stat_hw, "relaxation_bound": rb, "n_eff": n_eff}
     # block-derived intervals of a window too short for its blocks to be independent: no narrower than U's
     u_block = block_half_width["mean_velocity"]
     factor = 1.0
     if not resolved and math.isfinite(u_block) and u_block > 0:
-        factor = max(1.0, intervals["mean_velocity"]["half_width"] / u_block)
+        factor = max(1.0, intervals["mean_velocity"]["statistical_half_width"] / u_block)
     out: dict = {"t_start": float(t[idx[0]]), "t_end": float(t[idx[-1]]), "samples": int(n),
                  "blocks": blocks, "n_eff_velocity": n_eff, "correlation_time": tau, "correlation_from": source,
                  "resolved": resolved, "widening": factor}

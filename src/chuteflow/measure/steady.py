@@ -2,14 +2,11 @@
 
 Statistics (all on samples y_k at times t_k, equally spaced by Delta):
 
-- **Statistical inefficiency** (``inefficiency``): g = 1 + 2 sum_{k=1}^{M} rho_k of the sample autocorrelation
-  rho_k of the residuals, with Sokal's automatic window (the smallest M >= c g(M), c = 3, and each rho_k
-  corrected for the bias of the fitted parameters, see ``inefficiency``; on AR(1) noise the slope test then
-  rejects at 4-6 % for a nominal 5 % with 20-50 effective samples; A. D. Sokal, *Monte Carlo methods in
-  statistical mechanics*, Cargese lectures 1996, sec. 3; J. D. Chodera, J. Chem. Theory Comput. 12, 1799
-  (2016), eqs. 3-6). The effective sample count is n_eff = n / g and the integrated correlation time tau_int =
-  g Delta / 2 (s). (An AR(1) fit of the lag-1 correlation overstates tau many times for series sampled much
-  faster than they decorrelate, as a chute's mean velocity is: it is smooth at 0.01 s and wanders on ~0.2 s.)
+- **Statistical inefficiency** (``correlation.integrated_time``): g = 1 + 2 sum_k rho_k of the residuals by
+  Geyer's initial monotone sequence (ArviZ's ``ess``), corrected for the fitted parameters, and *measured*
+  only where the series spans >= 25 inefficiencies; n_eff = n / g, tau_int = g Delta / 2 (s).  A test that
+  needs a measured correlation (the steady one) does not pass on an unmeasured one, whose tau_int is
+  reported as a bound (``correlation_time_bound``), never as a value.
 - **Polynomial fits** (``fit``): ordinary least squares y = sum_j c_j (t - t_mean)^j, with the
   covariance s^2 (X^T X)^-1 and s^2 = SSR / (n_eff - p) (residual variance on the effective count), and
   Student's t with n_eff - p degrees of freedom (Santer et al., J. Geophys. Res. 105, 7337 (2000),
@@ -72,6 +69,7 @@ import numpy as np
 from scipy import stats
 
 from ..jsonable import strict
+from .correlation import TRUST, integrated_time
 from .timeseries import sliding_acceleration
 
 REGIMES = ("steady", "accelerating", "arrested", "undecided")
@@ -92,64 +90,37 @@ def t_quantile(q: float, dof: float) -> float:
     return float(stats.t.ppf(q, dof))
 
 
-def inefficiency(x, c: float = 3.0, fitted: int = 1) -> float:
-    """Statistical inefficiency g = 1 + 2 sum_k rho_k (>= 1) of the series x, Sokal's window (see above).
-
-    ``fitted``: the number of parameters already fitted to x (1 for a mean, 2 for a line).  Removing them
-    biases every sample autocorrelation low by about fitted * g / n (the variance of the fitted mean), so
-    over Sokal's window M of the raw sum g_raw, g = g_raw + 2 M fitted g / n, i.e.
-    g = g_raw / (1 - 2 M fitted / n).  When 2 M fitted / n > 1/2 the series is too short to measure its
-    own correlation (fewer than ~4 c fitted effective samples): g is then n (one effective sample).
-    """
-    x = np.asarray(x, dtype=float)
-    n = x.size
-    if n < 4:
-        return float(max(n, 1))
-    x = x - x.mean()
-    var = float(np.dot(x, x))
-    if var <= 0.0:
-        return 1.0
-    f = np.fft.rfft(x, 2 * n)
-    acf = np.fft.irfft(f * np.conj(f))[:n] / var
-    m_idx = np.arange(1, n)
-    gm = 1.0 + 2.0 * np.cumsum(acf[1:])
-    hit = np.nonzero(m_idx >= c * gm)[0]
-    if not hit.size:
-        return float(n)
-    m = int(m_idx[hit[0]])
-    g_raw = max(float(gm[hit[0]]), 1.0)
-    frac = 2.0 * m * fitted / n
-    if frac > 0.5:
-        return float(n)
-    return float(min(g_raw / (1.0 - frac), n))
-
-
 def fit(t, y, degree: int = 1, g: float | None = None, fitted: int | None = None) -> dict:
     """OLS polynomial fit in (t - t_mean) with the correlation-corrected covariance (module docstring).
 
-    Returns coef (c_0..c_degree), cov, t_mean, n, n_eff, g (inefficiency), correlation_time (tau_int, s),
-    dof (n_eff - p, <= 0 when undefined), residual sd.  ``g``: the inefficiency to use (default: that of
-    the residuals, corrected for ``fitted`` parameters, default p).
+    Returns coef (c_0..c_degree), cov, t_mean, n, n_eff (n / g), g (inefficiency), measured (the residuals
+    measure their correlation, or ``g`` was given), correlation_time (tau_int, s; None where not measured),
+    correlation_time_bound (tau_int >= this, s, where not measured), dof (n_eff - p, <= 0 when undefined),
+    residual sd.  ``g``: the inefficiency to use (default: that of the residuals, corrected for ``fitted``
+    parameters, default p; an unmeasured one is used as estimated, biased low: see ``measured``).
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     n, p = t.size, degree + 1
     out = dict(n=int(n), t_mean=float(t.mean()) if n else math.nan, coef=np.full(p, np.nan),
-               cov=np.full((p, p), np.nan), n_eff=0.0, g=math.nan, correlation_time=math.nan, dof=0.0,
-               sd=math.nan)
+               cov=np.full((p, p), np.nan), n_eff=0.0, g=math.nan, measured=False, correlation_time=None,
+               correlation_time_bound=None, dof=0.0, sd=math.nan)
     if n < p + 2 or not np.all(np.isfinite(y)):
         return out
     tm = float(t.mean())
     x = np.vander(t - tm, p, increasing=True)
     coef, *_ = np.linalg.lstsq(x, y, rcond=None)
     e = y - x @ coef
-    if g is None:
-        g = inefficiency(e, fitted=p if fitted is None else fitted)
-    n_eff = n / g
     spacing = float(t[-1] - t[0]) / (n - 1)
+    if g is None:
+        ct = integrated_time(e, spacing, fitted=p if fitted is None else fitted)
+        g, measured, tau, bound = ct.g, ct.measured, ct.tau_int, ct.bound
+    else:
+        measured, tau, bound = True, 0.5 * g * spacing, None
+    n_eff = n / g
     dof = n_eff - p
-    out.update(coef=coef, n_eff=float(n_eff), g=g, correlation_time=0.5 * g * spacing, dof=float(dof),
-               sd=float(np.std(e)))
+    out.update(coef=coef, n_eff=float(n_eff), g=float(g), measured=bool(measured), correlation_time=tau,
+               correlation_time_bound=bound, dof=float(dof), sd=float(np.std(e)))
     if dof > 0:
         s2 = float(e @ e) / dof
         out["cov"] = s2 * np.linalg.inv(x.T @ x)
@@ -157,16 +128,19 @@ def fit(t, y, degree: int = 1, g: float | None = None, fitted: int | None = None
 
 
 def trend(t, y, fitted: int = 2) -> dict:
-    """Linear trend of y(t): slope, intercept, mean, se (of the slope), n, n_eff, correlation_time (s),
-    t_stat, p_two, p_pos (one-sided, slope > 0), p_neg; p values are 1 (no evidence) when n_eff <= 2.
-    ``fitted``: parameters the inefficiency is corrected for (2; 1 for the large-effect verdicts)."""
+    """Linear trend of y(t): slope, intercept, mean, se (of the slope), n, n_eff, measured,
+    correlation_time (s, None where not measured), correlation_time_bound, t_stat, p_two, p_pos (one-sided,
+    slope > 0), p_neg; p values are 1 (no evidence) when n_eff <= 2.  ``fitted``: parameters the
+    inefficiency is corrected for (2; 1 for the large-effect verdicts)."""
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
     f = fit(t, y, 1, fitted=fitted)
     b = float(f["coef"][1])
     out = dict(n=f["n"], slope=b, intercept=float(f["coef"][0] - b * f["t_mean"]),
                mean=float(np.mean(y)) if y.size else math.nan, se=math.nan, n_eff=f["n_eff"],
-               correlation_time=f["correlation_time"], t_stat=math.nan, p_two=1.0, p_pos=1.0, p_neg=1.0)
+               measured=f["measured"], correlation_time=f["correlation_time"],
+               correlation_time_bound=f["correlation_time_bound"], t_stat=math.nan, p_two=1.0, p_pos=1.0,
+               p_neg=1.0)
     if f["dof"] <= 0 or not np.isfinite(f["cov"][1, 1]):
         return out
     se = math.sqrt(max(float(f["cov"][1, 1]), 0.0))
@@ -180,14 +154,15 @@ def equivalence(t, y, tolerance: float, alpha: float = 0.05) -> dict:
     """TOST that the drift (slope x window length) of y(t) lies inside +-``tolerance`` (units of y).
 
     Returns drift, se (of the drift), bound (|drift| + t_{1-alpha} se: the drift is inside +-bound with
-    confidence 1 - alpha on each side), tolerance, p (the larger one-sided p value), n_eff,
-    correlation_time, mean, and ``equivalent`` (p < alpha).
+    confidence 1 - alpha on each side), tolerance, p (the larger one-sided p value), n_eff, measured,
+    correlation_time (None where not measured), correlation_time_bound, mean, and ``equivalent`` (p < alpha).
     """
     t = np.asarray(t, dtype=float)
     tr = trend(t, y)
     w = float(t[-1] - t[0]) if t.size else 0.0
     out = dict(drift=tr["slope"] * w, se=math.nan, bound=math.inf, tolerance=float(tolerance), p=1.0,
-               n_eff=tr["n_eff"], correlation_time=tr["correlation_time"], mean=tr["mean"], equivalent=False)
+               n_eff=tr["n_eff"], measured=tr["measured"], correlation_time=tr["correlation_time"],
+               correlation_time_bound=tr["correlation_time_bound"], mean=tr["mean"], equivalent=False)
     if not math.isfinite(tr["se"]):
         return out
     dof = tr["n_eff"] - 2.0
@@ -198,6 +173,57 @@ def equivalence(t, y, tolerance: float, alpha: float = 0.05) -> dict:
     else:
         p = 0.0 if abs(d) < tolerance else 1.0
     out.update(se=se, bound=abs(d) + t_quantile(1.0 - alpha, dof) * se, p=float(p), equivalent=bool(p < alpha))
+    return out
+
+
+def relaxation_bound(t, y, at: float, alpha: float = 0.05, taus: int = 40) -> dict:
+    """The relaxation y(t) still has to make at time ``at``, bounded with confidence 1 - alpha.
+
+    Fits y = c + A exp(-(t - t_1) / tau) over the whole series (t_1 its first sample: a run relaxes from its
+    start) by least squares for tau on a log grid from 2 Delta to the series' length T; the remaining
+    relaxation is R(at) = A exp(-(at - t_1) / tau).  The taus the data do not reject are those whose residual
+    sum of squares is within chi^2_1(1 - alpha) s^2 g of the best (a profile-likelihood region, s^2 g the
+    residual variance times the residuals' inefficiency); over them the bound is the largest |R| +
+    t_{1-alpha} se(R) (se from var(A) = s^2 g / sum (f - f_mean)^2).  A relaxation slower than the series
+    itself (the region reaches tau = T with A nonzero at 95 %) is ``slower_than_run``: not bounded by it.
+    Returns bound (units of y; inf where undefined), at, tau (the best), tau_low, tau_high (the region),
+    slower_than_run, n_eff (of the residuals), measured (their correlation).
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    out = dict(bound=math.inf, at=float(at), tau=None, tau_low=None, tau_high=None, slower_than_run=True,
+               n_eff=None, measured=False)
+    ok = np.isfinite(y)
+    t, y = t[ok], y[ok]
+    n = t.size
+    if n < 10 or not t[-1] > t[0]:
+        return out
+    length = float(t[-1] - t[0])
+    spacing = length / (n - 1)
+    grid = np.geomspace(2.0 * spacing, length, taus)
+    f = np.exp(-(t[None, :] - t[0]) / grid[:, None])
+    fc = f - f.mean(axis=1, keepdims=True)
+    yc = y - y.mean()
+    sff = np.einsum("ij,ij->i", fc, fc)
+    sfy = fc @ yc
+    amp = sfy / sff
+    ssr = float(yc @ yc) - sfy * amp
+    best = int(np.argmin(ssr))
+    resid = yc - amp[best] * fc[best]
+    ct = integrated_time(resid, spacing, fitted=3)
+    g = ct.g if ct.measured else max(ct.g, n / TRUST)
+    dof = n / g - 3.0
+    if dof <= 0:
+        return out
+    s2 = max(float(ssr[best]), 0.0) / (n - 3)
+    region = ssr - ssr[best] <= stats.chi2.ppf(1.0 - alpha, 1) * s2 * g
+    se_amp = np.sqrt(s2 * g / sff)
+    decay = np.exp(-(float(at) - t[0]) / grid)
+    upper = np.abs(amp) * decay + t_quantile(1.0 - alpha, dof) * se_amp * decay
+    slow = bool(region[-1] and abs(amp[-1]) > t_quantile(1.0 - alpha / 2, dof) * se_amp[-1])
+    out.update(bound=float(upper[region].max()), tau=float(grid[best]), tau_low=float(grid[region].min()),
+               tau_high=float(grid[region].max()), slower_than_run=slow, n_eff=float(n / g),
+               measured=bool(ct.measured))
     return out
 
 
@@ -390,11 +416,15 @@ class RegimeDetector:
                "u_start": float(u[0]), "u_end": float(u[-1]), "speed_needed": need,
                "acceleration_tolerance": tol}
         # one inefficiency for both fits, from the line's residuals corrected for their mean only: the
-        # verdict needs a large effect (a lower bound above the tolerance, a persisting growth), and
-        # the stricter correction would need n_eff > 20 before any verdict
+        # verdict needs a large effect (a lower bound above the tolerance, a persisting growth); where the
+        # residuals do not measure their correlation, its lower bound (at most TRUST effective samples)
         lin0 = fit(ts, us, 1, g=1.0)
-        g_res = inefficiency(us - np.vander(ts - lin0["t_mean"], 2, increasing=True) @ lin0["coef"], fitted=1) \
-            if lin0["dof"] > 0 else float(max(ts.size, 1))
+        if lin0["dof"] > 0:
+            ct = integrated_time(us - np.vander(ts - lin0["t_mean"], 2, increasing=True) @ lin0["coef"],
+                                 fitted=1)
+            g_res = ct.g if ct.measured else max(ct.g, ts.size / TRUST)
+        else:
+            g_res = float(max(ts.size, 1))
         lin = fit(ts, us, 1, g=g_res)
         ok = (acc["covered"] and acc["n"] >= self.min_samples and lin["dof"] > 0
               and lin["n_eff"] >= 0.5 * self.min_eff)
@@ -488,19 +518,30 @@ class RegimeDetector:
                         tests[f"layer_{name}_{j + 1}"] = equivalence(tw, arr[:, j], tol, self.alpha)
         for e in tests.values():
             e["relative_bound"] = e["bound"] / e["tolerance"] if e["tolerance"] > 0 else math.inf
-            e["enough_samples"] = bool(e["n_eff"] >= self.min_eff)
+            e["enough_samples"] = bool(e["measured"] and e["n_eff"] >= self.min_eff)
         st["tests"] = tests
         passed = bool(ok and tests and all(e["equivalent"] and e["enough_samples"] for e in tests.values()))
+        # the relaxation still to come at the window's start, from a fit over the whole run, within the
+        # drift tolerance at its upper bound (the window's drift alone misses a relaxation slower than it)
+        if passed:
+            rel = relaxation_bound(t, u, t0, self.alpha)
+            rel.update(tolerance=self.rel_tol * u_scale,
+                       passed=bool(rel["bound"] <= self.rel_tol * u_scale and not rel["slower_than_run"]))
+            st["relaxation"] = rel
+            passed = rel["passed"]
         if tests:
             worst = max(tests, key=lambda name: tests[name]["relative_bound"]
                         if math.isfinite(tests[name]["relative_bound"]) else math.inf)
             st["limiting"] = worst
             st["n_eff"] = min(e["n_eff"] for e in tests.values())
+            # a correlation time appears as a value only where measured, else as its bound
             st["correlation_time"] = tests["velocity"]["correlation_time"]
-            # the slowest tested series sets how long an average over the steady state must run (runner)
-            st["slowest"] = max(tests, key=lambda name: tests[name]["correlation_time"]
-                                if math.isfinite(tests[name]["correlation_time"]) else -1.0)
-            st["slowest_correlation_time"] = tests[st["slowest"]]["correlation_time"]
+            st["correlation_time_bound"] = tests["velocity"]["correlation_time_bound"]
+            # the slowest tested series sets how long an average over the steady state must run (runner);
+            # None while any tested series has not measured its correlation
+            slow = {name: e["correlation_time"] for name, e in tests.items()}
+            st["slowest"] = max(tests, key=lambda name: slow[name] if slow[name] is not None else math.inf)
+            st["slowest_correlation_time"] = slow[st["slowest"]]
         moving = bool(kstar[w].min() >= self.arrest_energy) if tw.size else False
         possible = self.expected_acceleration() is None
         st.update(moving=moving, possible=possible, verdict=bool(passed and moving and possible))
