@@ -119,6 +119,61 @@ def provenance() -> dict:
             "threads": numba.get_num_threads(), "host": platform.node(), "python": platform.python_version()}
 
 
+def averaging_need(run, check: dict) -> float:
+    """The averaging window a steady run needs (s): max(run.averaging, 2 run.averaging_samples tau_int),
+    tau_int that of the slowest series of the steady test over the whole steady span (``check``)."""
+    tau = check.get("slowest_correlation_time", math.nan)
+    need = 2.0 * run.averaging_samples * tau if tau is not None and math.isfinite(tau) else 0.0
+    return max(run.averaging, need)
+
+
+def look(detector: RegimeDetector, st: dict, times, mean_velocity, kinetic, n_mobile: int, layers, *,
+         step: int, time: float, dt: float, run, averaging_steps: int) -> str | None:
+    """One look of a run at its series (every chunk): the regime test until a verdict, then the looks at the
+    steady span, which end the averaging or revoke the verdict.  Updates ``st`` (the run's state: regime,
+    evidence, steady_from, detected_at, detected_step, averaging_until, revoked, finished, stop_reason) and
+    returns the event: "declared", "revoked", "averaged", "stopped" (accelerating or arrested) or None.
+    ``benchmarks/steady_power.py`` shows synthetic series to this same function."""
+    if st["steady_from"] is None:
+        det = detector.compute(times, mean_velocity, kinetic, n_mobile, layers)
+        st["regime"] = det.regime
+        st["evidence"] = det.evidence
+        if det.regime == "steady":
+            st["steady_from"] = det.steady_from
+            st["detected_at"] = det.detected_at
+            st["detected_step"] = step
+            st["averaging_until"] = None
+            return "declared"
+        if det.stop and run.stop_early:
+            st["finished"] = True
+            st["stop_reason"] = det.regime
+            return "stopped"
+        return None
+    if step - st["detected_step"] < averaging_steps or \
+            (st["averaging_until"] is not None and time < st["averaging_until"] - 1e-9 * dt):
+        return None
+    # a look at the steady span: the test over [steady_from, now] and the window its slowest series needs; a
+    # window still too short is looked at again once it has the length this look asked for
+    check = detector.confirm(times, mean_velocity, kinetic, n_mobile, st["steady_from"], layers)
+    need = averaging_need(run, check)
+    if check["verdict"] and time - st["detected_at"] >= need - 0.5 * dt and run.stop_early:
+        st["finished"] = True
+        st["stop_reason"] = "averaged"
+        return "averaged"
+    if check["verdict"]:  # look again when it is long enough, but at least 25 % later (few looks; with
+        # stop_early = false a run averaged long enough goes on to run.duration)
+        st["averaging_until"] = st["detected_at"] + max(need, 1.25 * (time - st["detected_at"]))
+        return None
+    # the steady state declared at detected_at did not survive its averaging window: revoke it and test
+    # again (the evidence keeps the record)
+    st.setdefault("revoked", []).append({"steady_from": st["steady_from"], "detected_at": st["detected_at"],
+                                         "revoked_at": time, "limiting": check.get("limiting")})
+    st["steady_from"] = st["detected_at"] = st["detected_step"] = None
+    st["averaging_until"] = None
+    st["regime"] = "undecided"
+    return "revoked"
+
+
 class Runner:
     """Drives a :class:`Simulation` with its observers and writes the run directory."""
 
@@ -323,12 +378,7 @@ class Runner:
         blocks[b].add(self.profiles, time)
 
     def _averaging_need(self, check: dict) -> float:
-        """The averaging window a steady run needs (s): max(run.averaging, 2 run.averaging_samples tau_int),
-        tau_int that of the slowest series of the steady test over the whole steady span (``check``)."""
-        run = self.sim.config.run
-        tau = check.get("slowest_correlation_time", math.nan)
-        need = 2.0 * run.averaging_samples * tau if tau is not None and math.isfinite(tau) else 0.0
-        return max(run.averaging, need)
+        return averaging_need(self.sim.config.run, check)
 
     def _profile(self, snap: Snapshot) -> None:
         """The instantaneous profiles of a snapshot (per-size concentrations for a polydisperse bed)."""
@@ -354,44 +404,13 @@ class Runner:
         if cfg.chute.tilted:
             self._decide_tilt()
             return
-        if st["steady_from"] is None:
-            det = self.detector.compute(ts.times, ts["mean_velocity"], ts["kinetic"], sim.n_mobile,
-                                        layer_arrays(ts))
-            st["regime"] = det.regime
-            st["evidence"] = det.evidence
-            if det.regime == "steady":
-                st["steady_from"] = det.steady_from
-                st["detected_at"] = det.detected_at
-                st["detected_step"] = sim.step
-                st["accumulator"].reset()  # cumulative averages start at steady state
-                st["profile_blocks"] = []
-                st["profile_block_length"] = st["averaging_until"] = None
-            elif det.stop and cfg.run.stop_early:
-                st["finished"] = True
-                st["stop_reason"] = det.regime
-        elif sim.step - st["detected_step"] >= self.averaging_steps and \
-                (st["averaging_until"] is None or sim.time >= st["averaging_until"] - 1e-9 * sim.dt):
-            # a look at the steady span: the test over [steady_from, now] and the window its slowest series
-            # needs; a window still too short is looked at again once it has the length this look asked for
-            check = self._confirm()
-            need = self._averaging_need(check)
-            if check["verdict"] and sim.time - st["detected_at"] >= need - 0.5 * sim.dt and cfg.run.stop_early:
-                st["finished"] = True
-                st["stop_reason"] = "averaged"
-            elif check["verdict"]:  # look again when it is long enough, but at least 25 % later (few looks;
-                # with stop_early = false a run averaged long enough goes on to run.duration)
-                st["averaging_until"] = st["detected_at"] + max(need, 1.25 * (sim.time - st["detected_at"]))
-            else:
-                # the steady state declared at detected_at did not survive its averaging window: revoke it
-                # and test again (the evidence keeps the record)
-                st.setdefault("revoked", []).append({"steady_from": st["steady_from"],
-                                                     "detected_at": st["detected_at"], "revoked_at": sim.time,
-                                                     "limiting": check.get("limiting")})
-                st["steady_from"] = st["detected_at"] = st["detected_step"] = None
-                st["averaging_until"] = st["profile_block_length"] = None
-                st["regime"] = "undecided"
-                st["accumulator"].reset()
-                st["profile_blocks"] = []
+        event = look(self.detector, st, ts.times, ts["mean_velocity"], ts["kinetic"], sim.n_mobile,
+                     layer_arrays(ts), step=sim.step, time=sim.time, dt=sim.dt, run=cfg.run,
+                     averaging_steps=self.averaging_steps)
+        if event in ("declared", "revoked"):
+            st["accumulator"].reset()  # cumulative averages start at steady state
+            st["profile_blocks"] = []
+            st["profile_block_length"] = None
 
     def _base_measures(self) -> dict:
         """The base's roughness (d_base / d, the areal fraction of the plane its spheres cover) and what the
