@@ -402,8 +402,9 @@ class Run(_Section):
     ``steady_window`` (s) is the shortest window of the steady-state test
     (``measure.steady``: the window tested is [t_0, now], t_0 from the series itself).  The defaults let
     the base case show its steady state: at 5 spheres per d^2 in a 10 d cell its mean velocity wanders by
-    ~3 % with a correlation time of ~0.15 s, so the equivalence test needs a window of ~7 s, and its averaging
-    window ~4.5 s (2 x 10 x 0.22 s, the top layer's velocity): a duration of 16 s.
+    ~3 % with a correlation time of ~0.37 s, which a window measures once it spans 30 of its inefficiencies
+    (``measure.correlation``: ~22 s), and its averaging window is ~7.4 s (2 x 10 x 0.37 s): a duration of 40 s
+    (the run ends once averaged, ~32 s).
     ``dt`` is ``"auto"`` (t_c/100) or seconds (at most t_c/10).  ``orientations`` integrates every sphere's
     orientation quaternion (the paper's integrator); a sphere's motion does not depend on it, so ``false``
     only leaves the orientations at their start (as LAMMPS's ``fix nve/sphere``) and saves ~15 % of a step.
@@ -411,7 +412,7 @@ class Run(_Section):
     the same laws and outputs, results equal to the CPU engine's to round-off; it may change on resume).
     """
 
-    duration: Positive | None = 16.0
+    duration: Positive | None = 40.0
     steps: int | None = Field(None, gt=0)
     dt: Literal["auto"] | Positive = "auto"
     threads: int | None = Field(None, gt=0)

@@ -128,11 +128,12 @@ def averaging_need(run, check: dict) -> float:
 
 
 def look(detector: RegimeDetector, st: dict, times, mean_velocity, kinetic, n_mobile: int, layers, *,
-         step: int, time: float, dt: float, run, averaging_steps: int) -> str | None:
+         step: int, time: float, dt: float, run, averaging_steps: int, confirm=None) -> str | None:
     """One look of a run at its series (every chunk): the regime test until a verdict, then the looks at the
     steady span, which end the averaging or revoke the verdict.  Updates ``st`` (the run's state: regime,
     evidence, steady_from, detected_at, detected_step, averaging_until, revoked, finished, stop_reason) and
     returns the event: "declared", "revoked", "averaged", "stopped" (accelerating or arrested) or None.
+    ``confirm``: the test over the steady span (default ``detector.confirm`` from ``st["steady_from"]``).
     ``benchmarks/steady_power.py`` shows synthetic series to this same function."""
     if st["steady_from"] is None:
         det = detector.compute(times, mean_velocity, kinetic, n_mobile, layers)
@@ -154,7 +155,8 @@ def look(detector: RegimeDetector, st: dict, times, mean_velocity, kinetic, n_mo
         return None
     # a look at the steady span: the test over [steady_from, now] and the window its slowest series needs; a
     # window still too short is looked at again once it has the length this look asked for
-    check = detector.confirm(times, mean_velocity, kinetic, n_mobile, st["steady_from"], layers)
+    check = confirm() if confirm is not None else \
+        detector.confirm(times, mean_velocity, kinetic, n_mobile, st["steady_from"], layers)
     need = averaging_need(run, check)
     if check["verdict"] and time - st["detected_at"] >= need - 0.5 * dt and run.stop_early:
         st["finished"] = True
@@ -406,7 +408,7 @@ class Runner:
             return
         event = look(self.detector, st, ts.times, ts["mean_velocity"], ts["kinetic"], sim.n_mobile,
                      layer_arrays(ts), step=sim.step, time=sim.time, dt=sim.dt, run=cfg.run,
-                     averaging_steps=self.averaging_steps)
+                     averaging_steps=self.averaging_steps, confirm=self._confirm)
         if event in ("declared", "revoked"):
             st["accumulator"].reset()  # cumulative averages start at steady state
             st["profile_blocks"] = []

@@ -66,7 +66,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy import stats
+from scipy import special
 
 from ..jsonable import strict
 from .correlation import TRUST, integrated_time
@@ -81,13 +81,14 @@ LAYERS = 4  # the coarse profiles of the steady test: v_x and phi in four layers
 
 # ---- statistics ----------------------------------------------------------------------------------------
 def t_sf(t: float, dof: float) -> float:
-    """P(T > t) for Student's t with ``dof`` (> 0, real) degrees of freedom."""
-    return float(stats.t.sf(t, dof))
+    """P(T > t) for Student's t with ``dof`` (> 0, real) degrees of freedom (``scipy.special.stdtr``: the
+    function ``scipy.stats.t.sf`` calls, without its per-call overhead, which dominated a run's looks)."""
+    return float(special.stdtr(dof, -t))
 
 
 def t_quantile(q: float, dof: float) -> float:
-    """The q quantile of Student's t with ``dof`` (> 0, real) degrees of freedom."""
-    return float(stats.t.ppf(q, dof))
+    """The q quantile of Student's t with ``dof`` (> 0, real) degrees of freedom (``scipy.special.stdtrit``)."""
+    return float(special.stdtrit(dof, q))
 
 
 def fit(t, y, degree: int = 1, g: float | None = None, fitted: int | None = None) -> dict:
@@ -177,7 +178,8 @@ def equivalence(t, y, tolerance: float, alpha: float = 0.05) -> dict:
 
 
 def relaxation_bound(t, y, at: float, alpha: float = 0.05, taus: int = 40) -> dict:
-    """The relaxation y(t) still has to make at time ``at``, bounded with confidence 1 - alpha.
+    """The relaxation y(t) still has to make at time ``at`` (or times: then also ``bounds``, one each),
+    bounded with confidence 1 - alpha.
 
     Fits y = c + A exp(-(t - t_1) / tau) over the whole series (t_1 its first sample: a run relaxes from its
     start) by least squares for tau on a log grid from 2 Delta to the series' length T; the remaining
@@ -186,13 +188,13 @@ def relaxation_bound(t, y, at: float, alpha: float = 0.05, taus: int = 40) -> di
     residual variance times the residuals' inefficiency); over them the bound is the largest |R| +
     t_{1-alpha} se(R) (se from var(A) = s^2 g / sum (f - f_mean)^2).  A relaxation slower than the series
     itself (the region reaches tau = T with A nonzero at 95 %) is ``slower_than_run``: not bounded by it.
-    Returns bound (units of y; inf where undefined), at, tau (the best), tau_low, tau_high (the region),
-    slower_than_run, n_eff (of the residuals), measured (their correlation).
+    Returns bound (units of y, at the first of ``at``; inf where undefined), at, tau (the best), tau_low,
+    tau_high (the region), slower_than_run, n_eff (of the residuals), measured (their correlation).
     """
     t = np.asarray(t, dtype=float)
     y = np.asarray(y, dtype=float)
-    out = dict(bound=math.inf, at=float(at), tau=None, tau_low=None, tau_high=None, slower_than_run=True,
-               n_eff=None, measured=False)
+    out = dict(bound=math.inf, at=float(np.atleast_1d(at)[0]), tau=None, tau_low=None, tau_high=None,
+               slower_than_run=True, n_eff=None, measured=False)
     ok = np.isfinite(y)
     t, y = t[ok], y[ok]
     n = t.size
@@ -216,12 +218,15 @@ def relaxation_bound(t, y, at: float, alpha: float = 0.05, taus: int = 40) -> di
     if dof <= 0:
         return out
     s2 = max(float(ssr[best]), 0.0) / (n - 3)
-    region = ssr - ssr[best] <= stats.chi2.ppf(1.0 - alpha, 1) * s2 * g
+    region = ssr - ssr[best] <= special.chdtri(1, alpha) * s2 * g
     se_amp = np.sqrt(s2 * g / sff)
-    decay = np.exp(-(float(at) - t[0]) / grid)
-    upper = np.abs(amp) * decay + t_quantile(1.0 - alpha, dof) * se_amp * decay
+    times = np.atleast_1d(np.asarray(at, dtype=float))
+    decay = np.exp(-(times[:, None] - t[0]) / grid[None, :])
+    upper = ((np.abs(amp) + t_quantile(1.0 - alpha, dof) * se_amp) * decay)[:, region].max(axis=1)
     slow = bool(region[-1] and abs(amp[-1]) > t_quantile(1.0 - alpha / 2, dof) * se_amp[-1])
-    out.update(bound=float(upper[region].max()), tau=float(grid[best]), tau_low=float(grid[region].min()),
+    if np.ndim(at):
+        out["bounds"] = upper
+    out.update(bound=float(upper[0]), tau=float(grid[best]), tau_low=float(grid[region].min()),
                tau_high=float(grid[region].max()), slower_than_run=slow, n_eff=float(n / g),
                measured=bool(ct.measured))
     return out
@@ -267,6 +272,22 @@ def interval_of_blocks(values, level: float = 0.95) -> dict:
         hw = t_quantile(0.5 + 0.5 * level, v.size - 1) * float(np.std(v, ddof=1)) / math.sqrt(v.size)
         out.update(half_width=hw, low=out["mean"] - hw, high=out["mean"] + hw)
     return out
+
+
+def widened_interval_of_blocks(values, widening: float = 1.0, n_eff: float | None = None,
+                               level: float = 0.95) -> dict:
+    """``interval_of_blocks`` of a measure taken on each block of an averaging window, widened about its
+    mean by the window's ``widening`` (``averages.steady_averages``: >= 1 where the window held too few
+    effective samples for its blocks to be independent, as its scalars are) and carrying the ``n_eff`` the
+    window rests on."""
+    iv = interval_of_blocks(values, level)
+    f = float(widening) if widening is not None and math.isfinite(float(widening)) else 1.0
+    f = max(f, 1.0)
+    if math.isfinite(iv["half_width"]) and f > 1.0:
+        hw = iv["half_width"] * f
+        iv.update(half_width=hw, low=iv["mean"] - hw, high=iv["mean"] + hw)
+    iv.update(widening=f, n_eff=n_eff)
+    return iv
 
 
 def blocks_for(n_eff: float, lo: int = 4, hi: int = 20) -> int:
@@ -529,6 +550,14 @@ class RegimeDetector:
                        passed=bool(rel["bound"] <= self.rel_tol * u_scale and not rel["slower_than_run"]))
             st["relaxation"] = rel
             passed = rel["passed"]
+            if not passed and start is None and not rel["slower_than_run"]:
+                # the window starts where the relaxation still to come is within the tolerance, if that
+                # leaves it at least half the run and run.steady_window long: tested again from there
+                later = relaxation_bound(t, u, t[i0:], self.alpha)
+                ok_at = np.nonzero(later.get("bounds", np.array([math.inf])) <= self.rel_tol * u_scale)[0]
+                i1 = i0 + int(ok_at[0]) if ok_at.size else t.size
+                if i1 < t.size and t[i1] <= 0.5 * (t[0] + t[-1]) and t[-1] - t[i1] >= self.window * (1 - 1e-12):
+                    return self._steady(t, u, k, kstar, n_particles, float(t[-1] - t[i1]), layers, start=i1)
         if tests:
             worst = max(tests, key=lambda name: tests[name]["relative_bound"]
                         if math.isfinite(tests[name]["relative_bound"]) else math.inf)

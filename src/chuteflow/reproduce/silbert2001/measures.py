@@ -28,7 +28,7 @@ import numpy as np
 from scipy import optimize
 
 from ...measure.profiles import flow_top
-from ...measure.steady import interval_of_blocks
+from ...measure.steady import widened_interval_of_blocks
 from ...sweep import Profile
 from ..walton1993.profiles import slabs
 
@@ -147,12 +147,14 @@ def _one(p: Profile, base_top: float, se: np.ndarray | None, top: float, h: floa
     return out
 
 
-def profile_measures(p: Profile, blocks: list[Profile], base_top: float) -> dict[str, Any]:
+def profile_measures(p: Profile, blocks: list[Profile], base_top: float, widening: float = 1.0,
+                     n_eff: float = math.nan) -> dict[str, Any]:
     """The measures of a steady case: those of the average profile ``p`` (weights: the slab standard errors
     over ``blocks``), each with a 95 % interval from the same measure on every block (``<name>_lo``,
-    ``<name>_hi``), the share of the blocks in which the Bagnold form fits better (``bagnold_blocks``), and
-    ``bulk_slabs``, the number of bulk velocity slabs.  Every block is cut into the average's bulk slabs (its
-    flow top and height), so a slab is the same heights in all of them."""
+    ``<name>_hi``; widened as the averaging window's scalars are, ``widening``, and resting on its ``n_eff``,
+    both given as ``profile_widening``, ``profile_n_eff``), the share of the blocks in which the Bagnold form
+    fits better (``bagnold_blocks``), and ``bulk_slabs``, the number of bulk velocity slabs.  Every block is
+    cut into the average's bulk slabs (its flow top and height), so a slab is the same heights in all of them."""
     d = p.diameter
     top = flow_top(p.z, np.nan_to_num(p.phi))
     h = flow_height(p, base_top, top)
@@ -165,8 +167,10 @@ def profile_measures(p: Profile, blocks: list[Profile], base_top: float) -> dict
     out: dict[str, Any] = _one(p, base_top, se, top, h)
     out["blocks"] = len(blocks)
     per = [_one(b, base_top, se, top, h) for b in blocks]
+    out["profile_widening"] = widened_interval_of_blocks([], widening)["widening"]
+    out["profile_n_eff"] = n_eff
     for name in ("v_surface", "alpha", "phi_bulk", "phi_drift", "chi2_ratio", "A"):
-        iv = interval_of_blocks([float(m.get(name, math.nan)) for m in per])
+        iv = widened_interval_of_blocks([float(m.get(name, math.nan)) for m in per], widening, n_eff)
         out[f"{name}_lo"], out[f"{name}_hi"] = iv["low"], iv["high"]
     good = [m["bagnold_better"] for m in per if "bagnold_better" in m]
     out["bagnold_blocks"] = float(np.mean(good)) if good else math.nan

@@ -78,7 +78,9 @@ def study_table(sweep: pd.DataFrame, out: Path) -> pd.DataFrame:
             row.update(u=_num(iv.get("mean")) / g, u_lo=_num(iv.get("low")) / g, u_hi=_num(iv.get("high")) / g,
                        u_final=_num(summary.get("final_mean_velocity")) / g, slip=row["slip"] / g)
             if r.get("regime") == "steady" and prof is not None:
-                m = profile_measures(prof, read_profile_blocks(out / r["dir"]), base_top)
+                avg = summary.get("averaging") or {}
+                m = profile_measures(prof, read_profile_blocks(out / r["dir"]), base_top,
+                                     widening=_num(avg.get("widening")), n_eff=_num(avg.get("n_eff_velocity")))
                 for k in ("v_surface", "v_surface_lo", "v_surface_hi", "v_b", "A", "A_lo", "A_hi"):
                     if k in m:
                         m[k] = m[k] / g

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ...config import DEFAULT_K_LOAD, Config
-from ...measure.steady import interval_of_blocks
+from ...measure.steady import widened_interval_of_blocks
 from ...sweep import (
     Profile,
     read_profile,
@@ -26,7 +26,7 @@ COLUMNS = ("case", "dir", "label", "status", "regime", "error", "N", "e", "mu", 
            "overlap_d", "overlap_lo_d", "overlap_hi_d", "normal_fraction", "normal_fraction_lo",
            "normal_fraction_hi", "tangential_fraction", "tangential_fraction_lo", "tangential_fraction_hi",
            "traction_ratio", "traction_deviation", "steady_confirmed", "cell", "tau_v", "n_eff", "test_window",
-           "avg_window", "avg_n_eff", "avg_resolved")
+           "avg_window", "avg_n_eff", "avg_resolved", "profile_widening", "profile_n_eff")
 #: profile measures that get a 95 % interval from the averaging window's blocks (<name>_lo, <name>_hi)
 BLOCK_NUMBERS = ("shear_thickness_d", "shear_fraction", "upper_shear", "plug_phi", "plug_phi_cv", "shear_phi",
                  "top_d")
@@ -49,14 +49,16 @@ def _uniform_plug(m: dict) -> bool | None:
     return bool(m.get("plug") and cv <= 0.1 and pp > sp)
 
 
-def block_measures(blocks: Sequence[Profile]) -> dict[str, Any]:
-    """Intervals of the profile measures and shares of the profile properties over the blocks."""
-    out: dict[str, Any] = {"profile_blocks": len(blocks)}
+def block_measures(blocks: Sequence[Profile], widening: float = 1.0, n_eff: float = math.nan) -> dict[str, Any]:
+    """Intervals of the profile measures and shares of the profile properties over the blocks; the intervals
+    widened as the averaging window's scalars are (``widening``), with the window's ``n_eff``."""
+    out: dict[str, Any] = {"profile_blocks": len(blocks), "profile_widening": max(_num(widening), 1.0)
+                           if math.isfinite(_num(widening)) else 1.0, "profile_n_eff": _num(n_eff)}
     if not blocks:
         return out
     ms = [profile_metrics(b) for b in blocks]
     for name in BLOCK_NUMBERS:
-        iv = interval_of_blocks([_num(m.get(name)) for m in ms])
+        iv = widened_interval_of_blocks([_num(m.get(name)) for m in ms], widening, n_eff)
         out[f"{name}_lo"], out[f"{name}_hi"] = iv["low"], iv["high"]
     for name, get in BLOCK_PROPERTIES.items():
         vals = [get(m) for m in ms]
@@ -122,7 +124,8 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
                 row["uniform_plug"] = _uniform_plug(row)
                 row["density_decreasing"] = row["density_shape"] == "decreasing"
                 row["density_interior_maximum"] = row["density_shape"] == "interior maximum"
-            row.update(block_measures(read_profile_blocks(out / r["dir"])))
+            row.update(block_measures(read_profile_blocks(out / r["dir"]), g("averaging.widening"),
+                                      g("averaging.n_eff_velocity")))
         rows.append(row)
     t = pd.DataFrame(rows)
     return with_columns(t, COLUMNS)
