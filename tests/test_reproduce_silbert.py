@@ -119,6 +119,29 @@ def test_flow_rule_fit_recovers_beta():
     assert res["beta_low"] < beta < res["beta_high"] and res["points"] == 5
 
 
+def test_hstop_bootstrap_intervals_cover_the_truth_at_about_95_percent():
+    """Parametric bootstrap of 500 refits (``fit_curve``): over 40 synthetic stop-angle sets of known theta_1,
+    theta_2, A, each parameter's interval covers its truth in >= 85 % (binomial: 95 % gives >= 34 of 40 with
+    probability 0.99), and beta's interval from the refits covers the true beta of synthetic flows."""
+    th1, th2, a = 20.0, 29.0, 4.0
+    h = np.array([2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0])
+    rng = np.random.default_rng(3)
+    hits = np.zeros(3)
+    beta_hits, runs = 0, 40
+    hf = np.array([8.0, 12.0, 16.0, 12.0, 12.0])
+    thf = np.array([23.0, 23.0, 23.0, 22.0, 24.0])
+    for k in range(runs):
+        theta = np.degrees(np.arctan(pouliquen_tan(h, th1, th2, a))) + 0.2 * rng.standard_normal(h.size)
+        fit = fit_hstop(h, theta, np.full(h.size, 0.2))
+        assert len(fit.replicates) >= 450 and fit.tried == 500
+        hits += [lo <= true <= hi for true, lo, hi in zip((th1, th2, a), fit.low, fit.high, strict=True)]
+        u = 0.6 * hf ** 1.5 / h_stop(thf, th1, th2, a)
+        res = fit_flow_rule(hf, u, u * 0.98, u * 1.02, thf, fit, seed=k)
+        beta_hits += res["beta_low"] <= 0.6 <= res["beta_high"]
+    assert np.all(hits >= 0.85 * runs), hits
+    assert beta_hits >= 0.85 * runs, beta_hits
+
+
 def _flows(u_power: float = 1.5, phi_trend: float = -0.01) -> pd.DataFrame:
     rows = []
     for n, angle in ((8.0, 23.0), (12.0, 23.0), (16.0, 23.0), (12.0, 21.0), (12.0, 22.0), (12.0, 24.0)):

@@ -16,7 +16,7 @@ bulk: slabs whose centre lies at least ``base_margin`` above the base and ``top_
 blocks (Student t over the block values, ``n_blocks - 1`` degrees of freedom).
 
 Fits (:func:`fit_mu_of_i`, :func:`fit_phi_of_i`), weighted by the block standard errors, with 95 %
-intervals from the covariance (scipy ``curve_fit``, ``absolute_sigma``):
+intervals from a parametric bootstrap of ``BOOTSTRAP`` (500) refits (:func:`fit_curve`; scipy ``curve_fit``):
 
     mu(I)  = mu_s + (mu_2 - mu_s) / (I_0 / I + 1)    (Jop, Forterre & Pouliquen, Nature 441, 727 (2006))
     phi(I) = phi_max - b I                           (da Cruz et al. 2005; GDR MiDi 2004)
@@ -53,6 +53,9 @@ class Fit:
     at_bound: tuple[str, ...] = ()
     #: the parameters' covariance (scaled up by the reduced chi-square when it exceeds 1)
     covariance: tuple[tuple[float, ...], ...] = ()
+    #: the parameters of each bootstrap refit that converged (``fit_curve``), and how many were tried
+    replicates: tuple[tuple[float, ...], ...] = ()
+    tried: int = 0
 
     def as_dict(self) -> dict[str, float | str]:
         out: dict[str, float | str] = {"points": float(self.points), "chi2_reduced": self.chi2_reduced,
@@ -174,11 +177,21 @@ class Rheology:
         return out
 
 
+#: refits of the parametric bootstrap behind every fit's intervals
+BOOTSTRAP = 500
+
+
 def fit_curve(f, x, y, se, p0, names, bounds, what: str = "rheology: {n} bulk points for a fit of {p} "
-              "parameters; need more (more runs, deeper flows, or smaller margins)") -> Fit:
+              "parameters; need more (more runs, deeper flows, or smaller margins)", boot: int = BOOTSTRAP,
+              seed: int = 0) -> Fit:
     """Weighted least squares of y = f(x, *p) (weights 1/se^2, scipy ``curve_fit`` with ``absolute_sigma``)
-    with 95 % Student-t intervals, the covariance scaled up when the reduced chi-square exceeds 1; ``what``:
-    the error when there are no more points than parameters (``{n}``, ``{p}`` filled in)."""
+    with 95 % intervals from a parametric bootstrap: ``boot`` synthetic data sets y* = f(x, p_hat) + s se z
+    (z standard normal, s^2 the reduced chi-square where it exceeds 1, seeded: the same intervals every time)
+    are refitted, and each parameter's interval is the 2.5 and 97.5 percentiles of its refits (B. Efron &
+    R. Tibshirani, *An Introduction to the Bootstrap*, 1993, ch. 6 and 13).  Unlike draws from the
+    covariance, the refits follow the model's own nonlinearity and the correlation of its parameters, and stay
+    inside the bounds.  ``what``: the error when there are no more points than parameters (``{n}``, ``{p}``
+    filled in).  The covariance (scaled by the reduced chi-square) is kept beside."""
     n = len(x)
     if n <= len(p0):
         raise ChuteflowError(what.format(n=n, p=len(p0)))
@@ -187,17 +200,35 @@ def fit_curve(f, x, y, se, p0, names, bounds, what: str = "rheology: {n} bulk po
                                     maxfev=20000)
     dof = n - len(p0)
     chi2 = float(np.sum(((y - f(x, *popt)) / sigma) ** 2) / dof)
-    # intervals: Student t on the degrees of freedom, with the covariance scaled up when the points scatter
-    # more than their block errors say (reduced chi-square > 1)
     pcov = pcov * max(1.0, chi2)
-    err = np.sqrt(np.diag(pcov))
-    t = float(stats.t.ppf(0.975, dof))
     lo_b, hi_b = (np.asarray(b, dtype=float) for b in bounds)
     span = hi_b - lo_b
     at = tuple(nm for nm, v, lo, hi, w in zip(names, popt, lo_b, hi_b, span, strict=True)
                if v - lo < 1e-6 * w or hi - v < 1e-6 * w)
-    return Fit(tuple(names), tuple(map(float, popt)), tuple(map(float, popt - t * err)),
-               tuple(map(float, popt + t * err)), chi2, n, at, tuple(tuple(map(float, r)) for r in pcov))
+    rng = np.random.default_rng(seed)
+    model = f(x, *popt)
+    scale = math.sqrt(max(1.0, chi2))
+    inside = np.clip(popt, lo_b + 1e-9 * np.where(np.isfinite(span), span, 1.0),
+                     hi_b - 1e-9 * np.where(np.isfinite(span), span, 1.0))
+    reps = []
+    for _ in range(int(boot)):
+        ys = model + scale * sigma * rng.standard_normal(n)
+        try:
+            p_b, _ = optimize.curve_fit(f, x, ys, p0=inside, sigma=sigma, absolute_sigma=True, bounds=bounds,
+                                        maxfev=20000)
+        except (RuntimeError, ValueError, optimize.OptimizeWarning):
+            continue
+        if np.all(np.isfinite(p_b)):
+            reps.append(tuple(map(float, p_b)))
+    if len(reps) >= max(0.9 * boot, 2):
+        arr = np.asarray(reps)
+        low, high = np.percentile(arr, 2.5, axis=0), np.percentile(arr, 97.5, axis=0)
+    else:  # too few refits converged: the covariance's Student-t interval, and no replicates
+        err = np.sqrt(np.diag(pcov))
+        t = float(stats.t.ppf(0.975, dof))
+        low, high = popt - t * err, popt + t * err
+    return Fit(tuple(names), tuple(map(float, popt)), tuple(map(float, low)), tuple(map(float, high)), chi2, n,
+               at, tuple(tuple(map(float, r)) for r in pcov), tuple(reps), int(boot))
 
 
 def fit_mu_of_i(i, mu, mu_se) -> Fit:

@@ -12,10 +12,12 @@ follow the flow rule
     u / sqrt(g h) = beta h / h_stop(theta)
 
 (u the depth-averaged velocity; Pouliquen 1999, eq. 3).  :func:`fit_hstop` fits the first to the tilt runs'
-(h, theta_stop), weighted by each angle's uncertainty; :func:`fit_flow_rule` fits beta (a line through the
-origin, weights from the velocities' intervals) and carries the h_stop fit's uncertainty into beta's
-interval by drawing (theta_1, theta_2, A) from the fit's covariance (a Monte Carlo of ``draws`` samples,
-seeded: the same interval every time).
+(h, theta_stop), weighted by each angle's uncertainty, with intervals from a parametric bootstrap of 500
+refits (``measure.rheology.fit_curve``); :func:`fit_flow_rule` fits beta (a line through the origin, weights
+from the velocities' intervals) and carries the h_stop fit's uncertainty into beta's interval: beta is refitted
+at each bootstrap refit of h_stop with each velocity drawn from its interval (seeded: the same interval every
+time).  A refit whose h_stop does not exist at some flow's angle (theta outside its theta_1 < theta <
+theta_2) is not dropped: where 2 % or more of them are such, beta's interval is unbounded (reported so).
 """
 
 from __future__ import annotations
@@ -65,13 +67,14 @@ def flow_rule(h, u, theta, fit: Fit) -> tuple[np.ndarray, np.ndarray]:
     return h / h_stop(theta, *fit.values), u / np.sqrt(h)
 
 
-def fit_flow_rule(h, u, u_lo, u_hi, theta, fit: Fit, draws: int = 2000, seed: int = 0, min_points: int = 2
-                  ) -> dict[str, float]:
+def fit_flow_rule(h, u, u_lo, u_hi, theta, fit: Fit, seed: int = 0, min_points: int = 2) -> dict[str, float]:
     """beta of u / sqrt(g h) = beta h / h_stop(theta) over steady flows (h in d, u and its 95 % interval
     [u_lo, u_hi] in sqrt(g d), theta in deg) with the h_stop ``fit``: beta (weighted least squares through
-    the origin at the fitted h_stop), its 95 % interval (the 2.5 and 97.5 percentiles of beta over
-    ``draws`` draws of the fit's parameters from its covariance and of each u from its interval), and the
-    points used; fewer than ``min_points`` usable flows is refused (1: one flow's own beta)."""
+    the origin at the fitted h_stop), its 95 % interval (the 2.5 and 97.5 percentiles of beta refitted at
+    each of the fit's bootstrap refits, or at 2000 draws from its covariance for a ``Fit`` made without
+    them, with each u drawn from its interval; unbounded, NaN, where more than
+    2 % of the refits leave some flow without an h_stop: ``undefined`` counts them), and the points used;
+    fewer than ``min_points`` usable flows is refused (1: one flow's own beta)."""
     h, u, lo, hi, th = (np.asarray(a, dtype=float) for a in (h, u, u_lo, u_hi, theta))
     se = (hi - lo) / (2 * 1.96)
     ok = np.isfinite(h) & np.isfinite(u) & np.isfinite(se) & (se > 0) & np.isfinite(h_stop(th, *fit.values))
@@ -79,22 +82,26 @@ def fit_flow_rule(h, u, u_lo, u_hi, theta, fit: Fit, draws: int = 2000, seed: in
         raise ChuteflowError(f"flow rule: {int(ok.sum())} steady flows between theta_1 and theta_2 with a "
                              f"velocity interval; need at least {min_points}")
     h, u, se, th = h[ok], u[ok], se[ok], th[ok]
+    w = h / se**2  # 1 / se(y)^2 with y = u / sqrt(h)
 
     def beta_of(params, uu):
         x = h / h_stop(th, *params)
         y = uu / np.sqrt(h)
-        w = np.sqrt(h) ** 2 / se**2  # 1 / se(y)^2
-        good = np.isfinite(x)
-        return float(np.sum(w[good] * x[good] * y[good]) / np.sum(w[good] * x[good] ** 2)) if good.any() \
-            else math.nan
+        if not np.all(np.isfinite(x)):
+            return math.nan
+        return float(np.sum(w * x * y) / np.sum(w * x * x))
 
     beta = beta_of(fit.values, u)
     rng = np.random.default_rng(seed)
-    cov = np.asarray(fit.covariance, dtype=float) if fit.covariance else np.zeros((3, 3))
-    pars = rng.multivariate_normal(np.asarray(fit.values), cov, size=draws, check_valid="ignore")
-    us = u + se * rng.standard_normal((draws, len(u)))
-    samples = np.array([beta_of(p, uu) for p, uu in zip(pars, us, strict=True)])
-    samples = samples[np.isfinite(samples)]
-    lo_b, hi_b = (np.percentile(samples, [2.5, 97.5]) if len(samples) >= 100 else (math.nan, math.nan))
+    reps = fit.replicates
+    if not reps and fit.covariance:  # a Fit made without its refits: draws from its covariance instead
+        reps = rng.multivariate_normal(np.asarray(fit.values), np.asarray(fit.covariance, dtype=float),
+                                       size=2000, check_valid="ignore")
+    samples = np.array([beta_of(p, u + se * rng.standard_normal(len(u))) for p in reps])
+    undefined = int(np.sum(~np.isfinite(samples)))
+    usable = len(samples) >= 100 and undefined < 0.02 * len(samples)
+    # an undefined refit counts as beyond both ends (it is not dropped): each percentile with it at the far side
+    lo_b = float(np.percentile(np.where(np.isfinite(samples), samples, -np.inf), 2.5)) if usable else math.nan
+    hi_b = float(np.percentile(np.where(np.isfinite(samples), samples, np.inf), 97.5)) if usable else math.nan
     return {"beta": beta, "beta_low": float(lo_b), "beta_high": float(hi_b), "points": int(len(h)),
-            "draws": int(len(samples))}
+            "draws": int(len(samples)), "undefined": undefined}
