@@ -37,7 +37,7 @@ def _main_job(out, *extra: str) -> tuple:
 @pytest.fixture(scope="session")
 def default_run(tmp_path_factory):
     """The main job in full, once per session (tier ``mainjob``: ``python -m pytest -m mainjob``):
-    ``chuteflow run`` on the built-in default (the paper's base case: 500 spheres, up to 16 s, every default
+    ``chuteflow run`` on the built-in default (the paper's base case: 500 spheres, up to 40 s, every default
     output; 3-5 min).  ``tests/test_cli.py`` checks its verdict and ``tests/test_runner.py`` its physics."""
     return _main_job(tmp_path_factory.mktemp("default") / "run")
 

@@ -38,3 +38,35 @@ def test_robust_and_share():
     assert ev.share([True, None, False, False], 0.75)[0] == ev.FAILS
     assert ev.share([True, True, None, False], 0.75)[0] == ev.INCONCLUSIVE
     assert ev.share([], 0.5)[0] == ev.UNTESTED
+
+
+def test_holm_step_down():
+    from chuteflow.reproduce.evidence import holm
+
+    # m = 4: thresholds 0.0125, 0.0167, 0.025, 0.05 in order of p
+    assert holm([0.01, 0.04, 0.03, 0.005]) == [True, False, False, True]
+    assert holm([0.001, 0.013, 0.02, 0.04]) == [True, True, True, True]
+    assert holm([0.03, 0.001]) == [True, True]  # the second step is at 0.05 / 1
+    assert holm([0.06, 0.001]) == [False, True]
+    assert holm([]) == []
+
+
+def test_p_values_from_intervals():
+    from chuteflow.reproduce.evidence import p_order, p_place
+
+    # a = 1 +- 0.196 (se 0.1), b = 0 +- 0.196: z = 1 / sqrt(0.02) = 7.07
+    assert p_order(0.804, 1.196, -0.196, 0.196, 1) > 0.999999
+    assert p_order(0.804, 1.196, -0.196, 0.196, -1) < 1e-10
+    assert p_order(-0.196, 0.196, -0.196, 0.196, 1) == pytest.approx(0.5)
+    # against "inside [0.1, inf)": a mean of 0.08, se 0.01: z = -2, p = Phi(-2)
+    assert p_place(0.08 - 0.0196, 0.08 + 0.0196, low=0.1) == pytest.approx(0.02275, rel=1e-3)
+
+
+def test_a_claim_fails_only_where_its_failing_comparison_survives_holm():
+    from chuteflow.reproduce.evidence import FAILS, HOLDS, INCONCLUSIVE, verdict
+
+    assert verdict([1, 1, 1], [0.9, 0.8, 0.99]) == (HOLDS, 0)
+    # ten comparisons, one against the claim at p = 0.02: not below 0.05 / 10 -- inconclusive
+    assert verdict([1] * 9 + [-1], [0.9] * 9 + [0.02]) == (INCONCLUSIVE, 0)
+    assert verdict([1] * 9 + [-1], [0.9] * 9 + [0.001]) == (FAILS, 1)
+    assert verdict([0, 1], [0.3, 0.9]) == (INCONCLUSIVE, 0)

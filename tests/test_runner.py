@@ -41,7 +41,7 @@ def test_low_friction_accelerates_and_stops_early(tmp_path):
 
 @pytest.mark.mainjob
 def test_default_run_is_steady_only_once_settled_and_balances_its_base_traction(default_run):
-    """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 16 s; ~3-5 min; run once
+    """The main job (``chuteflow run``: the paper's base case, 500 spheres, up to 40 s; ~8-15 min; run once
     for this and ``tests/test_cli.py``).
 
     Its mean velocity falls from the 1 m/s start to ~0.8 m/s (a relaxation U + A exp(-t/tau), tau ~ 0.2 s)

@@ -9,6 +9,13 @@ of realisations (e.g. beds that arrest within a time) carry Wilson's score inter
 Assoc. 22, 209 (1927)).  A profile property (a shape: monotonic, a plug, a density maximum) is *robust*
 in a case when it holds in the time-averaged profile and in at least 75 % of the averaging window's
 consecutive blocks, *robustly absent* when it fails in the average and holds in at most 25 % of them.
+
+A claim that makes several comparisons holds only when every one of them resolves its way (an intersection-
+union test: no correction needed; Berger, Technometrics 24, 295 (1982)); it does not hold only when a
+comparison that resolves against it survives Holm's step-down correction over all the claim's comparisons
+(S. Holm, Scand. J. Stat. 6, 65 (1979)), each with the one-sided p value of the evidence against the claim
+from the two intervals read as normal ones (``p_order``, ``p_place``); otherwise it is inconclusive
+(``verdict``).
 """
 
 from __future__ import annotations
@@ -85,3 +92,62 @@ def share(results: list[bool | None], need: float) -> tuple[str, int, int, int]:
     if (t + u) / n < need - 1e-12:
         return FAILS, t, f, u
     return INCONCLUSIVE, t, f, u
+
+
+def _se(lo: float, hi: float, z: float = 1.959964) -> float:
+    return (hi - lo) / (2.0 * z)
+
+
+def _phi(x: float) -> float:
+    return 0.5 * math.erfc(-x / math.sqrt(2.0))
+
+
+def p_order(a_lo: float, a_hi: float, b_lo: float, b_hi: float, sign: int) -> float:
+    """One-sided p value of the evidence against sign (a - b) > 0 from the two 95 % intervals (normal, their
+    centres and half-widths / 1.96): Phi(sign (a - b) / sqrt(se_a^2 + se_b^2)); 1 where an interval is
+    missing."""
+    if not _finite(a_lo, a_hi, b_lo, b_hi):
+        return 1.0
+    se = math.hypot(_se(a_lo, a_hi), _se(b_lo, b_hi))
+    diff = sign * (0.5 * (a_lo + a_hi) - 0.5 * (b_lo + b_hi))
+    if se <= 0:
+        return 0.0 if diff < 0 else 1.0
+    return _phi(diff / se)
+
+
+def p_place(lo: float, hi: float, low: float = -math.inf, high: float = math.inf) -> float:
+    """One-sided p value of the evidence that the quantity with 95 % interval [lo, hi] lies outside
+    [low, high] (against the claim that it lies inside): the smaller of the two sides' p values."""
+    if not _finite(lo, hi):
+        return 1.0
+    m, se = 0.5 * (lo + hi), _se(lo, hi)
+    ps = []
+    for edge, side in ((low, 1.0), (high, -1.0)):
+        if math.isfinite(edge):
+            d = side * (m - edge)
+            ps.append(_phi(d / se) if se > 0 else (0.0 if d < 0 else 1.0))
+    return min(ps) if ps else 1.0
+
+
+def holm(pvalues: list[float], alpha: float = 0.05) -> list[bool]:
+    """Holm's step-down rejections at family-wise level alpha: the k-th smallest p is rejected while every
+    p before it is and p_(k) <= alpha / (m - k + 1)."""
+    m = len(pvalues)
+    out = [False] * m
+    for k, i in enumerate(sorted(range(m), key=lambda j: pvalues[j])):
+        if pvalues[i] <= alpha / (m - k):
+            out[i] = True
+        else:
+            break
+    return out
+
+
+def verdict(votes: list[int], p_against: list[float], alpha: float = 0.05) -> tuple[str, int]:
+    """A claim's verdict from its comparisons: ``votes`` (+1 resolved its way, -1 against, 0 unresolved)
+    and each one's p value against it: holds when every vote is +1; does not hold when a vote of -1 survives
+    Holm's correction over all of them; else inconclusive.  Returns (verdict, failing comparisons kept)."""
+    if votes and all(v == 1 for v in votes):
+        return HOLDS, 0
+    rejected = holm(p_against, alpha)
+    kept = sum(1 for v, r in zip(votes, rejected, strict=True) if v == -1 and r)
+    return (FAILS, kept) if kept else (INCONCLUSIVE, 0)

@@ -10,7 +10,20 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED, order, place, robust, share, wilson
+from ..evidence import (
+    FAILS,
+    HOLDS,
+    INCONCLUSIVE,
+    UNTESTED,
+    order,
+    p_order,
+    p_place,
+    place,
+    robust,
+    share,
+    wilson,
+)
+from ..evidence import verdict as holm_verdict
 from .table import _num
 
 
@@ -185,24 +198,35 @@ def c_one_two(t: pd.DataFrame) -> Outcome:
     rows = s[(s["N"] >= 1.0) & (s["N"] <= 2.0)]
     if not len(rows):
         return Outcome(UNTESTED, "no case with 1-2 spheres per d^2")
-    parts, votes = [], []
+    parts, votes, ps = [], [], []
     for r in rows.itertuples():
         deeper = _steady(s[_close(s["e"], r.e) & _close(s["mu"], r.mu) & (s["N"] >= 2.5)])
         if r.regime != "steady":
             parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: {r.regime}")
             votes.append(0 if r.regime in OPEN else -1)
+            ps.append(1.0 if r.regime in OPEN else 0.0)
             continue
         if not len(deeper):
             parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: steady, v={_iv(r, 'v')} (no deeper steady case)")
             continue
         o = [order(r.v_lo, r.v_hi, d.v_lo, d.v_hi) for d in deeper.itertuples()]
         votes.append(1 if all(x == -1 for x in o) else -1 if any(x == 1 for x in o) else 0)
+        # against "slower than every deeper one": faster than some (Bonferroni over the deeper cases)
+        ps.append(min(1.0, len(o) * min(p_order(r.v_lo, r.v_hi, d.v_lo, d.v_hi, -1) for d in deeper.itertuples())))
         parts.append(f"N={r.N:g} e={r.e:g} mu={r.mu:g}: v={_iv(r, 'v')} m/s vs deeper lowest "
                      f"{_iv(deeper.loc[deeper['v'].idxmin()], 'v')}")
     if not votes:
         return Outcome(UNTESTED, "; ".join(parts))
-    verdict = HOLDS if all(v == 1 for v in votes) else FAILS if any(v == -1 for v in votes) else INCONCLUSIVE
-    return Outcome(verdict, "; ".join(parts), _undecided_note(rows) if verdict != HOLDS else "")
+    v, kept = holm_verdict(votes, ps)
+    return Outcome(v, "; ".join(parts) + _holm_note(votes, kept), _undecided_note(rows) if v != HOLDS else "")
+
+
+def _holm_note(votes: list[int], kept: int) -> str:
+    against = sum(x == -1 for x in votes)
+    if not against:
+        return ""
+    return (f" -- {against} of {len(votes)} comparisons against the claim, {kept} surviving Holm's correction over "
+            f"the {len(votes)}")
 
 
 def _monotone_pairs(g: pd.DataFrame, x: str, y: str, sign: int) -> tuple[int, int, int]:
@@ -402,12 +426,14 @@ def c_energy_split(t: pd.DataFrame) -> Outcome:
         return _no_steady(t, "no steady case with an energy balance")
     res = [min(place(*_interval(r, "normal_fraction"), low=0.1), place(*_interval(r, "tangential_fraction"), low=0.1))
            for r in s.itertuples()]
-    verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
+    ps = [min(1.0, 2.0 * min(p_place(*_interval(r, "normal_fraction"), low=0.1),
+                             p_place(*_interval(r, "tangential_fraction"), low=0.1))) for r in s.itertuples()]
+    v, kept = holm_verdict(res, ps)
     lo = s["normal_fraction_lo"].min()
     hi = s["normal_fraction_hi"].max()
-    return Outcome(verdict, f"collisional (normal) share of the dissipation {_g(100 * s['normal_fraction'].min())}-"
+    return Outcome(v, f"collisional (normal) share of the dissipation {_g(100 * s['normal_fraction'].min())}-"
                    f"{_g(100 * s['normal_fraction'].max())} % (95 % intervals within {_g(100 * lo)}-{_g(100 * hi)} %), "
-                   f"frictional (tangential) the rest, over {len(s)} steady cases")
+                   f"frictional (tangential) the rest, over {len(s)} steady cases{_holm_note(res, kept)}")
 
 
 def _stiffness(t: pd.DataFrame, deep: bool) -> tuple[float | None, pd.DataFrame]:
@@ -421,7 +447,7 @@ def _stiffness(t: pd.DataFrame, deep: bool) -> tuple[float | None, pd.DataFrame]
     return n, b[_close(b["N"], n)].sort_values("k_factor")
 
 
-def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any, Any], int],
+def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any, Any], tuple[int, float]],
                    unit: str) -> Outcome:
     n, rows = _stiffness(t, deep)
     if n is None:
@@ -436,19 +462,25 @@ def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any
                        (_undecided_note(rows) or "they are not"))
     a = next(ref.itertuples())
     res = [test(a, b) for b in rows[rows["k_factor"] > 1.0 + 1e-9].itertuples()]
-    verdict = HOLDS if res and all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
-    return Outcome(verdict, f"N={n:g}: {got}")
+    if not res:
+        return Outcome(INCONCLUSIVE, f"N={n:g}: {got}")
+    votes, ps = [x[0] for x in res], [x[1] for x in res]
+    v, kept = holm_verdict(votes, ps)
+    return Outcome(v, f"N={n:g}: {got}{_holm_note(votes, kept)}")
 
 
 def c_stiff_deep_slower(t: pd.DataFrame) -> Outcome:
     # slower by >= 5 %: the stiffer's interval below 0.95 x K1 x 1's
-    return _stiff_compare(t, True, "v", lambda a, b: order(b.v_lo, b.v_hi, 0.95 * a.v_lo, 0.95 * a.v_hi) * -1,
+    return _stiff_compare(t, True, "v", lambda a, b: (order(b.v_lo, b.v_hi, 0.95 * a.v_lo, 0.95 * a.v_hi) * -1,
+                                                      p_order(b.v_lo, b.v_hi, 0.95 * a.v_lo, 0.95 * a.v_hi, -1)),
                           " m/s")
 
 
 def c_stiff_deep_shear(t: pd.DataFrame) -> Outcome:
     return _stiff_compare(t, True, "shear_thickness_d",
-                          lambda a, b: order(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d")),
+                          lambda a, b: (order(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d")),
+                                        p_order(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d"),
+                                                1)),
                           " d")
 
 
@@ -457,7 +489,7 @@ def c_stiff_shallow(t: pd.DataFrame) -> Outcome:
     def test(a, b) -> int:
         lo = 0.9 * a.v_hi
         hi = 1.1 * a.v_lo
-        return place(b.v_lo, b.v_hi, lo, hi)
+        return place(b.v_lo, b.v_hi, lo, hi), p_place(b.v_lo, b.v_hi, lo, hi)
 
     return _stiff_compare(t, False, "v", test, " m/s")
 
