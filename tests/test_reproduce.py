@@ -276,3 +276,20 @@ def test_unknown_study_is_refused_in_one_line():
 def test_study_labels_name_the_case(n):
     label, o = w.study_case(w.FULL, n, k=10.0)
     assert f"N={n:g}" in label and o["contact.k_load"] == 1000.0 and o["base.friction"] == 0.4
+
+
+def test_a_threshold_verdict_stands_only_over_half_to_one_and_a_half_of_its_threshold():
+    """Claim 16's measured case: one collisional share at 8.89 [8.79, 8.99] % against the 10 % line, the
+    others at 20 %: it fails at 10 % but holds below 8.79 %, so across +-50 % of the line it is inconclusive
+    (threshold), with the range given; a share of 2 % fails over the whole range and stays a failure."""
+    claim = next(c for c in w.CLAIMS if c.id == "energy-split")
+    t = table(row(5.0), row(2.5, normal_fraction=0.0889, normal_fraction_lo=0.0879, normal_fraction_hi=0.0899,
+                            tangential_fraction=0.9111, tangential_fraction_lo=0.9101, tangential_fraction_hi=0.9121))
+    assert claim.evaluate(t).verdict == w.FAILS
+    v, lo, hi = w.threshold_range(claim, t)
+    assert v == w.FAILS and 0.0879 <= lo <= 0.095 and hi >= 0.15  # the scan steps by 4.4 % of the line
+    (c, o), = w.evaluate_claims(t, [claim])
+    assert o.verdict == w.INCONCLUSIVE and "inconclusive (threshold)" in o.note
+    t2 = table(row(5.0), row(2.5, normal_fraction=0.02, tangential_fraction=0.98))
+    (c, o), = w.evaluate_claims(t2, [claim])
+    assert o.verdict == w.FAILS and "the same verdict for thresholds" in o.measured

@@ -52,6 +52,7 @@ from .claims import (
     c_stiff_shallow,
     evaluate_claims,
     spearman,
+    threshold_range,
 )
 from .figures import (
     figures,
@@ -139,6 +140,7 @@ __all__ = [
     "claims_rows",
     "estimate",
     "evaluate_claims",
+    "threshold_range",
     "figures",
     "flow_top",
     "plot_shear_layer",

@@ -41,8 +41,11 @@ class Claim:
     id: str
     paper: str
     test: str
-    evaluate: Callable[[pd.DataFrame], Outcome]
+    evaluate: Callable[..., Outcome]
     if_fails: str = ""
+    #: the test's threshold (``evaluate(t, threshold=x)``), None where it has none; its verdict stands only
+    #: where it is the same for every threshold within PLAUSIBLE times it (``threshold_range``)
+    threshold: float | None = None
 
 
 def _close(a: pd.Series, b: float) -> pd.Series:
@@ -367,13 +370,13 @@ def c_elastic_shear(t: pd.DataFrame) -> Outcome:
     return _pairs(t, "shear_thickness_d", +1)
 
 
-def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
+def c_slowest_shear_throughout(t: pd.DataFrame, threshold: float = 0.1) -> Outcome:
     s = _steady(_base(t))
     s = s[s["upper_shear"].notna()] if "upper_shear" in s else s.iloc[0:0]
     if not len(s):
         return _no_steady(t, "no steady case in the depth series")
     r = next(s.loc[[s["v"].idxmin()]].itertuples())
-    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(*_interval(r, "upper_shear"), low=0.1)]
+    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(*_interval(r, "upper_shear"), low=threshold)]
     base = _base(t)
     open_ = base[base["regime"].isin(OPEN) & (base["N"] >= 1.0)]
     note = ""
@@ -383,7 +386,7 @@ def c_slowest_shear_throughout(t: pd.DataFrame) -> Outcome:
                 f"(N = {', '.join(f'{n:g}' for n in sorted(open_['N']))})")
     return Outcome(verdict, f"slowest steady: N={r.N:g}, v={_iv(r, 'v')} m/s; v_x grows by "
                    f"{_iv(r, 'upper_shear', 100, ' %')} of the surface speed across the upper half of its "
-                   f"{_g(r.top_d)} d (shearing throughout: > 10 %)", note)
+                   f"{_g(r.top_d)} d (shearing throughout: > {_g(100 * threshold)} %)", note)
 
 
 def c_shear_thinner(t: pd.DataFrame) -> Outcome:
@@ -419,15 +422,15 @@ def c_angle_range(t: pd.DataFrame) -> Outcome:
     return Outcome(verdict, f"N={n:g}: {got} ({span})", "" if ok else _undecided_note(rows))
 
 
-def c_energy_split(t: pd.DataFrame) -> Outcome:
+def c_energy_split(t: pd.DataFrame, threshold: float = 0.1) -> Outcome:
     s = _steady(_std(t))
     s = s[s["normal_fraction"].notna() & s["tangential_fraction"].notna()]
     if not len(s):
         return _no_steady(t, "no steady case with an energy balance")
-    res = [min(place(*_interval(r, "normal_fraction"), low=0.1), place(*_interval(r, "tangential_fraction"), low=0.1))
-           for r in s.itertuples()]
-    ps = [min(1.0, 2.0 * min(p_place(*_interval(r, "normal_fraction"), low=0.1),
-                             p_place(*_interval(r, "tangential_fraction"), low=0.1))) for r in s.itertuples()]
+    res = [min(place(*_interval(r, "normal_fraction"), low=threshold),
+               place(*_interval(r, "tangential_fraction"), low=threshold)) for r in s.itertuples()]
+    ps = [min(1.0, 2.0 * min(p_place(*_interval(r, "normal_fraction"), low=threshold),
+                             p_place(*_interval(r, "tangential_fraction"), low=threshold))) for r in s.itertuples()]
     v, kept = holm_verdict(res, ps)
     lo = s["normal_fraction_lo"].min()
     hi = s["normal_fraction_hi"].max()
@@ -469,10 +472,11 @@ def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any
     return Outcome(v, f"N={n:g}: {got}{_holm_note(votes, kept)}")
 
 
-def c_stiff_deep_slower(t: pd.DataFrame) -> Outcome:
+def c_stiff_deep_slower(t: pd.DataFrame, threshold: float = 0.05) -> Outcome:
     # slower by >= 5 %: the stiffer's interval below 0.95 x K1 x 1's
-    return _stiff_compare(t, True, "v", lambda a, b: (order(b.v_lo, b.v_hi, 0.95 * a.v_lo, 0.95 * a.v_hi) * -1,
-                                                      p_order(b.v_lo, b.v_hi, 0.95 * a.v_lo, 0.95 * a.v_hi, -1)),
+    f = 1.0 - threshold
+    return _stiff_compare(t, True, "v", lambda a, b: (order(b.v_lo, b.v_hi, f * a.v_lo, f * a.v_hi) * -1,
+                                                      p_order(b.v_lo, b.v_hi, f * a.v_lo, f * a.v_hi, -1)),
                           " m/s")
 
 
@@ -484,17 +488,17 @@ def c_stiff_deep_shear(t: pd.DataFrame) -> Outcome:
                           " d")
 
 
-def c_stiff_shallow(t: pd.DataFrame) -> Outcome:
+def c_stiff_shallow(t: pd.DataFrame, threshold: float = 0.1) -> Outcome:
     # within 10 %: the stiffer's interval inside [0.9, 1.1] x the K1 x 1 mean (whose own interval widens it)
     def test(a, b) -> int:
-        lo = 0.9 * a.v_hi
-        hi = 1.1 * a.v_lo
+        lo = (1.0 - threshold) * a.v_hi
+        hi = (1.0 + threshold) * a.v_lo
         return place(b.v_lo, b.v_hi, lo, hi), p_place(b.v_lo, b.v_hi, lo, hi)
 
     return _stiff_compare(t, False, "v", test, " m/s")
 
 
-def c_overlap_deep(t: pd.DataFrame) -> Outcome:
+def c_overlap_deep(t: pd.DataFrame, threshold: float = 0.05) -> Outcome:
     b = _base(t)
     rows = b[b["N"] >= 40]
     if not len(rows):
@@ -502,17 +506,19 @@ def c_overlap_deep(t: pd.DataFrame) -> Outcome:
     r = next(rows.itertuples())
     if r.regime != "steady":
         return Outcome(_unresolved(r.regime), f"N={r.N:g} ({r.regime})")
-    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(r.overlap_lo_d, r.overlap_hi_d, 0.02, 0.1)]
+    # "up to 5 %": between 0.4 and 2 times the threshold
+    verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(r.overlap_lo_d, r.overlap_hi_d, 0.4 * threshold,
+                                                           2.0 * threshold)]
     return Outcome(verdict, f"N={r.N:g} ({r.regime}): {_iv(r, 'overlap', 100, ' % of d')} "
                    f"(mean over the averaging window of the largest overlap)".replace("overlap'", "overlap"))
 
 
-def c_overlap_shallow(t: pd.DataFrame) -> Outcome:
+def c_overlap_shallow(t: pd.DataFrame, threshold: float = 0.01) -> Outcome:
     s = _steady(_std(t))
     s = s[(s["N"] < 5) & s["overlap_d"].notna()]
     if not len(s):
         return _no_steady(t, "no steady case with N < 5")
-    res = [place(r.overlap_lo_d, r.overlap_hi_d, high=0.01) for r in s.itertuples()]
+    res = [place(r.overlap_lo_d, r.overlap_hi_d, high=threshold) for r in s.itertuples()]
     verdict = HOLDS if all(x == 1 for x in res) else FAILS if any(x == -1 for x in res) else INCONCLUSIVE
     return Outcome(verdict, f"largest overlap {_g(100 * s['overlap_d'].min())}-{_g(100 * s['overlap_d'].max())} % "
                    f"of d (95 % upper bounds up to {_g(100 * s['overlap_hi_d'].max())} %) over {len(s)} steady "
@@ -566,7 +572,7 @@ CLAIMS: tuple[Claim, ...] = (
           "the thinner in none", c_elastic_shear),
     Claim("slowest-shear", "the slowest flows exhibit shearing throughout their height", "slowest steady case "
           "of the depth series: still shearing in its upper half, v_x growing there by > 10 % of the surface "
-          "speed (no non-shearing region)", c_slowest_shear_throughout),
+          "speed (no non-shearing region)", c_slowest_shear_throughout, threshold=0.1),
     Claim("shear-thinner", "as the flows get deeper, the thickness of the shearing layer tends to decrease "
           "(a smaller fraction of the bed is shearing)", "consecutive steady depths of the depth series: "
           "delta / flow height smaller (disjoint block intervals) in >= 75 % of the pairs, larger in none",
@@ -586,32 +592,69 @@ CLAIMS: tuple[Claim, ...] = (
           "at >= 2 angles spanning >= 3 deg", c_angle_range),
     Claim("energy-split", "the total energy loss is a result of a combination of both frictional sliding and "
           "collisional losses", "every steady case (17 deg, default K1): the 95 % intervals of the normal "
-          "(collisional) and tangential (frictional) shares of the dissipation each above 10 %", c_energy_split),
+          "(collisional) and tangential (frictional) shares of the dissipation each above 10 %", c_energy_split,
+          threshold=0.1),
     Claim("stiff-deep-slower", "increasing the stiffness by 1 or 2 orders of magnitude produced lower mean flow "
           "velocities for the flows deeper than 10 per unit area", "deep stiffness series: every steady "
-          "K1 x 10 / x 100 case's velocity interval below 0.95 x that of K1 x 1", c_stiff_deep_slower),
+          "K1 x 10 / x 100 case's velocity interval below 0.95 x that of K1 x 1", c_stiff_deep_slower,
+          threshold=0.05),
     Claim("stiff-deep-shear", "increasing the stiffness significantly increased the depth of the shearing "
           "layer (deep flows)", "deep stiffness series: the delta interval of every stiffer case above that of K1 x 1",
           c_stiff_deep_shear),
     Claim("stiff-shallow", "the shallow flows (less than 5 per d^2) were relatively insensitive to the stiffness",
           "shallow stiffness series: the velocity interval of every stiffer case inside 0.9-1.1 x K1 x 1's",
-          c_stiff_shallow),
+          c_stiff_shallow, threshold=0.1),
     Claim("overlap-deep", "relatively soft particles produce dynamic loads in the rapid shearing lower layer "
           "with up to 5 % of a diameter overlap (40 per d^2)", "N/d^2 = 40, K1 x 1: the 95 % interval of the mean "
-          "over the averaging window of the largest overlap inside 2-10 % of d", c_overlap_deep),
+          "over the averaging window of the largest overlap inside 2-10 % of d", c_overlap_deep,
+          threshold=0.05),
     Claim("overlap-shallow", "even the softest particles (shallow flows, < 5 per d^2) only experienced dynamic "
           "overlaps of one half of one percent of a particle diameter", "steady cases with N/d^2 < 5 at K1 x 1: "
           "the 95 % interval of the largest overlap (mean over the averaging window) below 1 % of d",
-          c_overlap_shallow),
+          c_overlap_shallow, threshold=0.01),
 )
 
 
+#: the range of a threshold, as factors of the one chosen, over which a verdict must stay the same to stand:
+#: +-50 % (a threshold of the test, not of the paper, is a choice; half to one and a half of it is the range a
+#: referee could as well have chosen)
+PLAUSIBLE = (0.5, 1.5)
+
+
+def threshold_range(claim: Claim, table: pd.DataFrame, steps: int = 41) -> tuple[str, float, float]:
+    """(verdict at the threshold, lowest, highest threshold of the contiguous range about it over which the
+    verdict is the same), scanned over 0.25-2 times the threshold."""
+    x0 = float(claim.threshold)
+    grid = np.unique(np.concatenate([np.linspace(0.25, 2.0, steps), [1.0]])) * x0
+    verdicts = [claim.evaluate(table, threshold=float(x)).verdict for x in grid]
+    i0 = int(np.argmin(np.abs(grid - x0)))
+    lo = hi = i0
+    while lo > 0 and verdicts[lo - 1] == verdicts[i0]:
+        lo -= 1
+    while hi < grid.size - 1 and verdicts[hi + 1] == verdicts[i0]:
+        hi += 1
+    return verdicts[i0], float(grid[lo]), float(grid[hi])
+
+
 def evaluate_claims(table: pd.DataFrame, claims: Sequence[Claim] = CLAIMS) -> list[tuple[Claim, Outcome]]:
-    """Each claim with its outcome on the study table (a claim whose test raises is reported, not fatal)."""
+    """Each claim with its outcome on the study table (a claim whose test raises is reported, not fatal).  A
+    claim with a threshold keeps its verdict only where that verdict holds over the PLAUSIBLE range of the
+    threshold; else it is inconclusive (threshold), and the range over which it held is given."""
     out = []
     for c in claims:
         try:
             o = c.evaluate(table)
+            if c.threshold is not None and o.verdict in (HOLDS, FAILS):
+                v, lo, hi = threshold_range(c, table)
+                span = f"{_g(lo)}-{_g(hi)}"
+                want = (PLAUSIBLE[0] * c.threshold, PLAUSIBLE[1] * c.threshold)
+                if lo <= want[0] * (1 + 1e-9) and hi >= want[1] * (1 - 1e-9):
+                    o = Outcome(o.verdict, o.measured + f" -- the same verdict for thresholds {span} (the test's "
+                                f"{_g(c.threshold)}; +-50 %: {_g(want[0])}-{_g(want[1])})", o.note)
+                else:
+                    o = Outcome(INCONCLUSIVE, o.measured, "; ".join(x for x in (
+                        o.note, f"inconclusive (threshold): '{o.verdict}' only for thresholds {span}, not over "
+                        f"+-50 % of the test's {_g(c.threshold)} ({_g(want[0])}-{_g(want[1])})") if x))
         except Exception as exc:  # a broken test must not hide the others
             o = Outcome(UNTESTED, f"the test failed: {type(exc).__name__}: {exc}")
         if o.verdict == FAILS and c.if_fails:
