@@ -112,10 +112,15 @@ def test_profile_shape_claims():
 
 
 def test_shear_layer_claims():
-    thin = [row(n, shear_thickness_d=1.0, top_d=1.0 + n, upper_shear=0.01) for n in (1.24, 2.5, 5.0, 10.0)]
+    depths = (1.24, 2.5, 5.0, 10.0, 20.0)
+    thin = [row(n, shear_thickness_d=1.0, top_d=1.0 + n, upper_shear=0.01) for n in depths]
     assert verdict(w.c_shear_thinner, table(*thin)) == w.HOLDS
-    thick = [row(n, shear_thickness_d=(0.7 + 0.02 * n) * (1.0 + n), top_d=1.0 + n) for n in (1.24, 2.5, 5.0, 10.0)]
+    thick = [row(n, shear_thickness_d=(0.7 + 0.02 * n) * (1.0 + n), top_d=1.0 + n) for n in depths]
     assert verdict(w.c_shear_thinner, table(*thick)) == w.FAILS
+    # claim 13's scope is 5 per d^2 and deeper: below, the whole bed shears, whatever it does there
+    shallow_thick = [row(n, shear_thickness_d=(1.0 + n) if n < 5 else 1.0, top_d=1.0 + n) for n in depths]
+    assert verdict(w.c_shear_thinner, table(*shallow_thick)) == w.HOLDS
+    assert verdict(w.c_shear_thinner, table(*thin[:3])) == w.UNTESTED
     assert verdict(w.c_slowest_shear_throughout, table(*thick)) == w.HOLDS
     assert verdict(w.c_slowest_shear_throughout, table(*thin)) == w.FAILS
 
@@ -293,3 +298,10 @@ def test_a_threshold_verdict_stands_only_over_half_to_one_and_a_half_of_its_thre
     t2 = table(row(5.0), row(2.5, normal_fraction=0.02, tangential_fraction=0.98))
     (c, o), = w.evaluate_claims(t2, [claim])
     assert o.verdict == w.FAILS and "the same verdict for thresholds" in o.measured
+
+
+def test_depth_speed_counts_depths_from_2_per_d2():
+    """Claim 4's scope: the 1.24 -> 2 per d^2 pair is claim 3's (1-2 per d^2 the slowest), not a depth trend."""
+    rows = [row(1.24, v=0.9), row(2.0, v=0.5), row(2.5, v=0.7), row(5.0, v=1.0), row(10.0, v=1.4)]
+    assert verdict(w.c_depth_speed, table(*rows)) == w.HOLDS
+    assert "1.24" not in w.c_depth_speed(table(*rows)).measured

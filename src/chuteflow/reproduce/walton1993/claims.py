@@ -262,9 +262,17 @@ def _trend_verdict(good: int, bad: int, open_: int, need: float = 0.75) -> str:
     return INCONCLUSIVE
 
 
+#: claim 4's scope: from 2 per d^2 on (claim 3 makes 1-2 per d^2 the slowest flows, so the pair 1.24 -> 2 per d^2
+#: is claim 3's, not a trend with depth)
+DEPTH_SPEED_FROM = 2.0
+#: claim 13's scope: from 5 per d^2 on, where a shear layer can be thinner than the bed (below it the whole bed
+#: shears: claim 12)
+SHEAR_THINNER_FROM = 5.0
+
+
 def c_depth_speed(t: pd.DataFrame) -> Outcome:
     s = _steady(_std(t))
-    s = s[s["N"] >= 1.0]
+    s = s[s["N"] >= DEPTH_SPEED_FROM - 1e-9]
     parts, g_all, b_all, o_all = [], 0, 0, 0
     for (e, mu), g in s.groupby(["e", "mu"]):
         if g["N"].nunique() < 3:
@@ -391,9 +399,10 @@ def c_slowest_shear_throughout(t: pd.DataFrame, threshold: float = 0.1) -> Outco
 
 def c_shear_thinner(t: pd.DataFrame) -> Outcome:
     s = _steady(_base(t))
-    s = s[(s["N"] >= 1.0) & s["shear_fraction"].notna()] if "shear_fraction" in s else s.iloc[0:0]
+    s = s[(s["N"] >= SHEAR_THINNER_FROM - 1e-9) & s["shear_fraction"].notna()] if "shear_fraction" in s \
+        else s.iloc[0:0]
     if len(s) < 3:
-        return _no_steady(t, f"{len(s)} steady depths in the depth series (need 3)")
+        return _no_steady(t, f"{len(s)} steady depths of 5 per d^2 or more in the depth series (need 3)")
     s = s.sort_values("N")
     good, bad, open_ = _monotone_pairs(s, "N", "shear_fraction", -1)
     return Outcome(_trend_verdict(good, bad, open_),
@@ -540,7 +549,7 @@ CLAIMS: tuple[Claim, ...] = (
           c_one_two),
     Claim("depth-speed", "the mean velocities of the simulated flows tended to increase as the number of "
           "particles per unit area increases (deep assemblies flow faster than shallow ones)",
-          "consecutive depths of each (e, mu) series of >= 3 steady depths: "
+          "consecutive depths (>= 2 per d^2) of each (e, mu) series of >= 3 steady depths: "
           ">= 75 % of the pairs faster with disjoint 95 % intervals and none slower", c_depth_speed),
     Claim("shallow-velocity", "shallow flows (fewer than 5 particles per d^2) usually exhibit monotonically "
           "increasing velocity profiles", "in >= 75 % of the steady cases with N/d^2 < 5, robustly (the "
@@ -574,7 +583,8 @@ CLAIMS: tuple[Claim, ...] = (
           "of the depth series: still shearing in its upper half, v_x growing there by > 10 % of the surface "
           "speed (no non-shearing region)", c_slowest_shear_throughout, threshold=0.1),
     Claim("shear-thinner", "as the flows get deeper, the thickness of the shearing layer tends to decrease "
-          "(a smaller fraction of the bed is shearing)", "consecutive steady depths of the depth series: "
+          "(a smaller fraction of the bed is shearing)",
+          "consecutive steady depths (>= 5 per d^2) of the depth series: "
           "delta / flow height smaller (disjoint block intervals) in >= 75 % of the pairs, larger in none",
           c_shear_thinner),
     Claim("high-friction", "arrested flow for coefficients of friction greatly exceeding the inclination angle "
