@@ -66,15 +66,38 @@ def test_regime_claims():
     assert verdict(w.c_low_friction, table(row(5, "steady", angle=25.0))) == w.FAILS
 
 
-def test_arrest_is_a_fraction_of_realisations_with_its_interval():
-    arrest = [row(5.0, "arrested", mu=1.0, seed=s) for s in range(5)]
+def test_arrest_is_a_hazard_decided_by_the_kaplan_meier_probability_by_30_s():
+    arrest = [row(5.0, "arrested", mu=1.0, seed=s, simulated_time=1.0 + s) for s in range(8)]
     out = w.c_high_friction(table(*arrest))
-    assert out.verdict == w.HOLDS and "5 of 5" in out.measured  # Wilson [0.57, 1]
-    flowing = [row(5.0, "steady", mu=1.0, v=0.12, seed=s) for s in range(10)]
+    assert out.verdict == w.HOLDS and "8 of 8 arrested" in out.measured and "median arrest 4 s" in out.measured
+    flowing = [row(5.0, "steady", mu=1.0, v=0.12, seed=s, simulated_time=30.0) for s in range(10)]
     out = w.c_high_friction(table(*flowing))
-    assert out.verdict == w.FAILS and "0 of 10" in out.measured  # [0, 0.28]
-    assert verdict(w.c_high_friction, table(arrest[0], flowing[0])) == w.INCONCLUSIVE  # 1 of 2: [0.09, 0.91]
+    assert out.verdict == w.FAILS and "0 of 10" in out.measured  # P(arrest by 30 s) in [0, 0.3]
+    # fewer than 8 seeds, or runs that ended before 30 s still flowing: not decided
+    out = w.c_high_friction(table(*arrest[:5]))
+    assert out.verdict == w.INCONCLUSIVE and ">= 8 realisations" in out.note
+    short = [row(5.0, "undecided", mu=1.0, v=0.12, seed=s, simulated_time=4.0) for s in range(10)]
+    assert verdict(w.c_high_friction, table(*short)) == w.INCONCLUSIVE
+    half = arrest[:4] + flowing[:4]
+    assert verdict(w.c_high_friction, table(*half)) == w.INCONCLUSIVE  # 1/2 inside its interval
     assert verdict(w.c_high_friction, table(row(5))) == w.UNTESTED
+
+
+def test_kaplan_meier_closed_form_with_censoring():
+    """Times 1, 2+, 3, 4+, 5 (+: censored): S(1) = 4/5, S(3) = 4/5 x 2/3 = 8/15, S(5) = 0; Greenwood at 3:
+    S^2 (1 / (5 x 4) + 1 / (3 x 2))."""
+    from chuteflow.reproduce.evidence import kaplan_meier
+
+    t, e = [1, 2, 3, 4, 5], [True, False, True, False, True]
+    km = kaplan_meier(t, e, 3.5)
+    assert km["probability"] == pytest.approx(1 - 8 / 15) and km["events"] == 2 and km["at_risk"] == 2
+    s = 8 / 15
+    se = math.sqrt(1 / 20 + 1 / 6) / abs(math.log(s))
+    c = math.log(-math.log(s))
+    assert km["low"] == pytest.approx(1 - math.exp(-math.exp(c - 1.959964 * se)))
+    assert km["high"] == pytest.approx(1 - math.exp(-math.exp(c + 1.959964 * se)))
+    assert km["median"] == 5.0  # S(3) = 0.53 > 1/2, S(5) = 0
+    assert kaplan_meier(t, e, 6.0)["probability"] == pytest.approx(1.0)
 
 
 def test_depth_series_speed_claims():

@@ -151,3 +151,44 @@ def verdict(votes: list[int], p_against: list[float], alpha: float = 0.05) -> tu
     rejected = holm(p_against, alpha)
     kept = sum(1 for v, r in zip(votes, rejected, strict=True) if v == -1 and r)
     return (FAILS, kept) if kept else (INCONCLUSIVE, 0)
+
+
+def kaplan_meier(times, events, at: float, z: float = 1.959964) -> dict:
+    """The Kaplan-Meier estimate of the probability of the event by time ``at`` (1 - S(at)), from realisations
+    that had it at ``times[i]`` (``events[i]`` true) or were still without it when they ended there (censored),
+    with the 95 % interval of S(at) on the log(-log) scale from Greenwood's variance (E. L. Kaplan & P. Meier,
+    J. Am. Stat. Assoc. 53, 457 (1958); Kalbfleisch & Prentice 2002, sec. 1.4).  Returns probability, low,
+    high, at_risk (at ``at``), events (by ``at``), median (the time S falls to 1/2, None if it does not), and
+    the event times."""
+    tt = [float(x) for x in times]
+    ev = [bool(e) for e in events]
+    order_ = sorted(range(len(tt)), key=lambda i: (tt[i], not ev[i]))  # events before censorings at a tie
+    s, var_sum, at_risk, median, seen = 1.0, 0.0, len(tt), None, 0
+    frozen = None  # (S, Greenwood sum, at risk, events) at ``at``
+    for i in order_:
+        if tt[i] > at and frozen is None:
+            frozen = (s, var_sum, at_risk, seen)
+        if ev[i]:
+            if at_risk > 0:
+                s *= 1.0 - 1.0 / at_risk
+                var_sum = var_sum + 1.0 / (at_risk * (at_risk - 1)) if at_risk > 1 else math.inf
+            seen += 1
+            if median is None and s <= 0.5:
+                median = tt[i]
+        at_risk -= 1
+    if frozen is None:
+        frozen = (s, var_sum, at_risk, seen)
+    s, var_sum, at_risk, seen = frozen
+    if s <= 0.0:
+        lo_s, hi_s = 0.0, 0.0
+    elif s >= 1.0 or var_sum == 0.0:
+        # no event yet: S = 1, its lower bound from the rule of three for the realisations at risk
+        lo_s, hi_s = (max(0.0, 1.0 - 3.0 / len(tt)) if len(tt) else 0.0), 1.0
+    else:
+        se = math.sqrt(var_sum) / abs(math.log(s)) if math.isfinite(var_sum) else math.inf
+        c = math.log(-math.log(s))
+        lo_s, hi_s = (math.exp(-math.exp(c + z * se)), math.exp(-math.exp(c - z * se))) if math.isfinite(se) \
+            else (0.0, 1.0)
+    return {"probability": 1.0 - s, "low": 1.0 - hi_s, "high": 1.0 - lo_s, "at": float(at),
+            "at_risk": at_risk, "events": seen, "median": median,
+            "event_times": sorted(tt[i] for i in range(len(tt)) if ev[i] and tt[i] <= at)}

@@ -15,13 +15,13 @@ from ..evidence import (
     HOLDS,
     INCONCLUSIVE,
     UNTESTED,
+    kaplan_meier,
     order,
     p_order,
     p_place,
     place,
     robust,
     share,
-    wilson,
 )
 from ..evidence import verdict as holm_verdict
 from .table import _num
@@ -165,10 +165,19 @@ def c_sparse(t: pd.DataFrame) -> Outcome:
                        "accelerating", "N/d^2 <= 0.5")
 
 
+#: claim 14 as an arrest hazard: realisations run to ARREST_BY (s) or to their arrest
+ARREST_BY = 30.0
+#: seeds each friction needs for the claim to be decided
+ARREST_SEEDS = 8
+
+
 def c_high_friction(t: pd.DataFrame) -> Outcome:
-    """Arrest on the flat plane is a rare event: the fraction of realisations (mu > 2 tan theta, every seed)
-    that arrest within their run, with Wilson's interval; holds when its lower bound exceeds 1/2 (most beds
-    arrest), does not hold when its upper bound is below 1/2."""
+    """Arrest on the flat plane as a hazard: per friction mu > 2 tan theta (spheres and plane), the
+    realisations' arrest times (censored where a run ended flowing) give the Kaplan-Meier probability of
+    arrest by ARREST_BY = 30 s with its 95 % interval; holds when its lower bound exceeds 1/2 at every such
+    mu, does not hold when its upper bound is below 1/2 at one, inconclusive otherwise or with fewer than
+    ARREST_SEEDS finished realisations of a mu.  A run shorter than 30 s that ended flowing is censored where
+    it ended, so it weighs only up to there."""
     tan = np.tan(np.radians(t["angle"].astype(float)))
     every = t[(t["mu"] > 2 * tan - 1e-9) & (t["mu_base"] > 2 * tan - 1e-9)]
     rows = every[every["status"] == "done"]
@@ -177,23 +186,33 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
     if not len(rows):
         return Outcome(INCONCLUSIVE, f"none of the {len(every)} realisations with mu >= 2 tan(theta) has finished",
                        _undecided_note(every))
-    parts = []
+    parts, votes, enough = [], [], True
     for mu, g in rows.groupby("mu"):
-        k, n = int((g["regime"] == "arrested").sum()), len(g)
-        p, lo, hi = wilson(k, n)
-        when = g.loc[g["regime"] == "arrested", "simulated_time"]
+        ratio = mu / math.tan(math.radians(float(g["angle"].iloc[0])))
+        km = kaplan_meier(g["simulated_time"].astype(float), g["regime"] == "arrested", ARREST_BY)
         flowing = g.loc[g["regime"] != "arrested", "v_final"]
-        parts.append(f"mu={mu:g} ({mu / math.tan(math.radians(float(g['angle'].iloc[0]))):.2f} tan theta): "
-                     f"{k} of {n} arrested within {_g(float(g['simulated_time'].max()))} s, fraction {_g(p)} "
-                     f"[{_g(lo)}, {_g(hi)}]" + (f", at {', '.join(f'{x:.2g}' for x in when)} s" if len(when) else "")
+        longest = float(g["simulated_time"].max())
+        when = ", ".join(f"{x:.2g}" for x in km["event_times"]) or "-"
+        parts.append(f"mu={mu:g} ({ratio:.2f} tan theta): {km['events']} of {len(g)} arrested by "
+                     f"{_g(min(longest, ARREST_BY))} s (at {when} s); "
+                     f"P(arrest by {ARREST_BY:g} s) = {_g(km['probability'])} [{_g(km['low'])}, {_g(km['high'])}]"
+                     + (f", median arrest {_g(km['median'])} s" if km["median"] is not None else "")
                      + (f"; the others end at {_g(float(flowing.min()))}-{_g(float(flowing.max()))} m/s"
                         if len(flowing) else ""))
-    strict = rows[rows["mu"] > 2 * np.tan(np.radians(rows["angle"].astype(float))) + 1e-3]
-    k, n = int((strict["regime"] == "arrested").sum()), len(strict)
-    p, lo, hi = wilson(k, n)
-    verdict = HOLDS if lo > 0.5 else FAILS if hi < 0.5 else INCONCLUSIVE
-    return Outcome(verdict, "; ".join(parts) + f" -- pooled over mu > 2 tan theta: {k} of {n}, {_g(p)} "
-                   f"[{_g(lo)}, {_g(hi)}]")
+        if ratio <= 2.0 + 1e-3:
+            continue  # mu = 2 tan theta: reported beside
+        done = (g["regime"] == "arrested") | (g["simulated_time"].astype(float) >= ARREST_BY - 1e-6)
+        enough &= len(g) >= ARREST_SEEDS and bool(done.all())
+        votes.append(1 if km["low"] > 0.5 else -1 if km["high"] < 0.5 else 0)
+    if not votes:
+        return Outcome(INCONCLUSIVE, "; ".join(parts), "no friction above 2 tan(theta) finished")
+    v = HOLDS if all(x == 1 for x in votes) else FAILS if any(x == -1 for x in votes) else INCONCLUSIVE
+    note = ""
+    if not enough and v != INCONCLUSIVE:
+        note = (f"needs >= {ARREST_SEEDS} realisations of each mu run to {ARREST_BY:g} s or to arrest: "
+                f"'{v}' on fewer")
+        v = INCONCLUSIVE
+    return Outcome(v, "; ".join(parts), note)
 
 
 def c_one_two(t: pd.DataFrame) -> Outcome:
@@ -588,10 +607,10 @@ CLAIMS: tuple[Claim, ...] = (
           "delta / flow height smaller (disjoint block intervals) in >= 75 % of the pairs, larger in none",
           c_shear_thinner),
     Claim("high-friction", "arrested flow for coefficients of friction greatly exceeding the inclination angle "
-          "tangent (e.g., by more than a factor of 2)", "arrest is a rare event on a flat plane: the fraction "
-          "of realisations (seeds) with mu (spheres and plane) > 2 tan(theta) that arrest within their run, with "
-          "Wilson's 95 % interval, exceeds 1/2 (holds) or stays below it (does not hold); mu = 2 tan(theta) "
-          "reported beside", c_high_friction,
+          "tangent (e.g., by more than a factor of 2)", "arrest as a hazard on a flat plane: for each mu (spheres "
+          "and plane) > 2 tan(theta), >= 8 realisations (seeds) run to 30 s or to arrest; the Kaplan-Meier "
+          "probability of arrest by 30 s, with its 95 % interval, above 1/2 at every mu (holds) or below it at one "
+          "(does not hold); mu = 2 tan(theta) reported beside", c_high_friction,
           "on a flat frictional plane a bed stops only when the spheres touching the plane jam into a dense "
           "monolayer (a rare event: 1 of 21 realisations within ~4 s, and none of 3 in LAMMPS, at mu = 1, 5 per "
           "d^2); until then its bottom layer rolls, which the plane's friction does not resist, and the bed "
