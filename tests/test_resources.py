@@ -8,7 +8,7 @@ from .test_config import run_cli
 
 REFUSED = [
     (["--set", "particles.per_area=1e6"], "need about .* GiB .* free on this machine"),
-    (["--set", "run.dt=1e-12"], r"run.dt = 1e-12 s is 1.6e\+13 steps .* days"),
+    (["--set", "run.dt=1e-12"], r"run.dt = 1e-12 s is 4e\+13 steps .* days"),
     (["--set", "run.steps=100000000000000"], "run.steps = 100000000000000 is .* days"),
     (["--set", "output.bin_width=1e-9"], "output.bin_width = 1e-09 m cuts the bed .* slabs"),
 ]

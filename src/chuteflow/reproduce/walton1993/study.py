@@ -75,12 +75,12 @@ FULL = Settings(
     stiffness={20.0: (10.0,), 2.5: (10.0,)}, duration=22.0, steady_window=0.5, averaging=2.0,
     timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
     shallow_duration=24.0, stiff_duration=10.0, deep_duration=14.0, arrest_friction=(0.7, 1.0),
-    arrest_seeds=(0, 1, 2, 3), arrest_duration=6.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
+    arrest_seeds=tuple(range(8)), arrest_duration=30.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
     notes=("cell 10 d x 10 d up to 10 per d^2, 5 d x 5 d at 20 and 40 per d^2 (the paper's cells were 5 or 10 "
            "spheres across, and its Figs. 1.5-1.6 of the 20 and 40 per d^2 flows show the entire cell); "
            "dt = t_c/100 (the default); Verlet skin 0.2 d (speed only: the forces are those of the default "
            "0.1 d); runs of at most 22 s (24 s at <= 2.5 per d^2, 14 s at >= 10 per d^2, 10 s for the stiffer "
-           "spheres, 6 s for the arrest realisations), each ending once steady and averaged over 10 effective "
+           "spheres, 30 s for the arrest realisations), each ending once steady and averaged over 10 effective "
            "samples (2 x 10 correlation times of its slowest series: 3-9 s here), accelerating or arrested; the "
            "beds of 10 per d^2 and more relax over 3-40 s (~h^2 / (d sqrt(g d))) and are run long out of the "
            "study (docs/walton1993/deep/)",
@@ -88,8 +88,10 @@ FULL = Settings(
            "1.9e11 for every depth and material at 10 d; study cases run at 3-5e6 particle-steps/s per core): "
            "the Fig. 2 variations of e and mu at 2.5 and 5 per d^2 (not 1.24, 10 and 20); stiffness x 10 at 20 "
            "per d^2 (the paper's 'deeper than 10', in the 5 d cell) and at 2.5 per d^2; no x 100 (10x the steps "
-           "of x 1: 2e10 particle-steps at 20 per d^2); arrest realisations: 4 seeds at mu = 0.7 and 1.0 "
-           "(not 2 tan(theta)), 6 s each (the one arrest seen in 21 earlier runs came at 3.7 s)",))
+           "of x 1: 2e10 particle-steps at 20 per d^2); arrest realisations: 8 seeds at mu = 0.7 and 1.0 "
+           "(not 2 tan(theta)), 30 s each or to arrest (claim 14 as a hazard: the one arrest seen in 21 earlier "
+           "runs came at 3.7 s, and 30 s is ~8 times that: a bed still flowing then has outlasted the arrests "
+           "seen by far; the report gives the Kaplan-Meier curve's arrest times)",))
 
 QUICK = Settings(
     name="quick", cell=5.0, depths=(1.24, 2.5, 5.0, 10.0),
