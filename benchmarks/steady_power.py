@@ -9,9 +9,10 @@ settings (``run.steady_window`` 0.5 s, ``run.averaging`` 2 s, ``run.averaging_sa
 to ``--duration``.  At the end the mean velocity's interval is built as the summary builds it
 (``measure.averages.steady_averages`` over [detected_at, end] with the slowest series' tau_int).
 
-False verdicts, per relaxation time tau_r:
-- **premature** (issue 37's definition): a "steady" declared while the relaxation left at the tested window's
-  start, A exp(-t_0 / tau_r), exceeds the drift tolerance (``rel_tol`` = 10 % of U_inf);
+False verdicts, per relaxation time tau_r, of the verdict a run ends with (declared, averaged and confirmed,
+after any revocations; the first declarations' rate is printed beside, as "first"):
+- **premature** (issue 37's definition): a "steady" whose tested window starts where the relaxation left,
+  A exp(-t_0 / tau_r), exceeds the drift tolerance (``rel_tol`` = 10 % of U_inf);
 - **biased** (issue 42's): a run that ends "averaged" while the relaxation left at its averaging window's
   start, A exp(-t_avg / tau_r), exceeds the half-width of the interval it reports for U;
 - **missed**: the reported interval does not contain U_inf.
@@ -75,7 +76,8 @@ def realisation(rng, tau_r: float, duration: float, amp: float) -> dict:
             break
     relax = (lambda at: amp * math.exp(-at / tau_r)) if math.isfinite(tau_r) else (lambda at: 0.0)
     out = {"first": first, "revoked": revoked, "reason": st["stop_reason"], "end": float(t[end - 1]),
-           "premature": first is not None and relax(first[0]) > det.rel_tol * U_INF}
+           "premature_first": first is not None and relax(first[0]) > det.rel_tol * U_INF,
+           "premature": st["stop_reason"] == "averaged" and relax(st["steady_from"]) > det.rel_tol * U_INF}
     if st["stop_reason"] == "averaged":
         check = det.confirm(t[:end], u[:end], k[:end], N, st["steady_from"], None)
         data = {name: u[:end] for name in AVERAGED}
@@ -106,26 +108,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--realisations", type=int, default=500)
     ap.add_argument("--taus", type=float, nargs="+", default=[0.1, 0.3, 1.0, 3.0, 10.0])
     ap.add_argument("--duration", type=float, default=None,
-                    help="simulated time (s) per realisation; default max(16 s, 8 tau_r)")
+                    help="simulated time (s) per realisation; default max(40 s (run.duration), 8 tau_r)")
     ap.add_argument("--seed", type=int, default=2026)
     args = ap.parse_args(argv)
     print(f"steady verdict under the runner's looks: U = {U_INF} + {AMP:.3g} exp(-t/tau_r) + AR(1) "
           f"(sd {SD:.3g} m/s, tau_int {TAU_INT} s), {args.realisations} realisations per row")
-    print("| tau_r (s) | run (s) | declared | premature (<= 5 %) | averaged | biased (<= 5 %) | missed (<= 5 %) "
-          "| revoked | median detection (s) | median half-width (m/s) | wall (s) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| tau_r (s) | run (s) | declared | first premature | averaged | premature (<= 5 %) | biased (<= 5 %) "
+          "| missed (<= 5 %) | revoked | median first detection (s) | median end (s) | median half-width (m/s) "
+          "| wall (s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     ok = True
     for tau_r in [*args.taus, math.inf]:
         rng = np.random.default_rng([args.seed, int(min(tau_r, 1e6) * 1000)])
-        duration = args.duration or max(16.0, 8.0 * tau_r if math.isfinite(tau_r) else 16.0)
+        duration = args.duration or max(40.0, 8.0 * tau_r if math.isfinite(tau_r) else 40.0)
         amp = AMP if math.isfinite(tau_r) else 0.0
         t0 = time.perf_counter()
         rows = [realisation(rng, tau_r, duration, amp) for _ in range(args.realisations)]
         wall = time.perf_counter() - t0
         n = len(rows)
         declared = sum(r["first"] is not None for r in rows)
-        premature = sum(r["premature"] for r in rows)
+        first_premature = sum(r["premature_first"] for r in rows)
         averaged = [r for r in rows if r["averaged"]]
+        premature = sum(r["premature"] for r in averaged)
         biased = sum(r["biased"] for r in averaged)
         missed = sum(r["missed"] for r in averaged)
         det_t = [r["first"][1] for r in rows if r["first"] is not None]
@@ -135,12 +139,13 @@ def main(argv: list[str] | None = None) -> int:
             return f"{k}/{m} = {100 * k / m:.1f} % (<= {100 * wilson_upper(k, m):.1f} %)" if m else "-"
 
         label = f"{tau_r:g}" if math.isfinite(tau_r) else "none (stationary)"
-        print(f"| {label} | {duration:g} | {declared}/{n} | {pct(premature, n)} | {len(averaged)}/{n} | "
-              f"{pct(biased, len(averaged))} | {pct(missed, len(averaged))} | {sum(r['revoked'] for r in rows)} | "
-              f"{np.median(det_t) if det_t else math.nan:.3g} | {np.median(hw) if hw else math.nan:.3g} | "
-              f"{wall:.0f} |", flush=True)
-        ok &= premature <= 0.05 * n and biased <= 0.05 * max(len(averaged), 1) and \
-            missed <= 0.05 * max(len(averaged), 1)
+        m = len(averaged)
+        ends = [r["end"] for r in averaged]
+        print(f"| {label} | {duration:g} | {declared}/{n} | {pct(first_premature, n)} | {m}/{n} | "
+              f"{pct(premature, m)} | {pct(biased, m)} | {pct(missed, m)} | {sum(r['revoked'] for r in rows)} | "
+              f"{np.median(det_t) if det_t else math.nan:.3g} | {np.median(ends) if ends else math.nan:.3g} | "
+              f"{np.median(hw) if hw else math.nan:.3g} | {wall:.0f} |", flush=True)
+        ok &= premature <= 0.05 * max(m, 1) and biased <= 0.05 * max(m, 1) and missed <= 0.05 * max(m, 1)
     print("PASS" if ok else "FAIL")
     return 0 if ok else 1
 

@@ -151,19 +151,20 @@ def trend(t, y, fitted: int = 2) -> dict:
     return out
 
 
-def equivalence(t, y, tolerance: float, alpha: float = 0.05) -> dict:
+def equivalence(t, y, tolerance: float, alpha: float = 0.05, fitted_trend: dict | None = None) -> dict:
     """TOST that the drift (slope x window length) of y(t) lies inside +-``tolerance`` (units of y).
 
     Returns drift, se (of the drift), bound (|drift| + t_{1-alpha} se: the drift is inside +-bound with
     confidence 1 - alpha on each side), tolerance, p (the larger one-sided p value), n_eff, measured,
-    correlation_time (None where not measured), correlation_time_bound, mean, and ``equivalent`` (p < alpha).
+    correlation_time (None where not measured), correlation_time_bound, mean, ``equivalent`` (p < alpha) and
+    ``trend`` (the fit, which ``fitted_trend`` takes back for another tolerance on the same series).
     """
     t = np.asarray(t, dtype=float)
-    tr = trend(t, y)
+    tr = trend(t, y) if fitted_trend is None else fitted_trend
     w = float(t[-1] - t[0]) if t.size else 0.0
     out = dict(drift=tr["slope"] * w, se=math.nan, bound=math.inf, tolerance=float(tolerance), p=1.0,
                n_eff=tr["n_eff"], measured=tr["measured"], correlation_time=tr["correlation_time"],
-               correlation_time_bound=tr["correlation_time_bound"], mean=tr["mean"], equivalent=False)
+               correlation_time_bound=tr["correlation_time_bound"], mean=tr["mean"], equivalent=False, trend=tr)
     if not math.isfinite(tr["se"]):
         return out
     dof = tr["n_eff"] - 2.0
@@ -519,27 +520,45 @@ class RegimeDetector:
         k_scale = max(float(np.mean(k[w])), self.arrest_energy * max(int(n_particles), 1) * self.energy_scale)
         tests: dict = {}
         g_sin = self.driving_acceleration
-        if g_sin is not None and ok:
-            width = float(tw[-1] - tw[0])
-            e = equivalence(tw, u[w], self.acceleration_tol * g_sin * width, self.alpha)
-            e.update(acceleration=e["drift"] / width if width > 0 else math.nan,
-                     acceleration_bound=e["bound"] / width if width > 0 else math.nan,
-                     acceleration_tolerance=self.acceleration_tol * g_sin)
-            tests["acceleration"] = e
+        # the tests in order, each (name, series, tolerance); the first that fails ends the look (its verdict
+        # cannot be steady), the others are listed as not tested; the acceleration and the velocity drift share
+        # U's fit
+        jobs: list[tuple[str, np.ndarray, float]] = []
         if ok:
-            tests["velocity"] = equivalence(tw, u[w], self.rel_tol * u_scale, self.alpha)
-            tests["kinetic_energy"] = equivalence(tw, k[w], self.rel_tol_energy * k_scale, self.alpha)
+            width = float(tw[-1] - tw[0])
+            uw = u[w]
+            if g_sin is not None:
+                jobs.append(("acceleration", uw, self.acceleration_tol * g_sin * width))
+            jobs.append(("velocity", uw, self.rel_tol * u_scale))
+            jobs.append(("kinetic_energy", k[w], self.rel_tol_energy * k_scale))
             if layers is not None:
                 for name, tol in (("velocity", self.rel_tol * u_scale), ("solids_fraction", self.phi_tol)):
                     arr = layers.get(name)
                     if arr is None:
                         continue
                     arr = np.asarray(arr, dtype=float)[w]
-                    for j in range(arr.shape[1]):
-                        tests[f"layer_{name}_{j + 1}"] = equivalence(tw, arr[:, j], tol, self.alpha)
-        for e in tests.values():
+                    jobs.extend((f"layer_{name}_{j + 1}", arr[:, j], tol) for j in range(arr.shape[1]))
+        fits: dict[int, dict] = {}
+        skipped: list[str] = []
+        for name, series, tol in jobs:
+            if skipped or (tests and not all(e["equivalent"] and e["enough_samples"] for e in tests.values())):
+                skipped.append(name)
+                continue
+            key = id(series) if name in ("acceleration", "velocity") else -1 - len(fits)
+            tr = fits.get(key)
+            e = equivalence(tw, series, tol, self.alpha, fitted_trend=tr)
+            if name in ("acceleration", "velocity"):
+                fits[key] = e["trend"]
+            if name == "acceleration":
+                e.update(acceleration=e["drift"] / width if width > 0 else math.nan,
+                         acceleration_bound=e["bound"] / width if width > 0 else math.nan,
+                         acceleration_tolerance=self.acceleration_tol * g_sin)
             e["relative_bound"] = e["bound"] / e["tolerance"] if e["tolerance"] > 0 else math.inf
             e["enough_samples"] = bool(e["measured"] and e["n_eff"] >= self.min_eff)
+            tests[name] = e
+        for e in tests.values():
+            e.pop("trend", None)
+        st["not_tested"] = skipped
         st["tests"] = tests
         passed = bool(ok and tests and all(e["equivalent"] and e["enough_samples"] for e in tests.values()))
         # the relaxation still to come at the window's start, from a fit over the whole run, within the
@@ -564,8 +583,9 @@ class RegimeDetector:
             st["limiting"] = worst
             st["n_eff"] = min(e["n_eff"] for e in tests.values())
             # a correlation time appears as a value only where measured, else as its bound
-            st["correlation_time"] = tests["velocity"]["correlation_time"]
-            st["correlation_time_bound"] = tests["velocity"]["correlation_time_bound"]
+            u_test = tests.get("velocity", tests.get("acceleration", next(iter(tests.values()))))
+            st["correlation_time"] = u_test["correlation_time"]
+            st["correlation_time_bound"] = u_test["correlation_time_bound"]
             # the slowest tested series sets how long an average over the steady state must run (runner);
             # None while any tested series has not measured its correlation
             slow = {name: e["correlation_time"] for name, e in tests.items()}
