@@ -110,6 +110,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated time (s) per realisation; default max(40 s (run.duration), 8 tau_r)")
     ap.add_argument("--seed", type=int, default=2026)
+    ap.add_argument("--no-stationary", action="store_true", help="leave out the stationary row (A = 0)")
     args = ap.parse_args(argv)
     print(f"steady verdict under the runner's looks: U = {U_INF} + {AMP:.3g} exp(-t/tau_r) + AR(1) "
           f"(sd {SD:.3g} m/s, tau_int {TAU_INT} s), {args.realisations} realisations per row")
@@ -118,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
           "| wall (s) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     ok = True
-    for tau_r in [*args.taus, math.inf]:
+    for tau_r in [*args.taus, *([] if args.no_stationary else [math.inf])]:
         rng = np.random.default_rng([args.seed, int(min(tau_r, 1e6) * 1000)])
         duration = args.duration or max(40.0, 8.0 * tau_r if math.isfinite(tau_r) else 40.0)
         amp = AMP if math.isfinite(tau_r) else 0.0
