@@ -272,7 +272,8 @@ def test_study_cases_cover_the_paper():
     probes = [c for c in full if c.config.init.mean_velocity != w.start_velocity(c.config.particles.per_area)]
     assert {(c.config.particles.per_area, c.config.contact.friction) for c in probes} == \
         {(20.0, 0.4)} | {(5.0, mu) for mu in w.FULL.arrest_friction}
-    assert sum(estimate_seconds(c.config) for c in full) < 2 * 2.5 * 3600
+    # the study may take up to 8 h of both cores (issue 37 item 9: 8 arrest seeds per friction to 30 s among them)
+    assert sum(estimate_seconds(c.config) for c in full) < 2 * 8 * 3600
 
 
 def test_start_velocity_is_above_the_expected_speed():

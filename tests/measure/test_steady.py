@@ -250,3 +250,28 @@ def test_exponential_decay_is_arrested_early():
     assert det.regime == "arrested" and det.stop
     assert t_below < when < t_below + det.early_window + 2 * DT
     assert _detector().compute(t, np.zeros(t.size), np.zeros(t.size), N).regime == "arrested"
+
+
+@pytest.mark.parametrize("tau_r", [0.3, 2.0])
+def test_relaxation_bound_covers_the_relaxation_still_to_come(tau_r):
+    """U = 0.8 + 0.24 exp(-t / tau_r) + AR(1) noise (sd 0.024, tau_int 0.15 s) over 4 tau_r + 10 s: the 95 %
+    bound on what is left at t = 2 tau_r is at least the truth (an unbounded one, inf, counts) in >= 90 % of
+    100 series (binomial: 95 % gives >= 90 with probability 0.98), and it shrinks as the relaxation dies
+    out."""
+    from chuteflow.measure.steady import relaxation_bound
+
+    rng = np.random.default_rng(int(10 * tau_r))
+    t = np.arange(1, int((4 * tau_r + 10.0) / DT) + 1) * DT
+    at = 2.0 * tau_r
+    truth = 0.24 * math.exp(-at / tau_r)
+    g = 2 * 0.15 / DT
+    phi = (g - 1) / (g + 1)
+    hits, later = 0, []
+    for _ in range(100):
+        noise = _ar1(rng, t.size, phi, 0.024 * math.sqrt(1 - phi * phi))
+        u = 0.8 + 0.24 * np.exp(-t / tau_r) + noise
+        rb = relaxation_bound(t, u, [at, t[-1]])
+        hits += rb["bound"] >= truth
+        later.append(rb["bounds"][1])
+    assert hits >= 90, hits
+    assert np.median(later) < truth

@@ -118,9 +118,11 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
     n_tot, t_tot = dn[idx[-1]] - dn[i0], dt_[idx[-1]] - dt_[i0]
     # the share over the whole window (not the mean of the blocks' shares), with the blocks' interval about it
     nf = _widen(interval_of_blocks(shares), factor, n_tot / (n_tot + t_tot) if n_tot + t_tot > 0 else None)
+    nf["n_eff"] = n_eff
     intervals["normal_fraction"] = nf
     intervals["tangential_fraction"] = {"mean": 1.0 - nf["mean"], "half_width": nf["half_width"],
-                                        "low": 1.0 - nf["high"], "high": 1.0 - nf["low"], "blocks": nf["blocks"]}
+                                        "low": 1.0 - nf["high"], "high": 1.0 - nf["low"], "blocks": nf["blocks"],
+                                        "n_eff": n_eff}
     out["intervals"] = intervals
     # base traction
     fx = np.asarray(series["base_force_x"], dtype=float)[idx]
@@ -132,7 +134,7 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
         ratio = float(-np.sum(fx) / np.sum(fz))
         per_block = [float(-fx[a:b + 1].sum() / fz[a:b + 1].sum()) if fz[a:b + 1].sum() > 0 else math.nan
                      for a, b in _edges(idx.size, blocks)]
-        ri = _widen(interval_of_blocks(per_block), factor, ratio)
+        ri = {**_widen(interval_of_blocks(per_block), factor, ratio), "n_eff": n_eff}
         trac.update(ratio=ratio, ratio_interval=ri,
                     relative_deviation=(ratio - tan) / tan if tan > 0 else math.nan,
                     implied_acceleration=gravity * (math.sin(th) - math.cos(th) * ratio))

@@ -13,8 +13,9 @@ correlation time tau_int = g Delta / 2 (s): the variance of the series' mean is 
   and on AR(1) noise it is far less often fooled by a short series than the window (below).
 - **The fitted parameters**: residuals of ``fitted`` fitted parameters (1: the mean; 2: a line) have
   autocorrelations biased low by about ``fitted`` g / n at every lag, so summed over the M lags used the raw
-  sum is short by 2 M fitted g / n: g = g_raw / (1 - 2 M fitted / n) (Sokal 1996, sec. 3, eq. 3.19's bias;
-  Chodera 2016).  Where 2 M fitted / n > 3/4 nothing is measured.
+  sum is short by 2 M fitted g / n: g = g_raw / (1 - 2 M fitted / n) (the bias of
+  the sample autocovariance about a fitted mean: Sokal 1996, sec. 3; Chodera 2016).  Where 2 M fitted / n >
+  3/4 nothing is measured.
 - **Measured or not**: a series that spans fewer than ``TRUST`` = 30 of its inefficiencies (n < 30 g,
   i.e. fewer than 30 effective samples) does not measure its correlation: its estimate is biased low (the
   subtracted mean absorbs the slow part of a short series) and is given only as a lower bound, tau_int >=
@@ -24,7 +25,7 @@ correlation time tau_int = g Delta / 2 (s): the variance of the series' mean is 
 Calibration (``tests/measure/test_correlation.py``, 600 samples, AR(1) and a sum of two AR(1) processes of
 known tau_int): the median of tau_int's relative error is within 10 % at true n_eff >= 20, and a series of
 true n_eff <= 5 is reported as measured with n_eff >= 10 in <= 5 % of series (the Sokal window with c = 3,
-this module's predecessor: 13-29 % at true n_eff 3-5).  One series of n_eff 20 fixes its tau_int only to
+this module's predecessor: 13-25 % at true n_eff 3-5).  One series of n_eff 20 fixes its tau_int only to
 about +-25 % (the estimator's own scatter); at true n_eff 50, 90 % of series are measured.
 """
 

@@ -196,6 +196,8 @@ def relaxation_bound(t, y, at: float, alpha: float = 0.05, taus: int = 40) -> di
     y = np.asarray(y, dtype=float)
     out = dict(bound=math.inf, at=float(np.atleast_1d(at)[0]), tau=None, tau_low=None, tau_high=None,
                slower_than_run=True, n_eff=None, measured=False)
+    if np.ndim(at):
+        out["bounds"] = np.full(np.size(at), math.inf)
     ok = np.isfinite(y)
     t, y = t[ok], y[ok]
     n = t.size
