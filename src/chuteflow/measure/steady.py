@@ -47,14 +47,15 @@ Verdicts (``RegimeDetector``), checked in this order at the latest sample t_end:
   (b) the drift of U across the window is inside +- ``rel_tol`` of U (and of ``rel_tol_energy`` of K);
   (c) the drifts of the coarse velocity and solids-fraction profiles (``layers``: v_x and phi in four
       layers of the flow height) are inside +- ``rel_tol`` of U and +- ``phi_tol``;
-  every tested series has n_eff >= ``min_eff``; K is above the arrest level; a flat base with
-  mu < tan(theta) refuses steady.  The window scales with the flow: with n_eff >= min_eff it spans at
-  least 2 min_eff tau_int, and with t_0 in the first half of the run it is at least as long as the time
-  the flow took to settle (for an exponential relaxation of time tau that ended before t_end / 2, the
-  remaining deviation is below the drift tested).  ``steady_from`` is t_0, ``detected_at`` t_end; a run
-  averages over [detected_at, end] (``runner``), after the verdict.  A correlation time longer than
-  about a fifth of the window cannot be measured from the window itself: ``window`` (the shortest one)
-  must exceed the flow's slowest correlation (chute runs: tau_int 0.05-0.25 s; default 0.5 s).
+  every tested series measures its correlation (``correlation``: >= 30 effective samples, so >= ``min_eff``);
+  (d) the relaxation still to come at t_0, bounded at 95 % from a fit of U_inf + A exp(-t / tau) over the
+      whole run (``relaxation_bound``), is inside +- ``rel_tol`` of U and not slower than the run (where it is
+      not at MSER's t_0, the window starts at the first sample where it is, if that leaves half the run);
+  K is above the arrest level; a flat base with mu < tan(theta) refuses steady.  The tests are evaluated in
+  that order and a look stops at the first that fails (``not_tested`` lists the rest).  ``steady_from`` is
+  t_0, ``detected_at`` t_end; a run averages over [detected_at, end] (``runner``), after the verdict, and
+  confirms the test over [t_0, end] before it ends (``runner.look``).  The looks' error rates on synthetic
+  relaxations of 0.1-10 s are ``benchmarks/steady_power.py``'s.
 - otherwise ``undecided``.
 
 The tests are an intersection-union test (every component must pass at alpha), valid without a
