@@ -53,6 +53,9 @@ def test_the_packages_kernels_are_all_in_the_hash():
     assert {"forces.py", "integrate.py", "neighbors.py", "contact/walton.py", "contact/hertz.py",
             "contact/registry.py", "gpu/kernels.py", "measure/profiles.py"} <= names
     assert not names & {"cli.py", "plots.py", "runner.py", "reproduce/walton1993/report.py"}
+    # the statistics are no kernel's source: editing them must not recompile the kernels
+    assert not names & {"measure/__init__.py", "measure/steady.py", "measure/correlation.py",
+                        "measure/averages.py"}
 
 
 def test_a_compile_is_announced_at_its_start_and_end_and_a_cached_kernel_is_not():

@@ -57,16 +57,13 @@ def _imports(root: Path, path: Path) -> set[Path]:
             names = [mod] + [f"{mod}.{a.name}" if mod else a.name for a in node.names]
         elif isinstance(node, ast.Import):
             names = [".".join(a.name.split(".")[1:]) for a in node.names if a.name.split(".")[0] == root.name]
+        # the modules named (a package named itself is its __init__); not the __init__ of every package on the
+        # way, which runs on import but holds nothing a kernel reads unless imported by name (then it is named
+        # here): following them made the statistics of measure/ part of every kernel's key
         for name in names:
             p = _module_path(root, name)
             if p is not None:
                 out.add(p)
-            # a package's __init__ runs when one of its modules is imported
-            parts = name.split(".")
-            for i in range(1, len(parts)):
-                init = root.joinpath(*parts[:i], "__init__.py")
-                if init.is_file():
-                    out.add(init)
     return out
 
 
