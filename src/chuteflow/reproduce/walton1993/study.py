@@ -72,16 +72,16 @@ FULL = Settings(
     fig2_materials=((0.75, 0.4), (0.95, 0.4), (0.75, 0.5), (0.85, 0.5), (0.95, 0.5)),
     fig2_depths=(2.5, 5.0), low_friction=(0.2, 0.3), high_friction=(),
     extra_depths=(0.5, 2.0), regime_depth=5.0, angles=(10.0, 12.5, 15.0, 20.0, 22.5, 25.0),
-    stiffness={20.0: (10.0,), 2.5: (10.0,)}, duration=22.0, steady_window=0.5, averaging=2.0,
+    stiffness={20.0: (10.0,), 2.5: (10.0,)}, duration=40.0, steady_window=0.5, averaging=2.0,
     timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
-    shallow_duration=24.0, stiff_duration=10.0, deep_duration=14.0, arrest_friction=(0.7, 1.0),
+    shallow_duration=48.0, stiff_duration=10.0, deep_duration=14.0, arrest_friction=(0.7, 1.0),
     arrest_seeds=tuple(range(8)), arrest_duration=30.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
     notes=("cell 10 d x 10 d up to 10 per d^2, 5 d x 5 d at 20 and 40 per d^2 (the paper's cells were 5 or 10 "
            "spheres across, and its Figs. 1.5-1.6 of the 20 and 40 per d^2 flows show the entire cell); "
            "dt = t_c/100 (the default); Verlet skin 0.2 d (speed only: the forces are those of the default "
-           "0.1 d); runs of at most 22 s (24 s at <= 2.5 per d^2, 14 s at >= 10 per d^2, 10 s for the stiffer "
+           "0.1 d); runs of at most 40 s (48 s at <= 2.5 per d^2, 14 s at >= 10 per d^2, 10 s for the stiffer "
            "spheres, 30 s for the arrest realisations), each ending once steady and averaged over 10 effective "
-           "samples (2 x 10 correlation times of its slowest series: 3-9 s here), accelerating or arrested; the "
+           "samples (2 x 10 correlation times of its slowest series: ~8 s at 5 per d^2), accelerating or arrested; the "
            "beds of 10 per d^2 and more relax over 3-40 s (~h^2 / (d sqrt(g d))) and are run long out of the "
            "study (docs/walton1993/deep/)",
            "cut to fit this 2-core machine within one working session (1.2e11 particle-steps at most, against "
