@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from chuteflow.io.dump import list_dumps, read_dump_frame
-from chuteflow.measure.correlation import TRUST, integrated_time
+from chuteflow.measure.correlation import integrated_time
 from chuteflow.measure.steady import block_interval, blocks_for
 from chuteflow.reproduce.evidence import FAILS, HOLDS, INCONCLUSIVE, order
 
@@ -60,8 +60,7 @@ def interval(y: np.ndarray) -> dict:
     """Mean and 95 % interval of a series from batch means of about two statistical inefficiencies each."""
     y = y[np.isfinite(y)]
     ct = integrated_time(y)
-    # an unmeasured correlation: its lower bound (at most TRUST effective samples), flagged
-    g = ct.g if ct.measured else max(ct.g, y.size / TRUST)
+    g = ct.g_bound  # an unmeasured correlation: its lower bound (at most TRUST effective samples), flagged
     out = block_interval(y, blocks_for(y.size / g))
     out["n_eff"] = y.size / g
     out["n_eff_measured"] = ct.measured

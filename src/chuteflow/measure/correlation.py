@@ -65,28 +65,20 @@ class CorrelationTime:
         return 0.5 * self.g * self.spacing
 
     @property
+    def g_bound(self) -> float:
+        """g where measured; else the lower bound on it, max(g, n / TRUST) (at most TRUST effective samples):
+        the inefficiency a test may use when it must go on without a measured one."""
+        return self.g if self.measured else max(self.g, self.n / TRUST)
+
+    @property
     def bound(self) -> float | None:
-        """Where not measured: tau_int >= this (s), max(g, n / TRUST) Delta / 2; None where measured."""
-        return None if self.measured else 0.5 * max(self.g, self.n / TRUST) * self.spacing
+        """Where not measured: tau_int >= this (s), ``g_bound`` Delta / 2; None where measured."""
+        return None if self.measured else 0.5 * self.g_bound * self.spacing
 
     @property
     def n_eff(self) -> float | None:
-        """n / g where measured, else None (the series holds fewer than n / max(g, n / TRUST))."""
+        """n / g where measured, else None (the series holds fewer than n / ``g_bound``)."""
         return self.n / self.g if self.measured else None
-
-    @property
-    def n_eff_estimate(self) -> float:
-        return self.n / self.g
-
-    def describe(self) -> str:
-        """tau_int as a value, or as the bound it is."""
-        if self.measured:
-            return f"tau_int = {self.tau_int:.3g} s ({self.n_eff:.3g} effective samples)"
-        return f"tau_int >= {self.bound:.3g} s (not measured: the series spans < {TRUST:g} inefficiencies)"
-
-    def as_dict(self) -> dict:
-        return {"tau_int": self.tau_int, "tau_int_bound": self.bound, "n_eff": self.n_eff,
-                "measured": self.measured, "g": self.g, "lag": self.lag}
 
 
 def autocorrelation(x) -> np.ndarray:

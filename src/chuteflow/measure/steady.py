@@ -4,7 +4,7 @@ Statistics (all on samples y_k at times t_k, equally spaced by Delta):
 
 - **Statistical inefficiency** (``correlation.integrated_time``): g = 1 + 2 sum_k rho_k of the residuals by
   Geyer's initial monotone sequence (ArviZ's ``ess``), corrected for the fitted parameters, and *measured*
-  only where the series spans >= 25 inefficiencies; n_eff = n / g, tau_int = g Delta / 2 (s).  A test that
+  only where the series spans >= 30 inefficiencies; n_eff = n / g, tau_int = g Delta / 2 (s).  A test that
   needs a measured correlation (the steady one) does not pass on an unmeasured one, whose tau_int is
   reported as a bound (``correlation_time_bound``), never as a value.
 - **Polynomial fits** (``fit``): ordinary least squares y = sum_j c_j (t - t_mean)^j, with the
@@ -70,7 +70,7 @@ import numpy as np
 from scipy import special
 
 from ..jsonable import strict
-from .correlation import TRUST, integrated_time
+from .correlation import integrated_time
 from .timeseries import sliding_acceleration
 
 REGIMES = ("steady", "accelerating", "arrested", "undecided")
@@ -217,7 +217,7 @@ def relaxation_bound(t, y, at: float, alpha: float = 0.05, taus: int = 40) -> di
     best = int(np.argmin(ssr))
     resid = yc - amp[best] * fc[best]
     ct = integrated_time(resid, spacing, fitted=3)
-    g = ct.g if ct.measured else max(ct.g, n / TRUST)
+    g = ct.g_bound
     dof = n / g - 3.0
     if dof <= 0:
         return out
@@ -445,9 +445,8 @@ class RegimeDetector:
         # residuals do not measure their correlation, its lower bound (at most TRUST effective samples)
         lin0 = fit(ts, us, 1, g=1.0)
         if lin0["dof"] > 0:
-            ct = integrated_time(us - np.vander(ts - lin0["t_mean"], 2, increasing=True) @ lin0["coef"],
-                                 fitted=1)
-            g_res = ct.g if ct.measured else max(ct.g, ts.size / TRUST)
+            g_res = integrated_time(us - np.vander(ts - lin0["t_mean"], 2, increasing=True) @ lin0["coef"],
+                                    fitted=1).g_bound
         else:
             g_res = float(max(ts.size, 1))
         lin = fit(ts, us, 1, g=g_res)
