@@ -540,17 +540,17 @@ class RegimeDetector:
                         continue
                     arr = np.asarray(arr, dtype=float)[w]
                     jobs.extend((f"layer_{name}_{j + 1}", arr[:, j], tol) for j in range(arr.shape[1]))
-        fits: dict[int, dict] = {}
+        u_trend = None  # U's fit, shared by the acceleration and the velocity drift
         skipped: list[str] = []
+        failed = False
         for name, series, tol in jobs:
-            if skipped or (tests and not all(e["equivalent"] and e["enough_samples"] for e in tests.values())):
+            if failed:
                 skipped.append(name)
                 continue
-            key = id(series) if name in ("acceleration", "velocity") else -1 - len(fits)
-            tr = fits.get(key)
-            e = equivalence(tw, series, tol, self.alpha, fitted_trend=tr)
-            if name in ("acceleration", "velocity"):
-                fits[key] = e["trend"]
+            shares_u = name in ("acceleration", "velocity")
+            e = equivalence(tw, series, tol, self.alpha, fitted_trend=u_trend if shares_u else None)
+            if shares_u:
+                u_trend = e["trend"]
             if name == "acceleration":
                 e.update(acceleration=e["drift"] / width if width > 0 else math.nan,
                          acceleration_bound=e["bound"] / width if width > 0 else math.nan,
@@ -558,6 +558,7 @@ class RegimeDetector:
             e["relative_bound"] = e["bound"] / e["tolerance"] if e["tolerance"] > 0 else math.inf
             e["enough_samples"] = bool(e["measured"] and e["n_eff"] >= self.min_eff)
             tests[name] = e
+            failed = not (e["equivalent"] and e["enough_samples"])
         for e in tests.values():
             e.pop("trend", None)
         st["not_tested"] = skipped
@@ -566,7 +567,9 @@ class RegimeDetector:
         # the relaxation still to come at the window's start, from a fit over the whole run, within the
         # drift tolerance at its upper bound (the window's drift alone misses a relaxation slower than it)
         if passed:
-            rel = relaxation_bound(t, u, t0, self.alpha)
+            # one fit for the bound at t_0 and at every later sample (the window's next possible starts)
+            rel = relaxation_bound(t, u, t[i0:], self.alpha)
+            later = rel.pop("bounds")
             rel.update(tolerance=self.rel_tol * u_scale,
                        passed=bool(rel["bound"] <= self.rel_tol * u_scale and not rel["slower_than_run"]))
             st["relaxation"] = rel
@@ -574,8 +577,7 @@ class RegimeDetector:
             if not passed and start is None and not rel["slower_than_run"]:
                 # the window starts where the relaxation still to come is within the tolerance, if that
                 # leaves it at least half the run and run.steady_window long: tested again from there
-                later = relaxation_bound(t, u, t[i0:], self.alpha)
-                ok_at = np.nonzero(later.get("bounds", np.array([math.inf])) <= self.rel_tol * u_scale)[0]
+                ok_at = np.nonzero(later <= self.rel_tol * u_scale)[0]
                 i1 = i0 + int(ok_at[0]) if ok_at.size else t.size
                 if i1 < t.size and t[i1] <= 0.5 * (t[0] + t[-1]) and t[-1] - t[i1] >= self.window * (1 - 1e-12):
                     return self._steady(t, u, k, kstar, n_particles, float(t[-1] - t[i1]), layers, start=i1)
