@@ -33,7 +33,16 @@ import math
 
 import numpy as np
 
-from .steady import block_interval, blocks_for, interval_of_blocks, relaxation_bound, t_quantile, trend
+from .steady import (
+    block_interval,
+    blocks_for,
+    interval_of_blocks,
+    relaxation_bound,
+    t_quantile,
+    trend,
+    widen,
+    with_half_width,
+)
 
 AVERAGED = ("mean_velocity", "mass_flux", "flow_height", "height_99", "max_overlap", "kinetic",
             "kinetic_translational", "kinetic_rotational", "contacts_per_particle")
@@ -42,17 +51,6 @@ AVERAGED = ("mean_velocity", "mass_flux", "flow_height", "height_99", "max_overl
 def _edges(n: int, blocks: int) -> list[tuple[int, int]]:
     parts = np.array_split(np.arange(n), blocks)
     return [(int(p[0]), int(p[-1])) for p in parts if len(p)]
-
-
-def _with_half_width(iv: dict, hw: float, mean: float | None = None) -> dict:
-    """The interval ``iv`` with half-width ``hw``, about ``mean`` (default its own)."""
-    m = iv["mean"] if mean is None else float(mean)
-    return {**iv, "mean": m, "half_width": hw, "low": m - hw, "high": m + hw}
-
-
-def _widen(iv: dict, factor: float, mean: float | None = None) -> dict:
-    """The interval ``iv`` with its half-width times ``factor``, about ``mean`` (default its own)."""
-    return _with_half_width(iv, iv["half_width"] * factor, mean)
 
 
 def steady_averages(times, series, t_start: float, *, angle: float, gravity: float,
@@ -89,14 +87,14 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
         if y.size >= 2 and n_eff > 0:
             hw = t975 * float(np.std(y, ddof=1)) / math.sqrt(n_eff)
             if not math.isfinite(iv["half_width"]) or hw > iv["half_width"]:
-                iv = _with_half_width(iv, hw)
+                iv = with_half_width(iv, hw)
         # the relaxation still to come at the window's start, bounded from the whole run (``steady.
         # relaxation_bound``), is added to the half-width: the average is then unbiased at its precision
         rel = relaxation_bound(t, np.asarray(series[name], dtype=float), float(t[idx[0]]))
         rb = rel["bound"] if math.isfinite(rel["bound"]) else math.nan
         stat_hw = iv["half_width"]
         if math.isfinite(rb):
-            iv = _with_half_width(iv, stat_hw + rb)
+            iv = with_half_width(iv, stat_hw + rb)
         intervals[name] = {**iv, "statistical_half_width": stat_hw, "relaxation_bound": rb, "n_eff": n_eff}
     # block-derived intervals of a window too short for its blocks to be independent: no narrower than U's
     u_block = block_half_width["mean_velocity"]
@@ -117,7 +115,7 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
     i0 = idx[0] - 1 if idx[0] > 0 else idx[0]
     n_tot, t_tot = dn[idx[-1]] - dn[i0], dt_[idx[-1]] - dt_[i0]
     # the share over the whole window (not the mean of the blocks' shares), with the blocks' interval about it
-    nf = _widen(interval_of_blocks(shares), factor, n_tot / (n_tot + t_tot) if n_tot + t_tot > 0 else None)
+    nf = widen(interval_of_blocks(shares), factor, n_tot / (n_tot + t_tot) if n_tot + t_tot > 0 else None)
     nf["n_eff"] = n_eff
     intervals["normal_fraction"] = nf
     intervals["tangential_fraction"] = {"mean": 1.0 - nf["mean"], "half_width": nf["half_width"],
@@ -134,7 +132,7 @@ def steady_averages(times, series, t_start: float, *, angle: float, gravity: flo
         ratio = float(-np.sum(fx) / np.sum(fz))
         per_block = [float(-fx[a:b + 1].sum() / fz[a:b + 1].sum()) if fz[a:b + 1].sum() > 0 else math.nan
                      for a, b in _edges(idx.size, blocks)]
-        ri = {**_widen(interval_of_blocks(per_block), factor, ratio), "n_eff": n_eff}
+        ri = {**widen(interval_of_blocks(per_block), factor, ratio), "n_eff": n_eff}
         trac.update(ratio=ratio, ratio_interval=ri,
                     relative_deviation=(ratio - tan) / tan if tan > 0 else math.nan,
                     implied_acceleration=gravity * (math.sin(th) - math.cos(th) * ratio))

@@ -278,20 +278,34 @@ def interval_of_blocks(values, level: float = 0.95) -> dict:
     return out
 
 
+def with_half_width(iv: dict, hw: float, mean: float | None = None) -> dict:
+    """The interval ``iv`` with half-width ``hw``, about ``mean`` (default its own)."""
+    m = iv["mean"] if mean is None else float(mean)
+    return {**iv, "mean": m, "half_width": hw, "low": m - hw, "high": m + hw}
+
+
+def widen(iv: dict, factor: float, mean: float | None = None) -> dict:
+    """The interval ``iv`` with its half-width times ``factor``, about ``mean`` (default its own)."""
+    return with_half_width(iv, iv["half_width"] * factor, mean)
+
+
+def widening_factor(widening) -> float:
+    """An averaging window's ``widening`` (``averages.steady_averages``) as a factor >= 1 (1 where unknown)."""
+    try:
+        f = float(widening)
+    except (TypeError, ValueError):
+        return 1.0
+    return max(f, 1.0) if math.isfinite(f) else 1.0
+
+
 def widened_interval_of_blocks(values, widening: float = 1.0, n_eff: float | None = None,
                                level: float = 0.95) -> dict:
     """``interval_of_blocks`` of a measure taken on each block of an averaging window, widened about its
     mean by the window's ``widening`` (``averages.steady_averages``: >= 1 where the window held too few
     effective samples for its blocks to be independent, as its scalars are) and carrying the ``n_eff`` the
     window rests on."""
-    iv = interval_of_blocks(values, level)
-    f = float(widening) if widening is not None and math.isfinite(float(widening)) else 1.0
-    f = max(f, 1.0)
-    if math.isfinite(iv["half_width"]) and f > 1.0:
-        hw = iv["half_width"] * f
-        iv.update(half_width=hw, low=iv["mean"] - hw, high=iv["mean"] + hw)
-    iv.update(widening=f, n_eff=n_eff)
-    return iv
+    f = widening_factor(widening)
+    return {**widen(interval_of_blocks(values, level), f), "widening": f, "n_eff": n_eff}
 
 
 def blocks_for(n_eff: float, lo: int = 4, hi: int = 20) -> int:

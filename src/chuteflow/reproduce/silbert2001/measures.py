@@ -28,7 +28,7 @@ import numpy as np
 from scipy import optimize
 
 from ...measure.profiles import flow_top
-from ...measure.steady import widened_interval_of_blocks
+from ...measure.steady import widened_interval_of_blocks, widening_factor
 from ...sweep import Profile
 from ..walton1993.profiles import slabs
 
@@ -167,7 +167,7 @@ def profile_measures(p: Profile, blocks: list[Profile], base_top: float, widenin
     out: dict[str, Any] = _one(p, base_top, se, top, h)
     out["blocks"] = len(blocks)
     per = [_one(b, base_top, se, top, h) for b in blocks]
-    out["profile_widening"] = widened_interval_of_blocks([], widening)["widening"]
+    out["profile_widening"] = widening_factor(widening)
     out["profile_n_eff"] = n_eff
     for name in ("v_surface", "alpha", "phi_bulk", "phi_drift", "chi2_ratio", "A"):
         iv = widened_interval_of_blocks([float(m.get(name, math.nan)) for m in per], widening, n_eff)

@@ -11,7 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ...config import DEFAULT_K_LOAD, Config
-from ...measure.steady import widened_interval_of_blocks
+from ...measure.steady import widened_interval_of_blocks, widening_factor
 from ...sweep import (
     Profile,
     read_profile,
@@ -52,8 +52,8 @@ def _uniform_plug(m: dict) -> bool | None:
 def block_measures(blocks: Sequence[Profile], widening: float = 1.0, n_eff: float = math.nan) -> dict[str, Any]:
     """Intervals of the profile measures and shares of the profile properties over the blocks; the intervals
     widened as the averaging window's scalars are (``widening``), with the window's ``n_eff``."""
-    out: dict[str, Any] = {"profile_blocks": len(blocks), "profile_widening": max(_num(widening), 1.0)
-                           if math.isfinite(_num(widening)) else 1.0, "profile_n_eff": _num(n_eff)}
+    out: dict[str, Any] = {"profile_blocks": len(blocks), "profile_widening": widening_factor(widening),
+                           "profile_n_eff": _num(n_eff)}
     if not blocks:
         return out
     ms = [profile_metrics(b) for b in blocks]
