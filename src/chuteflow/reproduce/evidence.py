@@ -129,6 +129,17 @@ def p_place(lo: float, hi: float, low: float = -math.inf, high: float = math.inf
     return min(ps) if ps else 1.0
 
 
+def ordered(a_lo: float, a_hi: float, b_lo: float, b_hi: float, sign: int) -> tuple[int, float]:
+    """A comparison for a claim that sign (a - b) > 0: its vote (+1 resolved its way, -1 against, 0
+    unresolved: ``order`` times sign) and its p value against the claim (``p_order``)."""
+    return sign * order(a_lo, a_hi, b_lo, b_hi), p_order(a_lo, a_hi, b_lo, b_hi, sign)
+
+
+def placed(lo: float, hi: float, low: float = -math.inf, high: float = math.inf) -> tuple[int, float]:
+    """A comparison for a claim that a quantity lies in [low, high]: ``place``'s vote and ``p_place``."""
+    return place(lo, hi, low, high), p_place(lo, hi, low, high)
+
+
 def holm(pvalues: list[float], alpha: float = 0.05) -> list[bool]:
     """Holm's step-down rejections at family-wise level alpha: the k-th smallest p is rejected while every
     p before it is and p_(k) <= alpha / (m - k + 1)."""

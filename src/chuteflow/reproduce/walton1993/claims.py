@@ -17,9 +17,10 @@ from ..evidence import (
     UNTESTED,
     kaplan_meier,
     order,
+    ordered,
     p_order,
-    p_place,
     place,
+    placed,
     robust,
     share,
 )
@@ -455,10 +456,12 @@ def c_energy_split(t: pd.DataFrame, threshold: float = 0.1) -> Outcome:
     s = s[s["normal_fraction"].notna() & s["tangential_fraction"].notna()]
     if not len(s):
         return _no_steady(t, "no steady case with an energy balance")
-    res = [min(place(*_interval(r, "normal_fraction"), low=threshold),
-               place(*_interval(r, "tangential_fraction"), low=threshold)) for r in s.itertuples()]
-    ps = [min(1.0, 2.0 * min(p_place(*_interval(r, "normal_fraction"), low=threshold),
-                             p_place(*_interval(r, "tangential_fraction"), low=threshold))) for r in s.itertuples()]
+    res, ps = [], []
+    for r in s.itertuples():  # both shares above the line: the worse vote, Bonferroni over the two p values
+        (vn, pn), (vt, pt) = (placed(*_interval(r, part), low=threshold)
+                              for part in ("normal_fraction", "tangential_fraction"))
+        res.append(min(vn, vt))
+        ps.append(min(1.0, 2.0 * min(pn, pt)))
     v, kept = holm_verdict(res, ps)
     lo = s["normal_fraction_lo"].min()
     hi = s["normal_fraction_hi"].max()
@@ -503,25 +506,22 @@ def _stiff_compare(t: pd.DataFrame, deep: bool, column: str, test: Callable[[Any
 def c_stiff_deep_slower(t: pd.DataFrame, threshold: float = 0.05) -> Outcome:
     # slower by >= 5 %: the stiffer's interval below 0.95 x K1 x 1's
     f = 1.0 - threshold
-    return _stiff_compare(t, True, "v", lambda a, b: (order(b.v_lo, b.v_hi, f * a.v_lo, f * a.v_hi) * -1,
-                                                      p_order(b.v_lo, b.v_hi, f * a.v_lo, f * a.v_hi, -1)),
-                          " m/s")
+    return _stiff_compare(t, True, "v", lambda a, b: ordered(b.v_lo, b.v_hi, f * a.v_lo, f * a.v_hi, -1), " m/s")
 
 
 def c_stiff_deep_shear(t: pd.DataFrame) -> Outcome:
     return _stiff_compare(t, True, "shear_thickness_d",
-                          lambda a, b: (order(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d")),
-                                        p_order(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d"),
-                                                1)),
+                          lambda a, b: ordered(*_interval(b, "shear_thickness_d"), *_interval(a, "shear_thickness_d"),
+                                               1),
                           " d")
 
 
 def c_stiff_shallow(t: pd.DataFrame, threshold: float = 0.1) -> Outcome:
     # within 10 %: the stiffer's interval inside [0.9, 1.1] x the K1 x 1 mean (whose own interval widens it)
-    def test(a, b) -> int:
+    def test(a, b) -> tuple[int, float]:
         lo = (1.0 - threshold) * a.v_hi
         hi = (1.0 + threshold) * a.v_lo
-        return place(b.v_lo, b.v_hi, lo, hi), p_place(b.v_lo, b.v_hi, lo, hi)
+        return placed(b.v_lo, b.v_hi, lo, hi)
 
     return _stiff_compare(t, False, "v", test, " m/s")
 
