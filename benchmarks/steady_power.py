@@ -38,7 +38,7 @@ from scipy.signal import lfilter
 
 from chuteflow.measure.averages import AVERAGED, steady_averages
 from chuteflow.measure.steady import RegimeDetector
-from chuteflow.runner import look
+from chuteflow.runner import look, look_state
 
 D, MASS, G, ANGLE, N = 1e-3, 1.492e-6, 9.8, 17.0, 500
 DT = 0.01
@@ -61,8 +61,7 @@ def realisation(rng, tau_r: float, duration: float, amp: float) -> dict:
     t, u = series(rng, tau_r, duration, amp)
     k = 0.5 * N * MASS * u * u * 1.2
     det = RegimeDetector(RUN.steady_window, diameter=D, mass=MASS, gravity=G, angle=ANGLE)
-    st = {"steady_from": None, "detected_at": None, "detected_step": None, "averaging_until": None,
-          "regime": "undecided", "evidence": {}, "finished": False, "stop_reason": None}
+    st = look_state()
     first = None
     averaging_steps = int(round(RUN.averaging / DT))
     revoked = 0

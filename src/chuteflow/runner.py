@@ -127,6 +127,12 @@ def averaging_need(run, check: dict) -> float:
     return max(run.averaging, need)
 
 
+def look_state() -> dict:
+    """The part of a run's state that ``look`` reads and writes, as a run starts."""
+    return {"steady_from": None, "detected_at": None, "detected_step": None, "averaging_until": None,
+            "regime": "undecided", "evidence": {}, "finished": False, "stop_reason": None}
+
+
 def look(detector: RegimeDetector, st: dict, times, mean_velocity, kinetic, n_mobile: int, layers, *,
          step: int, time: float, dt: float, run, averaging_steps: int, confirm=None) -> str | None:
     """One look of a run at its series (every chunk): the regime test until a verdict, then the looks at the
@@ -210,15 +216,8 @@ class Runner:
                 "accumulator": ProfileAccumulator(),
                 "profile_blocks": [],
                 "z_top": top + 2 * p.diameter,
-                "steady_from": None,
-                "detected_at": None,
-                "detected_step": None,
-                "regime": "undecided",
-                "evidence": {},
-                "finished": False,
-                "stop_reason": None,
+                **look_state(),
                 "tilt": {},
-                "averaging_until": None,
                 "profile_block_length": None,
             }
         else:
@@ -378,9 +377,6 @@ class Runner:
         while len(blocks) <= b:
             blocks.append(ProfileAccumulator())
         blocks[b].add(self.profiles, time)
-
-    def _averaging_need(self, check: dict) -> float:
-        return averaging_need(self.sim.config.run, check)
 
     def _profile(self, snap: Snapshot) -> None:
         """The instantaneous profiles of a snapshot (per-size concentrations for a polydisperse bed)."""
@@ -689,7 +685,7 @@ class Runner:
             "averaging": {**{k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
                                                  "correlation_time", "correlation_from", "resolved",
                                                  "widening")},
-                          "required": self._averaging_need(check), "slowest": check.get("slowest"),
+                          "required": averaging_need(cfg.run, check), "slowest": check.get("slowest"),
                           "samples_asked": cfg.run.averaging_samples} if steady else None,
             "base_traction": {**(avg if steady else late)["base_traction"],
                               "window": [(avg if steady else late)["t_start"], (avg if steady else late)["t_end"]],
@@ -828,7 +824,7 @@ def _reopen(runner: Runner, where: str) -> None:
         st["finished"] = False  # a longer run.averaging averages the same steady state for longer
         st["averaging_until"] = None
     elif reason == "averaged" and sim.time - st["detected_at"] < \
-            (need := runner._averaging_need(runner._confirm())) - 0.5 * sim.dt:
+            (need := averaging_need(sim.config.run, runner._confirm())) - 0.5 * sim.dt:
         # a run of an older version, or a larger run.averaging_samples: the window its slowest series needs
         st["finished"] = False
         st["averaging_until"] = st["detected_at"] + need

@@ -29,7 +29,7 @@ def verdict(run: Path) -> dict | None:
     from chuteflow.measure import RegimeDetector
     from chuteflow.measure.averages import steady_averages
     from chuteflow.measure.timeseries import layer_arrays
-    from chuteflow.runner import look
+    from chuteflow.runner import look, look_state
 
     if not all((run / f).is_file() for f in ("timeseries.nc", "config.toml", "summary.json")):
         return None  # not started, or not finished (its record still grows)
@@ -44,8 +44,7 @@ def verdict(run: Path) -> dict | None:
                          angle=cfg.chute.angle, friction=cfg.base.friction if cfg.base.kind == "flat" else None)
     run_cfg = cfg.run.model_copy(update={"stop_early": True})
     dt = float(t[1] - t[0])
-    st = {"steady_from": None, "detected_at": None, "detected_step": None, "averaging_until": None,
-          "regime": "undecided", "evidence": {}, "finished": False, "stop_reason": None}
+    st = look_state()
     revoked, first = 0, None
     for end in range(10, t.size + 1):
         event = look(det, st, t[:end], data["mean_velocity"][:end], data["kinetic"][:end], n,
