@@ -103,11 +103,11 @@ def _probe() -> None:
     sim_mod.Simulation.__init__ = init
     real_kernels = engine_mod.kernels
 
-    def kernels(ids):
+    def kernels(ids, parallel=True, side_walls=True):
         """The run's own build of the step loop (engine.kernels), its run_steps replaced by the probe."""
         from types import SimpleNamespace
 
-        k = real_kernels(ids)
+        k = real_kernels(ids, parallel, side_walls)
         return SimpleNamespace(run_steps=partial_probe(k.run_steps), compute_forces=k.compute_forces)
 
     def partial_probe(real_run_steps):

@@ -79,10 +79,10 @@ def test_a_compile_is_announced_at_its_start_and_end_and_a_cached_kernel_is_not(
 
 
 def test_a_runs_own_build_of_a_kernel_is_cached_on_disk(tmp_path):
-    """engine._variant's copies are cached as the kernels themselves are: a second process loads, not compiles
+    """builds.variant's copies are cached as the kernels themselves are: a second process loads, not compiles
     (njit's ``cache`` is not among a dispatcher's target options, so a copy must ask for it)."""
-    code = ("from chuteflow import engine, integrate\n"
-            "v = engine._variant(integrate.turn_mode, 'turn_mode__cache_check')\n"
+    code = ("from chuteflow import builds, integrate\n"
+            "v = builds.variant(integrate.turn_mode, 'turn_mode__cache_check')\n"
             "v(True, 3)\n"
             "print(type(v._cache).__name__, sum(v.stats.cache_hits.values()), sum(v.stats.cache_misses.values()))")
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))

@@ -212,3 +212,41 @@ def test_full_list_within_cutoff_equals_brute_force(rng):
         assert np.all(np.diff(row) > 0)
         expected = sorted([j for i, j in half if i == a] + [i for i, j in half if j == a])
         assert row.tolist() == expected
+
+
+@pytest.mark.parametrize("skin", [0.1, 1.5])
+def test_the_serial_and_parallel_scans_list_the_same_pairs(rng, skin):
+    """On one thread the list is built by the scans' serial builds (builds.threaded), on more by the parallel
+    kernels themselves: the same table, array for array."""
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 numba threads")
+    n, lx, ly = 400, 6.0, 5.0
+    pos = rng.uniform([0, 0, 0.5], [lx, ly, 8.0], (n, 3))
+    rad = np.full(n, 0.5)
+    frozen = pos[:, 2] < 1.0
+    skins = np.full(n, skin)
+    tables = []
+    try:
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            kernel = neighbors.threaded(neighbors._scan)
+            assert (kernel is neighbors._scan) == (threads > 1)
+            first, _ = neighbors.build(pos, rad, frozen, skins, lx, ly, 3)
+            first.history[:] = np.random.default_rng(7).uniform(size=first.history.shape)  # the same in both
+            first.touch[:] = 1
+            tables.append(neighbors.build(pos + 0.01, rad, frozen, skins, lx, ly, 3, first)[0])
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    for name in ("row_start", "pair_i", "pair_j", "history", "touch"):
+        np.testing.assert_array_equal(getattr(tables[0], name), getattr(tables[1], name), err_msg=name)
+    assert tables[0].history.any()  # the transfer carried histories
+
+
+def test_a_run_and_the_order_analysis_share_one_build_of_the_scan():
+    """A sphere's skins and within()'s one cutoff reach the scan as the same array type (a read-only view of
+    the run's skins was typed apart, and the scan compiled a second time in every run)."""
+    from chuteflow.measure.order import Steinhardt
+
+    sim = Simulation(Config.from_dict({"particles": {"per_area": 3.0}}))
+    Steinhardt(1.5 * sim.params.diameter).compute(sim.pos, (sim.params.length, sim.params.period_y))
+    assert len(neighbors.threaded(neighbors._scan).signatures) == 1

@@ -164,6 +164,9 @@ def test_bit_identical_with_1_and_2_threads_and_same_seed(law):
     b = _chute_run(2, law=law)
     c = _chute_run(2, law=law)
     numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    # one thread runs the serial build, two the parallel one (engine.kernels): the same bits from both
+    assert a._eng.run_steps.func.py_func.__name__.endswith("__serial__plane")
+    assert not b._eng.run_steps.func.py_func.__name__.endswith("__serial__plane")
     assert a.contact_count() > 0
     for name in ("pos", "vel", "omg", "quat", "force", "torque"):
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
@@ -209,3 +212,20 @@ def test_chunking_of_a_run_does_not_change_it():
         assert np.array_equal(getattr(a, name), getattr(b, name)), name
     assert np.array_equal(a.pairs.history, b.pairs.history)
     assert np.array_equal(a.pairs.pair_force, b.pairs.pair_force)
+
+
+def test_the_forces_pass_compiled_before_the_first_list_is_the_one_the_run_uses():
+    """Simulation._compile_forces types an empty contact table: the run's real tables (built, rebuilt) must
+    have the same types, or the forces pass would compile a second time."""
+    sim = _chute_run(1, steps=400)
+    assert sim.rebuilds > 2
+    assert len(sim._eng.compute_forces.func.signatures) == 1
+    assert len(sim._eng.run_steps.func.signatures) == 1
+
+
+def test_a_run_without_side_walls_runs_the_build_without_their_code():
+    plane = Simulation(Config.from_dict({"particles": {"per_area": 3.0}, "run": {"threads": 1}}))
+    walled = Simulation(Config.from_dict({"particles": {"per_area": 3.0}, "run": {"threads": 1},
+                                          "walls": {"kind": "flat"}}))
+    assert plane._eng.run_steps.func.py_func.__globals__["gather"].py_func.__globals__["SIDE_WALLS"] is False
+    assert walled._eng.run_steps.func.py_func.__globals__["gather"].py_func.__globals__["SIDE_WALLS"] is True

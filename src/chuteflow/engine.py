@@ -7,19 +7,22 @@ A step costs two parallel regions: pair forces (by blocks), then gather + the ne
 
 A run compiles what it uses (:func:`engine`): the step loop of its law set, whose pair pass calls only that
 set's block kernel (``forces.pair_forces``'s ``BLOCK``: a compile-time constant, so numba prunes the other
-blocks before typing them).  Measured on the 2-core machine with an empty cache: the default case's
-``compute_forces`` compiled in 182 s at 1.5 GB peak with every block, 56 s with the Walton block alone.  A
-build is a copy of ``pair_forces``, ``run_steps`` and ``compute_forces`` under names of their own (numba's
-disk cache keys a kernel on its module and qualified name) whose globals name the build's ``BLOCK`` and pair
-pass; the arithmetic is the same code, so every build gives the same bits (the block kernels are compiled
-apart; benchmarks/bits.py).  The parallel kernels are also built parallel on one thread: a serial build
-compiled in a third of the memory but stepped 2.7-3.8x slower (its ``gather`` alone, measured by mixing the
-builds).
+blocks before typing them), the side walls' contacts only where it has side walls (``forces.SIDE_WALLS``),
+and on one thread the serial builds of the loops over spheres (``gather``, ``kick_drift``).  A build is a
+copy (``builds.variant``) of these kernels under names of their own (numba's disk cache keys a kernel on its
+module and qualified name) whose globals name the build's constants and callees; the arithmetic is the same
+code, so every build gives the same bits (the block kernels are compiled apart; benchmarks/bits.py).
+
+The serial loops over spheres are compiled without numba's reference counting (``_nrt=False``: they allocate
+nothing).  With it, each sphere's inlined wall contact paid an atomic increment and decrement of every array
+it touches, and the serial gather ran ~5x slower than the parallel one on one thread (whose loop body,
+outlined into a gufunc, takes its arrays as raw pointers).  The pair pass keeps its parallel loop over blocks
+on one thread: serial, it ran ~15 % slower inside the step loop (the blocks allocate their scratch, so it
+cannot drop the reference counting), and its parfor costs a few seconds of compile, not the gather's ~30.
 """
 
 from __future__ import annotations
 
-import types
 from functools import partial
 from types import SimpleNamespace
 
@@ -27,6 +30,7 @@ import numpy as np
 from numba import njit
 
 from . import forces
+from .builds import variant
 from .contact.registry import ContactModel
 from .forces import contact, gather, pair_forces, stored_energy
 from .integrate import kick_drift, turn_mode
@@ -36,44 +40,67 @@ from .skin import skin_check
 _VARIANTS: dict[tuple, SimpleNamespace] = {}
 
 
-def _variant(kernel, name: str, **globals_):
-    """A copy of the numba kernel ``kernel`` named ``name`` (numba's disk cache keys a kernel on its module and
-    qualified name), with ``globals_`` replacing module globals it reads (its callees, ``BLOCK``)."""
-    f = kernel.py_func
-    g = dict(f.__globals__)
-    g.update(globals_)
-    copy = types.FunctionType(f.__code__, g, name, f.__defaults__, f.__closure__)
-    copy.__qualname__ = name
-    copy.__module__ = f.__module__
-    copy.__doc__ = f.__doc__
-    # the kernel's own options (``cache`` is not one of them: njit turns caching on apart, so it is set here)
-    options = {k: v for k, v in kernel.targetoptions.items() if k in ("parallel", "fastmath", "error_model",
-                                                                       "boundscheck")}
-    return njit(cache=True, **options)(copy)
+#: the one-thread build's loops over spheres: no parfor, and no reference counting (they allocate nothing;
+#: module docstring)
+_SERIAL = {"parallel": False, "_nrt": False}
 
 
-def kernels(ids: tuple) -> SimpleNamespace:
-    """The step loop and forces pass for the law ids ``ids``: their pair pass calls only their block kernel."""
+def kernels(ids: tuple, parallel: bool = True, side_walls: bool = True) -> SimpleNamespace:
+    """The step loop and forces pass for the law ids ``ids``: their pair pass calls only their block kernel;
+    ``parallel``: the build with numba's parallel loops (for more than one thread), else the serial one;
+    ``side_walls``: with the side walls' contacts (``forces.SIDE_WALLS``; without, their code is not compiled)."""
     # keyed by the block kernel, not the ids: every law set of the generic block shares one build (its ids
     # stay run-time arguments), so a suite of many law sets compiles three step loops, not one per set
     block = forces.block_kind(ids)
-    if (block,) in _VARIANTS:
-        return _VARIANTS[(block,)]
+    key = (block, parallel, side_walls)
+    if key in _VARIANTS:
+        return _VARIANTS[key]
     law = {forces.BLOCK_LINEAR: "linear", forces.BLOCK_WALTON: "walton", forces.BLOCK_ANY: "any"}[block]
-    pf = _variant(forces.pair_forces, f"pair_forces__{law}", BLOCK=block)
-    v = SimpleNamespace(run_steps=_variant(run_steps, f"run_steps__{law}", pair_forces=pf),
-                        compute_forces=_variant(compute_forces, f"compute_forces__{law}", pair_forces=pf))
-    _VARIANTS[(block,)] = v
+    pf = _pair_forces(block, law)
+    ga = _gather(parallel, side_walls)
+    kd = kick_drift if parallel else _serial_kick_drift()
+    name = law + ("" if parallel else "__serial") + ("" if side_walls else "__plane")
+    opts = None
+    v = SimpleNamespace(
+        run_steps=variant(run_steps, f"run_steps__{name}", opts, pair_forces=pf, gather=ga, kick_drift=kd),
+        compute_forces=variant(compute_forces, f"compute_forces__{name}", opts, pair_forces=pf, gather=ga))
+    _VARIANTS[key] = v
     return v
 
 
-def engine(model: ContactModel) -> SimpleNamespace:
-    """``run_steps``, ``compute_forces``, ``stored_energy`` and ``contact`` bound to this model's laws, built
-    for its law set (:func:`kernels`)."""
-    ids = model.ids
-    key = ("bound", tuple(ids))
+def _pair_forces(block: int, law: str):
+    """``forces.pair_forces`` for the block kernel ``block``: the parallel loop over blocks on any thread count."""
+    key = ("pair_forces", block)
     if key not in _VARIANTS:
-        k = kernels(ids)
+        _VARIANTS[key] = variant(forces.pair_forces, f"pair_forces__{law}", BLOCK=block)
+    return _VARIANTS[key]
+
+
+def _gather(parallel: bool, side_walls: bool):
+    """``forces.gather`` for a build: serial or parallel, with or without the side walls; one for every law
+    set (its law ids are arguments)."""
+    if parallel and side_walls:
+        return gather
+    key = ("gather", parallel, side_walls)
+    if key not in _VARIANTS:
+        name = "gather" + ("" if parallel else "__serial") + ("" if side_walls else "__plane")
+        _VARIANTS[key] = variant(gather, name, None if parallel else _SERIAL, SIDE_WALLS=side_walls)
+    return _VARIANTS[key]
+
+
+def _serial_kick_drift():
+    if ("kick_drift",) not in _VARIANTS:
+        _VARIANTS[("kick_drift",)] = variant(kick_drift, "kick_drift__serial", _SERIAL)
+    return _VARIANTS[("kick_drift",)]
+
+
+def engine(model: ContactModel, parallel: bool = True, side_walls: bool = True) -> SimpleNamespace:
+    """``run_steps``, ``compute_forces``, ``stored_energy`` and ``contact`` bound to this model's laws, built
+    for its law set (:func:`kernels`), parallel or serial, with or without side walls."""
+    ids = model.ids
+    key = ("bound", tuple(ids), parallel, side_walls)
+    if key not in _VARIANTS:
+        k = kernels(ids, parallel, side_walls)
         _VARIANTS[key] = SimpleNamespace(
             run_steps=partial(k.run_steps, *ids), compute_forces=partial(k.compute_forces, *ids),
             stored_energy=partial(stored_energy, *ids), contact=partial(contact, *ids[:3]))

@@ -49,6 +49,9 @@ WALTON_IDS = get_model("walton-braun", "walton").ids
 #: at compile time in a build for one law set (``engine.kernels``: numba then compiles only that block)
 BLOCK_RUNTIME, BLOCK_LINEAR, BLOCK_WALTON, BLOCK_ANY = 0, 1, 2, 3
 BLOCK = BLOCK_RUNTIME
+#: whether ``gather`` calls ``side_walls``: a constant to numba, False in the builds for runs without side walls
+#: (``engine.kernels``), which then compile no side-wall code
+SIDE_WALLS = True
 
 
 def block_kind(ids: tuple) -> int:
@@ -445,7 +448,9 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
     nw = wforce.shape[0]
     dmax = 0.0
     plane_column = wcolumn[0]
-    for a in prange(n):
+    for a_ in prange(n):
+        # the parfor's unsigned index in the serial build too (engine): no negative-index wrap on every access
+        a = np.uint64(a_)
         fx = acc[a, 0]
         fy = acc[a, 1]
         fz = acc[a, 2]
@@ -487,11 +492,12 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
             totals = wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix[spc[a], plane_column], 0, 2, -1.0, 0.0,
                                   (0.0, 0.0, -1.0), a, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce,
                                   (fx, fy, fz, tx, ty, tz, dn, dtan))
-            if nw > 1:
+            if SIDE_WALLS:  # (a global: False in builds for runs without side walls, which prune the call)
                 # a as the parfor's index type (typed as int64 first, side_walls would compile twice)
-                totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, waxis, wside, wat, wnormal, wcolumn,
-                                    np.uint64(a), spc, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce,
-                                    totals)
+                if nw > 1:
+                    totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, waxis, wside, wat, wnormal,
+                                        wcolumn, np.uint64(a), spc, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist,
+                                        wforce, totals)
             fx, fy, fz, tx, ty, tz, dn, dtan = totals
             energy[a, 1] += dn
             energy[a, 2] += dtan

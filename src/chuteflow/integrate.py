@@ -143,7 +143,9 @@ def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, g
     """
     n = pos.shape[0]
     dmax = 0.0
-    for a in prange(n):
+    for a_ in prange(n):
+        # the parfor's unsigned index in the serial build too (engine): no negative-index wrap on every access
+        a = np.uint64(a_)
         ux, uy, uz = frame_shift(frame, x_ref[a, 2])
         if frozen[a]:
             d2 = ux * ux + uy * uy + uz * uz

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from .builds import threaded
 from .geometry import minimum_image, separation, wrap_coordinate
 
 #: particles per block, at least; cell layers per block along the block axis, at least; the most blocks
@@ -405,7 +406,15 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     the build's history transfer reads them) and the cell grid.  ``skin``: one skin (m) for all, or each
     sphere's (N,), s_ij = (s_i + s_j) / 2 (:mod:`chuteflow.skin`)."""
     n = pos.shape[0]
-    skins = np.ascontiguousarray(np.broadcast_to(np.asarray(skin, dtype=float), (n,)))
+    # a writable array either way: numba types a read-only one (np.broadcast_to's view) apart, and compiled
+    # _scan a second time (~10 s) for within()'s scalar skin
+    skins = np.asarray(skin, dtype=float)
+    if skins.ndim == 0:
+        skins = np.full(n, float(skins))
+    elif skins.shape != (n,):
+        raise ValueError(f"skin: one value or one per sphere ({n}), not shape {skins.shape}")
+    elif not (skins.flags.writeable and skins.flags.c_contiguous):
+        skins = skins.copy()
     widest = float(skins.max()) if n else float(np.max(skin))
     cell_size = 2.0 * float(rad.max()) + widest if n else widest
     cell, counts, members, ncx, ncy, ncz = _cell_list(pos, cell_size, lx, ly)
@@ -413,7 +422,7 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     found = np.zeros(n, dtype=np.int64)
     while True:
         out = np.empty((n, cap + 1), dtype=np.int32)
-        _scan(pos, rad, frozen, skins, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found)
+        threaded(_scan)(pos, rad, frozen, skins, lx, ly, cell, counts, members, slot, ncx, ncy, ncz, out, found)
         most = int(found.max()) if n else 0
         if most <= cap:
             break
@@ -427,7 +436,7 @@ def _half_pairs(pos, rad, frozen, skin, lx, ly, cap=16):
     pair_j = np.empty(npairs, dtype=np.int32)
     pair_i = np.empty(npairs, dtype=np.int32)
     gap = np.empty(npairs, dtype=np.float32)  # float32: 4 B per pair
-    _compact(raw_j, row_start, pair_j, pair_i, pos, rad, lx, ly, gap)
+    threaded(_compact)(raw_j, row_start, pair_j, pair_i, pos, rad, lx, ly, gap)
     return row_start, pair_i, pair_j, gap, (ncx, ncy, ncz)
 
 
@@ -448,7 +457,7 @@ def build(pos: np.ndarray, rad: np.ndarray, frozen: np.ndarray, skin: float | np
     hist = np.zeros((npairs, nhist))
     touch = np.zeros(npairs, dtype=np.uint8)
     if old is not None:
-        _transfer(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch, gap)
+        threaded(_transfer)(row_start, pair_j, old.row_start, old.pair_j, old.history, old.touch, hist, touch, gap)
     table = ContactTable(row_start, pair_i, pair_j, hist, touch, np.zeros((npairs, 3)))
     return table, SummationPlan.of(table, block_count(n, dims[axis]))
 

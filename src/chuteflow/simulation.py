@@ -7,6 +7,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numba
 import numpy as np
@@ -63,7 +64,6 @@ class Simulation:
             resources.check_simulation(self.config)  # before the arrays are allocated
         c = self.config.contact
         self.model: ContactModel = get_model(c.normal, c.tangential, c.rolling)
-        self._eng = engine(self.model)
         p = self.params
         self.dt = p.dt
         self.step = 0
@@ -73,7 +73,7 @@ class Simulation:
         if _arrays is None:
             _arrays = self._initial_arrays()
         self._set_arrays(**_arrays)
-        self._threads(self.config.run.threads, self.pos.shape[0])
+        self._eng = self._engine(self._threads(self.config.run.threads, self.pos.shape[0]))
         self.block_axis = neighbors.block_axis(p.length, p.width, self.n_mobile, p.diameter)
         self.pn, self.pt = self._parameter_rows(p)
         self.pairs: neighbors.ContactTable | None = None
@@ -82,6 +82,7 @@ class Simulation:
         self.wall_time = 0.0
         self.rebuild_time = 0.0  # of wall_time, in this process: the rebuilds and the forces after them (s)
         self._gpu = self._gpu_engine()  # refuses a GPU run where none can run, before anything else
+        self._compile_forces()
         self._rebuild()
         self._check_overlaps()
         self._start()
@@ -161,8 +162,7 @@ class Simulation:
         sim.params = config.resolved()
         c = config.contact
         sim.model = get_model(c.normal, c.tangential, c.rolling)
-        sim._eng = engine(sim.model)
-        sim._threads(config.run.threads, particles["pos"].shape[0])
+        threads = sim._threads(config.run.threads, particles["pos"].shape[0])
         sim.dt = state["dt"]
         sim.step = state["step"]
         sim.rebuilds = state["rebuilds"]
@@ -197,6 +197,7 @@ class Simulation:
         n = sim.pos.shape[0]
         sim.walls = walls.WallTable.of(p, n, sim.model.history)
         sim.walls.load(saved)
+        sim._eng = sim._engine(threads)
         if "base_force" not in saved:  # a checkpoint from before it was recorded: the total less the others'
             from .measure.contacts import plane_forces
 
@@ -322,15 +323,39 @@ class Simulation:
         self.skins = np.full(n, p.skin)  # each sphere's skin at the last rebuild (m; neighbors.adaptive)
         self._skin_check()
 
+    def _compile_forces(self) -> None:
+        """Compile (or load from the cache) the forces pass for this run's array types, before the first
+        neighbour list is built: compiled after the neighbour kernels had run, the same build of the default
+        case took 2.5x as long (48 against 19 s for its Walton block; 77-90 s against 49 s to the end of
+        ``__init__`` with an empty cache, one thread, same machine and process order otherwise).  The cause lies
+        in numba or LLVM and was not found; the order costs nothing when the cache is warm.  The types are
+        those of an empty contact table (``neighbors.from_table``, the constructor a restore uses, so a
+        mismatch would show as a second compiled signature: tested)."""
+        empty = np.empty(0, dtype=np.int32)
+        self.pairs, self.plan = neighbors.from_table(self.pos.shape[0], empty, empty,
+                                                     np.zeros((0, self.model.history)))
+        state = self._kernel_state()
+        self.pairs = self.plan = None
+        kernel = self._eng.compute_forces
+        args = (*kernel.args, *state, self.dt, 0.0, True, 0)
+        kernel.func.compile(tuple(numba.typeof(a) for a in args))
+
+    def _engine(self, threads: int) -> SimpleNamespace:
+        """The compiled kernels of this run (:func:`chuteflow.engine.engine`): its law set's, serial on one thread
+        (a third of the parallel build's compile memory), without the side walls' code when it has none."""
+        return engine(self.model, parallel=threads > 1, side_walls=self.walls.count > 1)
+
     @classmethod
-    def _threads(cls, threads: int | None, n: int) -> None:
-        """``run.threads``, else one per SPHERES_PER_THREAD spheres but no more than the idle cores
-        (:mod:`chuteflow.threads`: a thread on a busy core stalls every step)."""
+    def _threads(cls, threads: int | None, n: int) -> int:
+        """Set numba's thread count to ``run.threads``, else one per SPHERES_PER_THREAD spheres but no more than
+        the idle cores (:mod:`chuteflow.threads`: a thread on a busy core stalls every step); returns it."""
         if threads is None:
             threads = max(1, n // SPHERES_PER_THREAD)
             if threads > 1:
                 threads = min(threads, idle_cores())
-        numba.set_num_threads(max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS)))
+        threads = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+        numba.set_num_threads(threads)
+        return threads
 
     # ---- the loop ----------------------------------------------------------------------------------
     #: particles are re-ordered cell by cell every SORT_EVERY rebuilds once there are SORT_MIN of them

@@ -39,7 +39,9 @@ def test_each_system_of_an_ensemble_keeps_the_bits_it_has_alone(flags):
     if "threads" in flags:
         assert d["batches"] > 1  # the runs came in chunks
     if "tight" in flags:
-        assert d["repacks"] >= sum(a - 1 for a, _ in d["rebuilds"])  # every rebuild after the first repacked
+        # every step with a rebuild after the first repacks the ensemble; systems that rebuild at the same step
+        # share one, so the bound is the system that rebuilt most (one rebuild a step at most)
+        assert d["repacks"] >= max(a - 1 for a, _ in d["rebuilds"]) >= 4
 
 
 def test_simulations_of_different_laws_or_walls_are_grouped_apart():

@@ -113,7 +113,8 @@ def ensemble(case: str, threads: bool = False, tight: bool = False) -> dict:
     """The :data:`SYSTEMS` beds of one case, each stepped alone by the GPU engine and all together as one
     ensemble (``threads``: through a :class:`chuteflow.gpu.ensemble.Coordinator`, each system's run in its own
     thread, in chunks; ``tight``: every rebuild repacks the whole ensemble, the fallback path); the largest
-    difference of every state array between the two (0.0: the same bits), and the rebuilds of each."""
+    difference of every state array between the two (0.0: the same bits), the rebuilds of each and the
+    ensemble's repacks."""
     import threading
 
     from . import ensemble as ens
@@ -125,6 +126,7 @@ def ensemble(case: str, threads: bool = False, tight: bool = False) -> dict:
     Coordinator, Ensemble, member_of = ens.Coordinator, ens.Ensemble, ens.member_of
     for sim, spec in zip(alone, SYSTEMS, strict=True):
         sim.run(steps=spec[-1])
+    repacks = ens.REPACKS[0]  # the ensemble's own from here (the systems alone repacked too)
     if threads:
         coordinator = Coordinator()
 
@@ -156,7 +158,7 @@ def ensemble(case: str, threads: bool = False, tight: bool = False) -> dict:
     return {"case": case, "threads": threads, "largest_difference": worst, "batches": batches,
             "rebuilds": [[a.rebuilds, b.rebuilds] for a, b in zip(alone, together, strict=True)],
             "steps": [[a.step, b.step] for a, b in zip(alone, together, strict=True)],
-            "touching_pairs": [differences(a, a)["touching_pairs"] for a in alone], "repacks": ens.REPACKS[0]}
+            "touching_pairs": [differences(a, a)["touching_pairs"] for a in alone], "repacks": ens.REPACKS[0] - repacks}
 
 
 def rebuild_check(case: str, steps: int = 60, skin: float = 0.01) -> dict:
