@@ -243,3 +243,13 @@ def test_sampling_interval_below_dt_on_the_command_line(monkeypatch, capsys, tmp
     lines = err.strip().splitlines()
     assert code == 2 and len(lines) == 1 and "output.timeseries_interval = 1e-09" in lines[0] and "dt = " in lines[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_the_base_takes_the_contact_friction_unless_it_sets_its_own():
+    """base.friction defaults to contact.friction, as the base's other contact fields do (it had a default of
+    its own, 0.4: --set contact.friction=0.5 left the plane at 0.4)."""
+    assert Config().resolved().base.friction == 0.4  # the paper's base case: mu = 0.4 for both
+    both = Config.from_dict({"contact": {"friction": 0.5}}).resolved()
+    assert both.pair.friction == both.base.friction == 0.5
+    own = Config.from_dict({"contact": {"friction": 0.5}, "base": {"friction": 0.3}}).resolved()
+    assert (own.pair.friction, own.base.friction) == (0.5, 0.3)

@@ -14,7 +14,7 @@ import pytest
 import xarray as xr
 from matplotlib.figure import Figure
 
-from chuteflow import ChuteflowError
+from chuteflow import ChuteflowError, Config
 from chuteflow.sweep import (
     SweepSpec,
     case_hash,
@@ -280,3 +280,13 @@ def test_local_cluster_has_no_worker_time_to_live():
         assert client.cluster.scheduler.worker_ttl is None
         assert "worker-ttl" not in client.cluster.scheduler.periodic_callbacks
         assert set(threads) == {"*"}
+
+
+def test_case_keys_issued_before_base_friction_followed_the_contacts_are_kept():
+    """Keys of the code where base.friction defaulted to 0.4 on its own (8146c65): the default case, a case that
+    set both, and one that set the base's alone; a case whose base now follows contact.friction = 0.5 is a
+    different case, with a key of its own."""
+    assert case_hash(Config()) == "4fc3a5949a5e"
+    assert case_hash(Config.from_dict({"contact": {"friction": 0.5}, "base": {"friction": 0.4}})) == "53359047b732"
+    assert case_hash(Config.from_dict({"base": {"friction": 0.4}})) == "4fc3a5949a5e"
+    assert case_hash(Config.from_dict({"contact": {"friction": 0.5}})) != "53359047b732"

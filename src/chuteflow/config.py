@@ -224,10 +224,14 @@ class Base(_Section):
     plane shows through the holes).  The summary states the measure: d_base / d and the areal fraction
     N_base pi (d_base/2)^2 / (L W) of the plane covered (0 flat; ~0.55 a saturated random layer; the ordered
     layer's rows fit the periodic cell: 0.79 at d_base = d in a 10 d cell, at most 0.907, hexagonal).
+
+    Every contact field here defaults to [contact]'s, ``friction`` included (it had a default of its own, 0.4,
+    so that ``--set contact.friction=0.5`` left the plane at 0.4; the paper's base case, mu = 0.4 for both,
+    is unchanged).
     """
 
     kind: Literal["flat", "frozen"] = "flat"
-    friction: float = Field(0.4, ge=0, allow_inf_nan=False)
+    friction: float | None = Field(None, ge=0, allow_inf_nan=False)
     restitution: float | None = Field(None, gt=0, le=1)
     k_load: Stiffness | None = None
     k_unload: Stiffness | None = None

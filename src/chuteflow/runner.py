@@ -229,7 +229,7 @@ class Runner:
         self.first_block_length = cfg.run.averaging / PROFILE_BLOCKS
         self.detector = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass,
                                        gravity=cfg.chute.gravity, angle=cfg.chute.angle,
-                                       friction=cfg.base.friction if cfg.base.kind == "flat" else None)
+                                       friction=p.base.friction if cfg.base.kind == "flat" else None)
         self._signal: int | None = None
         self._wall_before = float(self.state.get("wall_clock") or 0.0)
         self._first_step = sim.step  # this invocation's first step (its rate gives time_left)
@@ -237,19 +237,20 @@ class Runner:
     # ---- the loop ----------------------------------------------------------------------------------
     def run(self, progress: Progress | None = None, task=None) -> dict:
         sim, st = self.sim, self.state
-        if sim.step == 0 and st["chunks"] == 0:
-            self._observe(initial=True)
-        self._thermo(progress, header=True)
-        with self._clocked("measurements"):
-            # the profile kernels (q6 among them) at the start, where a first run's compile log shows them,
-            # not at the steady verdict, where their compile froze the display for 10-20 s
-            self._profile(Snapshot.from_simulation(sim))
-        idle = self._idle_cores_if_too_few()
         # signal handlers belong to the main thread; a case thread of an ensemble run (sweep.case.ensemble_main)
-        # is stopped through request_stop by the main thread's handler instead
+        # is stopped through request_stop by the main thread's handler instead.  Installed before the start's
+        # kernel compiles, so that a SIGTERM there stops the run at its first chunk with a checkpoint
         main = threading.current_thread() is threading.main_thread()
         old = {s: signal.signal(s, self._on_signal) for s in (signal.SIGINT, signal.SIGTERM)} if main else {}
         try:
+            if sim.step == 0 and st["chunks"] == 0:
+                self._observe(initial=True)
+            self._thermo(progress, header=True)
+            with self._clocked("measurements"):
+                # the profile kernels (q6 among them) at the start, where a first run's compile log shows them,
+                # not at the steady verdict, where their compile froze the display for 10-20 s
+                self._profile(Snapshot.from_simulation(sim))
+            idle = self._idle_cores_if_too_few()
             while not st["finished"]:
                 n = min(self.chunk, self.max_steps - sim.step)
                 if n <= 0:

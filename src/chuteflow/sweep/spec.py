@@ -46,6 +46,10 @@ def case_hash(cfg: Config) -> str:
     """Short hash (12 hex digits) of the effective config (fields of :data:`LATER_FIELDS` that hold their
     defaults left out)."""
     dump = cfg.model_dump(mode="json")
+    # base.friction defaults to contact.friction (it had a default of its own, 0.4): hashed as the value it
+    # takes, so the keys of cases that set it, or ran at mu = 0.4 with it unset, are those issued before
+    if dump["base"].get("friction") is None:
+        dump["base"]["friction"] = dump["contact"]["friction"]
     for section, fields in LATER_FIELDS.items():
         for name, default in fields.items():
             if dump[section].get(name) == default:

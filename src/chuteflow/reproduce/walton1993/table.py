@@ -94,7 +94,7 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
 
         tan = math.tan(math.radians(cfg.chute.angle))
         row.update(N=cfg.particles.per_area, e=cfg.contact.restitution, mu=cfg.contact.friction,
-                   mu_base=cfg.base.friction, angle=cfg.chute.angle, k_factor=res.pair.k_load / DEFAULT_K_LOAD,
+                   mu_base=res.base.friction, angle=cfg.chute.angle, k_factor=res.pair.k_load / DEFAULT_K_LOAD,
                    v0=cfg.init.mean_velocity, seed=cfg.init.seed, cell=res.length / d,
                    designated=settings is None or settings.name != "full"
                    or abs(cfg.init.mean_velocity - start_velocity(cfg.particles.per_area)) < 1e-6,
