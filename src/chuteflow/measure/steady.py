@@ -613,17 +613,3 @@ class RegimeDetector:
         possible = self.expected_acceleration() is None
         st.update(moving=moving, possible=possible, verdict=bool(passed and moving and possible))
         return st
-
-    def first_steady(self, times, mean_velocity, kinetic_energy, n_particles: int,
-                     layers: dict[str, np.ndarray] | None = None) -> tuple[float, float] | None:
-        """(steady_from, detected_at) of the first sample at which the series would be judged steady
-        (post-processing of a whole series; a run calls ``compute`` as samples arrive), or None."""
-        t = np.asarray(times, dtype=float)
-        for end in range(self.min_samples, t.size + 1):
-            if t[end - 1] - t[0] < self.window * (1 - 1e-12):
-                continue
-            lay = None if layers is None else {n: np.asarray(a)[:end] for n, a in layers.items()}
-            self.compute(t[:end], mean_velocity[:end], kinetic_energy[:end], n_particles, lay)
-            if self.regime == "steady":
-                return self.steady_from, self.detected_at
-        return None
