@@ -253,3 +253,14 @@ def test_the_base_takes_the_contact_friction_unless_it_sets_its_own():
     assert both.pair.friction == both.base.friction == 0.5
     own = Config.from_dict({"contact": {"friction": 0.5}, "base": {"friction": 0.3}}).resolved()
     assert (own.pair.friction, own.base.friction) == (0.5, 0.3)
+
+
+def test_a_duration_becomes_steps_in_one_place():
+    """Resolved.steps: run.steps when given, else run.duration / dt to the nearest step (step_count), which the
+    runner's and the resource checks' step counts are."""
+    from chuteflow.config import step_count
+
+    p = Config.from_dict({"run": {"duration": 0.5}}).resolved()
+    assert p.steps == step_count(0.5, p.dt) == round(0.5 / p.dt)
+    assert Config.from_dict({"run": {"steps": 1234}}).resolved().steps == 1234
+    assert step_count(2.5e-6 * 3.6, 2.5e-6) == 4  # the nearest, not the floor

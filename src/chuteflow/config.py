@@ -923,6 +923,8 @@ class Resolved:
     #: per-sphere skins (neighbors.adaptive) and the smallest a sphere gets (m; = skin without adaptive)
     adaptive: bool = False
     skin_min: float = 0.0
+    #: the longest the run may go, in steps: run.steps, else run.duration in steps (:func:`step_count`)
+    steps: int = 0
 
     @property
     def periodic(self) -> tuple[bool, bool, bool]:
@@ -1088,7 +1090,14 @@ def resolve(cfg: Config) -> Resolved:
         contact_time=tc, dt=dt, base_diameter=bd, impact_speed=speed, walls=walls, period_y=period_y,
         material_names=mats.names, rows=mats.rows, mix=mats.mix, material_of_size=mats.of_size,
         densities=mats.densities,
+        steps=cfg.run.steps if cfg.run.steps is not None else step_count(cfg.run.duration or 0.0, dt),
     )
+
+
+def step_count(duration: float, dt: float) -> int:
+    """A duration (s) in steps of dt (s): the nearest whole number.  The one conversion of a time into steps
+    (``Resolved.steps``, ``Simulation.run``, the runner's averaging)."""
+    return int(round(duration / dt))
 
 
 #: the sampling intervals (s) of [output]: none may be shorter than a time step

@@ -61,7 +61,7 @@ def check_simulation(cfg: Config) -> None:
 def check_run(cfg: Config) -> None:
     """Refuse a run whose profiles do not fit in memory or that could not finish within MAX_DAYS."""
     res = cfg.resolved()
-    steps = cfg.run.steps if cfg.run.steps is not None else int(round(cfg.run.duration / res.dt))
+    steps = res.steps
     days = res.count * steps / FAST_RATE / 86400.0
     if days > MAX_DAYS:
         what = f"run.steps = {cfg.run.steps}" if cfg.run.steps is not None else \

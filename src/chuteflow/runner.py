@@ -30,7 +30,7 @@ from rich.progress import BarColumn, Progress, TextColumn
 
 from . import __version__, resources, rundir, sizes, tilt
 from ._kernel_cache import compile_log
-from .config import Config
+from .config import Config, step_count
 from .errors import ChuteflowError
 from .io import checkpoint
 from .io.atomic import append_text, write_text
@@ -203,8 +203,8 @@ class Runner:
             max(1, int(round(o.snapshot_interval / (self.chunk * dt))))
         self.checkpoint_every = None if o.checkpoint_interval is None else \
             max(1, int(round(o.checkpoint_interval / (self.chunk * dt))))
-        self.max_steps = cfg.run.steps if cfg.run.steps is not None else int(round(cfg.run.duration / dt))
-        self.averaging_steps = int(round(cfg.run.averaging / dt))
+        self.max_steps = cfg.run.steps if cfg.run.steps is not None else step_count(cfg.run.duration, dt)
+        self.averaging_steps = step_count(cfg.run.averaging, dt)
         self.writer = SnapshotWriter(out, p.length, p.width, dump=o.dump, vtu=o.vtu, periodic_y=p.periodic[1])
         if state is None:
             mobile = ~sim.frozen

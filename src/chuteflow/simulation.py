@@ -13,7 +13,7 @@ import numba
 import numpy as np
 
 from . import initial, integrate, neighbors, resources, sizes, skin, walls
-from .config import DT_SAFE_FRACTION, Config, Resolved, contact_duration
+from .config import DT_SAFE_FRACTION, Config, Resolved, contact_duration, step_count
 from .contact.registry import ContactModel, get_model
 from .engine import engine
 from .errors import ChuteflowError
@@ -449,7 +449,7 @@ class Simulation:
                 raise ChuteflowError("run: give duration (s) or steps")
             if not (duration >= 0 and math.isfinite(duration)):
                 raise ChuteflowError(f"run.duration = {duration!r}: must be a finite time >= 0 s")
-            steps = int(round(duration / self.dt))
+            steps = step_count(duration, self.dt)
         if steps < 0:
             raise ChuteflowError(f"run.steps = {steps}: must be >= 0")
         chunk = interval if interval else max(1, steps)

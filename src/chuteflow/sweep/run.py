@@ -47,8 +47,7 @@ def available_cores() -> int:
 def estimate_seconds(cfg: Config, rate: float = RATE_PER_CORE) -> float:
     """Upper bound of a case's run time on one core (s): spheres x steps at ``rate`` particle-steps/s."""
     p = cfg.resolved()
-    steps = cfg.run.steps if cfg.run.steps is not None else (cfg.run.duration or 0.0) / p.dt
-    return p.count * steps / rate + 5.0
+    return p.count * p.steps / rate + 5.0
 
 
 def measured_rate(out: str | os.PathLike) -> float | None:
