@@ -18,7 +18,9 @@ def test_example_config_is_valid(path):
 
 def test_base_case_example_is_the_default():
     base = Config.from_toml(Path(__file__).parent.parent / "examples" / "base_case.toml")
-    assert base.resolved() == Config().resolved()
+    # the default case but for how long it runs (Resolved.steps)
+    assert base.resolved() == Config.from_dict({"run": base.run.model_dump()}).resolved()
+    assert base.resolved().steps != Config().resolved().steps
 
 
 SWEEPS = sorted((Path(__file__).parent.parent / "examples" / "sweeps").glob("*.toml"))
