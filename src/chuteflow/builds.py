@@ -35,13 +35,17 @@ def variant(kernel, name: str, options: dict | None = None, **globals_):
     return njit(cache=True, **opts)(copy)
 
 
+def build(kernel, name: str, options: dict | None = None, **globals_):
+    """:func:`variant`, made once per name in a process (a name is one build: numba's disk cache keys it so)."""
+    if name not in _BUILT:
+        _BUILT[name] = variant(kernel, name, options, **globals_)
+    return _BUILT[name]
+
+
 def threaded(kernel):
     """A parallel kernel as a run on numba's current thread count uses it: itself on more than one thread,
     else its serial build (no parfor: compiled in a fraction of the time and memory; the same results, its
     iterations being independent)."""
     if numba.get_num_threads() > 1:
         return kernel
-    name = f"{kernel.py_func.__qualname__}__serial"
-    if name not in _BUILT:
-        _BUILT[name] = variant(kernel, name, {"parallel": False})
-    return _BUILT[name]
+    return build(kernel, f"{kernel.py_func.__qualname__}__serial", {"parallel": False})

@@ -30,13 +30,13 @@ import numpy as np
 from numba import njit
 
 from . import forces
-from .builds import variant
+from .builds import build, variant
 from .contact.registry import ContactModel
 from .forces import contact, gather, pair_forces, stored_energy
 from .integrate import kick_drift, turn_mode
 from .skin import skin_check
 
-#: the builds made so far, by block kernel, and the bound ones by ("bound", law ids)
+#: the step loops made so far, by (block kernel, parallel, side walls), and the bound ones by ("bound", law ids, ...)
 _VARIANTS: dict[tuple, SimpleNamespace] = {}
 
 
@@ -56,24 +56,14 @@ def kernels(ids: tuple, parallel: bool = True, side_walls: bool = True) -> Simpl
     if key in _VARIANTS:
         return _VARIANTS[key]
     law = {forces.BLOCK_LINEAR: "linear", forces.BLOCK_WALTON: "walton", forces.BLOCK_ANY: "any"}[block]
-    pf = _pair_forces(block, law)
+    pf = build(forces.pair_forces, f"pair_forces__{law}", BLOCK=block)  # its parallel loop on any thread count
     ga = _gather(parallel, side_walls)
-    kd = kick_drift if parallel else _serial_kick_drift()
+    kd = kick_drift if parallel else build(kick_drift, "kick_drift__serial", _SERIAL)
     name = law + ("" if parallel else "__serial") + ("" if side_walls else "__plane")
-    opts = None
-    v = SimpleNamespace(
-        run_steps=variant(run_steps, f"run_steps__{name}", opts, pair_forces=pf, gather=ga, kick_drift=kd),
-        compute_forces=variant(compute_forces, f"compute_forces__{name}", opts, pair_forces=pf, gather=ga))
+    v = SimpleNamespace(run_steps=variant(run_steps, f"run_steps__{name}", pair_forces=pf, gather=ga, kick_drift=kd),
+                        compute_forces=variant(compute_forces, f"compute_forces__{name}", pair_forces=pf, gather=ga))
     _VARIANTS[key] = v
     return v
-
-
-def _pair_forces(block: int, law: str):
-    """``forces.pair_forces`` for the block kernel ``block``: the parallel loop over blocks on any thread count."""
-    key = ("pair_forces", block)
-    if key not in _VARIANTS:
-        _VARIANTS[key] = variant(forces.pair_forces, f"pair_forces__{law}", BLOCK=block)
-    return _VARIANTS[key]
 
 
 def _gather(parallel: bool, side_walls: bool):
@@ -81,17 +71,8 @@ def _gather(parallel: bool, side_walls: bool):
     set (its law ids are arguments)."""
     if parallel and side_walls:
         return gather
-    key = ("gather", parallel, side_walls)
-    if key not in _VARIANTS:
-        name = "gather" + ("" if parallel else "__serial") + ("" if side_walls else "__plane")
-        _VARIANTS[key] = variant(gather, name, None if parallel else _SERIAL, SIDE_WALLS=side_walls)
-    return _VARIANTS[key]
-
-
-def _serial_kick_drift():
-    if ("kick_drift",) not in _VARIANTS:
-        _VARIANTS[("kick_drift",)] = variant(kick_drift, "kick_drift__serial", _SERIAL)
-    return _VARIANTS[("kick_drift",)]
+    name = "gather" + ("" if parallel else "__serial") + ("" if side_walls else "__plane")
+    return build(gather, name, None if parallel else _SERIAL, SIDE_WALLS=side_walls)
 
 
 def engine(model: ContactModel, parallel: bool = True, side_walls: bool = True) -> SimpleNamespace:

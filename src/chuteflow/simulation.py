@@ -332,17 +332,16 @@ class Simulation:
         those of an empty contact table (``neighbors.from_table``, the constructor a restore uses, so a
         mismatch would show as a second compiled signature: tested)."""
         empty = np.empty(0, dtype=np.int32)
-        self.pairs, self.plan = neighbors.from_table(self.pos.shape[0], empty, empty,
-                                                     np.zeros((0, self.model.history)))
-        state = self._kernel_state()
-        self.pairs = self.plan = None
+        state = self._kernel_state(*neighbors.from_table(self.pos.shape[0], empty, empty,
+                                                          np.zeros((0, self.model.history))))
         kernel = self._eng.compute_forces
         args = (*kernel.args, *state, self.dt, 0.0, True, 0)
         kernel.func.compile(tuple(numba.typeof(a) for a in args))
 
     def _engine(self, threads: int) -> SimpleNamespace:
-        """The compiled kernels of this run (:func:`chuteflow.engine.engine`): its law set's, serial on one thread
-        (a third of the parallel build's compile memory), without the side walls' code when it has none."""
+        """The compiled kernels of this run (:func:`chuteflow.engine.engine`): its law set's, on one thread with
+        the serial loops over spheres (a fraction of the parallel build's compile time and memory), without the
+        side walls' code when it has none."""
         return engine(self.model, parallel=threads > 1, side_walls=self.walls.count > 1)
 
     @classmethod
@@ -417,10 +416,12 @@ class Simulation:
             i, j = int(pl.pair_i[p]), int(pl.pair_j[p])
             raise ChuteflowError(f"positions[{i}] and positions[{j}] overlap: spheres must not overlap at the start")
 
-    def _kernel_state(self) -> tuple[Spheres, Table, Plan, Walls, Parameters]:
+    def _kernel_state(self, pairs: neighbors.ContactTable | None = None, plan: neighbors.SummationPlan | None = None
+                      ) -> tuple[Spheres, Table, Plan, Walls, Parameters]:
         """The kernels' view of this simulation's arrays (:mod:`chuteflow.state`; built per call, since a
-        rebuild or a re-ordering replaces the arrays)."""
-        p, pl, sp = self.params, self.pairs, self.plan
+        rebuild or a re-ordering replaces the arrays), with its contact table and plan unless others are given."""
+        p = self.params
+        pl, sp = (self.pairs, self.plan) if pairs is None else (pairs, plan)
         sph = Spheres(self.pos, self.vel, self.omg, self.quat, self.radius, self.mass, self.reciprocal, self.frozen,
                       self.species, self.force, self.torque, self.energy, self.x_ref)
         tab = Table(pl.row_start, pl.pair_i, pl.pair_j, pl.history, pl.touch, pl.pair_force)
