@@ -493,10 +493,9 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                                   (0.0, 0.0, -1.0), a, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist, wforce,
                                   (fx, fy, fz, tx, ty, tz, dn, dtan))
             if SIDE_WALLS:  # (a global: False in builds for runs without side walls, which prune the call)
-                # a as the parfor's index type (typed as int64 first, side_walls would compile twice)
                 if nw > 1:
                     totals = side_walls(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, mix, waxis, wside, wat, wnormal,
-                                        wcolumn, np.uint64(a), spc, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist,
+                                        wcolumn, a, spc, pos, vel, omg, mass, ra, dt, dt_disp, kick, whist,
                                         wforce, totals)
             fx, fy, fz, tx, ty, tz, dn, dtan = totals
             energy[a, 1] += dn
@@ -515,7 +514,7 @@ def gather(nlaw, tlaw, tcol, nhist, rlaw, sph, plan, wal, prm, dt, dt_disp, kick
                 torque[a, 2] = tz
                 d2 = 0.0
         if skin_scale is not None:  # per-sphere skins (None: one for all, this branch compiled away)
-            d2 *= skin_scale[np.uint64(a)]
+            d2 *= skin_scale[a]
         dmax = max(dmax, d2)
     return dmax
 

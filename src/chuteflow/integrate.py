@@ -156,7 +156,7 @@ def kick_drift(pos, vel, omg, force, torque, mass, reciprocal, frozen, gx, gy, g
                                                    reciprocal[a, 1], gx, gy, gz, dt)
             d2 = store_advanced(a, vx, vy, vz, wx, wy, wz, work, pos, vel, omg, dt, x_ref, ux, uy, uz, energy)
         if skin_scale is not None:  # per-sphere skins (None: one for all, this branch compiled away)
-            d2 *= skin_scale[np.uint64(a)]
+            d2 *= skin_scale[a]
         dmax = max(dmax, d2)
     return dmax
 
