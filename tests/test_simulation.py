@@ -217,10 +217,16 @@ def test_chunking_of_a_run_does_not_change_it():
 def test_the_forces_pass_compiled_before_the_first_list_is_the_one_the_run_uses():
     """Simulation._compile_forces types an empty contact table: the run's real tables (built, rebuilt) must
     have the same types, or the forces pass would compile a second time."""
+    # the types themselves (the dispatchers are the process's: other tests compile other signatures)
+    from chuteflow import neighbors
+
     sim = _chute_run(1, steps=400)
     assert sim.rebuilds > 2
-    assert len(sim._eng.compute_forces.func.signatures) == 1
-    assert len(sim._eng.run_steps.func.signatures) == 1
+    empty = np.empty(0, dtype=np.int32)
+    ahead = sim._kernel_state(*neighbors.from_table(sim.pos.shape[0], empty, empty, np.zeros((0, sim.model.history))))
+    assert [numba.typeof(a) for a in ahead] == [numba.typeof(a) for a in sim._kernel_state()]
+    sig = tuple(numba.typeof(a) for a in (*sim._eng.compute_forces.args, *ahead, sim.dt, 0.0, True, 0))
+    assert sig in sim._eng.compute_forces.func.signatures
 
 
 def test_a_run_without_side_walls_runs_the_build_without_their_code():
