@@ -13,6 +13,9 @@ transfers), then ``--steps`` steps are timed in one chunk, rebuilds included (on
 run by the CPU engine from the same start for ``--agree-steps`` steps, and the largest difference of positions
 and velocities over their scale is printed (the engines sum in different orders: round-off, ~1e-13 in ``tests/gpu``).
 
+``--cpu-steps K``: the CPU engine (every numba thread of the machine) timed for K steps on the largest bed,
+and the GPU engine's rate over it: the same bed, machine and day.
+
 Ensemble mode (``--ensemble-steps``, default 200; 0 skips it): the cases of the full Walton study
 (``reproduce/walton1993``, 37 cases of 124-4,000 spheres, their own angles, materials and time steps) built from
 their starts and stepped together as one :class:`chuteflow.gpu.ensemble.Ensemble`; prints the ensemble's
@@ -84,6 +87,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--agree-steps", type=int, default=100)
     ap.add_argument("--ensemble-steps", type=int, default=200)
     ap.add_argument("--ensemble-cases", type=int, default=None)
+    ap.add_argument("--cpu-steps", type=int, default=0,
+                    help="also time the CPU engine (all numba threads) on the largest bed for this many steps")
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args(argv)
 
@@ -112,6 +117,22 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         print(f"N = {count:>9,}: {rate:.3g} particle-steps/s ({wall:.2f} s for {args.steps} steps, "
               f"{row['rebuilds']} rebuilds on the device; built in {built:.1f} s)", flush=True)
+    cpu = None
+    if args.cpu_steps > 0:  # the CPU engine on the same machine, the same bed and the same day: the ratio
+        import numba
+
+        sim = simulation(bed_of(max(args.sizes)), "cpu")
+        sim.run(steps=min(args.warm, 5))
+        t0 = time.perf_counter()
+        sim.run(steps=args.cpu_steps)
+        wall = time.perf_counter() - t0
+        cpu = dict(spheres=sim.pos.shape[0], steps=args.cpu_steps, wall_s=wall, threads=numba.get_num_threads(),
+                   rate=sim.pos.shape[0] * args.cpu_steps / wall)
+        gpu_rate = max(rows, key=lambda r: r["spheres"])["rate"]
+        print(f"CPU engine, N = {cpu['spheres']:,} on {cpu['threads']} numba threads: {cpu['rate']:.3g} "
+              f"particle-steps/s ({wall:.2f} s for {args.cpu_steps} steps); the GPU engine "
+              f"{gpu_rate / cpu['rate']:.3g}x",
+              flush=True)
     agreement = None
     if args.agree_steps > 0:
         import numpy as np
@@ -126,7 +147,8 @@ def main(argv: list[str] | None = None) -> int:
               "difference / scale: " + ", ".join(f"{k} {v:.1e}" for k, v in agreement.items()))
     ens = ensemble(args.ensemble_steps, args.warm, args.ensemble_cases) if args.ensemble_steps > 0 else None
     if args.json:
-        args.json.write_text(json.dumps(dict(device=device, sizes=rows, agreement=agreement, ensemble=ens), indent=1))
+        args.json.write_text(json.dumps(dict(device=device, sizes=rows, cpu=cpu, agreement=agreement, ensemble=ens),
+                                        indent=1))
     return 0
 
 
