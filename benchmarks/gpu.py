@@ -101,6 +101,13 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(f"GPU engine on {device}; linear model, chute bench bed")
     rows = []
+    cpu = agreement = ens = None
+
+    def save() -> None:  # after every part: a part cut off by a time limit leaves the ones before it
+        if args.json:
+            args.json.write_text(json.dumps(dict(device=device, sizes=rows, cpu=cpu, agreement=agreement,
+                                                 ensemble=ens), indent=1))
+
     for n in args.sizes:
         bed = bed_of(n)
         t0 = time.perf_counter()
@@ -115,9 +122,9 @@ def main(argv: list[str] | None = None) -> int:
         row = dict(spheres=count, steps=args.steps, wall_s=wall, rate=rate, rebuilds=sim.rebuilds - r0,
                    build_s=built)
         rows.append(row)
+        save()
         print(f"N = {count:>9,}: {rate:.3g} particle-steps/s ({wall:.2f} s for {args.steps} steps, "
               f"{row['rebuilds']} rebuilds on the device; built in {built:.1f} s)", flush=True)
-    cpu = None
     if args.cpu_steps > 0:  # the CPU engine on the same machine, the same bed and the same day: the ratio
         import numba
 
@@ -133,7 +140,7 @@ def main(argv: list[str] | None = None) -> int:
               f"particle-steps/s ({wall:.2f} s for {args.cpu_steps} steps); the GPU engine "
               f"{gpu_rate / cpu['rate']:.3g}x",
               flush=True)
-    agreement = None
+        save()
     if args.agree_steps > 0:
         import numpy as np
 
@@ -145,10 +152,9 @@ def main(argv: list[str] | None = None) -> int:
                      for name in ("pos", "vel", "omg")}
         print(f"agreement with the CPU engine after {args.agree_steps} steps (N = {a.pos.shape[0]:,}), largest "
               "difference / scale: " + ", ".join(f"{k} {v:.1e}" for k, v in agreement.items()))
+        save()
     ens = ensemble(args.ensemble_steps, args.warm, args.ensemble_cases) if args.ensemble_steps > 0 else None
-    if args.json:
-        args.json.write_text(json.dumps(dict(device=device, sizes=rows, cpu=cpu, agreement=agreement, ensemble=ens),
-                                        indent=1))
+    save()
     return 0
 
 

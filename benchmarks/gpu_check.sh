@@ -32,7 +32,7 @@ export PYTHONPATH="$PWD/src:$SITE${PYTHONPATH:+:$PYTHONPATH}"
 export NUMBA_CACHE_DIR=${NUMBA_CACHE_DIR:-/tmp/chuteflow-numba-cache} PYTHONUNBUFFERED=1
 export PIP_NO_INDEX=1  # nothing below may reach for a network
 
-timeout 40 python3 benchmarks/gpu_preflight.py --json "$OUT/versions.json" > /dev/null
+timeout 30 python3 benchmarks/gpu_preflight.py --json "$OUT/versions.json"
 rc=$?; say "preflight: rc $rc"
 [ $rc -eq 0 ] || { say "the check stops: benchmarks/gpu_preflight.py names what is missing (above)"; exit 4; }
 
@@ -41,7 +41,7 @@ if [ "${SMOKE:-0}" = 1 ]; then
   T_FIRST=900; T_AGREE=600; T_BITS=600; T_BENCH=900
 else
   AGREE="300 25"; SIZES=1e5,1e6; STEPS="--steps 200 --ensemble-steps 200 --cpu-steps 20"
-  T_FIRST=120; T_AGREE=60; T_BITS=40; T_BENCH=180  # with the preflight's 40: 480 s at most
+  T_FIRST=150; T_AGREE=50; T_BITS=35; T_BENCH=180  # with the preflight's 30: 480 s at most
 fi
 limit=$T_FIRST  # the first also compiles the CPU and the GPU engines (their cache: /tmp)
 for case in walton linear-rolling-walls; do

@@ -153,13 +153,23 @@ def main(argv: list[str] | None = None) -> int:
                             "--format=csv,noheader"], capture_output=True, text=True, timeout=30)
         report["nvidia-smi"] = q.stdout.strip() or q.stderr.strip()
     report["problems"] = problems
-    print(json.dumps(report, indent=1))
     if args.json:
         args.json.write_text(json.dumps(report, indent=1))
+    else:
+        print(json.dumps(report, indent=1))
+    pk, cu = report["packages"], report.get("cuda", {})
+    print(f"gpu_preflight: Python {report['python']}, numpy {pk.get('numpy')}, numba {pk.get('numba')}, "
+          f"numba-cuda {pk.get('numba-cuda')}, cuda-bindings {pk.get('cuda-bindings')}; numba.cuda from "
+          f"{cu.get('numba.cuda from')}; chuteflow from {report.get('chuteflow from')}")
+    print(f"gpu_preflight: device {cu.get('device')}" + "".join(
+        f", {k} {cu[k]}" for k in ("compute_capability", "driver (CUDA API)", "runtime", "nvvm") if k in cu)
+        + (f"; nvidia-smi: {report['nvidia-smi']}" if "nvidia-smi" in report else "")
+        + f"; probe kernel {cu.get('kernel')}")
+    sys.stdout.flush()
     for p in problems:
-        print(f"gpu_preflight: {p}", file=sys.stderr)
+        print(f"gpu_preflight: {p}", file=sys.stderr, flush=True)
     print(f"gpu_preflight: {'ready' if not problems else f'{len(problems)} problem(s): the check stops here'}",
-          file=sys.stderr)
+          flush=True)
     return 1 if problems else 0
 
 
