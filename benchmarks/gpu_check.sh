@@ -31,6 +31,12 @@ fi
 export PYTHONPATH="$PWD/src:$SITE${PYTHONPATH:+:$PYTHONPATH}"
 export NUMBA_CACHE_DIR=${NUMBA_CACHE_DIR:-/tmp/chuteflow-numba-cache} PYTHONUNBUFFERED=1
 export PIP_NO_INDEX=1  # nothing below may reach for a network
+# numba-cuda finds NVVM and libdevice in conda, NVIDIA's wheels, CUDA_HOME / CUDA_PATH or /usr/local/cuda: a
+# toolkit elsewhere is named by the nvcc on the PATH
+if [ -z "${CUDA_HOME:-}${CUDA_PATH:-}" ] && command -v nvcc > /dev/null && [ ! -d /usr/local/cuda ]; then
+  export CUDA_HOME="$(dirname "$(dirname "$(readlink -f "$(command -v nvcc)")")")"
+  say "CUDA_HOME=$CUDA_HOME (from nvcc)"
+fi
 
 timeout 30 python3 benchmarks/gpu_preflight.py --json "$OUT/versions.json"
 rc=$?; say "preflight: rc $rc"
