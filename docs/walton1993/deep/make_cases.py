@@ -15,6 +15,12 @@ about four diffusion times plus the relaxation seen in the earlier long runs (10
 30 s at 10, 60 s at 20 (stiffer spheres too: the diffusion time does not depend on the stiffness) and the
 issue's ceiling of 150 s at 40 per d^2.
 
+Caps raised after the first runs (``verdicts.md``): at 10 per d^2 both 30 s records settled in ~3 s yet end
+undecided, the velocity's integrated correlation time not resolved (>= 0.78 s: the estimator needs a window
+of ~35 tau_int): 90 s.  N20-K10-fast was declared steady at 54.8 s of its 60 s, its 2 s average and the
+confirmation after it beyond the record: 70 s (``EXTENDED``).  A raised cap continues the run from its
+checkpoint (``run_study.sh``: ``chuteflow resume --set run.duration=CAP``), bit for bit the longer run.
+
 ``python docs/walton1993/deep/make_cases.py`` rewrites the configs; ``run_study.sh`` runs them.
 """
 
@@ -28,7 +34,9 @@ from chuteflow.reproduce.walton1993.study import FULL, study_case, study_spec
 
 HERE = Path(__file__).resolve().parent
 SNAPSHOT_INTERVAL = 0.25  # s
-CAP = {10.0: 30.0, 20.0: 60.0, 40.0: 150.0}  # s, by spheres per d^2
+CAP = {10.0: 90.0, 20.0: 60.0, 40.0: 150.0}  # s, by spheres per d^2
+#: runs whose cap is their own (s): see the docstring
+EXTENDED = {"N20-K10-fast": 70.0}
 
 #: (name, spheres per d^2, K1 multiple, start: None = the study's 1.25 x expected speed, or m/s, spread),
 #: in the order they run: the 20 per d^2 pair first (claims 6, 9, 13), then 10 per d^2 (12, 13), the stiffer
@@ -48,11 +56,11 @@ RUNS = (
 )
 
 
-def config(n: float, k: float, start: float | None, spread: float) -> Config:
-    """The full study's case of ``n`` spheres per d^2 and K1 x ``k``, run to its depth's cap."""
+def config(n: float, k: float, start: float | None, spread: float, cap: float | None = None) -> Config:
+    """The full study's case of ``n`` spheres per d^2 and K1 x ``k``, run to ``cap`` (s; default its depth's)."""
     spec = study_spec(FULL)
     data = {sec: dict(v) for sec, v in spec.base.items()}
-    _, over = study_case(FULL, n, k=k, start=start, duration=CAP[n])
+    _, over = study_case(FULL, n, k=k, start=start, duration=cap or CAP[n])
     over.update({"run.stop_early": False, "output.snapshot_interval": SNAPSHOT_INTERVAL, "output.dump": True})
     if spread:
         over.update({"particles.distribution": "uniform", "particles.spread": spread})
@@ -68,7 +76,7 @@ def main() -> int:
     for name, n, k, start, spread in RUNS:
         d = HERE / "cases" / name
         d.mkdir(parents=True, exist_ok=True)
-        cfg = config(n, k, start, spread)
+        cfg = config(n, k, start, spread, EXTENDED.get(name))
         (d / "config.toml").write_text(cfg.to_toml())
         p = cfg.resolved()
         steps = cfg.run.duration / p.dt

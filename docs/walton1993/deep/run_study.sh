@@ -15,15 +15,19 @@ mkdir -p "$STUDY"
 CASES=${CASES:-$(python -c "import sys; sys.path.insert(0, '$HERE'); import make_cases as m; print(' '.join(r[0] for r in m.RUNS))")}
 for name in $CASES; do
   dir="$STUDY/$name"
-  if [ -f "$dir/summary.json" ] && python - "$dir/summary.json" <<'PY'
-import json, sys
-s = json.load(open(sys.argv[1]))
-sys.exit(0 if s.get("stop_reason") == "duration" else 1)
+  cap=$(python -c "import sys, tomllib; print(tomllib.load(open(sys.argv[1], 'rb'))['run']['duration'])" \
+        "$HERE/cases/$name/config.toml")
+  # done: ran to its duration, and that duration is the case's cap (a raised cap continues the run)
+  if [ -f "$dir/summary.json" ] && python - "$dir" "$cap" <<'PY'
+import json, sys, tomllib
+s = json.load(open(f"{sys.argv[1]}/summary.json"))
+ran = tomllib.load(open(f"{sys.argv[1]}/config.toml", "rb"))["run"]["duration"]
+sys.exit(0 if s.get("stop_reason") == "duration" and ran >= float(sys.argv[2]) else 1)
 PY
   then echo "$(date -Is) $name: done"; continue; fi
   if [ -f "$dir/checkpoint.h5" ]; then
-    echo "$(date -Is) $name: resume"
-    python -m chuteflow resume "$dir" --quiet >> "$STUDY/$name.console" 2>&1
+    echo "$(date -Is) $name: resume to $cap s"
+    python -m chuteflow resume "$dir" --set "run.duration=$cap" --quiet >> "$STUDY/$name.console" 2>&1
   else
     echo "$(date -Is) $name: start"
     python -m chuteflow run "$HERE/cases/$name/config.toml" --out "$dir" --overwrite --quiet >> "$STUDY/$name.console" 2>&1
