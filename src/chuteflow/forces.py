@@ -25,7 +25,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .contact import linear, walton, walton_braun
+from .contact import linear, rows, walton, walton_braun
 from .contact.dispatch import (
     ROLLING_NONE,
     contact,
@@ -225,7 +225,7 @@ def _distance_pass(tlaw, rlaw, tcol, nhist, pos, rad, frozen, spc, pair_i, pair_
             sp = mix[spc[i], spc[j]] if several else (1 if (fi or fj) else 0)
             e = tangential_energy(tlaw, pt[sp], hist, p, tcol)
             if rlaw != ROLLING_NONE:
-                e += rolling_energy(rlaw, pt[sp, 4], hist, p, nhist - 3)
+                e += rolling_energy(rlaw, pt[sp], hist, p, nhist - 3)
             if fi:
                 acc[np.uint64(pair_dest[p]), 7] += e
             elif fj:
@@ -300,9 +300,8 @@ def _pair_block(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, plan, prm, dt, dt_disp,
             share_i = 0.5
             share_j = 0.5
         fx, fy, fz, cx, cy, cz, dn, dtan = contact(
-            nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
-            (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3]), rs - r, kx, ky, kz, vrx, vry, vrz, m_eff, ri, rj,
-            dt, dt_disp, hist, p)
+            nlaw, tlaw, tcol, rows.normal(pn, s), rows.tangential(pt, s), rs - r, kx, ky, kz, vrx, vry, vrz,
+            m_eff, ri, rj, dt, dt_disp, hist, p)
         if rlaw != ROLLING_NONE:
             # rolling torques M on i, -M on j (contact.rolling); the accumulators hold torques divided
             # by each sphere's radius (the gather multiplies them back)
@@ -337,7 +336,7 @@ def release(tlaw, rlaw, tcol, nhist, pt, row, hist, a, dtan):
         if (hist[a, tcol] != 0.0) | (hist[a, tcol + 1] != 0.0) | (hist[a, tcol + 2] != 0.0):
             dtan += tangential_energy(tlaw, pt[row], hist, a, tcol)
         if rlaw != ROLLING_NONE:
-            dtan += rolling_energy(rlaw, pt[row, 4], hist, a, nhist - 3)
+            dtan += rolling_energy(rlaw, pt[row], hist, a, nhist - 3)
         for c in range(nhist):
             hist[a, c] = 0.0
     return dtan
@@ -357,8 +356,8 @@ def wall_contact(nlaw, tlaw, tcol, nhist, rlaw, pn, pt, b, w, ax, sd, at, k, a, 
     overlap = (sd * pos[a, ax] + ra) - sd * at
     h = np.uint64(w * pos.shape[0] + a)
     if overlap > 0.0:
-        pn1 = (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3])
-        pt1 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
+        pn1 = rows.normal(pn, b)
+        pt1 = rows.tangential_rolling(pt, b)
         vrx, vry, vrz = wall_velocity(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2], ra, kx, ky,
                                       kz)
         bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, pn1, pt1, overlap, kx, ky, kz, vrx, vry, vrz,
@@ -537,7 +536,7 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, wal, prm):
         if r < rs:
             s = mix[spc[i], spc[j]]
             en += normal_energy(nlaw, pn[s], rs - r, rad[i], rad[j], hist, p)
-            et += tangential_energy(tlaw, pt[s], hist, p, tcol) + rolling_energy(rlaw, pt[s, 4], hist, p, nhist - 3)
+            et += tangential_energy(tlaw, pt[s], hist, p, tcol) + rolling_energy(rlaw, pt[s], hist, p, nhist - 3)
     n = pos.shape[0]
     for w in range(wal.axis.shape[0]):
         sd = wal.side[w]
@@ -547,8 +546,8 @@ def stored_energy(nlaw, tlaw, tcol, nhist, rlaw, sph, tab, wal, prm):
                 b = mix[spc[a], wal.column[w]]
                 h = w * n + a
                 en += normal_energy(nlaw, pn[b], overlap, rad[a], 0.0, wal.hist, h)
-                et += tangential_energy(tlaw, pt[b], wal.hist, h, tcol) + rolling_energy(rlaw, pt[b, 4], wal.hist,
-                                                                                         h, nhist - 3)
+                et += tangential_energy(tlaw, pt[b], wal.hist, h, tcol) + rolling_energy(rlaw, pt[b], wal.hist, h,
+                                                                                         nhist - 3)
     return en, et
 
 
@@ -633,8 +632,10 @@ def _linear_chunk(buf, pn, pt, m_uniform, dt, dt_disp):
     reduced mass, when every sphere has mass ``m_uniform`` (> 0), is m/2 or m (with a frozen sphere); else
     the ``_ME`` column.  One column gathered instead of eight."""
     S = STRIDE
-    kn0, gn0, kt0, mu0, gt0, gk0 = pn[0, 0], pn[0, 1], pt[0, 0], pt[0, 1], pt[0, 2], pt[0, 3]
-    kn1, gn1, kt1, mu1, gt1, gk1 = pn[1, 0], pn[1, 1], pt[1, 0], pt[1, 1], pt[1, 2], pt[1, 3]
+    kn0, gn0 = pn[0, linear.K_N], pn[0, linear.GAMMA_N]
+    kt0, mu0, gt0, gk0 = pt[0, linear.K_T], pt[0, linear.FRICTION], pt[0, linear.GAMMA_T], pt[0, linear.GAMMA_PER_K]
+    kn1, gn1 = pn[1, linear.K_N], pn[1, linear.GAMMA_N]
+    kt1, mu1, gt1, gk1 = pt[1, linear.K_T], pt[1, linear.FRICTION], pt[1, linear.GAMMA_T], pt[1, linear.GAMMA_PER_K]
     half = 0.5 * m_uniform
     for q in range(CHUNK):
         base = buf[_ROW * S + q] != 0.0
@@ -833,8 +834,10 @@ def _walton_chunk(buf, pn, pt, m, dt_disp):
     are row 0 or 1 of ``pn``/``pt`` by the contact's ``_ROW`` (as ``_linear_chunk``).  The arithmetic of
     ``dispatch.contact``'s call of the same functions, value for value."""
     S = STRIDE
-    k10, k20, ls0, k00, mu0, ga0 = pn[0, 0], pn[0, 1], pn[0, 2], pt[0, 0], pt[0, 1], pt[0, 2]
-    k11, k21, ls1, k01, mu1, ga1 = pn[1, 0], pn[1, 1], pn[1, 2], pt[1, 0], pt[1, 1], pt[1, 2]
+    k10, k20, ls0 = pn[0, walton_braun.K_LOAD], pn[0, walton_braun.K_UNLOAD], pn[0, walton_braun.LOSS]
+    k00, mu0, ga0 = pt[0, walton.K0], pt[0, walton.FRICTION], pt[0, walton.GAMMA]
+    k11, k21, ls1 = pn[1, walton_braun.K_LOAD], pn[1, walton_braun.K_UNLOAD], pn[1, walton_braun.LOSS]
+    k01, mu1, ga1 = pt[1, walton.K0], pt[1, walton.FRICTION], pt[1, walton.GAMMA]
     for q in range(CHUNK):
         base = buf[_ROW * S + q] != 0.0
         r, kx, ky, kz, vrx, vry, vrz, vn = _chunk_geometry(buf, q)

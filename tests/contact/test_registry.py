@@ -186,17 +186,18 @@ def test_every_normal_law_declares_its_contact_time(name):
 @pytest.mark.parametrize("name", sorted(registry.NORMAL) + sorted(registry.TANGENTIAL))
 def test_every_law_declares_its_default_damping_and_restitution(name):
     """Each law's defaults live with it: the linear dashpot from the restitution (and gamma_t = gamma_n / 2,
-    as LAMMPS's NULL), none for Walton's laws and Mindlin's (Hertz's damping comes from its own species), and
-    Walton-Braun's restitution sqrt(K1/K2) whatever e asked; the config reads them through the registry."""
+    as LAMMPS's NULL), Hertz's tsuji c from it, none for Walton's laws and Mindlin's, and Walton-Braun's
+    restitution sqrt(K1/K2) whatever e asked; the config reads them through the registry."""
     import math
 
+    from chuteflow.contact.hertz import restitution_damping
     from chuteflow.contact.linear import damping_for_restitution
 
     law = registry.NORMAL.get(name) or registry.TANGENTIAL[name]
     kind = "normal" if name in registry.NORMAL else "tangential"
     if kind == "normal":
         got = law.default_damping(0.7, 100.0, 1e-6)
-        want = damping_for_restitution(0.7, 100.0, 1e-6) if name == "linear" else 0.0
+        want = {"linear": damping_for_restitution(0.7, 100.0, 1e-6), "hertz": restitution_damping(0.7)}.get(name, 0.0)
         assert got == want
         e = law.restitution(0.7, 100.0, 400.0) if law.restitution is not None else 0.7
         assert e == (0.5 if name == "walton-braun" else 0.7)
@@ -207,3 +208,39 @@ def test_every_law_declares_its_default_damping_and_restitution(name):
     w0 = math.sqrt(100.0 / 1e-6)
     wd = math.sqrt(w0**2 - 0.25 * gamma**2)
     assert math.exp(-0.5 * gamma * math.pi / wd) == pytest.approx(0.7, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(registry.NORMAL))
+def test_config_reads_what_a_law_declares_of_its_fields(name):
+    """The config knows a law by its registry entry, never by its name: the fields only some laws read
+    (``config_fields``) refused with the others, which the message names; a law whose stiffnesses follow
+    from the materials (``moduli``) needs a Young's modulus, refuses the fields it does not read (``unused``)
+    in [contact] and in [base], and takes its stiffnesses from ``moduli``; an impact speed only where the
+    contact time depends on it (``speed_dependent``)."""
+    law = registry.NORMAL[name]
+    contact = {"normal": name, **({"tangential": law.partner} if law.partner else {}), **NEEDS.get(name, {})}
+    others = {f for other in registry.NORMAL.values() for f in other.config_fields} - set(law.config_fields)
+    for field in sorted(others):
+        value = {"damping_model": "tsuji"}.get(field, 0.3)
+        with pytest.raises(ChuteflowError) as err:
+            Config.from_dict({"contact": {**contact, field: value}})
+        readers = [n for n, other in registry.NORMAL.items() if field in other.config_fields]
+        assert f"contact.{field}" in str(err.value) and all(repr(n) in str(err.value) for n in readers)
+    cfg = Config.from_dict({"contact": contact, "chute": {"gravity": 9.81}})
+    assert (cfg.resolved().impact_speed > 0) == law.speed_dependent
+    if law.moduli is None:
+        with pytest.raises(ChuteflowError, match="base.youngs_modulus"):
+            Config.from_dict({"contact": contact, "base": {"youngs_modulus": 1e7}})
+        return
+    with pytest.raises(ChuteflowError, match="contact.youngs_modulus"):
+        Config.from_dict({"contact": {k: v for k, v in contact.items() if k != "youngs_modulus"}})
+    for field in law.unused:
+        with pytest.raises(ChuteflowError, match=f"contact.{field}.*not used"):
+            Config.from_dict({"contact": {**contact, field: 0.5}})
+        with pytest.raises(ChuteflowError, match=f"base.{field}.*not used"):
+            Config.from_dict({"contact": contact, "base": {field: 0.5}})
+    sp = Config.from_dict({"contact": {**contact, "poisson": 0.25}, "base": {"youngs_modulus": 3e7}}).resolved()
+    e = contact["youngs_modulus"]
+    assert (sp.pair.k_load, sp.pair.k_tangential) == law.moduli(e, 0.25, e, 0.25)
+    assert (sp.base.k_load, sp.base.k_tangential) == law.moduli(e, 0.25, 3e7, 0.25)
+    assert sp.pair.damping_normal == law.default_damping(sp.pair.restitution, sp.pair.k_load, 0.5 * sp.mass)

@@ -10,7 +10,7 @@ import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-from ..contact.registry import NORMAL, TANGENTIAL, no_damping
+from ..contact.registry import NORMAL, TANGENTIAL, Law, no_damping
 from ..errors import ConfigError
 from ..sizes import extremes, masses
 from .constants import DT_FRACTION, DT_SAFE_FRACTION
@@ -155,8 +155,10 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
             return 0.0, 0.0, 0.0
         return stiff("k_rolling") or k_default, float(pick("rolling_friction")), float(model.damping_rolling or 0.0)
 
-    if model.normal == "hertz":  # (k_rolling is required there: Config refuses it unset)
-        return _hertz_species(model, pick, rolling(None))
+    # the laws' own defaults and restitution (contact.registry: each law declares them)
+    normal, tangential = NORMAL[model.normal], TANGENTIAL[model.tangential]
+    if normal.moduli is not None:  # (k_rolling is required there: the law's check_config refuses it unset)
+        return _material_species(model, normal, tangential, pick, rolling(None), m_eff)
 
     e = pick("restitution")
     k1 = stiff("k_load")
@@ -169,8 +171,6 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
     if kt is None:
         kt = 2.0 / 7.0 * k1
     gamma = pick("gamma")
-    # the laws' own defaults and restitution (contact.registry: each law declares them)
-    normal, tangential = NORMAL[model.normal], TANGENTIAL[model.tangential]
     dn = model.damping_normal
     if dn is None:
         dn = normal.default_damping(e, k1, m_eff)
@@ -189,23 +189,25 @@ def _poisson(v) -> float:
     return DEFAULT_POISSON if v is None else float(v)
 
 
-def _hertz_species(model: Contact, pick, rolling: tuple[float, float, float]) -> Species:
-    """Hertz-Mindlin parameters of a pair of materials (:mod:`chuteflow.contact.hertz`): the spheres'
-    (contact.youngs_modulus, contact.poisson) with themselves, or with the base's or the walls' (default
-    the spheres'): k_h = 4/3 E*, k_t = 8 G* (Pa), mixed as LAMMPS's mix_stiffnessE / mix_stiffnessG."""
-    from ..contact import hertz
-
+def _material_species(model: Contact, normal: Law, tangential: Law, pick, rolling: tuple[float, float, float],
+                      m_eff: float) -> Species:
+    """The parameters of a pair of materials for a normal law whose stiffnesses follow from them
+    (``Law.moduli``; Hertz's k_h = 4/3 E* and Mindlin's k_t = 8 G* (Pa), mixed as LAMMPS's mix_stiffnessE /
+    mix_stiffnessG: :mod:`chuteflow.contact.hertz`): the spheres' (contact.youngs_modulus, contact.poisson)
+    with themselves, or with the base's or the walls' (default the spheres'); unset dashpots the laws'
+    defaults."""
     e1, nu1 = float(model.youngs_modulus), _poisson(model.poisson)
     e2, nu2 = float(pick("youngs_modulus")), _poisson(pick("poisson"))
-    k_h = 4.0 / 3.0 * hertz.effective_modulus(e1, nu1, e2, nu2)
-    k_t = 8.0 * hertz.effective_shear_modulus(e1, nu1, e2, nu2)
+    k_n, k_t = normal.moduli(e1, nu1, e2, nu2)
     e = float(pick("restitution"))
-    kind = model.damping_model or "tsuji"
+    kind = model.damping_model or Species.damping_kind
     dn = model.damping_normal
     if dn is None:
-        dn = hertz.restitution_damping(e)
-    dtan = float(model.damping_tangential or 0.0)
-    return Species(k_h, k_h, k_t, float(pick("friction")), 0.0, float(dn), dtan, e, *rolling, kind)
+        dn = normal.default_damping(e, k_n, m_eff)
+    dtan = model.damping_tangential
+    if dtan is None:
+        dtan = tangential.default_damping(dn)
+    return Species(k_n, k_n, k_t, float(pick("friction")), 0.0, float(dn), float(dtan), e, *rolling, kind)
 
 
 def resolve(cfg: Config) -> Resolved:
@@ -366,14 +368,14 @@ def _mixed(sa: Species, sb: Species, ca: Contact, cb: Contact, entry, cfg: Confi
     """The parameters of a contact of materials a and b (rules: :class:`Material`); ``entry`` = (index, a
     ``[[mixed]]`` table) sets values of its own; ``m_eff`` (kg) the reduced mass of two reference spheres,
     for a linear dashpot from a given restitution."""
-    from ..contact import hertz
-
     v = {f: math.sqrt(getattr(sa, f) * getattr(sb, f)) for f in _GEOMETRIC}
     model = cfg.contact
-    if model.normal == "hertz":
-        args = (float(ca.youngs_modulus), _poisson(ca.poisson), float(cb.youngs_modulus), _poisson(cb.poisson))
-        v["k_load"] = v["k_unload"] = 4.0 / 3.0 * hertz.effective_modulus(*args)
-        v["k_tangential"] = 8.0 * hertz.effective_shear_modulus(*args)
+    law = NORMAL[model.normal]
+    if law.moduli is not None:  # stiffnesses from the two materials' moduli (Hertz: E*, G*), not their means
+        k_n, k_t = law.moduli(float(ca.youngs_modulus), _poisson(ca.poisson), float(cb.youngs_modulus),
+                              _poisson(cb.poisson))
+        v["k_load"] = v["k_unload"] = k_n
+        v["k_tangential"] = k_t
     e = math.sqrt(sa.restitution * sb.restitution)
     if entry is not None:
         i, mx = entry
@@ -390,9 +392,8 @@ def _mixed(sa: Species, sb: Species, ca: Contact, cb: Contact, entry, cfg: Confi
             # that parameter is given; a tangential dashpot that follows the normal one follows it
             e = float(mx.restitution)
             given = {"k_unload": mx.k_unload is not None, "damping_normal": model.damping_normal is not None}
-            normal = NORMAL[model.normal]
-            if normal.from_restitution is not None:
-                name, value = normal.from_restitution(e, v["k_load"], m_eff)
+            if law.from_restitution is not None:
+                name, value = law.from_restitution(e, v["k_load"], m_eff)
                 if not given[name]:
                     v[name] = value
                     if name == "damping_normal" and model.damping_tangential is None and \
@@ -400,7 +401,6 @@ def _mixed(sa: Species, sb: Species, ca: Contact, cb: Contact, entry, cfg: Confi
                         v["damping_tangential"] = TANGENTIAL[model.tangential].default_damping(value)
         if v["k_unload"] < v["k_load"]:
             raise ConfigError(f"mixed[{i}].k_unload", v["k_unload"], f"must be >= k_load ({v['k_load']} N/m)")
-    law = NORMAL[model.normal]
     if law.restitution is not None:  # the law's own (Walton-Braun: sqrt(K1/K2))
         e = law.restitution(e, v["k_load"], v["k_unload"])
     return Species(v["k_load"], v["k_unload"], v["k_tangential"], v["friction"], v["gamma"], v["damping_normal"],
@@ -409,14 +409,15 @@ def _mixed(sa: Species, sb: Species, ca: Contact, cb: Contact, entry, cfg: Confi
 
 
 def impact_speed(cfg: Config) -> float:
-    """The collision speed (m/s) of a Hertz law's contact time: contact.impact_speed, else 10 sqrt(g d) (a
-    fall of 50 d; 0 for the other laws, whose contact time does not depend on it)."""
+    """The collision speed (m/s) of a speed-dependent law's contact time (``Law.speed_dependent``: Hertz's):
+    contact.impact_speed, else 10 sqrt(g d) (a fall of 50 d; 0 for the other laws, whose contact time does
+    not depend on it)."""
     c = cfg.contact
-    if c.normal != "hertz":
+    if not NORMAL[c.normal].speed_dependent:
         return 0.0
     if c.impact_speed is not None:
         return float(c.impact_speed)
     if cfg.chute.gravity <= 0:
-        raise ConfigError("contact.impact_speed", None, "needed with contact.normal = 'hertz' and no gravity (the "
-                          "default is 10 sqrt(g d))")
+        raise ConfigError("contact.impact_speed", None, f"needed with contact.normal = {c.normal!r} and no gravity "
+                          "(the default is 10 sqrt(g d))")
     return 10.0 * math.sqrt(cfg.chute.gravity * cfg.particles.diameter)

@@ -146,7 +146,9 @@ class Contact(_Section):
         return self
 
     @model_validator(mode="after")
-    def _check_hertz(self) -> Contact:
+    def _check_laws(self) -> Contact:
+        """The laws together, and the fields each reads (``contact.registry``: ``partner``, ``config_fields``,
+        ``moduli``, ``unused``, ``check_config``)."""
         from ..contact import registry
 
         if not registry.compatible(self.normal, self.tangential):
@@ -155,29 +157,37 @@ class Contact(_Section):
             other = "tangential" if law is n else "normal"
             raise ValueError(f"contact.{other} = {getattr(self, other)!r}: the law {law.name!r} works only with "
                              f"contact.{other} = {law.partner!r}")
-        material = ("youngs_modulus", "poisson", "damping_model", "impact_speed")
-        if self.normal != "hertz":
-            given = [n for n in material if getattr(self, n) is not None]
-            if given:
-                raise ValueError(f"contact.{given[0]} = {getattr(self, given[0])!r}: only with contact.normal = "
-                                 "'hertz'")
-            return self
-        if self.youngs_modulus is None:
-            raise ValueError("contact.normal = 'hertz': needs contact.youngs_modulus (Pa), the spheres' Young's "
-                             "modulus (k_h = 4/3 E*, k_t = 8 G* follow from it and contact.poisson)")
+        law = registry.NORMAL[self.normal]
+        foreign = [n for n in _law_fields() if n not in law.config_fields and getattr(self, n) is not None]
+        if foreign:
+            raise ValueError(f"contact.{foreign[0]} = {getattr(self, foreign[0])!r}: only with "
+                             f"{_laws_with(lambda other: foreign[0] in other.config_fields)}")
+        if law.moduli is not None and self.youngs_modulus is None:
+            raise ValueError(f"contact.normal = {self.normal!r}: needs contact.youngs_modulus (Pa), the spheres' "
+                             "Young's modulus (the law's stiffnesses follow from it and contact.poisson)")
         # (against the defaults, not the fields set: a run's config.toml writes every field out)
-        unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma")
-                  if getattr(self, n) != type(self).model_fields[n].default]
+        unused = [n for n in law.unused if getattr(self, n) != type(self).model_fields[n].default]
         if unused:
             raise ValueError(f"contact.{unused[0]} = {getattr(self, unused[0])!r}: not used by contact.normal = "
-                             "'hertz' (its stiffnesses follow from contact.youngs_modulus and contact.poisson)")
-        if self.damping_model == "viscoelastic" and self.damping_normal is None:
-            raise ValueError("contact.damping_model = 'viscoelastic': needs contact.damping_normal (eta_0, "
-                             "1/(m s): eta = eta_0 m* a)")
-        if self.rolling != "none" and self.k_rolling is None:
-            raise ValueError(f"contact.rolling = {self.rolling!r} with contact.normal = 'hertz': needs "
-                             "contact.k_rolling (N/m; the default k_tangential is a Mindlin modulus in Pa)")
+                             f"{self.normal!r} (its stiffnesses follow from contact.youngs_modulus and "
+                             "contact.poisson)")
+        if law.check_config is not None:
+            law.check_config(self)
         return self
+
+
+def _law_fields() -> tuple[str, ...]:
+    """The [contact] fields that only some normal laws read (``Law.config_fields``), in registry order."""
+    from ..contact import registry
+
+    return tuple(dict.fromkeys(f for law in registry.NORMAL.values() for f in law.config_fields))
+
+
+def _laws_with(test) -> str:
+    """``contact.normal = 'a'`` (or ``... 'a' or 'b'``) for the normal laws that pass ``test``."""
+    from ..contact import registry
+
+    return " or ".join(f"contact.normal = {name!r}" for name, law in registry.NORMAL.items() if test(law))
 
 
 class Base(_Section):
@@ -482,19 +492,23 @@ class Config(_Section):
 
     @model_validator(mode="after")
     def _check_base_material(self) -> Config:
-        """The base's, the walls', each material's and each mixed pair's parameters: Hertz's moduli only with
-        hertz, the other laws' stiffnesses not with it."""
+        """The base's, the walls', each material's and each mixed pair's parameters: moduli only with a law whose
+        stiffnesses follow from them (``Law.moduli``: Hertz), the stiffnesses such a law does not read
+        (``Law.unused``) not with it."""
+        from ..contact import registry
+
+        law = registry.NORMAL[self.contact.normal]
         for name, sec, hint in self._partners():
-            if self.contact.normal != "hertz":
+            if law.moduli is None:
                 for field in ("youngs_modulus", "poisson"):
                     if getattr(sec, field, None) is not None:
-                        raise ValueError(f"{name}.{field} = {getattr(sec, field)!r}: only with contact.normal = "
-                                         "'hertz'")
+                        raise ValueError(f"{name}.{field} = {getattr(sec, field)!r}: only with "
+                                         f"{_laws_with(lambda other: other.moduli is not None)}")
             else:
-                unused = [n for n in ("k_load", "k_unload", "k_tangential", "gamma") if getattr(sec, n) is not None]
+                unused = [n for n in law.unused if getattr(sec, n) is not None]
                 if unused:
                     raise ValueError(f"{name}.{unused[0]} = {getattr(sec, unused[0])!r}: not used by contact.normal "
-                                     f"= 'hertz' ({hint})")
+                                     f"= {self.contact.normal!r} ({hint})")
         return self
 
     @model_validator(mode="after")

@@ -5,8 +5,9 @@ changes from process to process), so the kernels take the law ids as arguments i
 The laws are pure functions of scalars (parameters, geometry, history in -> force, dissipation, history
 out); this module alone reads and writes the history table (a law call that takes the history array costs a
 large share of the pair kernel: ``benchmarks/README.md``).  ``contact`` and the laws' force functions are
-inlined into the kernels by numba (``inline="always"``, which the pair kernel's time shows).  A new
-law gets an id in ``registry.py`` and a branch in each function below.  Because kernels inline code from
+inlined into the kernels by numba (``inline="always"``, which the pair kernel's time shows).  A law's
+parameters are read from its row by the law's own index constants (:mod:`chuteflow.contact.rows`).  A new
+law gets an id here, its entry in ``registry.py`` and a branch in each function below.  Because kernels inline code from
 other files, the compiled kernels are cached by a hash of all sources (:mod:`chuteflow._kernel_cache`).
 """
 
@@ -32,19 +33,21 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
     velocity of j's surface relative to i's at the contact (m/s); the surface displacement fed to the
     tangential law is v_t dt_disp (m).  ``ri``, ``rj`` the radii (m; rj = 0 for the base plane), from which
     a law that needs it takes R* = ri rj / (ri + rj) (R* = ri on the plane).  ``pn`` and ``pt`` are the
-    laws' parameters (4 floats each); ``hist[row, :tcol]`` is the normal law's history, ``hist[row, tcol:]``
-    the tangential law's.
+    laws' parameter rows (:mod:`chuteflow.contact.rows`, read by each law's names); ``hist[row, :tcol]`` is
+    the normal law's history, ``hist[row, tcol:]`` the tangential law's.
     """
     vn = vrx * kx + vry * ky + vrz * kz
     a = 0.0  # the contact radius and the normal dashpot's coefficient (hertz), for mindlin
     eta = 0.0
     if nlaw == WALTON_BRAUN:
-        fn, dn, a_max = walton_braun.force(pn[0], pn[1], pn[2], overlap, hist[row, 0])
+        fn, dn, a_max = walton_braun.force(pn[walton_braun.K_LOAD], pn[walton_braun.K_UNLOAD], pn[walton_braun.LOSS],
+                                           overlap, hist[row, 0])
         hist[row, 0] = a_max
     elif nlaw == LINEAR:
-        fn, dn = linear.normal_force(pn[0], pn[1], overlap, -vn, dt, m_eff)
+        fn, dn = linear.normal_force(pn[linear.K_N], pn[linear.GAMMA_N], overlap, -vn, dt, m_eff)
     else:
-        fn, dn, a, eta = hertz.normal_force(pn[0], pn[1], pn[2], overlap, -vn, dt, m_eff, reduced_radius(ri, rj))
+        fn, dn, a, eta = hertz.normal_force(pn[hertz.K_H], pn[hertz.DAMP], pn[hertz.KIND], overlap, -vn, dt, m_eff,
+                                            reduced_radius(ri, rj))
     vtx = vrx - vn * kx
     vty = vry - vn * ky
     vtz = vrz - vn * kz
@@ -54,8 +57,8 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
     c = tcol
     if tlaw == WALTON:
         tx, ty, tz, dtan, t_star, f_prev, direction = walton.force(
-            pt[0], pt[1], pt[2], kx, ky, kz, dsx, dsy, dsz, fn, hist[row, c], hist[row, c + 1], hist[row, c + 2],
-            hist[row, c + 3], hist[row, c + 4], hist[row, c + 5])
+            pt[walton.K0], pt[walton.FRICTION], pt[walton.GAMMA], kx, ky, kz, dsx, dsy, dsz, fn, hist[row, c],
+            hist[row, c + 1], hist[row, c + 2], hist[row, c + 3], hist[row, c + 4], hist[row, c + 5])
         hist[row, c + 3] = t_star
         hist[row, c + 4] = f_prev
         hist[row, c + 5] = direction
@@ -64,13 +67,13 @@ def contact(nlaw, tlaw, tcol, pn, pt, overlap, kx, ky, kz, vrx, vry, vrz, m_eff,
         sz = tz
     elif tlaw == MINDLIN:
         tx, ty, tz, dtan, sx, sy, sz = hertz.tangential_force(
-            pt[0], pt[1], pt[2], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, a, eta, hist[row, c], hist[row, c + 1],
-            hist[row, c + 2], hist[row, c + 3])
+            pt[hertz.K_T], pt[hertz.FRICTION], pt[hertz.X_T], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, a, eta,
+            hist[row, c], hist[row, c + 1], hist[row, c + 2], hist[row, c + 3])
         hist[row, c + 3] = a
     else:
         tx, ty, tz, dtan, sx, sy, sz = linear.tangential_force(
-            pt[0], pt[1], pt[2], pt[3], kx, ky, kz, dsx, dsy, dsz, vtx, vty, vtz, fn, m_eff, hist[row, c],
-            hist[row, c + 1], hist[row, c + 2])
+            pt[linear.K_T], pt[linear.FRICTION], pt[linear.GAMMA_T], pt[linear.GAMMA_PER_K], kx, ky, kz, dsx, dsy,
+            dsz, vtx, vty, vtz, fn, m_eff, hist[row, c], hist[row, c + 1], hist[row, c + 2])
     hist[row, c] = sx
     hist[row, c + 1] = sy
     hist[row, c + 2] = sz
@@ -102,35 +105,37 @@ def reduced_radius(ri, rj):
 
 @njit(cache=True)
 def normal_energy(law, params, overlap, ri, rj, hist, row):
-    """Elastic energy of the normal spring (J) at ``overlap`` (m), radii ri, rj (m; rj = 0: the plane)."""
+    """Elastic energy of the normal spring (J) at ``overlap`` (m), radii ri, rj (m; rj = 0: the plane);
+    ``params`` the normal row."""
     if law == WALTON_BRAUN:
-        return walton_braun.energy(params[0], params[1], overlap, hist[row, 0])
+        return walton_braun.energy(params[walton_braun.K_LOAD], params[walton_braun.K_UNLOAD], overlap, hist[row, 0])
     if law == LINEAR:
-        return linear.normal_energy(params[0], overlap)
-    return hertz.normal_energy(params[0], overlap, reduced_radius(ri, rj))
+        return linear.normal_energy(params[linear.K_N], overlap)
+    return hertz.normal_energy(params[hertz.K_H], overlap, reduced_radius(ri, rj))
 
 
 @njit(cache=True)
 def tangential_energy(law, params, hist, row, col):
-    """Elastic energy of the tangential spring (J)."""
+    """Elastic energy of the tangential spring (J); ``params`` the tangential row."""
     if law == WALTON:
-        return walton.energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
+        return walton.energy(params[walton.K0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
     if law == MINDLIN:
-        return hertz.tangential_energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2],
+        return hertz.tangential_energy(params[hertz.K_T], hist[row, col], hist[row, col + 1], hist[row, col + 2],
                                        hist[row, col + 3])
-    return linear.tangential_energy(params[0], hist[row, col], hist[row, col + 1], hist[row, col + 2])
+    return linear.tangential_energy(params[linear.K_T], hist[row, col], hist[row, col + 1], hist[row, col + 2])
 
 
 @njit(cache=True, inline="always")
 def rolling_contact(rlaw, pt, kx, ky, kz, dwx, dwy, dwz, r_eff, fn, dt_disp, hist, row, col):
     """Rolling resistance of one contact: returns the torque on i (3, N m) and the dissipated energy (J).
 
-    ``pt[4:8]`` are the rolling law's parameters, ``hist[row, col:col + 3]`` its history; dw =
-    omega_i - omega_j (rad/s), r_eff = R* (m), fn = F_N (N).  Called only when ``rlaw`` is not ROLLING_NONE.
+    ``pt`` is the whole tangential row, the rolling law's parameters from ``rows.ROLLING_OFFSET`` (its index
+    constants count from there), ``hist[row, col:col + 3]`` its history; dw = omega_i - omega_j (rad/s),
+    r_eff = R* (m), fn = F_N (N).  Called only when ``rlaw`` is not ROLLING_NONE.
     """
-    mx, my, mz, loss, hx, hy, hz = rolling.sds_torque(pt[4], pt[5], pt[6], pt[7], kx, ky, kz, dwx, dwy, dwz,
-                                                      r_eff, fn, dt_disp, hist[row, col], hist[row, col + 1],
-                                                      hist[row, col + 2])
+    mx, my, mz, loss, hx, hy, hz = rolling.sds_torque(pt[rolling.K_R], pt[rolling.MU_R], pt[rolling.GAMMA_R],
+                                                      pt[rolling.GAMMA_PER_K], kx, ky, kz, dwx, dwy, dwz, r_eff, fn,
+                                                      dt_disp, hist[row, col], hist[row, col + 1], hist[row, col + 2])
     hist[row, col] = hx
     hist[row, col + 1] = hy
     hist[row, col + 2] = hz
@@ -138,8 +143,9 @@ def rolling_contact(rlaw, pt, kx, ky, kz, dwx, dwy, dwz, r_eff, fn, dt_disp, his
 
 
 @njit(cache=True)
-def rolling_energy(rlaw, k_r, hist, row, col):
-    """Elastic energy of the rolling spring (J); 0 without rolling resistance."""
+def rolling_energy(rlaw, pt, hist, row, col):
+    """Elastic energy of the rolling spring (J); 0 without rolling resistance.  ``pt`` is the whole tangential
+    row (as for ``rolling_contact``)."""
     if rlaw == ROLLING_NONE:
         return 0.0
-    return rolling.sds_energy(k_r, hist[row, col], hist[row, col + 1], hist[row, col + 2])
+    return rolling.sds_energy(pt[rolling.K_R], hist[row, col], hist[row, col + 1], hist[row, col + 2])

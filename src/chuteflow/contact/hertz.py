@@ -41,6 +41,7 @@ import math
 import numpy as np
 from numba import njit
 
+from . import rows
 from .linear import tangential_force as element
 
 NORMAL_NAME = "hertz"
@@ -50,10 +51,27 @@ NORMAL_REPULSIVE = False
 TANGENTIAL_NAME = "mindlin"
 TANGENTIAL_HISTORY = 4  # shear displacement s (vector, m), contact radius a of the last step (m)
 TANGENTIAL_VECTOR_COLUMNS = (0, 1, 2)
-#: the dashpot kinds of pn[2]
+#: the normal parameter row (rows.NORMAL_WIDTH), as ``normal_force`` takes it: k_h = (4/3) E* (Pa), the
+#: dashpot's coefficient (c, tsuji; eta_0 (1/(m s)), viscoelastic) and the dashpot kind
+NORMAL_PARAMETERS = ("k_h", "damp", "kind")
+K_H = NORMAL_PARAMETERS.index("k_h")
+DAMP = NORMAL_PARAMETERS.index("damp")
+KIND = NORMAL_PARAMETERS.index("kind")
+#: the tangential parameter row (rows.TANGENTIAL_WIDTH), as ``tangential_force`` takes it: k_t = 8 G* (Pa), mu,
+#: x_t
+TANGENTIAL_PARAMETERS = ("k_t", "friction", "x_t")
+K_T = TANGENTIAL_PARAMETERS.index("k_t")
+FRICTION = TANGENTIAL_PARAMETERS.index("friction")
+X_T = TANGENTIAL_PARAMETERS.index("x_t")
+#: the dashpot kinds (the normal row's ``kind``)
 TSUJI = 0.0
 VISCOELASTIC = 1.0
 DAMPING_KINDS = {"tsuji": TSUJI, "viscoelastic": VISCOELASTIC}
+#: the [contact] fields only this law reads (config refuses them with any other normal law)
+CONFIG_FIELDS = ("youngs_modulus", "poisson", "damping_model", "impact_speed")
+#: the fields of [contact] and of the tables with contact parameters of their own ([base], [walls],
+#: [materials.NAME], [[mixed]]) that this law does not read: its stiffnesses follow from the moduli
+UNUSED_FIELDS = ("k_load", "k_unload", "k_tangential", "gamma")
 
 
 def effective_modulus(e_i: float, nu_i: float, e_j: float, nu_j: float) -> float:
@@ -66,14 +84,41 @@ def effective_shear_modulus(e_i: float, nu_i: float, e_j: float, nu_j: float) ->
     return 1.0 / (2.0 * (2.0 - nu_i) * (1.0 + nu_i) / e_i + 2.0 * (2.0 - nu_j) * (1.0 + nu_j) / e_j)
 
 
+def moduli(e_i: float, nu_i: float, e_j: float, nu_j: float) -> tuple[float, float]:
+    """(k_h, k_t) (Pa) of two materials of Young's moduli E (Pa) and Poisson ratios nu: k_h = (4/3) E*,
+    k_t = 8 G* (LAMMPS ``hertz/material`` and ``mindlin`` with mix_stiffnessE / mix_stiffnessG)."""
+    return 4.0 / 3.0 * effective_modulus(e_i, nu_i, e_j, nu_j), 8.0 * effective_shear_modulus(e_i, nu_i, e_j, nu_j)
+
+
+def default_damping(e: float, k: float, m_eff: float) -> float:
+    """contact.damping_normal when unset: the tsuji dashpot's c for the restitution e
+    (:func:`restitution_damping`; the viscoelastic dashpot has no default: :func:`check_config`)."""
+    return restitution_damping(e)
+
+
+def check_config(contact) -> None:
+    """Refuse, with a one-line ValueError, a [contact] table (``config.schema.Contact``) this law cannot run: a
+    viscoelastic dashpot without its eta_0, rolling resistance without its k_r (N/m; the default k_tangential
+    is a Mindlin modulus in Pa)."""
+    if contact.damping_model == "viscoelastic" and contact.damping_normal is None:
+        raise ValueError("contact.damping_model = 'viscoelastic': needs contact.damping_normal (eta_0, "
+                         "1/(m s): eta = eta_0 m* a)")
+    if contact.rolling != "none" and contact.k_rolling is None:
+        raise ValueError(f"contact.rolling = {contact.rolling!r} with contact.normal = {NORMAL_NAME!r}: needs "
+                         "contact.k_rolling (N/m; the default k_tangential is a Mindlin modulus in Pa)")
+
+
 def normal_parameters(species) -> np.ndarray:
-    """[k_h = (4/3) E* (Pa), c (tsuji, 1) or eta_0 (viscoelastic, 1/(m s)), dashpot kind, 0]."""
-    return np.array([species.k_load, species.damping_normal, DAMPING_KINDS[species.damping_kind], 0.0])
+    """The row of ``NORMAL_PARAMETERS``: k_h = (4/3) E* (Pa), c (tsuji, 1) or eta_0 (viscoelastic, 1/(m s)),
+    the dashpot kind."""
+    return rows.row(NORMAL_PARAMETERS, rows.NORMAL_WIDTH, k_h=species.k_load, damp=species.damping_normal,
+                    kind=DAMPING_KINDS[species.damping_kind])
 
 
 def tangential_parameters(species) -> np.ndarray:
-    """[k_t = 8 G* (Pa), mu, x_t, 0]."""
-    return np.array([species.k_tangential, species.friction, species.damping_tangential, 0.0])
+    """The row of ``TANGENTIAL_PARAMETERS``: k_t = 8 G* (Pa), mu, x_t."""
+    return rows.row(TANGENTIAL_PARAMETERS, rows.TANGENTIAL_WIDTH, k_t=species.k_tangential,
+                    friction=species.friction, x_t=species.damping_tangential)
 
 
 # Not inlined (unlike the other laws): the per-contact kernel is inlined into three kernels, and LLVM's time

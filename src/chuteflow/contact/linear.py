@@ -21,13 +21,26 @@ import math
 import numpy as np
 from numba import njit
 
+from . import rows
+
 NORMAL_NAME = "linear"
 NORMAL_HISTORY = 0
 #: F_N may turn negative (the dashpot pulls as the spheres part), as in LAMMPS without ``limit_damping``
 NORMAL_REPULSIVE = False
+#: the normal parameter row (rows.NORMAL_WIDTH), as ``normal_force`` takes it: k_n (N/m), gamma_n (1/s)
+NORMAL_PARAMETERS = ("k_n", "gamma_n")
+K_N = NORMAL_PARAMETERS.index("k_n")
+GAMMA_N = NORMAL_PARAMETERS.index("gamma_n")
 TANGENTIAL_NAME = "linear-history"
 TANGENTIAL_HISTORY = 3  # shear displacement s (vector)
 TANGENTIAL_VECTOR_COLUMNS = (0, 1, 2)
+#: the tangential parameter row (rows.TANGENTIAL_WIDTH), as ``tangential_force`` takes it: k_t (N/m), mu,
+#: gamma_t (1/s), gamma_t / k_t (s/kg)
+TANGENTIAL_PARAMETERS = ("k_t", "friction", "gamma_t", "gamma_per_k")
+K_T = TANGENTIAL_PARAMETERS.index("k_t")
+FRICTION = TANGENTIAL_PARAMETERS.index("friction")
+GAMMA_T = TANGENTIAL_PARAMETERS.index("gamma_t")
+GAMMA_PER_K = TANGENTIAL_PARAMETERS.index("gamma_per_k")
 
 
 def damping_for_restitution(e: float, k: float, m_eff: float) -> float:
@@ -68,14 +81,15 @@ def contact_time(species, m_eff: float, r_eff: float = 0.0, speed: float = 0.0) 
 
 
 def normal_parameters(species) -> np.ndarray:
-    """[k_n (N/m), gamma_n (1/s)]."""
-    return np.array([species.k_load, species.damping_normal, 0.0, 0.0])
+    """The row of ``NORMAL_PARAMETERS``: k_n (N/m), gamma_n (1/s)."""
+    return rows.row(NORMAL_PARAMETERS, rows.NORMAL_WIDTH, k_n=species.k_load, gamma_n=species.damping_normal)
 
 
 def tangential_parameters(species) -> np.ndarray:
-    """[k_t (N/m), mu, gamma_t (1/s), gamma_t / k_t (s/kg)]."""
-    return np.array([species.k_tangential, species.friction, species.damping_tangential,
-                     species.damping_tangential / species.k_tangential])
+    """The row of ``TANGENTIAL_PARAMETERS``: k_t (N/m), mu, gamma_t (1/s), gamma_t / k_t (s/kg)."""
+    return rows.row(TANGENTIAL_PARAMETERS, rows.TANGENTIAL_WIDTH, k_t=species.k_tangential,
+                    friction=species.friction, gamma_t=species.damping_tangential,
+                    gamma_per_k=species.damping_tangential / species.k_tangential)
 
 
 @njit(cache=True, inline="always")

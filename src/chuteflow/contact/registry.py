@@ -3,7 +3,10 @@
 Each law is a module of pure numba functions of scalars: parameters, geometry and history in; force,
 dissipated energy and new history out (the signatures differ by law and are documented there).  Each
 declares its history size and which history columns are vectors (they change sign when the roles of
-spheres i and j swap); ``dispatch.contact`` reads and writes the history table and calls the laws by id.
+spheres i and j swap), its parameters by name (the order of its row, :mod:`chuteflow.contact.rows`, and the
+index constants the kernels read it by), its defaults, contact time and what config must check;
+``dispatch.contact`` reads and writes the history table and calls the laws by id.  Config and the engines
+know a law through its entry here (docs/architecture.md: adding a contact law).
 """
 
 from __future__ import annotations
@@ -46,6 +49,23 @@ class Law:
     #: normal laws: the parameter a pair's restitution e sets, ``from_restitution(e, k_load, m_eff)`` ->
     #: (field name, value) (``[[mixed]]`` restitution)
     from_restitution: Callable | None = None
+    #: the names of the law's parameter row, in its order (the law module's index constants say where each is)
+    parameter_names: tuple[str, ...] = ()
+    #: normal laws whose stiffnesses follow from the partners' materials: ``moduli(E_i, nu_i, E_j, nu_j)`` ->
+    #: (k_load, k_tangential) (Young's moduli E (Pa), Poisson ratios nu; Hertz's 4/3 E* and Mindlin's 8 G*), and
+    #: config then reads youngs_modulus and poisson; None: stiffnesses in N/m (k_load, k_unload, k_tangential)
+    moduli: Callable | None = None
+    #: normal laws: the [contact] fields only this law reads (config refuses them with a law that does not list
+    #: them)
+    config_fields: tuple[str, ...] = ()
+    #: normal laws with ``moduli``: the fields of [contact] and of the tables with parameters of their own that
+    #: the law does not read (config refuses them where set)
+    unused: tuple[str, ...] = ()
+    #: normal laws: whether ``contact_time`` depends on the impact speed (config then sets contact.impact_speed,
+    #: default 10 sqrt(g d))
+    speed_dependent: bool = False
+    #: normal laws: their own checks of [contact], ``check_config(contact)`` raising a one-line ValueError
+    check_config: Callable | None = None
 
 
 NORMAL: dict[str, Law] = {
@@ -53,27 +73,32 @@ NORMAL: dict[str, Law] = {
                            walton_braun.HISTORY, walton_braun.VECTOR_COLUMNS, walton_braun.parameters,
                            walton_braun.REPULSIVE, contact_time=walton_braun.contact_time,
                            default_damping=walton_braun.default_damping, restitution=walton_braun.restitution,
-                           from_restitution=walton_braun.from_restitution),
+                           from_restitution=walton_braun.from_restitution, parameter_names=walton_braun.PARAMETERS),
     linear.NORMAL_NAME: Law(dispatch.LINEAR, linear.NORMAL_NAME, linear.normal_force, linear.normal_energy,
                             linear.NORMAL_HISTORY, (), linear.normal_parameters, linear.NORMAL_REPULSIVE,
                             contact_time=linear.contact_time, default_damping=linear.default_normal_damping,
-                            from_restitution=linear.from_restitution),
+                            from_restitution=linear.from_restitution, parameter_names=linear.NORMAL_PARAMETERS),
     hertz.NORMAL_NAME: Law(dispatch.HERTZ, hertz.NORMAL_NAME, hertz.normal_force, hertz.normal_energy,
                            hertz.NORMAL_HISTORY, (), hertz.normal_parameters, hertz.NORMAL_REPULSIVE,
                            partner=hertz.TANGENTIAL_NAME, contact_time=hertz.contact_time,
-                           from_restitution=hertz.from_restitution),
+                           default_damping=hertz.default_damping, from_restitution=hertz.from_restitution,
+                           parameter_names=hertz.NORMAL_PARAMETERS, moduli=hertz.moduli,
+                           config_fields=hertz.CONFIG_FIELDS, unused=hertz.UNUSED_FIELDS, speed_dependent=True,
+                           check_config=hertz.check_config),
 }
 
 TANGENTIAL: dict[str, Law] = {
     walton.NAME: Law(dispatch.WALTON, walton.NAME, walton.force, walton.energy, walton.HISTORY, walton.VECTOR_COLUMNS,
-                     walton.parameters),
+                     walton.parameters, parameter_names=walton.PARAMETERS),
     linear.TANGENTIAL_NAME: Law(dispatch.LINEAR_HISTORY, linear.TANGENTIAL_NAME, linear.tangential_force,
                                 linear.tangential_energy,
                                 linear.TANGENTIAL_HISTORY, linear.TANGENTIAL_VECTOR_COLUMNS,
-                                linear.tangential_parameters, default_damping=linear.default_tangential_damping),
+                                linear.tangential_parameters, default_damping=linear.default_tangential_damping,
+                                parameter_names=linear.TANGENTIAL_PARAMETERS),
     hertz.TANGENTIAL_NAME: Law(dispatch.MINDLIN, hertz.TANGENTIAL_NAME, hertz.tangential_force,
                                hertz.tangential_energy, hertz.TANGENTIAL_HISTORY, hertz.TANGENTIAL_VECTOR_COLUMNS,
-                               hertz.tangential_parameters, partner=hertz.NORMAL_NAME),
+                               hertz.tangential_parameters, partner=hertz.NORMAL_NAME,
+                               parameter_names=hertz.TANGENTIAL_PARAMETERS),
 }
 
 
@@ -87,11 +112,14 @@ def compatible(normal: str, tangential: str) -> bool:
 PAIRS: list[tuple[str, str]] = sorted((n, t) for n in NORMAL for t in TANGENTIAL if compatible(n, t))
 
 
-#: rolling resistance (torque-only sub-models, as LAMMPS's ``rolling``); its history columns come last
+#: rolling resistance (torque-only sub-models, as LAMMPS's ``rolling``); its history columns come last, its
+#: parameters after the tangential law's in the tangential row (from ``rows.ROLLING_OFFSET``)
 ROLLING: dict[str, Law] = {
-    rolling.NONE_NAME: Law(dispatch.ROLLING_NONE, rolling.NONE_NAME, None, None, 0, (), rolling.none_parameters),
+    rolling.NONE_NAME: Law(dispatch.ROLLING_NONE, rolling.NONE_NAME, None, None, 0, (), rolling.none_parameters,
+                           parameter_names=rolling.NONE_PARAMETERS),
     rolling.SDS_NAME: Law(dispatch.ROLLING_SDS, rolling.SDS_NAME, rolling.sds_torque, rolling.sds_energy,
-                          rolling.HISTORY, rolling.VECTOR_COLUMNS, rolling.sds_parameters),
+                          rolling.HISTORY, rolling.VECTOR_COLUMNS, rolling.sds_parameters,
+                          parameter_names=rolling.SDS_PARAMETERS),
 }
 
 
@@ -124,7 +152,8 @@ class ContactModel:
         return (self.normal.name, self.tangential.name, self.rolling.name)
 
     def parameters(self, species) -> tuple[np.ndarray, np.ndarray]:
-        """The kernels' parameter rows of one species: normal (4), tangential (4) + rolling (4)."""
+        """The kernels' parameter rows of one species (:mod:`chuteflow.contact.rows`): normal
+        (``rows.NORMAL_WIDTH``), tangential (``rows.TANGENTIAL_WIDTH``) + rolling (``rows.ROLLING_WIDTH``)."""
         return (np.asarray(self.normal.parameters(species), dtype=float),
                 np.concatenate([self.tangential.parameters(species), self.rolling.parameters(species)]))
 

@@ -27,22 +27,34 @@ stays at rest while tan(theta) <= mu_r, else rolls down at (5/7) g (sin theta - 
 import numpy as np
 from numba import njit
 
+from . import rows
 from .linear import tangential_energy, tangential_force
 
 NONE_NAME = "none"
 SDS_NAME = "sds"
 HISTORY = 3  # the rolling displacement h (m)
 VECTOR_COLUMNS = ()
+NONE_PARAMETERS = ()
+#: the sds parameter row (rows.ROLLING_WIDTH), as ``sds_torque`` takes it: k_r (N/m), mu_r, gamma_r (N s/m),
+#: gamma_r / k_r (s)
+SDS_PARAMETERS = ("k_r", "mu_r", "gamma_r", "gamma_per_k")
+#: where the kernels read each in a contact's tangential row, after the tangential law's parameters (from
+#: rows.ROLLING_OFFSET): one constant each, as numba folds an index only where it is one
+K_R = rows.ROLLING_OFFSET + SDS_PARAMETERS.index("k_r")
+MU_R = rows.ROLLING_OFFSET + SDS_PARAMETERS.index("mu_r")
+GAMMA_R = rows.ROLLING_OFFSET + SDS_PARAMETERS.index("gamma_r")
+GAMMA_PER_K = rows.ROLLING_OFFSET + SDS_PARAMETERS.index("gamma_per_k")
 
 
 def none_parameters(species) -> np.ndarray:
-    return np.zeros(4)
+    """No rolling resistance: a row of zeros."""
+    return rows.row(NONE_PARAMETERS, rows.ROLLING_WIDTH)
 
 
 def sds_parameters(species) -> np.ndarray:
-    """[k_r (N/m), mu_r, gamma_r (N s/m), gamma_r / k_r (s)]."""
-    return np.array([species.k_rolling, species.rolling_friction, species.damping_rolling,
-                     species.damping_rolling / species.k_rolling])
+    """The row of ``SDS_PARAMETERS``: k_r (N/m), mu_r, gamma_r (N s/m), gamma_r / k_r (s)."""
+    return rows.row(SDS_PARAMETERS, rows.ROLLING_WIDTH, k_r=species.k_rolling, mu_r=species.rolling_friction,
+                    gamma_r=species.damping_rolling, gamma_per_k=species.damping_rolling / species.k_rolling)
 
 
 @njit(cache=True, inline="always")

@@ -30,17 +30,24 @@ import math
 import numpy as np
 from numba import njit
 
+from . import rows
 from .cube_root import cube_root
 
 NAME = "walton"
 HISTORY = 6  # Tx, Ty, Tz, T*, F_N(previous), direction
 VECTOR_COLUMNS = (0, 1, 2)
+#: the parameter row (rows.TANGENTIAL_WIDTH), as ``force`` takes it: K0 (N/m), mu, gamma (Eq. (1))
+PARAMETERS = ("k0", "friction", "gamma")
+K0 = PARAMETERS.index("k0")
+FRICTION = PARAMETERS.index("friction")
+GAMMA = PARAMETERS.index("gamma")
 ONE_THIRD = 1.0 / 3.0
 
 
 def parameters(species) -> np.ndarray:
-    """[K0 (N/m), mu, gamma]."""
-    return np.array([species.k_tangential, species.friction, species.gamma, 0.0])
+    """The row of ``PARAMETERS``: K0 (N/m), mu, gamma."""
+    return rows.row(PARAMETERS, rows.TANGENTIAL_WIDTH, k0=species.k_tangential, friction=species.friction,
+                    gamma=species.gamma)
 
 
 @njit(cache=True, inline="always")

@@ -17,11 +17,18 @@ import math
 import numpy as np
 from numba import njit
 
+from . import rows
+
 NAME = "walton-braun"
 HISTORY = 1  # alpha_max
 #: F_N >= 0 always (Walton 1993, section 2.1: unloading ends at alpha_0, never attractive)
 REPULSIVE = True
 VECTOR_COLUMNS = ()
+#: the parameter row (rows.NORMAL_WIDTH): K1, K2 (N/m) and 1 - K1/K2, as ``force`` takes them
+PARAMETERS = ("k_load", "k_unload", "loss")
+K_LOAD = PARAMETERS.index("k_load")
+K_UNLOAD = PARAMETERS.index("k_unload")
+LOSS = PARAMETERS.index("loss")
 
 
 def default_damping(e: float, k: float, m_eff: float) -> float:
@@ -46,8 +53,9 @@ def contact_time(species, m_eff: float, r_eff: float = 0.0, speed: float = 0.0) 
 
 
 def parameters(species) -> np.ndarray:
-    """[K1, K2 (N/m), 1 - K1/K2]."""
-    return np.array([species.k_load, species.k_unload, 1.0 - species.k_load / species.k_unload, 0.0])
+    """The row of ``PARAMETERS``: K1, K2 (N/m), 1 - K1/K2 (given: no division per contact)."""
+    return rows.row(PARAMETERS, rows.NORMAL_WIDTH, k_load=species.k_load, k_unload=species.k_unload,
+                    loss=1.0 - species.k_load / species.k_unload)
 
 
 @njit(cache=True, inline="always")

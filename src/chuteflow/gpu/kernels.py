@@ -23,6 +23,7 @@ import math
 
 from numba import cuda, float64
 
+from ..contact import rows
 from ..contact.dispatch import ROLLING_NONE, contact, reduced_mass, rolling_contact, rolling_energy, tangential_energy
 from ..errors import ChuteflowError
 from ..forces import pair_kinematics, rolling_couples, wall_velocity
@@ -39,6 +40,12 @@ def check_history(sim) -> None:
     if sim.model.history > HIST_MAX:
         raise ChuteflowError(f"run.engine = 'gpu': the contact model's history has {sim.model.history} "
                              f"columns, more than the GPU kernels' {HIST_MAX}")
+
+
+#: a contact's rows copied into tuples (``contact.rows``), as device functions: the simulator calls no numba
+#: function on a device array
+_normal_row = cuda.jit(device=True, inline=True)(rows.normal.py_func)
+_tangential_row = cuda.jit(device=True, inline=True)(rows.tangential_rolling.py_func)
 
 
 @cuda.jit(device=True, inline=True)
@@ -130,13 +137,13 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, ra
         rj = rad[j]
         rs = ri + rj
         r2 = dx * dx + dy * dy + dz * dz
-        pt8 = (pt[s, 0], pt[s, 1], pt[s, 2], pt[s, 3], pt[s, 4], pt[s, 5], pt[s, 6], pt[s, 7])
+        pt8 = _tangential_row(pt, s)
         if not r2 < rs * rs:
             if touch_old[p]:  # the contact ended since the last step: its spring's energy is booked (pair_forces)
                 _load(hist_old, p, h, nhist)
                 e = tangential_energy(tlaw, pt8, h, 0, tcol)
                 if rlaw != ROLLING_NONE:
-                    e += rolling_energy(rlaw, pt8[4], h, 0, nhist - 3)
+                    e += rolling_energy(rlaw, pt8, h, 0, nhist - 3)
                 dtan += share * e
             if owner:
                 touch_new[p] = 0
@@ -151,9 +158,9 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, ra
                                                        vel[j, 1], vel[j, 2], omg[i, 0], omg[i, 1], omg[i, 2],
                                                        omg[j, 0], omg[j, 1], omg[j, 2])
         m_eff = reduced_mass(mass[i], mass[j], fi, fj)
-        cfx, cfy, cfz, cx, cy, cz, cdn, cdt = contact(nlaw, tlaw, tcol, (pn[s, 0], pn[s, 1], pn[s, 2], pn[s, 3]),
-                                                      (pt8[0], pt8[1], pt8[2], pt8[3]), rs - r, kx, ky, kz, vrx, vry,
-                                                      vrz, m_eff, ri, rj, dt, dt_disp, h, 0)
+        # (the whole tangential row: contact reads the tangential law's columns, rolling_contact the rest)
+        cfx, cfy, cfz, cx, cy, cz, cdn, cdt = contact(nlaw, tlaw, tcol, _normal_row(pn, s), pt8, rs - r, kx, ky, kz,
+                                                      vrx, vry, vrz, m_eff, ri, rj, dt, dt_disp, h, 0)
         cx_j = cx
         cy_j = cy
         cz_j = cz
@@ -196,7 +203,7 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, ra
         overlap = (sd * pos[a, ax] + ra) - sd * wat[k, w]
         b = mix[spc[a], wcolumn[k, w]]
         row = w * n + a
-        pt8 = (pt[b, 0], pt[b, 1], pt[b, 2], pt[b, 3], pt[b, 4], pt[b, 5], pt[b, 6], pt[b, 7])
+        pt8 = _tangential_row(pt, b)
         if overlap > 0.0:
             _load(whist, row, h, nhist)
             kx = wnormal[w, 0]
@@ -204,9 +211,8 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, ra
             kz = wnormal[w, 2]
             vrx, vry, vrz = wall_velocity(vel[a, 0], vel[a, 1], vel[a, 2], omg[a, 0], omg[a, 1], omg[a, 2], ra, kx,
                                           ky, kz)
-            bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, (pn[b, 0], pn[b, 1], pn[b, 2], pn[b, 3]),
-                                                          (pt8[0], pt8[1], pt8[2], pt8[3]), overlap, kx, ky, kz, vrx,
-                                                          vry, vrz, mass[a], ra, 0.0, dt, dt_disp, h, 0)
+            bfx, bfy, bfz, cx, cy, cz, bdn, bdt = contact(nlaw, tlaw, tcol, _normal_row(pn, b), pt8, overlap, kx, ky,
+                                                          kz, vrx, vry, vrz, mass[a], ra, 0.0, dt, dt_disp, h, 0)
             fx += bfx
             fy += bfy
             fz += bfz
@@ -235,7 +241,7 @@ def forces(nlaw, tlaw, tcol, nhist, rlaw, n, sysid, live, rec, pos, vel, omg, ra
             if loaded:
                 dtan += tangential_energy(tlaw, pt8, h, 0, tcol)
             if rlaw != ROLLING_NONE:
-                dtan += rolling_energy(rlaw, pt8[4], h, 0, nhist - 3)
+                dtan += rolling_energy(rlaw, pt8, h, 0, nhist - 3)
             for c in range(nhist):
                 whist[row, c] = 0.0
             if record:
