@@ -77,8 +77,9 @@ class DrivenContact:
         self.k2 = p.pair.k_unload
         self.radius = p.radius
         self.overlap = OVERLAP_FRACTION * p.diameter
-        # the contact radius a = sqrt(R* alpha) of a Hertz law (R* = r/2), whose stiffnesses act as k a
-        self.a = math.sqrt(0.5 * p.radius * self.overlap) if cfg.contact.normal == "hertz" else 1.0
+        # the contact radius a = sqrt(R* alpha) (R* = r/2) of a law whose stiffnesses follow from the moduli
+        # (the registry's Law.moduli: Hertz-Mindlin's k_h, k_t, in Pa, act as k a)
+        self.a = math.sqrt(0.5 * p.radius * self.overlap) if model.normal.moduli is not None else 1.0
         self.limit = self.mu * self.k1 * self.a * self.overlap  # L = mu F_N (N)
         self.unit = self.limit / (self.k0 * self.a)  # L / K0 (m)
         self.fn = math.nan
