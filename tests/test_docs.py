@@ -139,6 +139,17 @@ def test_the_readme_points_into_the_manual_and_keeps_its_two_commands():
     assert {"docs/index.md", "docs/guide/outputs.md", "docs/guide/sweeps.md"} <= set(_links(ROOT / "README.md"))
 
 
+def test_the_citation_file_names_this_version_and_the_readme_points_to_it():
+    import tomllib
+
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    cff = (ROOT / "CITATION.cff").read_text(encoding="utf-8")
+    assert re.search(r"^cff-version: 1\.2\.0$", cff, re.M) and re.search(rf"^version: {re.escape(version)}$", cff, re.M)
+    assert "doi: 10.1103/PhysRevE.64.051302" in cff  # Silbert et al. 2001
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert "CITATION.cff" in _links(ROOT / "README.md") and f"version = {{{version}}}" in readme
+
+
 # ---- snippets ----------------------------------------------------------------------------------------
 @pytest.mark.parametrize("page", MANUAL_PAGES, ids=lambda p: str(p.relative_to(ROOT)))
 def test_python_snippets_compile(page):
