@@ -23,12 +23,13 @@ HERE = Path(__file__).resolve().parent
 def verdict(run: Path) -> dict | None:
     import json
 
+    import numpy as np
     import xarray as xr
 
     from chuteflow import Config
     from chuteflow.measure import RegimeDetector
     from chuteflow.measure.averages import steady_averages
-    from chuteflow.measure.timeseries import layer_arrays
+    from chuteflow.measure.timeseries import SERIES, layer_arrays
     from chuteflow.runner import look, look_state
 
     if not all((run / f).is_file() for f in ("timeseries.nc", "config.toml", "summary.json")):
@@ -38,6 +39,8 @@ def verdict(run: Path) -> dict | None:
     ds = xr.load_dataset(run / "timeseries.nc", engine="h5netcdf")
     t = ds["time"].values
     data = {name: ds[name].values for name in ds.data_vars}
+    for name in SERIES:  # a series an older record lacks (overlap_p99) is NaN, as a resumed run's is
+        data.setdefault(name, np.full(t.size, np.nan))
     lay = layer_arrays(data)
     n = int(json.loads((run / "summary.json").read_text())["particles"])
     det = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass, gravity=cfg.chute.gravity,
