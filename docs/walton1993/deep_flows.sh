@@ -26,8 +26,8 @@ cat <<'TAIL'
 Read with FROM = 18 (`FROM=18 bash docs/walton1993/deep_flows.sh`; both runs are steady from before 18 s).
 From 2.864 m/s the bed is **steady** from 13.4 s, shown at 61.6 s (the equivalence test over a 48 s window);
 from 1 m/s it is steady from 17.85 s, shown at 35.7 s. Each run then averaged until its window held 10
-effective samples of its slowest tested series (issue 11 item 3; session 20 resumed both runs from the
-checkpoints of session 19, which had averaged a fixed 2 s): from 1 m/s over 35.7-42.7 s (tau_int 0.33 s, n_eff
+effective samples of its slowest tested series (issue 11 item 3; both runs were resumed for it from their
+checkpoints, which had averaged a fixed 2 s): from 1 m/s over 35.7-42.7 s (tau_int 0.33 s, n_eff
 10.7) 2.837 [2.807, 2.868] m/s, base traction ratio 0.3050 [0.3019, 0.3081]; from 2.864 m/s over 61.6-88.1 s
 (tau_int 0.86 s, n_eff 15.5) 2.572 [2.470, 2.674] m/s, ratio 0.3042 [0.2985, 0.3098] (`summary.json` of each;
 tan 17 deg = 0.3057 inside both). So the **regime** does not depend on the start; the **speed** does: over
