@@ -13,6 +13,7 @@ beside this file.
 
 from __future__ import annotations
 
+import datetime
 import math
 import sys
 from pathlib import Path
@@ -38,6 +39,9 @@ def verdict(run: Path) -> dict | None:
     p = cfg.resolved()
     ds = xr.load_dataset(run / "timeseries.nc", engine="h5netcdf")
     t = ds["time"].values
+    cap = Config.from_toml(HERE / "cases" / run.name / "config.toml").run.duration
+    if t.size == 0 or float(t[-1]) < cap - 1.0:
+        return None  # still running to its cap (a raised cap continues a finished run)
     data = {name: ds[name].values for name in ds.data_vars}
     for name in SERIES:  # a series an older record lacks (overlap_p99) is NaN, as a resumed run's is
         data.setdefault(name, np.full(t.size, np.nan))
@@ -109,8 +113,10 @@ def main(argv: list[str] | None = None) -> int:
         print(row, flush=True)
         lines.append(row)
     text = ("# The deep runs' verdicts under the statistics of issues 37 and 42\n\n"
-            "Built by `python docs/walton1993/deep/verdicts.py` (its docstring says how): each record shown "
-            "again to `runner.look`, one sample at a time.\n\n" + "\n".join(lines) + "\n")
+            "Built by `python docs/walton1993/deep/verdicts.py` (its docstring says how) on "
+            f"{datetime.date.today().isoformat()}: each record shown again to `runner.look`, one sample at a "
+            "time; a run still going (no summary.json of its current cap) is left out.\n\n" + "\n".join(lines)
+            + "\n")
     (HERE / "verdicts.md").write_text(text)
     return 0
 
