@@ -171,14 +171,22 @@ def _species(c: Contact | Base, parent: Contact | None, model: Contact, p: Parti
     if kt is None:
         kt = 2.0 / 7.0 * k1
     gamma = pick("gamma")
+    dn, dtan = _dashpots(model, normal, tangential, e, k1, m_eff)
+    return Species(k1, k2, kt, float(pick("friction")), float(gamma), dn, dtan,
+                   normal.restitution(e, k1, k2) if normal.restitution is not None else e, *rolling(kt))
+
+
+def _dashpots(model: Contact, normal: Law, tangential: Law, e: float, k_load: float, m_eff: float):
+    """(damping_normal, damping_tangential): contact's, or where unset the laws' defaults (the normal law's from
+    the restitution e, k_load (N/m, or Pa for a law with moduli) and m_eff (kg); the tangential law's from the
+    normal damping)."""
     dn = model.damping_normal
     if dn is None:
-        dn = normal.default_damping(e, k1, m_eff)
+        dn = normal.default_damping(e, k_load, m_eff)
     dtan = model.damping_tangential
     if dtan is None:
         dtan = tangential.default_damping(dn)
-    return Species(k1, k2, kt, float(pick("friction")), float(gamma), dn, dtan,
-                   normal.restitution(e, k1, k2) if normal.restitution is not None else e, *rolling(kt))
+    return dn, dtan
 
 
 #: the Poisson ratio of a material that gives none
@@ -201,12 +209,7 @@ def _material_species(model: Contact, normal: Law, tangential: Law, pick, rollin
     k_n, k_t = normal.moduli(e1, nu1, e2, nu2)
     e = float(pick("restitution"))
     kind = model.damping_model or Species.damping_kind
-    dn = model.damping_normal
-    if dn is None:
-        dn = normal.default_damping(e, k_n, m_eff)
-    dtan = model.damping_tangential
-    if dtan is None:
-        dtan = tangential.default_damping(dn)
+    dn, dtan = _dashpots(model, normal, tangential, e, k_n, m_eff)
     return Species(k_n, k_n, k_t, float(pick("friction")), 0.0, float(dn), float(dtan), e, *rolling, kind)
 
 
