@@ -20,10 +20,10 @@ import json
 import sys
 from pathlib import Path
 
+from chuteflow.gpu.agreement import ARRAYS  # what the agreement runs compare
+
 TOL = 1e-11  # tests/gpu/test_engine.py
 SIMULATOR = 5e-13  # the largest ratio the simulator gave (linear + rolling + walls)
-ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "energy", "history", "pair_force", "wall_hist",
-          "wall_force")
 
 
 def load(path: Path) -> tuple[dict | None, str]:

@@ -57,9 +57,9 @@ def test_the_preflight_reads_every_dependency_and_its_lower_bound():
 
 
 def _agreement(ratio: float) -> dict:
-    arrays = {a: {"diff": ratio, "scale": 1.0} for a in
-              ("pos", "vel", "omg", "quat", "force", "torque", "energy", "history", "pair_force", "wall_hist",
-               "wall_force")}
+    from chuteflow.gpu.agreement import ARRAYS
+
+    arrays = {a: {"diff": ratio, "scale": 1.0} for a in ARRAYS}
     return {**arrays, "most_touching_pairs": 9, "rebuilds": [1, 1], "steps": 300, "device": "a GPU"}
 
 

@@ -18,7 +18,7 @@ import pytest
 
 from chuteflow import Config, Simulation
 from chuteflow.errors import ChuteflowError
-from chuteflow.gpu.agreement import CASES
+from chuteflow.gpu.agreement import ARRAYS, CASES
 from chuteflow.gpu.engine import full_list
 
 
@@ -45,8 +45,7 @@ def test_the_gpu_engine_follows_the_cpu_engine_to_round_off(case, walls, steps):
     frozen_base = CASES[case].get("base", {}).get("kind") == "frozen"  # its spheres meet frozen ones instead
     reached = d["most_wall_contacts"][1:] if frozen_base else d["most_wall_contacts"]
     assert all(c > 0 for c in reached), d["most_wall_contacts"]
-    for name in ("pos", "vel", "omg", "quat", "force", "torque", "energy", "history", "pair_force", "wall_hist",
-                 "wall_force"):
+    for name in ARRAYS:
         v = d[name]
         assert v["diff"] is not None, f"{name}: the engines' arrays differ in shape"
         assert v["diff"] <= 1e-11 * v["scale"], (name, v)

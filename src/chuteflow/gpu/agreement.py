@@ -68,11 +68,16 @@ def bed(case: str, engine: str, n_side: int = 3, layers: int = 2, seed: int = 0,
     return Simulation.from_arrays(cfg, pos, vel, omg, frozen=frozen, radii=radii)
 
 
+#: the state arrays :func:`differences` compares: the spheres' (attributes of a Simulation), then the contact
+#: tables' (pair and wall histories and forces)
+SPHERE_ARRAYS = ("pos", "vel", "omg", "quat", "force", "torque", "energy")
+ARRAYS = SPHERE_ARRAYS + ("history", "pair_force", "wall_hist", "wall_force")
+
+
 def differences(a: Simulation, b: Simulation) -> dict:
-    """Largest |a - b| and largest |a| of every state array of two runs of one bed."""
+    """Largest |a - b| and largest |a| of every state array (:data:`ARRAYS`) of two runs of one bed."""
     out = {}
-    arrays = {name: (getattr(a, name), getattr(b, name)) for name in
-              ("pos", "vel", "omg", "quat", "force", "torque", "energy")}
+    arrays = {name: (getattr(a, name), getattr(b, name)) for name in SPHERE_ARRAYS}
     arrays.update(history=(a.pairs.history, b.pairs.history), pair_force=(a.pairs.pair_force, b.pairs.pair_force),
                   wall_hist=(a.walls.hist, b.walls.hist), wall_force=(a.walls.force, b.walls.force))
     for name, (x, y) in arrays.items():
