@@ -108,8 +108,9 @@ def main(argv: list[str] | None = None) -> int:
             args.json.write_text(json.dumps(dict(device=device, sizes=rows, cpu=cpu, agreement=agreement,
                                                  ensemble=ens), indent=1))
 
+    beds = {}  # each size's bed, built once: the CPU engine's timing and the agreement reuse them
     for n in args.sizes:
-        bed = bed_of(n)
+        bed = beds[n] = bed_of(n)
         t0 = time.perf_counter()
         sim = simulation(bed, "gpu")
         built = time.perf_counter() - t0
@@ -128,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.cpu_steps > 0:  # the CPU engine on the same machine, the same bed and the same day: the ratio
         import numba
 
-        sim = simulation(bed_of(max(args.sizes)), "cpu")
+        sim = simulation(beds[max(args.sizes)], "cpu")
         sim.run(steps=min(args.warm, 5))
         t0 = time.perf_counter()
         sim.run(steps=args.cpu_steps)
@@ -144,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.agree_steps > 0:
         import numpy as np
 
-        bed = bed_of(min(args.sizes))
+        bed = beds[min(args.sizes)]
         a, b = simulation(bed, "cpu"), simulation(bed, "gpu")
         a.run(steps=args.agree_steps)
         b.run(steps=args.agree_steps)
