@@ -18,8 +18,13 @@ issue's ceiling of 150 s at 40 per d^2.
 Caps raised after the first runs (``verdicts.md``): at 10 per d^2 both 30 s records settled in ~3 s yet end
 undecided, the velocity's integrated correlation time not resolved (>= 0.78 s: the estimator needs a window
 of ~35 tau_int): 90 s.  N20-K10-fast was declared steady at 54.8 s of its 60 s, its 2 s average and the
-confirmation after it beyond the record: 70 s (``EXTENDED``).  A raised cap continues the run from its
-checkpoint (``run_study.sh``: ``chuteflow resume --set run.duration=CAP``), bit for bit the longer run.
+confirmation after it beyond the record: 70 s (``EXTENDED``).  At 70 s it was still short: the window its
+slowest series needs (2 x 10 tau_int, tau_int 0.86 s of the second layer's velocity) ends at 72 s: 90 s.  The
+20 per d^2 pair (K1 x 1) ended undecided at 60 s: over 15-60 s their velocity wanders between states (5 s
+means of 2.44-2.82 m/s from the fast start, 3.15-3.68 m/s from 1 m/s), a drift whose 95 % bound (0.52 m/s)
+exceeds the test's tolerance (10 % of U, 0.26 m/s); whether that wandering is stationary only a longer record
+can tell: the ceiling, 150 s.  A raised cap continues the run from its checkpoint (``run_study.sh``:
+``chuteflow resume --set run.duration=CAP``), bit for bit the longer run.
 
 ``python docs/walton1993/deep/make_cases.py`` rewrites the configs; ``run_study.sh`` runs them.
 """
@@ -36,22 +41,23 @@ HERE = Path(__file__).resolve().parent
 SNAPSHOT_INTERVAL = 0.25  # s
 CAP = {10.0: 90.0, 20.0: 60.0, 40.0: 150.0}  # s, by spheres per d^2
 #: runs whose cap is their own (s): see the docstring
-EXTENDED = {"N20-K10-fast": 70.0}
+EXTENDED = {"N20-K10-fast": 90.0, "N20-fast": 150.0, "N20-v1": 150.0}
 
 #: (name, spheres per d^2, K1 multiple, start: None = the study's 1.25 x expected speed, or m/s, spread),
-#: in the order they run: the 20 per d^2 pair first (claims 6, 9, 13), then 10 per d^2 (12, 13), the stiffer
-#: spheres (17, 18), 40 per d^2 (6, 9, 13, 20), the polydisperse control, K1 x 100 last (10x the steps)
+#: in the order they run (a run whose cap was raised continues when the loop next reaches it): 10 per d^2
+#: (claims 12, 13), the stiffer spheres (17, 18), 20 per d^2 (6, 9, 13), 40 per d^2 (6, 9, 13, 20), the
+#: polydisperse control, the second start at 40 per d^2, K1 x 100 last (10x the steps)
 RUNS = (
-    ("N20-fast", 20.0, 1.0, None, 0.0),
-    ("N20-v1", 20.0, 1.0, 1.0, 0.0),
     ("N10-fast", 10.0, 1.0, None, 0.0),
     ("N10-v1", 10.0, 1.0, 1.0, 0.0),
-    ("N20-K10-fast", 20.0, 10.0, None, 0.0),
     ("N40-fast", 40.0, 1.0, None, 0.0),
     ("N20-K10-v1", 20.0, 10.0, 1.0, 0.0),
-    ("N40-v1", 40.0, 1.0, 1.0, 0.0),
+    ("N20-K10-fast", 20.0, 10.0, None, 0.0),
+    ("N20-fast", 20.0, 1.0, None, 0.0),
+    ("N20-v1", 20.0, 1.0, 1.0, 0.0),
     ("N20-poly-fast", 20.0, 1.0, None, 0.1),
     ("N20-poly-v1", 20.0, 1.0, 1.0, 0.1),
+    ("N40-v1", 40.0, 1.0, 1.0, 0.0),
     ("N20-K100-fast", 20.0, 100.0, None, 0.0),
 )
 
