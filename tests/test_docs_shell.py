@@ -102,7 +102,8 @@ NOT_RUN = {
     "docs/studies/walton1993.md: chuteflow reproduce walton1993 --out ~/chuteflow-studies/walton1993-full":
         "the full study, hours",
     "docs/studies/walton1993.md: chuteflow reproduce walton1993 --out ~/chuteflow-studies/walton1993-full "
-    "--report-only": "reports on the full study of the line before",
+    "--report-only --deep docs/walton1993/deep/runs": "reports on the full study of the line before (the report "
+    "with the deep runs: tests/test_reproduce_deep.py)",
 }
 _WALTON_QUICK = "tests/test_slow.py::test_quick_reproduction_of_walton1993"
 #: commands run word for word on another page (where they are run) or by a test (``FILE::FUNCTION``)

@@ -204,12 +204,18 @@ def reproduce(
                                                                       "far")] = False,
     ensemble: Annotated[bool, _flag("--ensemble", "every case on one GPU, all in one ensemble "
                                                               "(run.engine = \"gpu\"; use its own --out)")] = False,
+    deep: Annotated[Path | None, typer.Option(help="walton1993: the deep beds' runs exported as cases "
+                                                   "(docs/walton1993/deep/runs), standing in for the study's "
+                                                   "beds of >= 10 per d^2")] = None,
 ) -> None:
     """Reproduce a paper's study as a sweep and write report.md and report.html (claims, figures, cases)."""
     from .reproduce import reproduce as run_study
 
+    if deep is not None and study != "walton1993":
+        raise ChuteflowError(f"--deep {str(deep)!r}: only the walton1993 study has deep runs, not {study!r}")
+    extra = {"deep": deep} if deep is not None else {}
     run_study(study, out, quick=quick, scheduler=scheduler, workers=workers, console=console,
-              report_only=report_only, ensemble=ensemble)
+              report_only=report_only, ensemble=ensemble, **extra)
 
 
 def _is(exc: BaseException, *names: str) -> bool:

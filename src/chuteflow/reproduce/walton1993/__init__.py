@@ -18,7 +18,8 @@ shorter runs and dt = t_c/25; it finishes in 5-10 minutes on 2 cores.
 
 Modules: :mod:`.study` (settings and cases), :mod:`.profiles` (profile measures), :mod:`.table` (the study
 table, one row per run), :mod:`.realisations` (one row per case: the mean over its seeds), :mod:`.claims`
-(section 3 as code), :mod:`.figures`, :mod:`.report` (report and ``reproduce``).
+(section 3 as code), :mod:`.deep` (the deep beds run long, as cases of the study), :mod:`.figures`,
+:mod:`.report` (report and ``reproduce``).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from ..common import estimate
 from ..evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED
 from .claims import (
     CLAIMS,
+    DEPENDS,
     OPEN,
     Claim,
     Outcome,
@@ -51,10 +53,13 @@ from .claims import (
     c_stiff_deep_shear,
     c_stiff_deep_slower,
     c_stiff_shallow,
+    evaluate_by_state,
     evaluate_claims,
     spearman,
     threshold_range,
 )
+from .deep import STATES, deep_sweep, export, merge, window_profiles
+from .deep import verdict as deep_verdict
 from .figures import (
     figures,
     plot_shear_layer,
@@ -103,6 +108,14 @@ __all__ = [
     "CASE_KEYS",
     "by_case",
     "CLAIMS",
+    "DEPENDS",
+    "STATES",
+    "deep_sweep",
+    "deep_verdict",
+    "evaluate_by_state",
+    "export",
+    "merge",
+    "window_profiles",
     "BLOCK_NUMBERS",
     "BLOCK_PROPERTIES",
     "CASE_HEADER",

@@ -745,3 +745,45 @@ def evaluate_claims(table: pd.DataFrame, claims: Sequence[Claim] = CLAIMS,
             o = Outcome(o.verdict, o.measured, "; ".join(x for x in (o.note, "possible reason: " + c.if_fails) if x))
         out.append((c, o))
     return out
+
+
+#: a claim's verdict where the deep beds' two starts settle in states that decide it differently (each start
+#: decided, one way in one and the other way in the other)
+DEPENDS = "depends on the state"
+
+
+def evaluate_by_state(table: pd.DataFrame, claims: Sequence[Claim] = CLAIMS,
+                      runs: pd.DataFrame | None = None) -> list[tuple[Claim, Outcome]]:
+    """:func:`evaluate_claims` once per start of the deep beds (column ``state``, set on the deep study's
+    cases: ``deep.STATES``; the other start's cases left out), and the outcomes joined: a claim whose
+    outcome is the same for each start keeps it; else its measured text gives each start's with its verdict,
+    and its verdict is inconclusive where a start's is (or not tested), else ``DEPENDS`` (each start decided,
+    not the same way).  A table without two starts is evaluated once."""
+    from .deep import STATES
+
+    if "state" not in table.columns or table["state"].dropna().nunique() < 2:
+        return evaluate_claims(table, claims, runs)
+    states = [s for s in STATES if (table["state"] == s).any()]
+
+    def only(t: pd.DataFrame | None, s: str) -> pd.DataFrame | None:
+        if t is None or "state" not in t.columns:
+            return t
+        return t[t["state"].isna() | (t["state"] == s)]
+
+    per = {s: evaluate_claims(only(table, s), claims, only(runs, s)) for s in states}
+    out = []
+    for i, c in enumerate(claims):
+        got = [per[s][i][1] for s in states]
+        if all(o.verdict == got[0].verdict and o.measured == got[0].measured for o in got):
+            notes = list(dict.fromkeys(o.note for o in got if o.note))
+            out.append((c, Outcome(got[0].verdict, got[0].measured, " | ".join(notes))))
+            continue
+        verdicts = {o.verdict for o in got}
+        v = got[0].verdict if len(verdicts) == 1 else \
+            INCONCLUSIVE if verdicts & {INCONCLUSIVE, UNTESTED} else DEPENDS
+        measured = " | ".join(f"deep beds {STATES[s]}: {o.measured} ({o.verdict})" for s, o in zip(states, got,
+                                                                                                  strict=True))
+        note = " | ".join(f"{STATES[s]}: {o.note}" for s, o in zip(states, got, strict=True) if o.note)
+        out.append((c, Outcome(v, measured, note)))
+    return out
+

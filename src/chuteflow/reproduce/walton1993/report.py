@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import functools
 import html
 import math
+import shutil
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -16,7 +18,8 @@ from ... import __version__
 from ...io.atomic import write_text
 from ..common import html_figure, html_page, html_table, md_figures, md_table, run_study
 from ..evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED
-from .claims import Claim, Outcome, _g, _iv, evaluate_claims
+from .claims import DEPENDS, Claim, Outcome, _g, _iv, evaluate_by_state
+from .deep import deep_sweep, merge
 from .figures import figures
 from .realisations import by_case
 from .study import FULL, PAPER, QUICK, Settings, study_spec
@@ -78,11 +81,11 @@ REALISATION_HEADER = ("N/d^2", "e", "mu", "theta", "K1 x", "seeds", "regime",
 
 def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequence[tuple[Claim, Outcome]],
                  figs: Sequence[tuple[str, Path]], wall: float | None = None,
-                 runs: pd.DataFrame | None = None) -> tuple[Path, Path]:
+                 runs: pd.DataFrame | None = None, notes: Sequence[str] = ()) -> tuple[Path, Path]:
     """``report.md`` and ``report.html`` (figures embedded) in ``out``: ``t`` the cases (one row per case,
     means over its realisations), ``runs`` the runs (one row per realisation; default ``t``)."""
     runs = t if runs is None else runs
-    counts = {v: sum(o.verdict == v for _, o in results) for v in (HOLDS, FAILS, INCONCLUSIVE, UNTESTED)}
+    counts = {v: sum(o.verdict == v for _, o in results) for v in (HOLDS, FAILS, DEPENDS, INCONCLUSIVE, UNTESTED)}
     done = runs[runs["status"] == "done"]
     intro = [
         f"Reproduction of {PAPER}, section 3, with chuteflow {__version__} "
@@ -91,8 +94,9 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
         ", ".join(f"{k} {v}" for k, v in done["regime"].value_counts().items()) + "); "
         f"case run time {_g(float(np.nansum(done['wall_time'])))} s in total" +
         (f", this invocation {wall:.0f} s wall" if wall is not None else "") + ".",
-        f"Claims: {counts[HOLDS]} hold, {counts[FAILS]} do not hold, {counts[INCONCLUSIVE]} inconclusive, "
-        f"{counts[UNTESTED]} not tested.",
+        f"Claims: {counts[HOLDS]} hold, {counts[FAILS]} do not hold, " +
+        (f"{counts[DEPENDS]} depend on the state the deep beds settle in, " if counts[DEPENDS] else "") +
+        f"{counts[INCONCLUSIVE]} inconclusive, {counts[UNTESTED]} not tested.",
         "A verdict rests on 95 % intervals (block means over each case's averaging window; Wilson's interval "
         "for fractions of realisations): a comparison holds or fails only when the intervals are disjoint, "
         "else it is inconclusive, as it could flip between two realisations (chuteflow.reproduce.evidence). "
@@ -110,6 +114,7 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
         "Every verdict below is computed from the measured summaries and time-averaged profiles "
         "(chuteflow.reproduce.walton1993); thresholds are given with each test.",
         *settings.notes,
+        *notes,
     ]
     claims = claims_rows(results)
     cases = case_rows(runs)
@@ -132,20 +137,44 @@ def write_report(out: Path, settings: Settings, t: pd.DataFrame, results: Sequen
     return md_path, html_path
 
 
+#: the report's account of the deep beds when the deep study's runs stand in for the study's own
+DEEP_NOTE = ("The beds of 10 or more spheres per d^2 are the deep study's runs (docs/walton1993/deep/, copied to "
+             "deep/): each ran to its cap and is decided afterwards on its record as the runner would have "
+             "decided it (chuteflow.reproduce.walton1993.deep), with its averages over the averaging window after "
+             "its verdict and the profiles of that window's snapshots (one every 0.25 s). Both starts of a bed "
+             "(1.25 x the expected speed, and 1 m/s) are cases; a claim involving them is decided for each start, "
+             "and one decided one way for one start and the other way for the other 'depends on the state'.")
+
+
 def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float | None = None,
-           console: Console | None = None) -> Path:
+           console: Console | None = None, deep: Path | None = None) -> Path:
     """Evaluate the claims on a finished sweep in ``out`` and write the report (``report.md``, ``report.html``,
     ``figures/``, and the case table ``cases.csv``: one row per case, every measure with its interval);
-    returns report.md."""
+    returns report.md.  ``deep``: a folder of the deep beds' runs exported as cases (``deep.export``; e.g.
+    ``docs/walton1993/deep/runs``), copied to ``out/deep`` and standing in for the study's own beds of >=
+    ``settings.deep_duration_from`` spheres per d^2; the claims are then decided for each start of those beds
+    (``claims.evaluate_by_state``)."""
     runs = study_table(sweep_table, out, settings)
+    if deep is not None:
+        deep = Path(deep)
+        if not deep.is_dir() or not len(deep_sweep(deep)):
+            from ...errors import ChuteflowError
+
+            raise ChuteflowError(f"--deep {str(deep)!r}: no exported deep runs there (folders with case.json and "
+                                 "summary.json, as chuteflow.reproduce.walton1993.deep.export writes)")
+        copy = out / "deep"
+        if copy.resolve() != deep.resolve():
+            shutil.rmtree(copy, ignore_errors=True)
+            shutil.copytree(deep, copy)
+        runs = merge(runs, study_table(deep_sweep(copy), copy, settings), settings.deep_duration_from)
     t = by_case(runs)
-    results = evaluate_claims(t, runs=runs)
+    results = evaluate_by_state(t, runs=runs)
     if settings.name != "full":
         results = [(c, o if o.verdict != FAILS else Outcome(o.verdict, o.measured, "; ".join(
             x for x in (o.note, f"{settings.name} study: small cell and short runs, see above") if x)))
             for c, o in results]
     figs = figures(t, out)
-    md, _ = write_report(out, settings, t, results, figs, wall, runs)
+    md, _ = write_report(out, settings, t, results, figs, wall, runs, notes=[DEEP_NOTE] if deep is not None else [])
     write_text(out / "cases.csv", runs.drop(columns=[c for c in ("dir",) if c in runs.columns]).to_csv(index=False))
     write_text(out / "realisations.csv", t.drop(columns=[c for c in ("dir",) if c in t.columns]).to_csv(index=False))
     if console is not None:
@@ -164,14 +193,16 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
 
 def reproduce(out: str | Path, *, quick: bool = False, scheduler: str | None = None, workers: int | None = None,
               console: Console | None = None, quiet: bool = False, report_only: bool = False,
-              ensemble: bool = False) -> Path:
+              ensemble: bool = False, deep: str | Path | None = None) -> Path:
     """Run the study (resuming what is there) into ``out``, then write report.md and report.html.
 
     ``report_only``: run nothing; report on the cases finished so far (the others are listed as pending and
-    their claims are inconclusive or not tested), e.g. while the study runs elsewhere."""
+    their claims are inconclusive or not tested), e.g. while the study runs elsewhere.  ``deep``: the deep beds'
+    exported runs (:func:`report`)."""
     console = console or Console(stderr=True, quiet=quiet)
     settings = QUICK if quick else FULL
     out = Path(out)
-    return run_study("Walton (1993)", settings, study_spec(settings), out, report, scheduler=scheduler,
+    rep = report if deep is None else functools.partial(report, deep=Path(deep))
+    return run_study("Walton (1993)", settings, study_spec(settings), out, rep, scheduler=scheduler,
                      workers=workers, console=console, quiet=quiet, report_only=report_only,
                      ensemble=ensemble)

@@ -82,6 +82,8 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
         row: dict[str, Any] = {k: r.get(k) for k in ("case", "dir", "label", "status", "regime", "error",
                                                      "steady_from", "simulated_time", "wall_time", "particles",
                                                      "steady_confirmed")}
+        if isinstance(r.get("state"), str):  # a deep run's start (deep.export)
+            row["state"] = r["state"]
         if row["regime"] == "steady" and row["steady_confirmed"] is False:
             row["regime"] = "undecided"  # a summary written before unconfirmed verdicts were made undecided
         try:

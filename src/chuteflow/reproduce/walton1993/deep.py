@@ -1,0 +1,285 @@
+"""Walton's deep beds run long (``docs/walton1993/deep/``): each run's verdict as the runner would reach it,
+and the run as a case of the study table, so that the report decides the deep-flow claims on settled runs.
+
+The deep runs go on past their verdict (``run.stop_early = false``) and keep their whole record: the time
+series (``timeseries.nc``) and a snapshot (LAMMPS dump) every 0.25 s.
+
+- :func:`verdict` shows the record again to ``runner.look``, one sample at a time, with the run's own settings
+  (its ``config.toml``): the verdict the run would have ended with had it stopped early, with its averaging
+  window [detected_at, end] and the averages over it (``measure.averages.steady_averages``, the bound on the
+  relaxation still to come included).
+- :func:`export` writes the run as a study case over that window: ``case.json`` (the config), ``summary.json``
+  (the verdict and the averages with their 95 % intervals under the keys ``summary.build`` uses),
+  ``profiles.nc`` (the window's snapshots' profiles, averaged as the runner averages its own:
+  ``ProfileAccumulator``) and ``profile_blocks.nc`` (the same in as many consecutive blocks as the window's
+  scalar intervals use), so that :func:`.table.study_table` reads it like any case of the study.
+- :func:`deep_sweep` gives the exported runs as rows of a sweep table.
+
+A run whose verdict is not steady is exported without averages or profiles (the claims that need it steady
+are then inconclusive).  The two starts of a bed (1.25 x the expected speed, and 1 m/s) are two cases (their
+``init.mean_velocity`` differs), and where they settle in different states the report gives each claim's
+verdict in each (``claims.evaluate_by_state``).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ...config import Config
+from ...io.atomic import write_text
+from ...io.dump import list_dumps, read_dump
+from ...io.netcdf import write_dataset
+from ...jsonable import strict as strict_json
+
+#: the profile fields an exported case keeps (what ``sweep.read_profile`` and the claims read)
+PROFILE_FIELDS = ("velocity", "solids_fraction", "crystalline_fraction")
+#: blocks of the averaging window where its scalars give none (``runner.PROFILE_BLOCKS``)
+DEFAULT_BLOCKS = 8
+#: how the exported cases name the two starts of a bed: the study's 1.25 x the expected speed, or 1 m/s
+STATES = {"fast": "started at 1.25 x the expected speed", "v1": "started at 1 m/s"}
+
+
+def state_of(name: str) -> str:
+    """The start a deep run's name gives (``N20-fast`` -> ``fast``, ``N20-K10-v1`` -> ``v1``)."""
+    for s in STATES:
+        if name.endswith(f"-{s}"):
+            return s
+    raise ValueError(f"deep run {name!r}: its name must end in one of {', '.join('-' + s for s in STATES)}")
+
+
+def _record(run: Path) -> tuple[Config, np.ndarray, dict[str, np.ndarray]]:
+    import xarray as xr
+
+    from ...measure.timeseries import SERIES
+
+    cfg = Config.from_toml(run / "config.toml")
+    ds = xr.load_dataset(run / "timeseries.nc", engine="h5netcdf")
+    t = np.asarray(ds["time"].values, dtype=float)
+    data = {name: np.asarray(ds[name].values) for name in ds.data_vars}
+    for name in SERIES:  # a series an older record lacks (overlap_p99) is NaN, as a resumed run's is
+        data.setdefault(name, np.full(t.size, np.nan))
+    return cfg, t, data
+
+
+def _mobile(run: Path) -> int:
+    s = run / "summary.json"
+    if s.is_file():
+        return int(json.loads(s.read_text())["particles"])
+    dumps = list_dumps(run)
+    if not dumps:
+        raise ValueError(f"{run}: neither summary.json nor a snapshot gives the number of spheres")
+    f = read_dump(dumps[0])[0]
+    return int(np.count_nonzero(~f.frozen))
+
+
+def verdict(run: str | Path) -> dict[str, Any]:
+    """The verdict of the run in ``run`` (``config.toml``, ``timeseries.nc``) as ``runner.look`` reaches it
+    on its record, looked at after every sample with ``run.stop_early = true``: regime, stop_reason, the
+    first declaration, the revocations, steady_from, detected_at, ``end`` (s: where the verdict stopped the
+    run, else the record's end), and for an averaged steady state ``check`` (the test over the steady span)
+    and ``averages`` (``steady_averages`` over [detected_at, end])."""
+    from ...measure import RegimeDetector
+    from ...measure.averages import steady_averages
+    from ...measure.timeseries import layer_arrays
+    from ...runner import look, look_state
+
+    run = Path(run)
+    cfg, t, data = _record(run)
+    if t.size < 11:
+        raise ValueError(f"{run}: a record of {t.size} samples is too short for a verdict")
+    p = cfg.resolved()
+    lay = layer_arrays(data)
+    n = _mobile(run)
+    det = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass, gravity=cfg.chute.gravity,
+                         angle=cfg.chute.angle, friction=p.base.friction if cfg.base.kind == "flat" else None)
+    run_cfg = cfg.run.model_copy(update={"stop_early": True})
+    dt = float(t[1] - t[0])
+    st = look_state()
+    revoked, first, end = 0, None, t.size
+    for end in range(10, t.size + 1):
+        event = look(det, st, t[:end], data["mean_velocity"][:end], data["kinetic"][:end], n,
+                     {k: v[:end] for k, v in lay.items()}, step=end, time=float(t[end - 1]), dt=dt, run=run_cfg,
+                     averaging_steps=int(round(cfg.run.averaging / dt)))
+        if event == "declared" and first is None:
+            first = st.detected_at
+        revoked += event == "revoked"
+        if st.finished:
+            break
+    ev = st.evidence.get("steady", {}) if isinstance(st.evidence, dict) else {}
+    out: dict[str, Any] = {
+        "record": float(t[-1]), "regime": st.regime, "stop_reason": st.stop_reason, "first": first,
+        "revoked": revoked, "revocations": list(st.revoked), "steady_from": st.steady_from,
+        "detected_at": st.detected_at, "particles": n, "evidence": st.evidence, "limiting": ev.get("limiting"),
+        "tau_bound": ev.get("correlation_time_bound")}
+    if st.stop_reason == "averaged":
+        sub = {k: v[:end] for k, v in data.items()}
+        check = det.confirm(t[:end], sub["mean_velocity"], sub["kinetic"], n, st.steady_from,
+                            {k: v[:end] for k, v in lay.items()})
+        avg = steady_averages(t[:end], sub, st.detected_at, angle=cfg.chute.angle, gravity=cfg.chute.gravity,
+                              correlation_time=check.get("slowest_correlation_time"))
+        out.update(end=float(t[end - 1]), check=check, averages=avg,
+                   final_mean_velocity=float(data["mean_velocity"][end - 1]))
+    else:  # a verdict that stops a run (accelerating, arrested) ends the record where it was reached
+        last = end if st.finished else t.size
+        out.update(end=float(t[last - 1]), final_mean_velocity=float(data["mean_velocity"][last - 1]))
+    return out
+
+
+def window_profiles(run: str | Path, t_start: float, t_end: float, blocks: int = DEFAULT_BLOCKS, cfg=None):
+    """The profiles of the run's snapshots with t_start <= time <= t_end (s), computed as the runner computes
+    its own (``Profiles`` with the run's slab width and order setting, masses from the config) and averaged
+    by ``ProfileAccumulator``: (the window's accumulator, the accumulators of ``blocks`` consecutive groups of
+    its snapshots).  Raises ValueError where the window holds fewer snapshots than ``blocks``."""
+    from ... import sizes
+    from ...measure.profiles import ProfileAccumulator, Profiles
+
+    run = Path(run)
+    cfg = cfg or Config.from_toml(run / "config.toml")
+    p = cfg.resolved()
+    frames = []
+    for path in list_dumps(run):
+        for f in read_dump(path):
+            if f.time is not None and t_start - 1e-9 <= f.time <= t_end + 1e-9:
+                frames.append(f)
+    frames.sort(key=lambda f: f.time)
+    if len(frames) < max(blocks, 1):
+        raise ValueError(f"{run}: {len(frames)} snapshots in [{t_start:g}, {t_end:g}] s, fewer than the "
+                         f"{blocks} blocks asked for")
+    top = max(float(np.max(f.positions[:, 2] + f.radii)) for f in frames)
+    prof = Profiles(top + 2 * p.diameter, cfg.output.bin_width, diameter=p.diameter, order=cfg.output.order)
+    whole = ProfileAccumulator()
+    parts = [ProfileAccumulator() for _ in range(blocks)]
+    index = np.array_split(np.arange(len(frames)), blocks)
+    which = np.empty(len(frames), dtype=int)
+    for b, ix in enumerate(index):
+        which[ix] = b
+    for k, f in enumerate(frames):
+        radii = f.radii
+        masses = sizes.masses(cfg.particles, 2.0 * radii, None, p.densities)
+        prof.compute(f.positions, f.velocities, f.angular_velocities, radii, masses, f.frozen,
+                     (f.length, f.width), area=p.length * p.width)
+        whole.add(prof, f.time)
+        parts[which[k]].add(prof, f.time)
+    return whole, parts
+
+
+def _profile_dataset(acc):
+    ds = acc.average.to_dataset()
+    return ds[[name for name in PROFILE_FIELDS if name in ds]]
+
+
+def export(run: str | Path, dest: str | Path, name: str | None = None,
+           found: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Write the run in ``run`` as a study case in ``dest`` (module docstring); returns its sweep row.
+    ``found``: the run's :func:`verdict`, where already computed."""
+    import xarray as xr
+
+    run, dest = Path(run), Path(dest)
+    name = name or run.name
+    v = found if found is not None else verdict(run)
+    cfg = Config.from_toml(run / "config.toml")
+    p = cfg.resolved()
+    dest.mkdir(parents=True, exist_ok=True)
+    steady = v["stop_reason"] == "averaged"
+    old = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else {}
+    summary: dict[str, Any] = {
+        "regime": "steady" if steady else v["regime"],
+        "steady_confirmed": bool(v["check"]["verdict"]) if steady else None,
+        "stop_reason": "averaged" if steady else "duration",
+        "steady_from": v["steady_from"] if steady else None,
+        "steady_detected_at": v["detected_at"] if steady else None,
+        "particles": v["particles"],
+        "simulated_time": v["end"],
+        "record": v["record"],
+        "wall_time": old.get("wall_time"),
+        "final_mean_velocity": v["final_mean_velocity"],
+        "evidence": {**(v["evidence"] if isinstance(v["evidence"], dict) else {}),
+                     "final_check": v.get("check"), "revoked": v["revocations"],
+                     "first_declared_at": v["first"]},
+        "reanalysed": "the run's record shown again to runner.look (chuteflow.reproduce.walton1993.deep): the "
+                      "verdict and averages the run would have ended with had it stopped early",
+    }
+    if steady:
+        avg = v["averages"]
+        iv = avg["intervals"]
+        summary["intervals"] = {k: iv[k] for k in ("mean_velocity", "mass_flux", "flow_height", "max_overlap",
+                                                   "overlap_p99", "max_overlap_window", "normal_fraction",
+                                                   "tangential_fraction") if k in iv}
+        summary["mean_velocity"] = iv["mean_velocity"]["mean"]
+        summary["averaging"] = {k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
+                                                    "correlation_time", "correlation_from", "resolved",
+                                                    "widening") if k in avg}
+        summary["averaging"]["slowest"] = v["check"].get("slowest")
+        summary["base_traction"] = {**avg["base_traction"], "window": [avg["t_start"], avg["t_end"]],
+                                    "over": "averaging window"}
+        blocks = int(avg.get("blocks") or DEFAULT_BLOCKS)
+        whole, parts = window_profiles(run, avg["t_start"], avg["t_end"], blocks, cfg)
+        attrs = dict(diameter=p.diameter, steady_from=float(v["steady_from"]), regime="steady",
+                     samples=whole.samples, t_start_s=whole.t_start, t_end_s=whole.t_end,
+                     source="snapshots of the averaging window (chuteflow.reproduce.walton1993.deep)")
+        ds = _profile_dataset(whole)
+        ds.attrs.update(attrs)
+        write_dataset(ds, dest / "profiles.nc")
+        bds = xr.concat([_profile_dataset(b) for b in parts], dim="block",
+                        combine_attrs="drop")
+        bds = bds.assign_coords(t_start=("block", [b.t_start for b in parts]),
+                                t_end=("block", [b.t_end for b in parts]),
+                                samples=("block", [b.samples for b in parts]))
+        bds.attrs.update(diameter=p.diameter, steady_from=float(v["steady_from"]), regime="steady",
+                         description="time-averaged profiles of consecutive blocks of the averaging window")
+        write_dataset(bds, dest / "profile_blocks.nc")
+    else:
+        summary["intervals"] = {}
+        summary["averaging"] = None
+        for f in ("profiles.nc", "profile_blocks.nc"):
+            (dest / f).unlink(missing_ok=True)
+    write_text(dest / "summary.json", json.dumps(strict_json(summary), indent=1))
+    write_text(dest / "case.json", json.dumps({"name": name, "config": cfg.model_dump(mode="json")}, indent=1))
+    return sweep_row(name, summary)
+
+
+def sweep_row(name: str, summary: dict[str, Any]) -> dict[str, Any]:
+    """The sweep-table row of an exported case (what ``study_table`` reads besides the case's files)."""
+    flat = {"case": name, "dir": name, "label": name, "status": "done", "regime": summary["regime"],
+            "error": "", "steady_from": summary.get("steady_from"), "simulated_time": summary.get("simulated_time"),
+            "wall_time": summary.get("wall_time"), "particles": summary.get("particles"),
+            "steady_confirmed": summary.get("steady_confirmed"), "state": state_of(name),
+            "final_mean_velocity": summary.get("final_mean_velocity")}
+    for key, iv in (summary.get("intervals") or {}).items():
+        for part in ("mean", "low", "high"):
+            flat[f"intervals.{key}.{part}"] = iv.get(part)
+        if "window_max" in iv:
+            flat[f"intervals.{key}.window_max"] = iv["window_max"]
+    for key, value in (summary.get("averaging") or {}).items():
+        flat[f"averaging.{key}"] = value
+    bt = summary.get("base_traction") or {}
+    if "ratio" in bt:
+        flat["base_traction.ratio"] = bt["ratio"]
+    return flat
+
+
+def deep_sweep(folder: str | Path) -> pd.DataFrame:
+    """The exported cases in ``folder`` (one sub-folder each, as :func:`export` writes) as sweep rows, their
+    ``dir`` absolute; empty where there are none."""
+    folder = Path(folder)
+    rows = []
+    for case in sorted(p for p in folder.iterdir() if (p / "case.json").is_file() and (p / "summary.json").is_file()):
+        row = sweep_row(case.name, json.loads((case / "summary.json").read_text()))
+        row["dir"] = str(case.resolve())
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def merge(runs: pd.DataFrame, deep: pd.DataFrame, deep_from: float = 10.0) -> pd.DataFrame:
+    """The study's runs with those of >= ``deep_from`` spheres per d^2 replaced by the deep study's (``deep``:
+    study-table rows of :func:`deep_sweep`'s cases), each of those designated (both starts are cases)."""
+    if deep is None or not len(deep):
+        return runs
+    keep = runs[~(runs["N"].astype(float) >= deep_from - 1e-9)] if "N" in runs.columns else runs
+    deep = deep.assign(designated=True)
+    return pd.concat([keep, deep], ignore_index=True)

@@ -1,0 +1,149 @@
+"""The deep beds as cases of the Walton study (chuteflow.reproduce.walton1993.deep): their verdict shown again
+on a record, the profiles of a window's snapshots, the export, and the claims decided for each start."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from chuteflow import Simulation
+from chuteflow.io.dump import write_dump
+from chuteflow.measure.profiles import Profiles
+from chuteflow.measure.snapshot import Snapshot
+from chuteflow.reproduce import walton1993 as w
+from chuteflow.reproduce.walton1993 import deep
+from chuteflow.runner import run_case
+
+from .test_reproduce import row, table
+from .test_runner import small
+
+
+def test_a_runs_verdict_shown_again_on_its_longer_record_is_the_runs_own(tmp_path):
+    """A bed that accelerates (mu < tan theta) stops its run at its verdict; the same run with
+    run.stop_early = false goes on, and ``deep.verdict`` on that longer record reaches the same verdict at the
+    same look, as ``runner.look`` reached it in the first run."""
+    over = dict(contact={"friction": 0.2}, base={"friction": 0.2}, init={"mean_velocity": 0.2})
+    first = run_case(small(run={"duration": 2.0, "steady_window": 0.4}, **over), tmp_path / "stops", quiet=True)
+    assert first["stop_reason"] == "accelerating"
+    t_stop = first["simulated_time"]
+    cfg = small(run={"duration": t_stop + 0.2, "steady_window": 0.4, "stop_early": False}, **over)
+    run_case(cfg, tmp_path / "on", quiet=True)
+    (tmp_path / "on" / "config.toml").write_text(cfg.to_toml())
+    v = deep.verdict(tmp_path / "on")
+    assert v["regime"] == "accelerating" and v["stop_reason"] == "accelerating"
+    assert v["record"] == pytest.approx(t_stop + 0.2, abs=0.006)
+    assert v["end"] == pytest.approx(t_stop, abs=1e-9)
+    assert v["final_mean_velocity"] == pytest.approx(first["final_mean_velocity"], rel=1e-12)
+
+
+def test_profiles_of_a_snapshot_equal_the_runners_own_profiles(tmp_path):
+    """The profiles ``window_profiles`` computes from a dump are those the runner computes from the live
+    state (``Snapshot.from_simulation``): same slabs, velocity, solids fraction and crystal-like fraction to
+    round-off (the dump prints floats exactly)."""
+    cfg = small(output={"order": True})
+    sim = Simulation(cfg)
+    sim.run(steps=200)
+    snap = Snapshot.from_simulation(sim)
+    p = cfg.resolved()
+    top = float(np.max(snap.positions[:, 2] + snap.radii))
+    live = Profiles(top + 2 * p.diameter, cfg.output.bin_width, diameter=p.diameter, order=True)
+    live.compute(**snap.profile_args())
+    run = tmp_path / "run"
+    (run / "snapshots").mkdir(parents=True)
+    (run / "config.toml").write_text(cfg.to_toml())
+    write_dump(run / "snapshots" / "dump.0000000200.lammpstrj", sim.state, sim.step, p.length, p.width,
+               time=sim.time)
+    whole, parts = deep.window_profiles(run, sim.time - 1e-6, sim.time + 1e-6, blocks=1)
+    av = whole.average
+    assert whole.samples == 1 and len(parts) == 1 and parts[0].samples == 1
+    assert np.array_equal(av.edges, live.edges)
+    for name in ("solids_fraction", "velocity", "crystalline_fraction"):
+        a, b = np.asarray(getattr(av, name)), np.asarray(getattr(live, name))
+        assert np.allclose(a, b, rtol=1e-12, atol=1e-15, equal_nan=True), name
+    with pytest.raises(ValueError, match="fewer than the 2 blocks"):
+        deep.window_profiles(run, 0.0, sim.time + 1.0, blocks=2)
+
+
+def test_state_of_names_the_start_and_refuses_others():
+    assert deep.state_of("N20-K10-fast") == "fast" and deep.state_of("N40-v1") == "v1"
+    with pytest.raises(ValueError, match="must end in one of -fast, -v1"):
+        deep.state_of("N20")
+
+
+def _deep(n, state, **kw):
+    r = row(n, **kw)
+    r.update(case=f"{r['case']}-{state}", state=state, v0=1.0 if state == "v1" else 2.0)
+    return r
+
+
+def test_the_deep_runs_stand_in_for_the_studys_deep_beds_both_starts_designated():
+    runs = table(row(5.0), row(10.0, "undecided"), row(20.0, "undecided"))
+    runs["designated"] = [True, True, True]
+    got = deep.merge(runs, table(_deep(10.0, "fast"), _deep(10.0, "v1")))
+    assert sorted(got["N"]) == [5.0, 10.0, 10.0]
+    assert got["designated"].all() and set(got["state"].dropna()) == {"fast", "v1"}
+    assert deep.merge(runs, table()).equals(runs)
+
+
+def test_claims_are_decided_for_each_start_and_joined():
+    """A claim that the two starts decide alike keeps its verdict; one decided one way for one start and the
+    other way for the other 'depends on the state'; one the other start leaves open is inconclusive."""
+    shallow = [row(n) for n in (1.24, 2.5, 5.0)]
+    plug = _deep(10.0, "fast", plug=True)
+    no_plug = _deep(10.0, "v1", plug=False, plug_blocks=0.0)
+    got = dict((c.id, o) for c, o in w.evaluate_by_state(table(*shallow, plug, no_plug)))
+    o = got["deep-plug"]
+    assert o.verdict == w.DEPENDS
+    assert "started at 1.25 x the expected speed" in o.measured and "started at 1 m/s" in o.measured
+    assert "(holds)" in o.measured and "(does not hold)" in o.measured
+    both = dict((c.id, o) for c, o in w.evaluate_by_state(table(*shallow, plug, _deep(10.0, "v1", plug=True))))
+    assert both["deep-plug"].verdict == w.HOLDS
+    open_ = dict((c.id, o) for c, o in w.evaluate_by_state(table(*shallow, plug, _deep(10.0, "v1",
+                                                                                      regime="undecided"))))
+    assert open_["deep-plug"].verdict == w.INCONCLUSIVE
+    # claims on shallow beds alone are the same for both starts: one outcome, as without the deep runs
+    alone = dict((c.id, o) for c, o in w.evaluate_claims(table(*shallow)))
+    assert got["shallow-velocity"] == alone["shallow-velocity"]
+    # a table without two starts is evaluated once
+    once = w.evaluate_by_state(table(*shallow, plug))
+    assert [o for _, o in once] == [o for _, o in w.evaluate_claims(table(*shallow, plug))]
+
+
+def test_export_writes_a_case_the_study_table_reads(tmp_path):
+    """An exported run that is not steady: its summary says so, with no averages and no profiles, and the
+    study table reads it as a case of its own config."""
+    over = dict(contact={"friction": 0.2}, base={"friction": 0.2}, init={"mean_velocity": 0.2})
+    cfg = small(run={"duration": 0.6, "steady_window": 0.4, "stop_early": False}, **over)
+    run_case(cfg, tmp_path / "N10-fast", quiet=True)
+    (tmp_path / "N10-fast" / "config.toml").write_text(cfg.to_toml())
+    dest = tmp_path / "runs"
+    deep.export(tmp_path / "N10-fast", dest / "N10-fast")
+    s = json.loads((dest / "N10-fast" / "summary.json").read_text())
+    assert s["regime"] != "steady" and s["intervals"] == {} and s["averaging"] is None
+    assert not (dest / "N10-fast" / "profiles.nc").exists()
+    sweep = deep.deep_sweep(dest)
+    assert list(sweep["case"]) == ["N10-fast"] and list(sweep["state"]) == ["fast"]
+    t = w.study_table(sweep, dest, w.FULL)
+    assert t.loc[0, "N"] == cfg.particles.per_area and t.loc[0, "regime"] == s["regime"]
+    assert t.loc[0, "state"] == "fast"
+    # the report with these runs in place of the study's deep beds: copied beside it, named in its account
+    study = tmp_path / "study"
+    study.mkdir()
+    md = w.report(study, w.FULL, pd.DataFrame(columns=["case", "dir", "status", "regime"]), deep=dest)
+    text = md.read_text()
+    assert (study / "deep" / "N10-fast" / "summary.json").is_file()
+    assert "deep study's runs" in text and "N10-fast" in (study / "cases.csv").read_text()
+
+
+def test_deep_without_exported_runs_is_one_clear_error(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "reproduce", "walton1993", "--report-only",
+                           "--out", str(tmp_path / "study"), "--deep", str(tmp_path / "none")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    proc = subprocess.run([sys.executable, "-m", "chuteflow.cli", "reproduce", "silbert2001", "--report-only",
+                           "--out", str(tmp_path / "study"), "--deep", str(tmp_path)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "only the walton1993 study has deep runs" in proc.stdout + proc.stderr
+    assert "Traceback" not in proc.stdout + proc.stderr
