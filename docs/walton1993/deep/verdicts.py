@@ -59,6 +59,40 @@ def row(name: str, v: dict) -> str:
             f"{'>= ' + _g(v['tau_bound']) if v['tau_bound'] else '-'} | - | - |")
 
 
+def _iv(r, name: str, scale: float = 1.0) -> str:
+    lo, hi = getattr(r, f"{name}_lo", math.nan), getattr(r, f"{name}_hi", math.nan)
+    mid = getattr(r, name, math.nan)
+    return f"{_g(mid * scale)} [{_g(lo * scale)}, {_g(hi * scale)}]"
+
+
+def measures() -> str:
+    """The profile measures of the exported steady runs (the study table's columns, block intervals)."""
+    from chuteflow.reproduce.walton1993 import FULL, deep_sweep, study_table
+
+    sweep = deep_sweep(HERE / "runs")
+    if not len(sweep):
+        return ""
+    t = study_table(sweep, HERE / "runs", FULL)
+    t = t[t["regime"] == "steady"]
+    head = ("## The steady runs' profiles over their averaging windows\n\n"
+            "From `runs/<case>/` (the profiles of the window's snapshots, one every 0.25 s, and their blocks; "
+            "95 % intervals from the blocks, widened as the window's scalars are). delta: the shear layer (height "
+            "where v_x reaches 95 % of the surface speed); top: 99 % of the solids below it; plug: a non-shearing "
+            "region above delta (share of the blocks); upper shear: the growth of v_x across the upper half of "
+            "the bed, of the surface speed; solids fractions of the 1 d slabs above and below delta; crystal: "
+            "the crystal-like fraction in the plug; overlaps: the 99th percentile of the contact overlaps and the "
+            "largest over each averaging block, % of d.\n\n"
+            "| case | U (m/s) | delta (d) | delta / top | top (d) | plug (blocks) | upper shear (%) | phi above, "
+            "below delta | crystal | overlap p99, largest (% of d) |\n|---|---|---|---|---|---|---|---|---|---|")
+    rows = [head]
+    for r in t.itertuples():
+        rows.append(f"| {r.case} | {_iv(r, 'v')} | {_iv(r, 'shear_thickness_d')} | {_iv(r, 'shear_fraction')} | "
+                    f"{_g(r.top_d)} | {'yes' if r.plug else 'no'} ({_g(100 * r.plug_blocks)} %) | "
+                    f"{_iv(r, 'upper_shear', 100)} | {_g(r.plug_phi)}, {_g(r.shear_phi)} | "
+                    f"{_g(r.crystalline_plug)} | {_iv(r, 'overlap99_d', 100)}, {_iv(r, 'overlapmax_d', 100)} |")
+    return "\n".join(rows) + "\n"
+
+
 def main(argv: list[str] | None = None) -> int:
     from chuteflow.config import Config
     from chuteflow.reproduce.walton1993.deep import export, verdict
@@ -83,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
     text = ("# The deep runs' verdicts under the statistics of issues 37 and 42\n\n"
             "Built by `python docs/walton1993/deep/verdicts.py` (its docstring says how) on "
             f"{datetime.date.today().isoformat()}: each record shown again to `runner.look`, one sample at a "
-            "time; a run still going to its cap is left out.\n\n" + "\n".join(lines) + "\n")
+            "time; a run still going to its cap is left out.\n\n" + "\n".join(lines) + "\n\n" + measures())
     (HERE / "verdicts.md").write_text(text)
     return 0
 

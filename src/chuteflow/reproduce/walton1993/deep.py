@@ -42,6 +42,8 @@ PROFILE_FIELDS = ("velocity", "solids_fraction", "crystalline_fraction")
 DEFAULT_BLOCKS = 8
 #: how the exported cases name the two starts of a bed: the study's 1.25 x the expected speed, or 1 m/s
 STATES = {"fast": "started at 1.25 x the expected speed", "v1": "started at 1 m/s"}
+#: the same, short (figure labels)
+STATE_LABELS = {"fast": "1.25x start", "v1": "1 m/s start"}
 
 
 def state_of(name: str) -> str:

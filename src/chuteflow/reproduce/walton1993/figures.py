@@ -75,8 +75,17 @@ def plot_shear_layer(t: pd.DataFrame) -> Figure:
     return fig
 
 
+def _start(r) -> str:
+    """", 1 m/s start" for a deep run's start (its ``state``), "" for a case of the study itself."""
+    from .deep import STATE_LABELS
+
+    state = getattr(r, "state", None)
+    return f", {STATE_LABELS[state]}" if isinstance(state, str) and state in STATE_LABELS else ""
+
+
 def figures(t: pd.DataFrame, out: Path) -> list[tuple[str, Path]]:
     """Write the report's figures to OUT/figures; returns (caption, path) pairs."""
+    from ...io.dump import latest_dump
     from ...plots import plot_run
 
     figdir = out / "figures"
@@ -85,8 +94,8 @@ def figures(t: pd.DataFrame, out: Path) -> list[tuple[str, Path]]:
     b = _base(done).sort_values("N")
     b = b[b["N"] >= 1.0]
     if len(b):
-        f = plot_depth_profiles([out / d for d in b["dir"]], [f"$N/d^2$ = {n:g}\n({r})" for n, r in
-                                                              zip(b["N"], b["regime"], strict=True)],
+        f = plot_depth_profiles([out / d for d in b["dir"]], [f"$N/d^2$ = {r.N:g}{_start(r)}\n({r.regime})"
+                                                              for r in b.itertuples()],
                                 title="e = 0.85, $\\mu$ = 0.4, 17°: velocity and solids fraction")
         figs.append(("Fig. 1.1-1.6 (a, b): time-averaged velocity and solids-fraction profiles of the depth series "
                      "(dashed: final instant of a run that never became steady)",
@@ -98,10 +107,13 @@ def figures(t: pd.DataFrame, out: Path) -> list[tuple[str, Path]]:
                 continue
             src = next((p for p in written if p.name == "fig1.png"), None)
             if src is not None:
-                dst = figdir / f"fig1_N{r.N:g}.png"
+                state = getattr(r, "state", None)
+                dst = figdir / (f"fig1_N{r.N:g}" + (f"_{state}" if isinstance(state, str) else "") + ".png")
                 shutil.copyfile(src, dst)
-                figs.append((f"Fig. 1 row for N/d^2 = {r.N:g} ({r.regime}): (a) velocity, (b) solids fraction, "
-                             "(c) final snapshot, spheres coloured by down-slope speed", dst))
+                snap = ", (c) final snapshot, spheres coloured by down-slope speed" \
+                    if latest_dump(out / r.dir) is not None else " (over the averaging window)"
+                figs.append((f"Fig. 1 row for N/d^2 = {r.N:g}{_start(r)} ({r.regime}): (a) velocity, (b) solids "
+                             f"fraction{snap}", dst))
     s = _std(done)
     s = s[(s["N"] >= 0.5) & (s["mu"] <= 2 * math.tan(math.radians(17.0)))]
     if len(s):
