@@ -427,3 +427,23 @@ def test_the_cell_check_compares_bulk_phi_exponent_and_bagnold_speed():
     alone = pd.DataFrame([flow("check", 0.57, 1.5, 10.0, "b")])
     assert c_cell_size(alone).verdict == INCONCLUSIVE
     assert c_cell_size(pd.DataFrame([flow("flow", 0.57, 1.5, 10.0, "a")])).verdict == "not tested"
+
+
+def test_a_held_layer_flowed_if_steady_accelerating_or_still_moving_at_t_max():
+    """MercuryDPM's SilbertHstop convention: a layer that did not subside within t_max counts as flowing; an
+    arrested one stopped; a run that ended before t_max without a verdict (failed, interrupted) has none."""
+    from chuteflow.reproduce.silbert2001.claims import brackets
+    from chuteflow.reproduce.silbert2001.table import hold_outcome
+
+    assert hold_outcome("arrested", 120.0, 500.0, 1e-4) == ("stopped", "arrested")
+    assert hold_outcome("steady", 300.0, 500.0, 1e-4) == ("flowed", "steady")
+    assert hold_outcome("accelerating", 80.0, 500.0, 1e-4) == ("flowed", "accelerating")
+    assert hold_outcome("undecided", 500.0, 500.0, 1e-4) == ("flowed", "moving at t_max")
+    assert hold_outcome("undecided", 499.0, 500.0, 1e-4) == (None, "undecided")
+    assert hold_outcome("pending", math.nan, 500.0, 1e-4) == (None, "pending")
+    t = _holds(angles=(24.0,))
+    flowing = t["outcome"] == "flowed"
+    t["hold_verdict"] = np.where(flowing, "moving at t_max", "arrested")
+    b = brackets(t).iloc[0]
+    assert b["moving"] == int(flowing.sum()) > 0 and "moving at t_max" in b["heights"]
+    assert b["h_low"] < float(h_stop(24.0, 17.0, 32.0, 4.5)) <= b["h_high"]

@@ -238,14 +238,20 @@ def holds(t: pd.DataFrame) -> pd.DataFrame:
     return t[t["kind"] == "hold"] if "kind" in t.columns else t.iloc[0:0]
 
 
+def _hold_word(outcome, why) -> str:
+    if not isinstance(outcome, str):
+        return "undecided"
+    return "moving at t_max" if why == "moving at t_max" else outcome
+
+
 def brackets(t: pd.DataFrame) -> pd.DataFrame:
     """Per angle of the fixed-angle runs: h_stop's bracket (``hstop.bracket``) in d, the layers' heights
     being N times the deposits' measured height per sphere per d^2 (the median over the stopped layers;
     :data:`HEIGHT_PER_N` before any stopped), with the runs stopped, flowed and undecided, and the fewest
-    seeds of a height."""
+    seeds of a height; ``moving``: the layers that flowed by running to t_max unarrested (``table.hold_outcome``)."""
     hd = holds(t)
     if not len(hd):
-        return pd.DataFrame(columns=["angle", "h_low", "h_high", "stopped", "flowed", "undecided", "seeds"])
+        return pd.DataFrame(columns=["angle", "h_low", "h_high", "stopped", "flowed", "moving", "undecided", "seeds"])
     done = hd[hd["outcome"] == "stopped"]
     ratio = (done["h_final"].astype(float) / done["N"].astype(float))
     ratio = ratio[np.isfinite(ratio) & (ratio > 0)]
@@ -254,10 +260,13 @@ def brackets(t: pd.DataFrame) -> pd.DataFrame:
     for angle, g in hd.groupby("angle"):
         outcome = [o if isinstance(o, str) else None for o in g["outcome"]]
         lo, hi = bracket(g["N"].astype(float) * per_n, outcome)
+        why = g["hold_verdict"] if "hold_verdict" in g.columns else g["outcome"]
         rows.append({"angle": float(angle), "h_low": lo, "h_high": hi, "height_per_n": per_n,
                      "stopped": sum(o == "stopped" for o in outcome), "flowed": sum(o == "flowed" for o in outcome),
+                     "moving": int((why == "moving at t_max").sum()),
                      "undecided": sum(o is None for o in outcome), "seeds": int(g.groupby("N").size().min()),
-                     "heights": ", ".join(f"{n:g}: {'/'.join(str(o or 'undecided') for o in gg['outcome'])}"
+                     "heights": ", ".join(f"{n:g}: " + "/".join(_hold_word(o, w) for o, w in
+                                                                zip(gg["outcome"], why.loc[gg.index], strict=True))
                                           for n, gg in g.sort_values("N").groupby("N"))})
     return pd.DataFrame(rows).sort_values("angle")
 
@@ -420,7 +429,9 @@ CLAIMS: tuple[Claim, ...] = (
           "(tan theta_2 - tan theta) / (tan theta - tan theta_1)", "Silbert et al. 2003, sec. III; Pouliquen "
           "1999, eq. 2; MercuryDPM's SilbertHstop driver (the protocol)",
           f"layers of several heights held at >= {HOLD_ANGLES} angles, each started flowing and run until "
-          "steady (flowed) or arrested (stopped); h_stop bracketed at each angle between the highest layer that "
+          "steady (flowed) or arrested (stopped), at most t_max = 500 sqrt(d/g); a layer still moving at t_max "
+          "flowed (MercuryDPM's SilbertHstop convention: it did not subside within t_max; counted and named "
+          "'moving at t_max'); h_stop bracketed at each angle between the highest layer that "
           f"stopped and the lowest from which all flowed ({HOLD_SEEDS} seeds per height); the fit through the "
           "brackets' midpoints (uncertainty: a uniform distribution over the bracket) holds when its chi-square "
           "has p >= 0.05 and no parameter sits on a bound, fails when p < 0.05", c_hstop_fixed,

@@ -20,7 +20,23 @@ from .measures import profile_measures
 COLUMNS = ("case", "dir", "label", "kind", "status", "regime", "error", "N", "angle", "seed", "u", "u_lo", "u_hi",
            "u_final",
            "h", "steady_from", "simulated_time", "wall_time", "particles", "theta_stop", "theta_stop_se",
-           "h_stop", "slip", "basal_phi", "outcome", "h_final", "cell")
+           "h_stop", "slip", "basal_phi", "outcome", "hold_verdict", "h_final", "cell")
+
+
+def hold_outcome(regime: str | None, simulated: float, duration: float, dt: float) -> tuple[str | None, str]:
+    """A layer held at a fixed angle: ("stopped" | "flowed" | None, what decided it).  Arrested: stopped.
+    Steady or accelerating: flowed.  Run to its t_max (``duration``) without arresting: flowed, "moving at
+    t_max", as MercuryDPM's SilbertHstop driver counts a layer that did not subside within t_max = 500
+    sqrt(d/g) (a flowing layer needs windows of tens of correlation times for a steady verdict, which a thin,
+    slow layer near h_stop may not reach within t_max).  Anything else (pending, failed, interrupted
+    early): None."""
+    if regime == "arrested":
+        return "stopped", "arrested"
+    if regime in ("steady", "accelerating"):
+        return "flowed", str(regime)
+    if regime == "undecided" and math.isfinite(simulated) and simulated >= duration - 2.0 * dt:
+        return "flowed", "moving at t_max"
+    return None, str(regime)
 
 
 def stop_uncertainty(cfg: Config, hold: float) -> float:
@@ -36,8 +52,9 @@ def study_table(sweep: pd.DataFrame, out: Path) -> pd.DataFrame:
     """One row per case: N (spheres per d^2), angle, seed; for a flow its final mean velocity u_final and,
     once steady, its mean velocity u with its 95 % interval, the flow height h (d) and the profile measures
     (:func:`profile_measures`); for a tilt run the stop angle theta_stop (deg) with its uncertainty and the
-    deposit's height h_stop (d); for a fixed-angle run (kind "hold") its ``outcome`` ("stopped", "flowed", or
-    None while undecided) and its final height ``h_final`` (d)."""
+    deposit's height h_stop (d); for a fixed-angle run (kind "hold") its ``outcome`` (:func:`hold_outcome`:
+    "stopped", "flowed", or None while it has none), what decided it (``hold_verdict``), its final mean velocity
+    ``u_final`` and final height ``h_final`` (d)."""
     from ... import tilt
 
     rows = []
@@ -70,11 +87,11 @@ def study_table(sweep: pd.DataFrame, out: Path) -> pd.DataFrame:
                    basal_phi=_num(summary["base"].get("basal_solids_fraction")))
         prof = read_profile(out / r["dir"])
         if hold:
-            # a layer held at its angle: it stopped (arrested) or flowed (steady, or accelerating); its final
-            # height above the base's top, h = 2 <z> - 2 z_b of the mobile spheres (a uniform layer's)
-            regime = r.get("regime")
-            row["outcome"] = "stopped" if regime == "arrested" else "flowed" if regime in ("steady",
-                                                                                          "accelerating") else None
+            # a layer held at its angle: it stopped or flowed (hold_outcome); its final height above the base's
+            # top, h = 2 <z> - 2 z_b of the mobile spheres (a uniform layer's)
+            row["outcome"], row["hold_verdict"] = hold_outcome(r.get("regime"), _num(summary.get("simulated_time")),
+                                                               cfg.run.duration, cfg.run.dt)
+            row["u_final"] = _num(summary.get("final_mean_velocity")) / math.sqrt(cfg.chute.gravity * d)
             fh = _num((summary.get("final") or {}).get("flow_height"))
             row["h_final"] = (fh - 2.0 * base_top) / d
             rows.append(row)
