@@ -147,3 +147,25 @@ def test_deep_without_exported_runs_is_one_clear_error(tmp_path):
                            "--out", str(tmp_path / "study"), "--deep", str(tmp_path)], capture_output=True, text=True)
     assert proc.returncode == 2 and "only the walton1993 study has deep runs" in proc.stdout + proc.stderr
     assert "Traceback" not in proc.stdout + proc.stderr
+
+
+def test_the_polydisperse_control_is_kept_out_of_the_claims_and_says_what_it_changes():
+    """The control's beds (sizes != monodisperse) are split from the deep runs; put in place of the equal
+    spheres of their depth and start, the claims are decided again and those that change are named."""
+    from chuteflow.reproduce.walton1993.report import control_note
+
+    shallow = [dict(row(n), sizes="monodisperse") for n in (1.24, 2.5, 5.0)]
+    mono = [dict(_deep(10.0, s, plug=True), sizes="monodisperse") for s in ("fast", "v1")]
+    poly = [dict(_deep(10.0, s, plug=False, plug_blocks=0.0), sizes="uniform 0.1") for s in ("fast", "v1")]
+    keep, control = deep.split_control(table(*mono, *poly))
+    assert list(keep["sizes"]) == ["monodisperse"] * 2 and list(control["sizes"]) == ["uniform 0.1"] * 2
+    runs = table(*shallow, *mono)
+    swapped = deep.with_control(runs, control)
+    assert len(swapped) == len(runs) and (swapped.loc[swapped["N"] == 10.0, "sizes"] == "uniform 0.1").all()
+    results = w.evaluate_by_state(runs)
+    assert dict((c.id, o.verdict) for c, o in results)["deep-plug"] == w.HOLDS
+    note = control_note(results, swapped)
+    assert "claim 6 (deep-plug): holds with equal spheres, does not hold with the polydisperse beds" in note
+    same = control_note(results, deep.with_control(runs, deep.split_control(table(*[
+        dict(_deep(10.0, s, plug=True), sizes="uniform 0.1") for s in ("fast", "v1")]))[1]))
+    assert "every claim keeps its verdict" in same

@@ -277,6 +277,25 @@ def deep_sweep(folder: str | Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def split_control(deep: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(the deep runs of equal spheres, the polydisperse control runs) of study-table rows (column ``sizes``)."""
+    if deep is None or not len(deep) or "sizes" not in deep.columns:
+        return deep, deep.iloc[0:0] if deep is not None else deep
+    mono = deep["sizes"].fillna("monodisperse") == "monodisperse"
+    return deep[mono], deep[~mono]
+
+
+def with_control(runs: pd.DataFrame, control: pd.DataFrame) -> pd.DataFrame:
+    """``runs`` with each polydisperse control run in place of the run of equal spheres of its depth, stiffness
+    and start (``state``), designated as it was."""
+    out = runs
+    for _, c in control.iterrows():
+        same = (out["N"].astype(float).sub(float(c["N"])).abs() < 1e-9) & \
+            (out["k_factor"].astype(float).sub(float(c["k_factor"])).abs() < 1e-9) & (out.get("state") == c["state"])
+        out = pd.concat([out[~same], c.to_frame().T.assign(designated=True)], ignore_index=True)
+    return out
+
+
 def merge(runs: pd.DataFrame, deep: pd.DataFrame, deep_from: float = 10.0) -> pd.DataFrame:
     """The study's runs with those of >= ``deep_from`` spheres per d^2 replaced by the deep study's (``deep``:
     study-table rows of :func:`deep_sweep`'s cases), each of those designated (both starts are cases)."""

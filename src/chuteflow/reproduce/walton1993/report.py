@@ -19,7 +19,7 @@ from ...io.atomic import write_text
 from ..common import html_figure, html_page, html_table, md_figures, md_table, run_study
 from ..evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED
 from .claims import DEPENDS, Claim, Outcome, _g, _iv, evaluate_by_state
-from .deep import deep_sweep, merge
+from .deep import deep_sweep, merge, split_control, with_control
 from .figures import figures
 from .realisations import by_case
 from .study import FULL, PAPER, QUICK, Settings, study_spec
@@ -146,6 +146,18 @@ DEEP_NOTE = ("The beds of 10 or more spheres per d^2 are the deep study's runs (
              "and one decided one way for one start and the other way for the other 'depends on the state'.")
 
 
+def control_note(results: Sequence[tuple[Claim, Outcome]], runs: pd.DataFrame) -> str:
+    """What the polydisperse control changes: the claims re-decided with its beds in place of the equal
+    spheres of their depth and start (``runs``: ``deep.with_control``), those whose verdict differs named."""
+    again = evaluate_by_state(by_case(runs), runs=runs)
+    changed = [f"claim {i + 1} ({c.id}): {o.verdict} with equal spheres, {o2.verdict} with the polydisperse beds"
+               for i, ((c, o), (_, o2)) in enumerate(zip(results, again, strict=True)) if o.verdict != o2.verdict]
+    return ("The polydisperse control (diameters uniform in [0.9 d, 1.1 d]; docs/walton1993/deep/), its beds in "
+            "place of the equal spheres of their depth and start, every claim decided again: " +
+            ("; ".join(changed) + "; every other claim keeps its verdict." if changed else
+             "every claim keeps its verdict (none depends on the equal spheres' crystallisation)."))
+
+
 def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float | None = None,
            console: Console | None = None, deep: Path | None = None) -> Path:
     """Evaluate the claims on a finished sweep in ``out`` and write the report (``report.md``, ``report.html``,
@@ -166,15 +178,19 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
         if copy.resolve() != deep.resolve():
             shutil.rmtree(copy, ignore_errors=True)
             shutil.copytree(deep, copy)
-        runs = merge(runs, study_table(deep_sweep(copy), copy, settings), settings.deep_duration_from)
+        mono, control = split_control(study_table(deep_sweep(copy), copy, settings))
+        runs = merge(runs, mono, settings.deep_duration_from)
     t = by_case(runs)
     results = evaluate_by_state(t, runs=runs)
+    notes = [DEEP_NOTE] if deep is not None else []
+    if deep is not None and len(control):
+        notes.append(control_note(results, with_control(runs, control)))
     if settings.name != "full":
         results = [(c, o if o.verdict != FAILS else Outcome(o.verdict, o.measured, "; ".join(
             x for x in (o.note, f"{settings.name} study: small cell and short runs, see above") if x)))
             for c, o in results]
     figs = figures(t, out)
-    md, _ = write_report(out, settings, t, results, figs, wall, runs, notes=[DEEP_NOTE] if deep is not None else [])
+    md, _ = write_report(out, settings, t, results, figs, wall, runs, notes=notes)
     write_text(out / "cases.csv", runs.drop(columns=[c for c in ("dir",) if c in runs.columns]).to_csv(index=False))
     write_text(out / "realisations.csv", t.drop(columns=[c for c in ("dir",) if c in t.columns]).to_csv(index=False))
     if console is not None:

@@ -102,6 +102,8 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
         row.update(N=cfg.particles.per_area, e=cfg.contact.restitution, mu=cfg.contact.friction,
                    mu_base=res.base.friction, angle=cfg.chute.angle, k_factor=res.pair.k_load / DEFAULT_K_LOAD,
                    v0=cfg.init.mean_velocity, seed=cfg.init.seed, cell=res.length / d,
+                   sizes=cfg.particles.distribution if cfg.particles.distribution == "monodisperse" else
+                   f"{cfg.particles.distribution} {cfg.particles.spread:g}",
                    designated=settings is None or settings.name != "full"
                    or abs(cfg.init.mean_velocity - start_velocity(cfg.particles.per_area)) < 1e-6,
                    v=g("intervals.mean_velocity.mean"), v_lo=g("intervals.mean_velocity.low"),
