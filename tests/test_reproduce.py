@@ -338,6 +338,30 @@ def test_a_threshold_verdict_stands_only_over_half_to_one_and_a_half_of_its_thre
     assert o.verdict == w.FAILS and "the same verdict for thresholds" in o.measured
 
 
+def test_the_plug_claim_stands_only_for_shear_layers_of_a_third_to_two_thirds_of_the_bed():
+    """Claim 6 re-decides each deep case's plug at the scanned fraction of the flow height from its margins
+    (average and blocks): a shear layer of 0.30 of the bed is a plug over 1/3-2/3 (holds, with the range it
+    defends); one of 0.55 is none at 1/2 but one at 0.6, inside that range (inconclusive (threshold))."""
+    claim = next(c for c in w.CLAIMS if c.id == "deep-plug")
+    assert claim.threshold == 0.5 and claim.plausible == (2 / 3, 4 / 3)
+
+    def deep(n, fraction):
+        m = (fraction, 6.0, 0.04)
+        return row(n, plug=w.plug_at(m), plug_each=[m], plug_margin_blocks=[m] * 8,
+                   plug_blocks=float(w.plug_at(m)))
+
+    (c, o), = w.evaluate_claims(table(row(5.0), deep(10.0, 0.30), deep(20.0, 0.25)), [claim])
+    assert o.verdict == w.HOLDS and "the range its test defends: 0.333-0.667" in o.measured
+    (c, o), = w.evaluate_claims(table(row(5.0), deep(10.0, 0.55), deep(20.0, 0.56)), [claim])
+    assert claim.evaluate(table(row(5.0), deep(10.0, 0.55), deep(20.0, 0.56))).verdict == w.FAILS
+    assert o.verdict == w.INCONCLUSIVE and "inconclusive (threshold)" in o.note
+    # fewer than 2 d of bed above the shear layer: no plug at any fraction
+    m = (0.3, 1.5, 0.04)
+    (c, o), = w.evaluate_claims(table(row(10.0, plug=False, plug_each=[m], plug_margin_blocks=[m] * 8,
+                                          plug_blocks=0.0)), [claim])
+    assert o.verdict == w.FAILS
+
+
 def test_depth_speed_counts_depths_from_2_per_d2():
     """Claim 4's scope: the 1.24 -> 2 per d^2 pair is claim 3's (1-2 per d^2 the slowest), not a depth trend."""
     rows = [row(1.24, v=0.9), row(2.0, v=0.5), row(2.5, v=0.7), row(5.0, v=1.0), row(10.0, v=1.4)]

@@ -71,6 +71,7 @@ from .profiles import (
     density_margins,
     density_shape,
     flow_top,
+    plug_at,
     profile_metrics,
     slabs,
 )
@@ -170,6 +171,7 @@ __all__ = [
     "flow_top",
     "plot_shear_layer",
     "plot_stiffness",
+    "plug_at",
     "profile_metrics",
     "report",
     "reproduce",

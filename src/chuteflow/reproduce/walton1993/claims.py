@@ -25,7 +25,7 @@ from ..evidence import (
     share,
 )
 from ..evidence import verdict as holm_verdict
-from .profiles import density_decreasing, density_interior_maximum
+from .profiles import density_decreasing, density_interior_maximum, plug_at
 from .table import _num
 
 
@@ -48,6 +48,9 @@ class Claim:
     #: the test's threshold (``evaluate(t, threshold=x)``), None where it has none; its verdict stands only
     #: where it is the same for every threshold within PLAUSIBLE times it (``threshold_range``)
     threshold: float | None = None
+    #: the factors of ``threshold`` over which its verdict must stay to stand, where this claim's test defends
+    #: another range than PLAUSIBLE (said in its ``test``)
+    plausible: tuple[float, float] | None = None
     #: evaluated on the runs, one row per realisation (the arrest hazard), not on the cases
     per_run: bool = False
 
@@ -331,9 +334,12 @@ def c_shallow_monotonic(t: pd.DataFrame) -> Outcome:
     return _robust_share(s[s["N"] < 5], "velocity_monotonic", 0.75, "N < 5", t)
 
 
-def c_deep_plug(t: pd.DataFrame) -> Outcome:
+def c_deep_plug(t: pd.DataFrame, threshold: float = 0.5) -> Outcome:
+    """Walton's plug over a thin shear layer in >= half the steady cases of >= 10 per d^2, each case's plug
+    decided with the shear layer at most ``threshold`` of the flow height (``profiles.plug_at``)."""
     s = _steady(_std(t))
-    rows = s[s["N"] >= 10]
+    rows = _at_tolerance(s[s["N"] >= 10], "plug", lambda m, x: plug_at(m, x), threshold, each="plug_each",
+                         blocks="plug_margin_blocks")
     out = _robust_share(rows, "plug", 0.5, "N >= 10", t)
     if len(rows) and "shear_thickness_d" in rows:
         detail = "; ".join(f"N={r.N:g} e={r.e:g}: delta={_iv(r, 'shear_thickness_d')} d of {_g(r.top_d)} d, "
@@ -342,13 +348,16 @@ def c_deep_plug(t: pd.DataFrame) -> Outcome:
     return out
 
 
-def _at_tolerance(rows: pd.DataFrame, prop: str, test: Callable[[Any, float], bool], tol: float) -> pd.DataFrame:
-    """``rows`` with ``prop`` and ``prop_blocks`` re-decided at tolerance ``tol`` from each case's density
-    margins (``density_each``: its realisations' averages, ``density_blocks``: their blocks), where recorded."""
+def _at_tolerance(rows: pd.DataFrame, prop: str, test: Callable[[Any, float], bool], tol: float,
+                  each: str = "density_each", blocks: str = "density_blocks") -> pd.DataFrame:
+    """``rows`` with ``prop`` and ``prop_blocks`` re-decided at tolerance ``tol`` from each case's margins
+    (``each``: its realisations' averages, ``blocks``: their blocks; the density margins by default), where
+    recorded."""
     rows = rows.copy()
     rows[prop] = rows[prop].astype(object) if prop in rows else None
+    each_col, blocks_col = each, blocks
     for i, r in rows.iterrows():
-        each, blocks = r.get("density_each"), r.get("density_blocks")
+        each, blocks = r.get(each_col), r.get(blocks_col)
         if not isinstance(each, list | tuple) or not each:
             continue
         got = [test(m, tol) for m in each]
@@ -626,9 +635,11 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("deep-plug", "deeper flows often exhibit a non-shearing region riding over the top of a relatively "
           "thin shearing layer", "in >= 50 % of the steady cases with N/d^2 >= 10: shear layer delta (height "
           "where v_x reaches 95 % of the surface speed, that of the top 1 d of the bed) <= half the flow height "
-          "(99 % of the solids below it), >= 2 d of bed above it, v_x above it within 10 %", c_deep_plug,
+          "(99 % of the solids below it), >= 2 d of bed above it, v_x above it within 10 %; the verdict must stay "
+          "for shear layers of 1/3-2/3 of the flow height (thinner than a third is thin on any reading, thicker "
+          "than two thirds is not; 'relatively thin' is a choice only between)", c_deep_plug,
           "a thicker shear layer than Walton's would follow from stiffer effective contacts or a shorter "
-          "averaging time"),
+          "averaging time", threshold=0.5, plausible=(2 / 3, 4 / 3)),
     Claim("shallow-density", "the shallowest flows (fewer than 2.5 per d^2) exhibit monotonically decreasing "
           "density profiles with height above the incline", "in >= 75 % of the steady cases with N/d^2 < 2.5, "
           "robustly, the solids fraction in 1 d slabs from the plane never rises by more than 0.02 going up "
@@ -702,9 +713,10 @@ PLAUSIBLE = (0.5, 1.5)
 
 def threshold_range(claim: Claim, table: pd.DataFrame, steps: int = 41) -> tuple[str, float, float]:
     """(verdict at the threshold, lowest, highest threshold of the contiguous range about it over which the
-    verdict is the same), scanned over 0.25-2 times the threshold."""
+    verdict is the same), scanned over 0.25-2 times the threshold (the ends of its plausible range on the
+    grid)."""
     x0 = float(claim.threshold)
-    grid = np.unique(np.concatenate([np.linspace(0.25, 2.0, steps), [1.0]])) * x0
+    grid = np.unique(np.concatenate([np.linspace(0.25, 2.0, steps), [1.0], claim.plausible or PLAUSIBLE])) * x0
     verdicts = [claim.evaluate(table, threshold=float(x)).verdict for x in grid]
     i0 = int(np.argmin(np.abs(grid - x0)))
     lo = hi = i0
@@ -731,14 +743,16 @@ def evaluate_claims(table: pd.DataFrame, claims: Sequence[Claim] = CLAIMS,
             if c.threshold is not None and o.verdict in (HOLDS, FAILS):
                 v, lo, hi = threshold_range(c, table)
                 span = f"{_g(lo)}-{_g(hi)}"
-                want = (PLAUSIBLE[0] * c.threshold, PLAUSIBLE[1] * c.threshold)
+                f0, f1 = c.plausible or PLAUSIBLE
+                want = (f0 * c.threshold, f1 * c.threshold)
+                what = "+-50 %" if c.plausible is None else "the range its test defends"
                 if lo <= want[0] * (1 + 1e-9) and hi >= want[1] * (1 - 1e-9):
                     o = Outcome(o.verdict, o.measured + f" -- the same verdict for thresholds {span} (the test's "
-                                f"{_g(c.threshold)}; +-50 %: {_g(want[0])}-{_g(want[1])})", o.note)
+                                f"{_g(c.threshold)}; {what}: {_g(want[0])}-{_g(want[1])})", o.note)
                 else:
                     o = Outcome(INCONCLUSIVE, o.measured, "; ".join(x for x in (
                         o.note, f"inconclusive (threshold): '{o.verdict}' only for thresholds {span}, not over "
-                        f"+-50 % of the test's {_g(c.threshold)} ({_g(want[0])}-{_g(want[1])})") if x))
+                        f"{what} of the test's {_g(c.threshold)} ({_g(want[0])}-{_g(want[1])})") if x))
         except Exception as exc:  # a broken test must not hide the others
             o = Outcome(UNTESTED, f"the test failed: {type(exc).__name__}: {exc}")
         if o.verdict == FAILS and c.if_fails:

@@ -64,8 +64,17 @@ def density_shape(margins, tol: float = 0.02) -> str:
     return "other"
 
 
+def plug_at(margins, fraction: float = 0.5, above_d: float = 2.0, spread: float = 0.1) -> bool:
+    """Walton's "non-shearing region riding over the top of a relatively thin shearing layer" from a profile's
+    ``plug_margins`` (delta / top, (top - delta) / d, the spread of v_x above delta over the surface speed):
+    the shear layer at most ``fraction`` of the flow height, at least ``above_d`` diameters of bed above it,
+    v_x varying there by at most ``spread`` of the surface speed."""
+    f, above, sp = margins
+    return bool(f <= fraction and above >= above_d and sp <= spread)
+
+
 def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: float = 0.02,
-                    plug_level: float = 0.95, plug_spread: float = 0.1) -> dict[str, Any]:
+                    plug_level: float = 0.95, plug_spread: float = 0.1, plug_fraction: float = 0.5) -> dict[str, Any]:
     """Shape measures of a (time-averaged) profile, heights in diameters.
 
     - ``top_d``: height below which 99 % of the solids lie;
@@ -74,8 +83,9 @@ def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: floa
     - ``shear_thickness_d`` (delta): the lowest height where v_x reaches ``plug_level`` x v_top (v_top: the
       surface speed, solids-weighted v_x of the top 1 d of the bed), interpolated between slab centres
       (d/2 slabs); ``shear_fraction`` =
-      delta / top; ``plug``: a non-shearing region over a thin shear layer, i.e. delta / top <= 0.5, at
-      least 2 d above delta, and v_x varying by at most ``plug_spread`` x v_top above delta;
+      delta / top; ``plug``: a non-shearing region over a thin shear layer, i.e. delta / top <=
+      ``plug_fraction``, at least 2 d above delta, and v_x varying by at most ``plug_spread`` x v_top above
+      delta (:func:`plug_at` of ``plug_margins``, so that a claim can re-decide it at another fraction);
     - ``density_shape`` from the solids fraction in 1 d slabs from the base: "decreasing" (never rises by
       more than ``tol_density``, falls overall by more), "interior maximum" (largest in a slab neither the
       lowest nor the highest, by more than ``tol_density`` above the lowest), else "other";
@@ -115,11 +125,12 @@ def profile_metrics(p: Profile, *, tol_velocity: float = 0.05, tol_density: floa
         mid = (z >= 0.5 * top - 0.25 * d) & (z <= 0.5 * top + 0.25 * d) & np.isfinite(vx) & (phi > 0)
         v_mid = float(np.sum(phi[mid] * vx[mid]) / np.sum(phi[mid])) if mid.any() else math.nan
         out.update(v_top=v_top, shear_thickness_d=delta / d, shear_fraction=delta / top if top > 0 else math.nan,
-                   plug_spread=spread, upper_shear=(v_top - v_mid) / abs(v_top) if v_top else math.nan,
-                   plug=bool(delta / top <= 0.5 and top - delta >= 2 * d and spread <= plug_spread))
+                   plug_spread=spread, upper_shear=(v_top - v_mid) / abs(v_top) if v_top else math.nan)
+        out["plug_margins"] = margins = (delta / top if top > 0 else math.nan, (top - delta) / d, spread)
+        out["plug"] = plug_at(margins, plug_fraction, spread=plug_spread)
     else:
         out.update(v_top=math.nan, shear_thickness_d=math.nan, shear_fraction=math.nan, plug_spread=math.nan,
-                   upper_shear=math.nan, plug=None)
+                   upper_shear=math.nan, plug=None, plug_margins=None)
     # density shape
     lo1, ph1, _ = slabs(z, vx, phi, d, top)
     ph1 = ph1[np.isfinite(ph1)]

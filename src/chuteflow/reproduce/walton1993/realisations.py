@@ -104,7 +104,7 @@ def by_case(t: pd.DataFrame) -> pd.DataFrame:
                         "case", "seeds", "realisations", "regime", "status", "error", *CASE_KEYS):
                     continue
                 vals = list(g[col])
-                if col == "density_each" or col == "density_blocks":
+                if col in ("density_each", "density_blocks", "plug_each", "plug_margin_blocks"):
                     row[col] = [x for v in vals if isinstance(v, list | tuple) for x in v]
                 elif col.endswith("_blocks"):
                     nums = [_number(v) for v in vals]

@@ -59,8 +59,10 @@ def block_measures(blocks: Sequence[Profile], widening: float = 1.0, n_eff: floa
     if not blocks:
         return out
     ms = [profile_metrics(b) for b in blocks]
-    # each block's density margins, so that the density claims can be re-decided at another tolerance
+    # each block's density and plug margins, so that the density claims can be re-decided at another tolerance
+    # and the plug at another fraction of the flow height
     out["density_blocks"] = [m["density_margins"] for m in ms]
+    out["plug_margin_blocks"] = [m["plug_margins"] for m in ms if m.get("plug_margins") is not None]
     for name in BLOCK_NUMBERS:
         iv = widened_interval_of_blocks([_num(m.get(name)) for m in ms], widening, n_eff)
         out[f"{name}_lo"], out[f"{name}_hi"] = iv["low"], iv["high"]
@@ -142,6 +144,8 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
                 row["density_decreasing"] = row["density_shape"] == "decreasing"
                 row["density_interior_maximum"] = row["density_shape"] == "interior maximum"
                 row["density_each"] = [row.pop("density_margins")]
+                margins = row.pop("plug_margins", None)
+                row["plug_each"] = [margins] if margins is not None else []
             row.update(block_measures(read_profile_blocks(out / r["dir"]), g("averaging.widening"),
                                       g("averaging.n_eff_velocity")))
         rows.append(row)
