@@ -264,3 +264,26 @@ def test_a_duration_becomes_steps_in_one_place():
     assert p.steps == step_count(0.5, p.dt) == round(0.5 / p.dt)
     assert Config.from_dict({"run": {"steps": 1234}}).resolved().steps == 1234
     assert step_count(2.5e-6 * 3.6, 2.5e-6) == 4  # the nearest, not the floor
+
+
+def test_none_is_written_and_read_as_the_word_none_where_the_default_is_not_none(tmp_path):
+    """TOML has no null: a field that may be None but defaults to something else (no snapshots, no
+    checkpoints, a run of ``run.steps``) is written as "none" and read back as None, from a file or --set."""
+    from chuteflow.config.schema import NONE_WORD
+
+    cfg = Config.from_dict({"output": {"snapshot_interval": None, "checkpoint_interval": None},
+                            "run": {"duration": None, "steps": 100}})
+    text = cfg.to_toml()
+    assert f'snapshot_interval = "{NONE_WORD}"' in text and f'duration = "{NONE_WORD}"' in text
+    path = tmp_path / "c.toml"
+    path.write_text(text)
+    back = Config.from_toml(path)
+    assert back == cfg and back.output.snapshot_interval is None and back.run.duration is None
+    assert Config.from_toml(path, ["output.checkpoint_interval=0.25"]).output.checkpoint_interval == 0.25
+    default = Config().to_toml()
+    assert "snapshot_interval = 0.5" in default and "checkpoint_interval = 0.5" in default
+    assert "duration = 40.0" in default
+    # --set takes the word too; another word is refused with the field named
+    assert Config.from_dict({"output": {"snapshot_interval": "None"}}).output.snapshot_interval is None
+    with pytest.raises(ChuteflowError, match="output.snapshot_interval = 'never'"):
+        Config.from_dict({"output": {"snapshot_interval": "never"}})

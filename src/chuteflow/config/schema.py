@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
@@ -25,8 +25,29 @@ Stiffness = float | str
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
+#: the word for None in a field whose default is not None (``output.snapshot_interval = "none"``: no
+#: snapshots), as TOML has no null; ``Config.to_toml`` writes it, a file or ``--set`` may give it
+NONE_WORD = "none"
+
+
+def _nullable_with_default(model: type[BaseModel]) -> tuple[str, ...]:
+    """The fields of ``model`` that may be None but default to something else."""
+    return tuple(name for name, f in model.model_fields.items()
+                 if f.default is not None and type(None) in get_args(f.annotation))
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _none_word(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for name in _nullable_with_default(cls):
+                v = data.get(name)
+                if isinstance(v, str) and v.strip().lower() == NONE_WORD:
+                    data = {**data, name: None}
+        return data
 
 
 class Particles(_Section):
@@ -614,7 +635,9 @@ class Config(_Section):
         return Config.from_dict(data)
 
     def to_toml(self) -> str:
-        """The config as TOML text (None values omitted), readable by :meth:`from_toml`."""
+        """The config as TOML text, readable by :meth:`from_toml`: None values omitted, but for a field whose
+        default is not None, which gets ``"none"`` (:data:`NONE_WORD`), so that the text reads back as the
+        same config."""
         lines = []
 
         def table(header, values):
@@ -623,6 +646,10 @@ class Config(_Section):
             lines.append("")
 
         for section, values in self.model_dump(exclude_none=True).items():
+            part = getattr(self, section)
+            if isinstance(part, _Section):  # None where the default is not: the word for it
+                values.update({name: NONE_WORD for name in _nullable_with_default(type(part))
+                               if getattr(part, name) is None})
             if section == "materials":
                 for name, fields in values.items():
                     table(f"[materials.{_toml_value(name)}]", fields)
