@@ -447,3 +447,23 @@ def test_a_held_layer_flowed_if_steady_accelerating_or_still_moving_at_t_max():
     b = brackets(t).iloc[0]
     assert b["moving"] == int(flowing.sum()) > 0 and "moving at t_max" in b["heights"]
     assert b["h_low"] < float(h_stop(24.0, 17.0, 32.0, 4.5)) <= b["h_high"]
+
+
+def test_the_committed_fixed_angle_configs_are_the_studys_own_cases():
+    """docs/silbert2001/hold/*.toml (make_configs.py) are the full study's fixed-angle cases, each reading back
+    as the config the sweep runs (its sweep key), none missing and none stale."""
+    from pathlib import Path
+
+    from chuteflow import Config
+    from chuteflow.sweep.spec import case_hash
+
+    folder = Path(__file__).resolve().parent.parent / "docs" / "silbert2001" / "hold"
+    files = sorted(folder.glob("*.toml"))
+    keys = {c.key for c in study_spec(FULL).expand() if c.label.startswith("hold ")}
+    got = set()
+    for f in files:
+        cfg = Config.from_toml(f)
+        assert cfg.output.snapshot_interval is None  # "none" read back as None, as the study runs it
+        got.add(case_hash(cfg))
+        assert f.read_text().splitlines()[0].endswith(f"(sweep key {case_hash(cfg)}); written by make_configs.py")
+    assert got == keys and len(files) == len(keys) == 60
