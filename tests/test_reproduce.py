@@ -362,6 +362,19 @@ def test_the_plug_claim_stands_only_for_shear_layers_of_a_third_to_two_thirds_of
     assert o.verdict == w.FAILS
 
 
+def test_an_undecided_depth_that_ran_faster_than_the_slowest_steady_flow_is_not_the_slowest():
+    """Claim 12 names the slowest steady flow of the depth series; an undecided depth may be slower, unless the
+    later half of its record ran faster (intervals disjoint), as a deep bed run long shows."""
+    steady = [row(1.24, v=0.5, upper_shear=0.3), row(5.0, v=0.8, upper_shear=0.2)]
+    unknown = row(40.0, "undecided", v=math.nan, v_lo=math.nan, v_hi=math.nan)
+    assert verdict(w.c_slowest_shear_throughout, table(*steady, unknown)) == w.INCONCLUSIVE
+    faster = dict(unknown, v_late=3.6, v_late_lo=3.5, v_late_hi=3.7)
+    o = w.c_slowest_shear_throughout(table(*steady, faster))
+    assert o.verdict == w.HOLDS and "N=40 (undecided) is not the slowest" in o.note
+    slow = dict(unknown, v_late=0.5, v_late_lo=0.45, v_late_hi=0.55)
+    assert verdict(w.c_slowest_shear_throughout, table(*steady, slow)) == w.INCONCLUSIVE
+
+
 def test_depth_speed_counts_depths_from_2_per_d2():
     """Claim 4's scope: the 1.24 -> 2 per d^2 pair is claim 3's (1-2 per d^2 the slowest), not a depth trend."""
     rows = [row(1.24, v=0.9), row(2.0, v=0.5), row(2.5, v=0.7), row(5.0, v=1.0), row(10.0, v=1.4)]

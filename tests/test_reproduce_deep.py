@@ -129,6 +129,11 @@ def test_export_writes_a_case_the_study_table_reads(tmp_path):
     t = w.study_table(sweep, dest, w.FULL)
     assert t.loc[0, "N"] == cfg.particles.per_area and t.loc[0, "regime"] == s["regime"]
     assert t.loc[0, "state"] == "fast"
+    # how fast it went over the later half of its record, with an interval (claim 12's "not the slowest")
+    late = s["late"]["mean_velocity"]
+    assert late["low"] < late["mean"] < late["high"] and s["late"]["window"][0] == pytest.approx(
+        0.5 * s["simulated_time"], abs=0.006)
+    assert t.loc[0, "v_late"] == pytest.approx(late["mean"] / 1.0) and t.loc[0, "v_late_lo"] == late["low"]
     # the report with these runs in place of the study's deep beds: copied beside it, named in its account
     study = tmp_path / "study"
     study.mkdir()

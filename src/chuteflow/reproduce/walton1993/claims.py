@@ -437,11 +437,17 @@ def c_slowest_shear_throughout(t: pd.DataFrame, threshold: float = 0.1) -> Outco
     verdict = {1: HOLDS, -1: FAILS, 0: INCONCLUSIVE}[place(*_interval(r, "upper_shear"), low=threshold)]
     base = _base(t)
     open_ = base[base["regime"].isin(OPEN) & (base["N"] >= 1.0)]
-    note = ""
+    # an undecided depth whose later half ran faster than the slowest steady flow (disjoint intervals) is not
+    # the slowest
+    faster = open_[open_["v_late_lo"].astype(float) > _num(r.v_hi)] if "v_late_lo" in open_ else open_.iloc[0:0]
+    open_ = open_.drop(index=faster.index)
+    note = "; ".join(f"N={x.N:g} ({x.regime}) is not the slowest: over the later half of its record "
+                     f"v = {_iv(x, 'v_late')} m/s" for x in faster.itertuples())
     if len(open_):  # an undecided or pending depth may be the slowest steady flow
         verdict = INCONCLUSIVE
-        note = (f"the slowest flow is not known yet: {len(open_)} depth(s) of the series without a verdict "
-                f"(N = {', '.join(f'{n:g}' for n in sorted(open_['N']))})")
+        note = "; ".join(x for x in (note, f"the slowest flow is not known yet: {len(open_)} depth(s) of the series "
+                                     f"without a verdict (N = {', '.join(f'{n:g}' for n in sorted(open_['N']))})")
+                         if x)
     return Outcome(verdict, f"slowest steady: N={r.N:g}, v={_iv(r, 'v')} m/s; v_x grows by "
                    f"{_iv(r, 'upper_shear', 100, ' %')} of the surface speed across the upper half of its "
                    f"{_g(r.top_d)} d (shearing throughout: > {_g(100 * threshold)} %)", note)

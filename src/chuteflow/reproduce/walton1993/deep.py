@@ -84,7 +84,8 @@ def verdict(run: str | Path) -> dict[str, Any]:
     on its record, looked at after every sample with ``run.stop_early = true``: regime, stop_reason, the
     first declaration, the revocations, steady_from, detected_at, ``end`` (s: where the verdict stopped the
     run, else the record's end), and for an averaged steady state ``check`` (the test over the steady span)
-    and ``averages`` (``steady_averages`` over [detected_at, end])."""
+    and ``averages`` (``steady_averages`` over [detected_at, end]), else ``late``: the mean velocity's interval
+    over the later half of the record (how fast the bed went, not a steady average)."""
     from ...measure import RegimeDetector
     from ...measure.averages import steady_averages
     from ...measure.timeseries import layer_arrays
@@ -129,6 +130,14 @@ def verdict(run: str | Path) -> dict[str, Any]:
     else:  # a verdict that stops a run (accelerating, arrested) ends the record where it was reached
         last = end if st.finished else t.size
         out.update(end=float(t[last - 1]), final_mean_velocity=float(data["mean_velocity"][last - 1]))
+        # without a steady state: the mean velocity over the later half of the record, with its interval (the
+        # window's own correlation, widened where unresolved), which says how fast the bed went, not that it
+        # was steady
+        sub = {k: v[:last] for k, v in data.items()}
+        late = steady_averages(t[:last], sub, 0.5 * float(t[last - 1]), angle=cfg.chute.angle,
+                               gravity=cfg.chute.gravity)
+        out["late"] = {"window": [late["t_start"], late["t_end"]], "n_eff": late["n_eff_velocity"],
+                       "mean_velocity": late["intervals"]["mean_velocity"]}
     return out
 
 
@@ -238,6 +247,7 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
     else:
         summary["intervals"] = {}
         summary["averaging"] = None
+        summary["late"] = v.get("late")
         for f in ("profiles.nc", "profile_blocks.nc"):
             (dest / f).unlink(missing_ok=True)
     write_text(dest / "summary.json", json.dumps(strict_json(summary), indent=1))
@@ -259,6 +269,10 @@ def sweep_row(name: str, summary: dict[str, Any]) -> dict[str, Any]:
             flat[f"intervals.{key}.window_max"] = iv["window_max"]
     for key, value in (summary.get("averaging") or {}).items():
         flat[f"averaging.{key}"] = value
+    late = (summary.get("late") or {}).get("mean_velocity") or {}
+    for part in ("mean", "low", "high"):
+        if part in late:
+            flat[f"late.mean_velocity.{part}"] = late[part]
     bt = summary.get("base_traction") or {}
     if "ratio" in bt:
         flat["base_traction.ratio"] = bt["ratio"]

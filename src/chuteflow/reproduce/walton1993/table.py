@@ -122,6 +122,10 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
                    overlapmax_d_hi=g("intervals.max_overlap_window.high") / d,
                    overlapmax_window_d=g("intervals.max_overlap_window.window_max") / d,
                    traction_ratio=g("base_traction.ratio"),
+                   # a run without a steady state: its mean velocity over the later half of its record (a
+                   # deep run's export, deep.verdict), how fast it went (claim 12: not the slowest flow)
+                   v_late=g("late.mean_velocity.mean"), v_late_lo=g("late.mean_velocity.low"),
+                   v_late_hi=g("late.mean_velocity.high"),
                    # the averaging window: its length, effective samples of the slowest series, and whether
                    # they were enough for independent blocks (summaries before issue 11 item 3: NaN)
                    avg_window=g("averaging.t_end") - g("averaging.t_start"), avg_n_eff=g("averaging.n_eff_velocity"),
