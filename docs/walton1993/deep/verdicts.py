@@ -110,7 +110,10 @@ def main(argv: list[str] | None = None) -> int:
         if not finished(study / name, cap):
             continue
         v = verdict(study / name)
-        export(study / name, HERE / "runs" / name, name, found=v)
+        try:
+            export(study / name, HERE / "runs" / name, name, found=v)
+        except ValueError as exc:  # e.g. a window with fewer snapshots than blocks: said, the others go on
+            print(f"{name}: not exported: {exc}", file=sys.stderr)
         line = row(name, v)
         print(line, flush=True)
         lines.append(line)
