@@ -201,7 +201,7 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
     summary: dict[str, Any] = {
         "regime": "steady" if steady else v["regime"],
         "steady_confirmed": bool(v["check"]["verdict"]) if steady else None,
-        "stop_reason": "averaged" if steady else "duration",
+        "stop_reason": "averaged" if steady else (v["stop_reason"] or "duration"),
         "steady_from": v["steady_from"] if steady else None,
         "steady_detected_at": v["detected_at"] if steady else None,
         "particles": v["particles"],
