@@ -9,6 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from chuteflow import ChuteflowError
 from chuteflow.reproduce.evidence import FAILS, HOLDS, INCONCLUSIVE
 from chuteflow.reproduce.silbert2001 import (
     FULL,
@@ -467,3 +468,21 @@ def test_the_committed_fixed_angle_configs_are_the_studys_own_cases():
         got.add(case_hash(cfg))
         assert f.read_text().splitlines()[0].endswith(f"(sweep key {case_hash(cfg)}); written by make_configs.py")
     assert got == keys and len(files) == len(keys) == 60
+
+
+def test_theta_r_where_the_bagnold_coefficient_extrapolates_to_zero():
+    """Flows whose bulk Bagnold coefficient falls linearly to 0 at 19.4 deg (three heights at 24 deg, one
+    flow at each other angle): the weighted line's zero and its bootstrap interval hold 19.4 deg; flows at one
+    angle cannot give it."""
+    from chuteflow.reproduce.silbert2001.claims import theta_r_bagnold
+
+    rows = []
+    for angle, n in ((22.0, 16.5), (23.0, 16.5), (24.0, 11.0), (24.0, 16.5), (24.0, 22.0), (25.0, 16.5)):
+        a = 0.02 * (angle - 19.4)
+        rows.append(dict(kind="flow", regime="steady", N=n, angle=angle, A=a * (1 + 0.01 * (n - 16.5) / 5.5),
+                         A_lo=a - 0.004, A_hi=a + 0.004))
+    fit = theta_r_bagnold(pd.DataFrame(rows))
+    tr, lo, hi = fit.values[0], fit.low[0], fit.high[0]
+    assert lo < 19.4 < hi and abs(tr - 19.4) < 0.3 and hi - lo < 3.0
+    with pytest.raises(ChuteflowError, match="need 2 or more"):
+        theta_r_bagnold(pd.DataFrame([r for r in rows if r["angle"] == 24.0]))

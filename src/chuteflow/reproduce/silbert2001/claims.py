@@ -146,6 +146,31 @@ def c_phi_angle(t: pd.DataFrame) -> Outcome:
                                                           for r in a.itertuples()) + f"; Spearman {_g(rho)}")
 
 
+def theta_r_bagnold(t: pd.DataFrame) -> Fit:
+    """The angle of repose where the Bagnold coefficient vanishes (Silbert et al. 2001, sec. III and Fig. 18:
+    A_Bag falls continuously to 0 at theta_r [secondary]): the line A(theta) = slope (theta - theta_r) (deg,
+    A in sqrt(g d) / d^(3/2)) through every steady flow's bulk A (Bagnold's form fitted to its profile; at
+    one angle A does not depend on the height), weighted by its 95 % block interval; bootstrap intervals
+    (``fit_curve``).  Raises ChuteflowError with fewer than three flows or two angles."""
+    s = _steady(t)
+    if "A" in s.columns:
+        ok = np.isfinite(s["A"].astype(float)) & np.isfinite(s["A_lo"].astype(float)) & \
+            np.isfinite(s["A_hi"].astype(float))
+        s = s[ok]
+    else:
+        s = s.iloc[0:0]
+    if s["angle"].nunique() < 2:
+        raise ChuteflowError(f"theta_r from the Bagnold coefficient: steady flows at {s['angle'].nunique()} "
+                             "angle(s); need 2 or more")
+    x, y = s["angle"].to_numpy(float), s["A"].to_numpy(float)
+    se = (s["A_hi"].to_numpy(float) - s["A_lo"].to_numpy(float)) / (2 * 1.96)
+    slope0 = max(float(np.polyfit(x, y, 1)[0]), 1e-6)
+    p0 = (float(np.clip(x.min() - y[np.argmin(x)] / slope0, 1.0, 89.0)), slope0)
+    return fit_curve(lambda th, tr, b: b * (th - tr), x, y, se, p0, ("theta_r", "slope"), ([0.0, 0.0],
+                                                                                          [90.0, np.inf]),
+                     what="theta_r from the Bagnold coefficient: {n} steady flows for {p} parameters")
+
+
 def power_fit(x, y, y_lo, y_hi) -> Fit:
     """Weighted fit of y = c x^p (weights from the 95 % intervals of y)."""
     x, y, lo, hi = (np.asarray(v, dtype=float) for v in (x, y, y_lo, y_hi))

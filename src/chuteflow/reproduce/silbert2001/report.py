@@ -52,7 +52,7 @@ PUBLISHED = (
 
 def published_rows(t: pd.DataFrame) -> list[list[str]]:
     """Each published number with its source, how far it was checked, and ours beside it."""
-    from .claims import angle_series, height_series, hstop_fit, hstop_fixed_fit, power_fit
+    from .claims import angle_series, height_series, hstop_fit, hstop_fixed_fit, power_fit, theta_r_bagnold
 
     def fit_of(get):
         try:
@@ -75,7 +75,9 @@ def published_rows(t: pd.DataFrame) -> list[list[str]]:
     except (ChuteflowError, RuntimeError, ValueError, KeyError):  # too few flows or a failed fit
         expo = "n/a"
     fixed = fit_of(hstop_fixed_fit)
-    ours = [f"theta_1 of the fixed-angle h_stop fit: {text(fixed, slice(0, 1))}", phi, expo,
+    ours = [f"theta_1 of the fixed-angle h_stop fit (the angle at which a thick flowing layer stops): "
+            f"{text(fixed, slice(0, 1))}; where the Bagnold coefficient of the steady flows extrapolates to 0: "
+            f"{text(fit_of(theta_r_bagnold), slice(0, 1))}", phi, expo,
             f"fixed angles: {text(fixed)}; tilt ramp: {text(fit_of(hstop_fit))}", "see the flow-rule claim"]
     return [[q, v, src, checked, o, "no verdict: not checked in the source"]
             for (q, v, src, checked), o in zip(PUBLISHED, ours, strict=True)]
