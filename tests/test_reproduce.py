@@ -245,16 +245,29 @@ def test_study_cases_cover_the_paper():
         assert all(c.ok for c in cases) and len({c.key for c in cases}) == len(cases)
         got = {(c.config.particles.per_area, c.config.contact.restitution, c.config.contact.friction,
                 c.config.chute.angle, round(c.config.resolved().pair.k_load / 100.0)) for c in cases}
+        top = s.deep_duration_from - 1e-9 if s.deep_elsewhere else math.inf  # deeper: the deep study's
         for n in s.depths:
-            assert (n, 0.85, 0.4, 17.0, 1) in got
+            assert ((n, 0.85, 0.4, 17.0, 1) in got) == (n < top)
         for e, mu in s.fig2_materials:
             assert all((n, e, mu, 17.0, 1) in got for n in s.fig2_depths)
-        assert all((n, 0.85, 0.4, 17.0, k) in got for n, ks in s.stiffness.items() for k in ks)
+        assert all(((n, 0.85, 0.4, 17.0, k) in got) == (n < top) for n, ks in s.stiffness.items() for k in ks)
         assert (0.5, 0.85, 0.4, 17.0, 1) in got
         assert any(mu < math.tan(math.radians(17)) for _, _, mu, _, _ in got)
         assert any(mu > 2 * math.tan(math.radians(17)) for _, _, mu, _, _ in got)
         assert all(c.config.base.friction == c.config.contact.friction for c in cases)
     assert w.FULL.depths == (1.24, 2.5, 5.0, 10.0, 20.0, 40.0)
+    # the full study's deep beds (and its stiffer ones at 20 per d^2) are the deep study's, both starts each
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location(
+        "make_cases", Path(__file__).resolve().parent.parent / "docs" / "walton1993" / "deep" / "make_cases.py")
+    make_cases = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_cases)
+    runs = {(n, k, start, spread) for _, n, k, start, spread in make_cases.RUNS}
+    for n in (10.0, 20.0, 40.0):
+        assert {(n, 1.0, None, 0.0), (n, 1.0, 1.0, 0.0)} <= runs
+    assert {(20.0, 10.0, None, 0.0), (20.0, 10.0, 1.0, 0.0), (20.0, 100.0, None, 0.0)} <= runs
     # stiffness at a depth "deeper than 10 per unit area" and at a shallow one
     assert set(w.FULL.stiffness) == {20.0, 2.5} and all(ks == (10.0,) for ks in w.FULL.stiffness.values())
     quick = w.study_spec(w.QUICK).expand()
@@ -265,13 +278,14 @@ def test_study_cases_cover_the_paper():
     # speed; its upper bound fits 2 hours 30 minutes of 2 cores at the rate measured on this machine (issue 11:
     # at most 4 hours), with runs long enough to average each steady case over 10 effective samples
     full = w.study_spec(w.FULL).expand()
-    for c in full:  # 10 d cells up to 10 per d^2, 5 d cells for the deep flows (the paper's Figs. 1.5-1.6)
-        cell = 5.0 if c.config.particles.per_area >= 20 else 10.0
-        assert c.config.chute.length == c.config.chute.width == pytest.approx(cell * 1e-3)
+    for c in full:  # 10 d cells; the beds of >= 10 per d^2 are the deep study's (5 d cells at 20 and 40 per d^2)
+        assert c.config.particles.per_area < w.FULL.deep_duration_from
+        assert c.config.chute.length == c.config.chute.width == pytest.approx(10.0e-3)
         assert c.config.neighbors.skin == pytest.approx(0.2e-3)
+    assert w.study_case(w.FULL, 20.0)[1]["chute.length"] == pytest.approx(5.0e-3)  # as the deep study makes them
     probes = [c for c in full if c.config.init.mean_velocity != w.start_velocity(c.config.particles.per_area)]
     assert {(c.config.particles.per_area, c.config.contact.friction) for c in probes} == \
-        {(20.0, 0.4)} | {(5.0, mu) for mu in w.FULL.arrest_friction}
+        {(5.0, mu) for mu in w.FULL.arrest_friction}
     # three realisations of every case below 10 per d^2 but those with mu < tan(theta), which accelerate whatever
     # their start; 8 arrest seeds per friction to 30 s
     seeds = {}

@@ -24,7 +24,9 @@ class Settings:
     noisier (fewer spheres) so that the equivalence test needs a longer window; ``stiff_duration`` that of
     the K1 x 10 and x 100 cases (3x and 10x the steps per second); ``deep_duration`` that of the beds of
     >= ``deep_duration_from`` spheres per d^2, whose relaxation (~h^2 / (d sqrt(g d)): 3-40 s) outlasts any
-    run the study can afford, so that they are run long out of the study (``docs/walton1993/deep/``).
+    run the study can afford, so that they are run long out of the study (``docs/walton1993/deep/``);
+    ``deep_elsewhere``: leave those beds out of the study's sweep altogether (the report takes the deep study's
+    runs in their place: ``chuteflow reproduce walton1993 --deep``).
     ``seeds``: further seeds of every case shallower than ``deep_duration_from`` (not the arrest realisations, nor
     the beds with mu < tan(theta), which accelerate whatever their start), run after the study's first realisation
     of every case. ``arrest_friction`` and ``arrest_seeds``: the flat-plane arrest cases (N/d^2 = ``regime_depth``,
@@ -63,6 +65,7 @@ class Settings:
     deep_from: float = 20.0
     deep_duration: float | None = None
     deep_duration_from: float = 10.0
+    deep_elsewhere: bool = False
     skin: float | None = None
     #: further seeds of every case below ``deep_duration_from`` spheres per d^2 (the arrest realisations have
     #: their own): with the case's own (``init.seed`` = 0), its realisations, which the table averages
@@ -81,17 +84,18 @@ FULL = Settings(
     timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
     shallow_duration=48.0, stiff_duration=10.0, deep_duration=14.0, arrest_friction=(0.7, 1.0),
     arrest_seeds=tuple(range(8)), arrest_duration=30.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
-    seeds=(1, 2),
+    seeds=(1, 2), deep_elsewhere=True,
     notes=("cell 10 d x 10 d up to 10 per d^2, 5 d x 5 d at 20 and 40 per d^2 (the paper's cells were 5 or 10 "
            "spheres across, and its Figs. 1.5-1.6 of the 20 and 40 per d^2 flows show the entire cell); "
            "dt = t_c/100 (the default); Verlet skin 0.2 d (speed only: the forces are those of the default "
-           "0.1 d); runs of at most 40 s (48 s at <= 2.5 per d^2, 14 s at >= 10 per d^2, 10 s for the stiffer "
+           "0.1 d); runs of at most 40 s (48 s at <= 2.5 per d^2, 10 s for the stiffer "
            "spheres, 30 s for the arrest realisations), three realisations (seeds 0, 1, 2) of every case below 10 per "
            "d^2 (the arrest cases: 8 seeds; the beds with mu < tan(theta), which accelerate whatever their "
            "start: one), each ending once steady and averaged over 10 effective "
            "samples (2 x 10 correlation times of its slowest series: ~8 s at 5 per d^2), accelerating or arrested; the "
-           "beds of 10 per d^2 and more relax over 3-40 s (~h^2 / (d sqrt(g d))) and are run long out of the "
-           "study (docs/walton1993/deep/)",
+           "beds of 10 per d^2 and more relax over 3-40 s (~h^2 / (d sqrt(g d))): they are not in this sweep but "
+           "run long in the deep study (docs/walton1993/deep/: 10, 20 and 40 per d^2 from two starts, K1 x 10 and "
+           "x 100 at 20 per d^2, a polydisperse control), whose runs the report takes in their place (--deep)",
            "cut to fit a 2-core machine within a day (20 core-hours at most at 7e6 particle-steps/s per core, "
            "the study cases' rate; they end once averaged, accelerating or arrested): "
            "the Fig. 2 variations of e and mu at 2.5 and 5 per d^2 (not 1.24, 10 and 20); stiffness x 10 at 20 "
@@ -160,7 +164,8 @@ def study_case(s: Settings, n: float, e: float = 0.85, mu: float = 0.4, angle: f
 def study_spec(s: Settings) -> SweepSpec:
     """The study as a sweep (one [[cases]] entry per case; shared cases appear once), most important first:
     the depth series, the start pair, the arrest realisations, then Fig. 2's materials and the rest, then the
-    further realisations (``Settings.seeds``) of the depth series and of the rest."""
+    further realisations (``Settings.seeds``) of the depth series and of the rest; with ``deep_elsewhere``
+    none of >= ``deep_duration_from`` spheres per d^2."""
     d = 1e-3
     base = {
         "chute": {"length": s.cell * d, "width": s.cell * d},
@@ -184,7 +189,10 @@ def study_spec(s: Settings) -> SweepSpec:
     again = [{**a, "seed": seed} for a in args + rest for seed in s.seeds
              if a["n"] < s.deep_duration_from - 1e-9
              and a.get("mu", 0.4) > math.tan(math.radians(a.get("angle", 17.0)))]
-    entries = [study_case(s, **a) for a in args + arrests + rest + again]
+    every = args + arrests + rest + again
+    if s.deep_elsewhere:  # the deep study runs them, long (docs/walton1993/deep/)
+        every = [a for a in every if a["n"] < s.deep_duration_from - 1e-9]
+    entries = [study_case(s, **a) for a in every]
     cases = []
     for label, o in entries:
         if s.dt_fraction is not None:
