@@ -183,6 +183,11 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
     t = by_case(runs)
     results = evaluate_by_state(t, runs=runs)
     notes = [DEEP_NOTE] if deep is not None else []
+    if deep is None and settings.deep_elsewhere:
+        notes.append("This study leaves the beds of 10 or more spheres per d^2 to the deep study "
+                     "(docs/walton1993/deep/), and this report was built without its runs: the claims on those "
+                     "beds are not tested here. With them: chuteflow reproduce walton1993 --report-only --out "
+                     "THIS_FOLDER --deep docs/walton1993/deep/runs.")
     if deep is not None and len(control):
         notes.append(control_note(results, with_control(runs, control)))
     if settings.name != "full":
