@@ -71,11 +71,13 @@ def main(argv: list[str]) -> int:
     blocks_md = []
     shape_md = []
     for name, n, k, _start, spread in make_cases.RUNS:
-        cap = make_cases.CAP[n]
+        cap = make_cases.EXTENDED.get(name, make_cases.CAP[n])  # the case's own cap (cases/<name>/config.toml)
         run = study / name
         s = series(run)
-        done = (run / "summary.json").is_file() and \
-            json.loads((run / "summary.json").read_text()).get("stop_reason") == "duration"
+        # done: its summary is of a run to its duration, and that duration is the cap (a raised cap goes on)
+        summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else {}
+        done = summary.get("stop_reason") == "duration" and \
+            float((summary.get("config") or {}).get("run", {}).get("duration") or 0.0) >= cap - 1e-9
         if s is None:
             rows.append(f"| {name} | {n:g} | x{k:g} | {spread:g} | 0 / {cap:g} s | not started | | | | | |")
             continue
