@@ -123,12 +123,16 @@ def test_export_writes_a_case_the_study_table_reads(tmp_path):
     deep.export(tmp_path / "N10-fast", dest / "N10-fast")
     s = json.loads((dest / "N10-fast" / "summary.json").read_text())
     assert s["regime"] != "steady" and s["intervals"] == {} and s["averaging"] is None
-    assert not (dest / "N10-fast" / "profiles.nc").exists()
+    # the later half's mean profile, for the figures: not a steady average, and not read by the claims
+    from chuteflow.sweep import read_profile
+
+    prof = read_profile(dest / "N10-fast")
+    assert prof is not None and not prof.averaged and not (dest / "N10-fast" / "profile_blocks.nc").exists()
     sweep = deep.deep_sweep(dest)
     assert list(sweep["case"]) == ["N10-fast"] and list(sweep["state"]) == ["fast"]
     t = w.study_table(sweep, dest, w.FULL)
     assert t.loc[0, "N"] == cfg.particles.per_area and t.loc[0, "regime"] == s["regime"]
-    assert t.loc[0, "state"] == "fast"
+    assert t.loc[0, "state"] == "fast" and not np.isfinite(float(t.loc[0].get("shear_thickness_d", np.nan)))
     # how fast it went over the later half of its record, with an interval (claim 12's "not the slowest")
     late = s["late"]["mean_velocity"]
     assert late["low"] < late["mean"] < late["high"] and s["late"]["window"][0] == pytest.approx(

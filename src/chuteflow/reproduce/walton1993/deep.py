@@ -15,8 +15,9 @@ series (``timeseries.nc``) and a snapshot (LAMMPS dump) every 0.25 s.
   scalar intervals use), so that :func:`.table.study_table` reads it like any case of the study.
 - :func:`deep_sweep` gives the exported runs as rows of a sweep table.
 
-A run whose verdict is not steady is exported without averages or profiles (the claims that need it steady
-are then inconclusive).  The two starts of a bed (1.25 x the expected speed, and 1 m/s) are two cases (their
+A run whose verdict is not steady is exported without averages (the claims that need it steady are then
+inconclusive), with the mean velocity over the later half of its record and, for the figures only, the mean
+profile of that half's snapshots.  The two starts of a bed (1.25 x the expected speed, and 1 m/s) are two cases (their
 ``init.mean_velocity`` differs), and where they settle in different states the report gives each claim's
 verdict in each (``claims.evaluate_by_state``).
 """
@@ -248,8 +249,19 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
         summary["intervals"] = {}
         summary["averaging"] = None
         summary["late"] = v.get("late")
-        for f in ("profiles.nc", "profile_blocks.nc"):
-            (dest / f).unlink(missing_ok=True)
+        (dest / "profile_blocks.nc").unlink(missing_ok=True)
+        late = v.get("late") or {}
+        try:  # the later half's mean profile, for the figures only (steady_from NaN: not a steady average)
+            whole, _ = window_profiles(run, *late["window"], 1, cfg)
+        except (KeyError, TypeError, ValueError):  # no later half (an early verdict), or too few snapshots in it
+            (dest / "profiles.nc").unlink(missing_ok=True)
+        else:
+            ds = _profile_dataset(whole)
+            ds.attrs.update(diameter=p.diameter, steady_from=float("nan"), regime=summary["regime"],
+                            samples=whole.samples, t_start_s=whole.t_start, t_end_s=whole.t_end,
+                            source="snapshots of the later half of the record, no steady state "
+                                   "(chuteflow.reproduce.walton1993.deep): for the figures, not the claims")
+            write_dataset(ds, dest / "profiles.nc")
     write_text(dest / "summary.json", json.dumps(strict_json(summary), indent=1))
     write_text(dest / "case.json", json.dumps({"name": name, "config": cfg.model_dump(mode="json")}, indent=1))
     return sweep_row(name, summary)

@@ -98,7 +98,8 @@ def figures(t: pd.DataFrame, out: Path) -> list[tuple[str, Path]]:
                                                               for r in b.itertuples()],
                                 title="e = 0.85, $\\mu$ = 0.4, 17°: velocity and solids fraction")
         figs.append(("Fig. 1.1-1.6 (a, b): time-averaged velocity and solids-fraction profiles of the depth series "
-                     "(dashed: final instant of a run that never became steady)",
+                     "(dashed: a run that never became steady, at its final instant, or a deep run over the later "
+                     "half of its record)",
                      save(f, figdir / "fig1_profiles.png")))
         for r in b.itertuples():
             try:
