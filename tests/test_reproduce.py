@@ -389,6 +389,18 @@ def test_an_undecided_depth_that_ran_faster_than_the_slowest_steady_flow_is_not_
     assert verdict(w.c_slowest_shear_throughout, table(*steady, slow)) == w.INCONCLUSIVE
 
 
+def test_an_undecided_case_says_why_few_samples_or_a_drift_beyond_the_tolerance():
+    short = row(20.0, "undecided", v=math.nan, tau_v=4.2, n_eff=1.7, test_window=8.5, limiting="velocity",
+                limiting_sampled=False)
+    drift = row(20.0, "undecided", v=math.nan, tau_v=0.94, n_eff=71.9, test_window=135.0, limiting="velocity",
+                limiting_drift_bound=0.35, limiting_tolerance=0.26, limiting_sampled=True)
+    note = w.c_stiff_deep_slower(table(short, row(20.0, k=10.0))).note
+    assert "hold 1.7-1.7 effective samples (the test needs 10)" in note
+    note = w.c_stiff_deep_slower(table(drift, row(20.0, k=10.0))).note
+    assert "a drift of its velocity whose 95 % bound, 0.35, exceeds the tolerance, 0.26" in note
+    assert "effective samples (the test needs 10)" not in note
+
+
 def test_depth_speed_counts_depths_from_2_per_d2():
     """Claim 4's scope: the 1.24 -> 2 per d^2 pair is claim 3's (1-2 per d^2 the slowest), not a depth trend."""
     rows = [row(1.24, v=0.9), row(2.0, v=0.5), row(2.5, v=0.7), row(5.0, v=1.0), row(10.0, v=1.4)]

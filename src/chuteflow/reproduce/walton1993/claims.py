@@ -114,15 +114,22 @@ def _undecided_note(rows: pd.DataFrame) -> str:
     parts = []
     if n:
         und = rows[rows["regime"] == "undecided"]
-        tau = und["tau_v"].astype(float) if "tau_v" in und.columns else pd.Series(dtype=float)
-        why = ""
+        sampled = und["limiting_sampled"].fillna(False).astype(bool) if "limiting_sampled" in und.columns \
+            else pd.Series(False, index=und.index)
+        drifted, short = und[sampled], und[~sampled]
+        whys = []
+        tau = short["tau_v"].astype(float) if "tau_v" in short.columns else pd.Series(dtype=float)
         if tau.notna().any():
-            why = (f"; their mean velocity's correlation time is {_g(float(tau.min()))}-{_g(float(tau.max()))} s, "
-                   f"so their windows of {_g(float(und['test_window'].min()))}-"
-                   f"{_g(float(und['test_window'].max()))} s hold {_g(float(und['n_eff'].min()))}-"
-                   f"{_g(float(und['n_eff'].max()))} effective samples (the test needs 10)")
+            whys.append(f"{len(short)} with a mean velocity correlation time of {_g(float(tau.min()))}-"
+                        f"{_g(float(tau.max()))} s, so that their windows of {_g(float(short['test_window'].min()))}-"
+                        f"{_g(float(short['test_window'].max()))} s hold {_g(float(short['n_eff'].min()))}-"
+                        f"{_g(float(short['n_eff'].max()))} effective samples (the test needs 10)")
+        for r in drifted.itertuples():
+            whys.append(f"N={r.N:g} with its samples ({_g(r.n_eff)} effective over {_g(r.test_window)} s) but a "
+                        f"drift of its {r.limiting} whose 95 % bound, {_g(r.limiting_drift_bound)}, exceeds the "
+                        f"tolerance, {_g(r.limiting_tolerance)}")
         parts.append(f"{n} of the {len(rows)} cases concerned reached no verdict within run.duration "
-                     f"(undecided): longer runs would decide them{why}")
+                     f"(undecided): longer runs may decide them" + (": " + "; ".join(whys) if whys else ""))
     if failed:
         parts.append(f"{failed} failed or did not finish")
     return "; ".join(parts)

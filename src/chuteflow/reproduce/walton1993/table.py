@@ -135,6 +135,13 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
             ev = json.loads((out / r["dir"] / "summary.json").read_text())["evidence"]["steady"]
             row.update(tau_v=_num(ev.get("correlation_time")), n_eff=_num(ev.get("n_eff")),
                        test_window=_num(ev.get("window")))
+            # the test that kept it undecided, and whether it had its samples (then it drifted beyond its
+            # tolerance: the bound of the drift, at 95 %, against the tolerance)
+            lim = ev.get("limiting")
+            test = (ev.get("tests") or {}).get(lim) or {}
+            row.update(limiting=lim, limiting_drift_bound=_num(test.get("bound")),
+                       limiting_tolerance=_num(test.get("tolerance")),
+                       limiting_sampled=bool(test.get("measured") and test.get("enough_samples")))
         except (OSError, KeyError, ValueError, TypeError):
             pass
         for part in ("normal_fraction", "tangential_fraction"):
