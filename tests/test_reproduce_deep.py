@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from chuteflow import Simulation
+from chuteflow import ChuteflowError, Simulation
 from chuteflow.io.dump import write_dump
 from chuteflow.measure.profiles import Profiles
 from chuteflow.measure.snapshot import Snapshot
@@ -145,6 +145,9 @@ def test_export_writes_a_case_the_study_table_reads(tmp_path):
     text = md.read_text()
     assert (study / "deep" / "N10-fast" / "summary.json").is_file()
     assert "deep study's runs" in text and "N10-fast" in (study / "cases.csv").read_text()
+    with pytest.raises(ChuteflowError,
+                       match="the deep runs are beds of the full study"):
+        w.report(study, w.QUICK, pd.DataFrame(columns=["case", "dir", "status", "regime"]), deep=dest)
 
 
 def test_deep_without_exported_runs_is_one_clear_error(tmp_path):

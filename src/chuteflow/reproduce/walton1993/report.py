@@ -168,10 +168,13 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
     (``claims.evaluate_by_state``)."""
     runs = study_table(sweep_table, out, settings)
     if deep is not None:
-        deep = Path(deep)
-        if not deep.is_dir() or not len(deep_sweep(deep)):
-            from ...errors import ChuteflowError
+        from ...errors import ChuteflowError
 
+        deep = Path(deep)
+        if settings.name != "full":
+            raise ChuteflowError(f"--deep {str(deep)!r}: the deep runs are beds of the full study (its cells, "
+                                 f"starts and time step), not of the {settings.name} study; leave out --quick")
+        if not deep.is_dir() or not len(deep_sweep(deep)):
             raise ChuteflowError(f"--deep {str(deep)!r}: no exported deep runs there (folders with case.json and "
                                  "summary.json, as chuteflow.reproduce.walton1993.deep.export writes)")
         copy = out / "deep"
