@@ -36,6 +36,7 @@ from .io.netcdf import write_dataset
 from .io.snapshots import SnapshotWriter
 from .jsonable import default as json_default
 from .measure import ProfileAccumulator, Profiles, RegimeDetector, Snapshot, TimeSeries
+from .measure.profiles import blocks_dataset
 from .measure.timeseries import layer_arrays
 from .runstate import LookState, RunProgress
 from .simulation import Simulation, load_checkpoint
@@ -79,6 +80,14 @@ class Interrupted(ChuteflowError):
 
 def write_json_atomic(path: Path, data: dict) -> None:
     write_text(path, json.dumps(data, indent=2, default=json_default, allow_nan=False))
+
+
+def detector(cfg) -> RegimeDetector:
+    """The regime detector of a run of ``cfg`` (its steady window, spheres, gravity, angle, and the flat base's
+    friction, against which an accelerating bed is judged)."""
+    p = cfg.resolved()
+    return RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass, gravity=cfg.chute.gravity,
+                          angle=cfg.chute.angle, friction=p.base.friction if cfg.base.kind == "flat" else None)
 
 
 def look_state() -> LookState:
@@ -170,9 +179,7 @@ class Runner:
             self.state = state
         self.profiles = Profiles(self.state.z_top, o.bin_width, diameter=p.diameter, order=o.order)
         self.first_block_length = cfg.run.averaging / PROFILE_BLOCKS
-        self.detector = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass,
-                                       gravity=cfg.chute.gravity, angle=cfg.chute.angle,
-                                       friction=p.base.friction if cfg.base.kind == "flat" else None)
+        self.detector = detector(cfg)
         self._signal: int | None = None
         self._wall_before = float(self.state.wall_clock or 0.0)
         self._first_step = sim.step  # this invocation's first step (its rate gives time_left)
@@ -503,12 +510,7 @@ class Runner:
             blocks = [ProfileAccumulator.merged([blocks[i] for i in part])
                       for part in np.array_split(np.arange(len(blocks)), groups)]
         if blocks:
-            import xarray as xr
-
-            bds = xr.concat([b.average.to_dataset() for b in blocks], dim="block", combine_attrs="drop")
-            bds = bds.assign_coords(t_start=("block", [b.t_start for b in blocks]),
-                                    t_end=("block", [b.t_end for b in blocks]),
-                                    samples=("block", [b.samples for b in blocks]))
+            bds = blocks_dataset(blocks)
             bds.attrs.update(diameter=p.diameter, steady_from=_nan(st.steady_from), regime=st.regime,
                              description="time-averaged profiles of consecutive blocks of the averaging window")
             write_dataset(bds, self.out / "profile_blocks.nc")

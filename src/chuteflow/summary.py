@@ -33,6 +33,14 @@ def provenance() -> dict:
             "threads": numba.get_num_threads(), "host": platform.node(), "python": platform.python_version()}
 
 
+#: the averages whose 95 % intervals a summary keeps (``intervals``), and the averaging window's numbers it
+#: keeps (``averaging``), of ``measure.averages.steady_averages``' result
+INTERVALS = ("mean_velocity", "mass_flux", "flow_height", "max_overlap", "overlap_p99", "max_overlap_window",
+             "normal_fraction", "tangential_fraction")
+AVERAGING = ("t_start", "t_end", "samples", "blocks", "n_eff_velocity", "correlation_time", "correlation_from",
+             "resolved", "widening")
+
+
 def averaging_need(run, check: dict) -> float:
     """The averaging window a steady run needs (s): max(run.averaging, 2 run.averaging_samples tau_int),
     tau_int that of the slowest series of the steady test over the whole steady span (``check``)."""
@@ -88,9 +96,7 @@ def build(runner) -> dict:
               "residual": residual, "residual_relative": relative if t[-1] > t[i0] else None,
               "normal_fraction": dn / (dn + dtn) if dn + dtn > 0 and steady else None,
               "tangential_fraction": dtn / (dn + dtn) if dn + dtn > 0 and steady else None}
-    intervals = {name: iv[name] for name in ("mean_velocity", "mass_flux", "flow_height", "max_overlap",
-                                              "overlap_p99", "max_overlap_window", "normal_fraction",
-                                              "tangential_fraction")} if steady else {}
+    intervals = {name: iv[name] for name in INTERVALS} if steady else {}
     g, d = cfg.chute.gravity, p.diameter
     vstar = math.sqrt(g * d) if g > 0 else math.nan
     summary = {
@@ -118,9 +124,7 @@ def build(runner) -> dict:
         "final_mean_velocity": final["mean_velocity"],
         "final": final,
         "intervals": intervals,
-        "averaging": {**{k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
-                                             "correlation_time", "correlation_from", "resolved",
-                                             "widening")},
+        "averaging": {**{k: avg[k] for k in AVERAGING},
                       "required": averaging_need(cfg.run, check), "slowest": check.get("slowest"),
                       "samples_asked": cfg.run.averaging_samples} if steady else None,
         "base_traction": {**(avg if steady else late)["base_traction"],

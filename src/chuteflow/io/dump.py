@@ -189,6 +189,14 @@ def list_dumps(run_dir: str | os.PathLike) -> list[Path]:
     return [found[k] for k in sorted(found)]
 
 
+def dump_step(path: str | os.PathLike) -> int:
+    """The step of a run's snapshot dump from its name (:func:`dump_path`)."""
+    m = _NAME.match(Path(path).name)
+    if m is None:
+        raise ValueError(f"{str(path)!r}: not a snapshot dump's name (dump.<step>.lammpstrj)")
+    return int(m.group(1))
+
+
 def latest_dump(run_dir: str | os.PathLike) -> Path | None:
     """The dump of the highest step in a run directory, or None."""
     dumps = list_dumps(run_dir)

@@ -634,6 +634,18 @@ class ProfileAccumulator:
         return ds
 
 
+def blocks_dataset(blocks, fields=None) -> xr.Dataset:
+    """The averages of consecutive blocks (each a ``ProfileAccumulator``) on a dimension ``block``, each with its
+    ``t_start``, ``t_end`` and ``samples``; ``fields``: the variables kept (default all)."""
+    parts = [b.average.to_dataset() for b in blocks]
+    if fields is not None:
+        parts = [ds[[name for name in fields if name in ds]] for ds in parts]
+    ds = xr.concat(parts, dim="block", combine_attrs="drop")
+    return ds.assign_coords(t_start=("block", [b.t_start for b in blocks]),
+                            t_end=("block", [b.t_end for b in blocks]),
+                            samples=("block", [b.samples for b in blocks]))
+
+
 def _ro(a: np.ndarray) -> np.ndarray:
     a = np.asarray(a).view()
     a.setflags(write=False)

@@ -25,6 +25,7 @@ verdict in each (``claims.evaluate_by_state``).
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -33,9 +34,10 @@ import pandas as pd
 
 from ...config import Config
 from ...io.atomic import write_text
-from ...io.dump import list_dumps, read_dump
+from ...io.dump import dump_step, list_dumps, read_dump
 from ...io.netcdf import write_dataset
 from ...jsonable import strict as strict_json
+from ...summary import AVERAGING, INTERVALS
 
 #: the profile fields an exported case keeps (what ``sweep.read_profile`` and the claims read)
 PROFILE_FIELDS = ("velocity", "solids_fraction", "crystalline_fraction")
@@ -87,20 +89,17 @@ def verdict(run: str | Path) -> dict[str, Any]:
     run, else the record's end), and for an averaged steady state ``check`` (the test over the steady span)
     and ``averages`` (``steady_averages`` over [detected_at, end]), else ``late``: the mean velocity's interval
     over the later half of the record (how fast the bed went, not a steady average)."""
-    from ...measure import RegimeDetector
     from ...measure.averages import steady_averages
     from ...measure.timeseries import layer_arrays
-    from ...runner import look, look_state
+    from ...runner import detector, look, look_state
 
     run = Path(run)
     cfg, t, data = _record(run)
     if t.size < 11:
         raise ValueError(f"{run}: a record of {t.size} samples is too short for a verdict")
-    p = cfg.resolved()
     lay = layer_arrays(data)
     n = _mobile(run)
-    det = RegimeDetector(cfg.run.steady_window, diameter=p.diameter, mass=p.mass, gravity=cfg.chute.gravity,
-                         angle=cfg.chute.angle, friction=p.base.friction if cfg.base.kind == "flat" else None)
+    det = detector(cfg)
     run_cfg = cfg.run.model_copy(update={"stop_early": True})
     dt = float(t[1] - t[0])
     st = look_state()
@@ -154,7 +153,11 @@ def window_profiles(run: str | Path, t_start: float, t_end: float, blocks: int =
     cfg = cfg or Config.from_toml(run / "config.toml")
     p = cfg.resolved()
     frames = []
+    # a snapshot's step is in its name: only those of the window (and a step either side) are read
+    first, last = math.floor(t_start / p.dt) - 2, math.ceil(t_end / p.dt) + 2
     for path in list_dumps(run):
+        if not first <= dump_step(path) <= last:
+            continue
         for f in read_dump(path):
             if f.time is not None and t_start - 1e-9 <= f.time <= t_end + 1e-9:
                 frames.append(f)
@@ -189,7 +192,7 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
            found: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write the run in ``run`` as a study case in ``dest`` (module docstring); returns its sweep row.
     ``found``: the run's :func:`verdict`, where already computed."""
-    import xarray as xr
+    from ...measure.profiles import blocks_dataset
 
     run, dest = Path(run), Path(dest)
     name = name or run.name
@@ -219,13 +222,9 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
     if steady:
         avg = v["averages"]
         iv = avg["intervals"]
-        summary["intervals"] = {k: iv[k] for k in ("mean_velocity", "mass_flux", "flow_height", "max_overlap",
-                                                   "overlap_p99", "max_overlap_window", "normal_fraction",
-                                                   "tangential_fraction") if k in iv}
+        summary["intervals"] = {k: iv[k] for k in INTERVALS if k in iv}
         summary["mean_velocity"] = iv["mean_velocity"]["mean"]
-        summary["averaging"] = {k: avg[k] for k in ("t_start", "t_end", "samples", "blocks", "n_eff_velocity",
-                                                    "correlation_time", "correlation_from", "resolved",
-                                                    "widening") if k in avg}
+        summary["averaging"] = {k: avg[k] for k in AVERAGING if k in avg}
         summary["averaging"]["slowest"] = v["check"].get("slowest")
         summary["base_traction"] = {**avg["base_traction"], "window": [avg["t_start"], avg["t_end"]],
                                     "over": "averaging window"}
@@ -237,11 +236,7 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
         ds = _profile_dataset(whole)
         ds.attrs.update(attrs)
         write_dataset(ds, dest / "profiles.nc")
-        bds = xr.concat([_profile_dataset(b) for b in parts], dim="block",
-                        combine_attrs="drop")
-        bds = bds.assign_coords(t_start=("block", [b.t_start for b in parts]),
-                                t_end=("block", [b.t_end for b in parts]),
-                                samples=("block", [b.samples for b in parts]))
+        bds = blocks_dataset(parts, PROFILE_FIELDS)
         bds.attrs.update(diameter=p.diameter, steady_from=float(v["steady_from"]), regime="steady",
                          description="time-averaged profiles of consecutive blocks of the averaging window")
         write_dataset(bds, dest / "profile_blocks.nc")
