@@ -72,10 +72,12 @@ def test_arrest_is_a_hazard_decided_by_the_kaplan_meier_probability_by_30_s():
     assert out.verdict == w.HOLDS and "8 of 8 arrested" in out.measured and "median arrest 4 s" in out.measured
     flowing = [row(5.0, "steady", mu=1.0, v=0.12, seed=s, simulated_time=30.0) for s in range(10)]
     out = w.c_high_friction(table(*flowing))
-    assert out.verdict == w.FAILS and "0 of 10" in out.measured  # P(arrest by 30 s) in [0, 0.3]
+    assert out.verdict == w.FAILS and "0 of 10" in out.measured  # P(arrest by 30 s) in [0, 0.31]
     # fewer than 8 seeds, or runs that ended before 30 s still flowing: not decided
-    out = w.c_high_friction(table(*arrest[:5]))
+    out = w.c_high_friction(table(*arrest[:6]))  # 6 of 6: P >= 0.54, decided but on too few seeds
     assert out.verdict == w.INCONCLUSIVE and ">= 8 realisations" in out.note
+    out = w.c_high_friction(table(*arrest[:5]))  # 5 of 5: P in [0.48, 1], undecided by the interval itself
+    assert out.verdict == w.INCONCLUSIVE and "[0.478, 1]" in out.measured
     short = [row(5.0, "undecided", mu=1.0, v=0.12, seed=s, simulated_time=4.0) for s in range(10)]
     assert verdict(w.c_high_friction, table(*short)) == w.INCONCLUSIVE
     half = arrest[:4] + flowing[:4]
@@ -98,6 +100,24 @@ def test_kaplan_meier_closed_form_with_censoring():
     assert km["high"] == pytest.approx(1 - math.exp(-math.exp(c + 1.959964 * se)))
     assert km["median"] == 5.0  # S(3) = 0.53 > 1/2, S(5) = 0
     assert kaplan_meier(t, e, 6.0)["probability"] == pytest.approx(1.0)
+
+
+def test_kaplan_meier_edges_take_the_exact_binomial_bound():
+    """No event by ``at`` among n followed past it: P in [0, 1 - 0.025^(1/n)] (Clopper-Pearson; 0.369 at n = 8,
+    0.708 at n = 3, where the rule of three said 1); all n had it: P in [0.025^(1/n), 1].  A realisation
+    censored before ``at`` does not count as followed."""
+    from chuteflow.reproduce.evidence import kaplan_meier
+
+    none = kaplan_meier([30.0] * 8, [False] * 8, 30.0)
+    assert none["probability"] == 0.0 and none["low"] == 0.0
+    assert none["high"] == pytest.approx(1 - 0.025 ** (1 / 8), rel=1e-6)
+    assert kaplan_meier([30.0] * 3, [False] * 3, 30.0)["high"] == pytest.approx(0.7076, abs=1e-4)
+    early = kaplan_meier([30.0] * 3 + [2.0] * 5, [False] * 8, 30.0)  # 5 censored at 2 s
+    assert early["high"] == pytest.approx(1 - 0.025 ** (1 / 3), rel=1e-6)
+    every = kaplan_meier([1.0 + i for i in range(8)], [True] * 8, 30.0)
+    assert every["probability"] == 1.0 and every["high"] == 1.0
+    assert every["low"] == pytest.approx(0.025 ** (1 / 8), rel=1e-6)
+    assert 0.5 < every["low"] < 1.0
 
 
 def test_depth_series_speed_claims():

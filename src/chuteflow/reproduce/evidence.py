@@ -215,9 +215,10 @@ def kaplan_meier(times, events, at: float, z: float = 1.959964) -> dict:
     """The Kaplan-Meier estimate of the probability of the event by time ``at`` (1 - S(at)), from realisations
     that had it at ``times[i]`` (``events[i]`` true) or were still without it when they ended there (censored),
     with the 95 % interval of S(at) on the log(-log) scale from Greenwood's variance (E. L. Kaplan & P. Meier,
-    J. Am. Stat. Assoc. 53, 457 (1958); Kalbfleisch & Prentice 2002, sec. 1.4).  Returns probability, low,
-    high, at_risk (at ``at``), events (by ``at``), median (the time S falls to 1/2, None if it does not), and
-    the event times."""
+    J. Am. Stat. Assoc. 53, 457 (1958); Kalbfleisch & Prentice 2002, sec. 1.4); where Greenwood's variance
+    vanishes (no event by ``at``, or no one left without it) the exact binomial bound instead.  Returns
+    probability, low, high, at_risk (at ``at``), events (by ``at``), median (the time S falls to 1/2, None if
+    it does not), and the event times."""
     tt = [float(x) for x in times]
     ev = [bool(e) for e in events]
     order_ = sorted(range(len(tt)), key=lambda i: (tt[i], not ev[i]))  # events before censorings at a tie
@@ -237,11 +238,16 @@ def kaplan_meier(times, events, at: float, z: float = 1.959964) -> dict:
     if frozen is None:
         frozen = (s, var_sum, at_risk, seen)
     s, var_sum, at_risk, seen = frozen
+    tail = 0.5 * math.erfc(z / math.sqrt(2.0))  # one tail of the interval: 0.025 at z = 1.96
     if s <= 0.0:
-        lo_s, hi_s = 0.0, 0.0
+        # every one followed had the event: Greenwood's variance vanishes; the exact (Clopper-Pearson)
+        # bound of a binomial with as many trials as events, conservative where some were censored before
+        lo_s, hi_s = 0.0, 1.0 - tail ** (1.0 / seen)
     elif s >= 1.0 or var_sum == 0.0:
-        # no event yet: S = 1, its lower bound from the rule of three for the realisations at risk
-        lo_s, hi_s = (max(0.0, 1.0 - 3.0 / len(tt)) if len(tt) else 0.0), 1.0
+        # no event yet: S = 1, its exact (Clopper-Pearson) lower bound for the realisations followed past
+        # ``at`` (C. J. Clopper & E. S. Pearson, Biometrika 26, 404 (1934)); those censored before weigh nothing
+        followed = sum(1 for x in tt if x >= at - 1e-9 * max(1.0, abs(at)))  # a run ending at ``at`` included
+        lo_s, hi_s = (tail ** (1.0 / followed) if followed else 0.0), 1.0
     else:
         se = math.sqrt(var_sum) / abs(math.log(s)) if math.isfinite(var_sum) else math.inf
         c = math.log(-math.log(s))
