@@ -14,6 +14,7 @@ from chuteflow.measure.steady import (
     stationary_start,
     t_quantile,
     t_sf,
+    widened_interval_of_blocks,
 )
 
 D, M, G = 1e-3, 1.492e-6, 9.8
@@ -103,6 +104,29 @@ def test_block_interval_covers_the_mean_of_correlated_noise():
         b = block_interval(_ar1(rng, 1000, 0.9, 1.0), 10)
         hits += b["low"] <= 0.0 <= b["high"]
     assert 0.90 <= hits / 400 <= 0.99
+
+
+def test_block_interval_of_a_measure_is_centred_on_the_whole_windows_value():
+    """Half-width t_{n-1, 0.975} s / sqrt(n) times the widening, about ``centre`` where given (else the blocks'
+    mean); a ratio of means a / b (a ~ 2, b ~ 1, sd 0.3 per block, 10 blocks: a block's ratio biased by ~9 %)
+    centred on the whole window's ratio covers the truth 2 in 94-98.5 % of 2000, and the value printed with
+    the interval always lies in it."""
+    v = [1.0, 2.0, 4.0, 5.0]
+    hw = t_quantile(0.975, 3) * float(np.std(v, ddof=1)) / 2.0
+    iv = widened_interval_of_blocks(v, 2.0, 7.5, centre=2.5)
+    assert iv["mean"] == 2.5 and iv["half_width"] == pytest.approx(2.0 * hw) and iv["n_eff"] == 7.5
+    assert iv["low"] == pytest.approx(2.5 - 2.0 * hw) and iv["widening"] == 2.0
+    assert widened_interval_of_blocks(v)["mean"] == 3.0
+    assert widened_interval_of_blocks(v, centre=math.nan)["mean"] == 3.0
+    rng = np.random.default_rng(5)
+    hits = 0
+    for _ in range(2000):
+        a, b = 2.0 + 0.3 * rng.standard_normal(10), 1.0 + 0.3 * rng.standard_normal(10)
+        whole = a.mean() / b.mean()
+        iv = widened_interval_of_blocks(a / b, centre=whole)
+        assert iv["low"] <= whole <= iv["high"]
+        hits += iv["low"] <= 2.0 <= iv["high"]
+    assert 0.94 <= hits / 2000 <= 0.985
 
 
 def test_stationary_start_is_after_the_transient():

@@ -299,13 +299,21 @@ def widening_factor(widening) -> float:
 
 
 def widened_interval_of_blocks(values, widening: float = 1.0, n_eff: float | None = None,
-                               level: float = 0.95) -> dict:
-    """``interval_of_blocks`` of a measure taken on each block of an averaging window, widened about its
-    mean by the window's ``widening`` (``averages.steady_averages``: >= 1 where the window held too few
-    effective samples for its blocks to be independent, as its scalars are) and carrying the ``n_eff`` the
-    window rests on."""
+                               level: float = 0.95, centre: float | None = None) -> dict:
+    """``interval_of_blocks`` of a measure taken on each block of an averaging window, widened by the
+    window's ``widening`` (``averages.steady_averages``: >= 1 where the window held too few effective samples
+    for its blocks to be independent, as its scalars are) and carrying the ``n_eff`` the window rests on.
+
+    ``centre``: the measure of the whole window's average (e.g. the shear layer of the averaged profile), the
+    estimate the interval is reported with.  The blocks' spread then gives its standard error (batch means,
+    H. Flyvbjerg & H. G. Petersen, J. Chem. Phys. 91, 461 (1989)) and the interval is centred on it: a
+    nonlinear measure of a block's noisier profile is biased, so the blocks' mean is not the estimate, and
+    an interval about it could miss the value printed beside it.  Without ``centre`` (or a non-finite one),
+    about the blocks' mean."""
     f = widening_factor(widening)
-    return {**widen(interval_of_blocks(values, level), f), "widening": f, "n_eff": n_eff}
+    iv = interval_of_blocks(values, level)
+    c = centre if centre is not None and math.isfinite(float(centre)) else None
+    return {**widen(iv, f, c), "widening": f, "n_eff": n_eff}
 
 
 def blocks_for(n_eff: float, lo: int = 4, hi: int = 20) -> int:

@@ -170,7 +170,8 @@ def profile_measures(p: Profile, blocks: list[Profile], base_top: float, widenin
     out["profile_widening"] = widening_factor(widening)
     out["profile_n_eff"] = n_eff
     for name in ("v_surface", "alpha", "phi_bulk", "phi_drift", "chi2_ratio", "A"):
-        iv = widened_interval_of_blocks([float(m.get(name, math.nan)) for m in per], widening, n_eff)
+        iv = widened_interval_of_blocks([float(m.get(name, math.nan)) for m in per], widening, n_eff,
+                                        centre=float(out.get(name, math.nan)))
         out[f"{name}_lo"], out[f"{name}_hi"] = iv["low"], iv["high"]
     good = [m["bagnold_better"] for m in per if "bagnold_better" in m]
     out["bagnold_blocks"] = float(np.mean(good)) if good else math.nan

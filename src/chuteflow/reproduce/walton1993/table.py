@@ -51,9 +51,11 @@ def _uniform_plug(m: dict) -> bool | None:
     return bool(m.get("plug") and cv <= 0.1 and pp > sp)
 
 
-def block_measures(blocks: Sequence[Profile], widening: float = 1.0, n_eff: float = math.nan) -> dict[str, Any]:
+def block_measures(blocks: Sequence[Profile], widening: float = 1.0, n_eff: float = math.nan,
+                   whole: dict[str, Any] | None = None) -> dict[str, Any]:
     """Intervals of the profile measures and shares of the profile properties over the blocks; the intervals
-    widened as the averaging window's scalars are (``widening``), with the window's ``n_eff``."""
+    widened as the averaging window's scalars are (``widening``), with the window's ``n_eff``, and centred on
+    the whole window's measures (``whole``: :func:`profile_metrics` of the averaged profile) where given."""
     out: dict[str, Any] = {"profile_blocks": len(blocks), "profile_widening": widening_factor(widening),
                            "profile_n_eff": _num(n_eff)}
     if not blocks:
@@ -64,7 +66,8 @@ def block_measures(blocks: Sequence[Profile], widening: float = 1.0, n_eff: floa
     out["density_blocks"] = [m["density_margins"] for m in ms]
     out["plug_margin_blocks"] = [m["plug_margins"] for m in ms if m.get("plug_margins") is not None]
     for name in BLOCK_NUMBERS:
-        iv = widened_interval_of_blocks([_num(m.get(name)) for m in ms], widening, n_eff)
+        iv = widened_interval_of_blocks([_num(m.get(name)) for m in ms], widening, n_eff,
+                                        centre=_num((whole or {}).get(name)))
         out[f"{name}_lo"], out[f"{name}_hi"] = iv["low"], iv["high"]
     for name, get in BLOCK_PROPERTIES.items():
         vals = [get(m) for m in ms]
@@ -149,8 +152,9 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
             row[f"{part}_lo"], row[f"{part}_hi"] = g(f"intervals.{part}.low"), g(f"intervals.{part}.high")
         if r["status"] == "done" and r.get("regime") == "steady":
             prof = read_profile(out / r["dir"])
-            if prof is not None:
-                row.update(profile_metrics(prof))
+            whole = profile_metrics(prof) if prof is not None else None
+            if whole is not None:
+                row.update(whole)
                 row["uniform_plug"] = _uniform_plug(row)
                 row["density_decreasing"] = row["density_shape"] == "decreasing"
                 row["density_interior_maximum"] = row["density_shape"] == "interior maximum"
@@ -158,7 +162,7 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
                 margins = row.pop("plug_margins", None)
                 row["plug_each"] = [margins] if margins is not None else []
             row.update(block_measures(read_profile_blocks(out / r["dir"]), g("averaging.widening"),
-                                      g("averaging.n_eff_velocity")))
+                                      g("averaging.n_eff_velocity"), whole))
         rows.append(row)
     t = pd.DataFrame(rows)
     return with_columns(t, COLUMNS)
