@@ -133,6 +133,8 @@ FIELDS: dict[str, tuple[str, str]] = {
     # [run]
     "run.duration": ("s", "the longest the run may go in simulated time (it ends earlier once steady and "
                           "averaged, accelerating or arrested)"),
+    "run.min_duration": ("s", "the shortest the run goes with stop_early: a steady state averaged earlier goes "
+                              "on being confirmed to it (an accelerating or arrested verdict still ends the run)"),
     "run.steps": ("", "the longest the run may go in steps; when given it decides and duration is ignored"),
     "run.dt": ("s", "time step: auto (t_c/100) or seconds, at most t_c/10"),
     "run.threads": ("", "numba threads (default one per 1,000 spheres, at most the idle cores)"),

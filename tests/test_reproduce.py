@@ -319,6 +319,12 @@ def test_study_cases_cover_the_paper():
             {0} if n >= 10 or forced else {0, *w.FULL.seeds}
         assert got_seeds == want, (n, mu, angle)
     assert len(w.FULL.seeds) >= 2
+    # the arrest realisations are followed to 30 s unless arrested (a steady flow averaged earlier goes on),
+    # so that each either arrests or is seen flowing at the hazard's horizon; no other case is held
+    for c in full:
+        arrest = c.config.init.mean_velocity == 1.0 and c.config.contact.friction in w.FULL.arrest_friction
+        assert c.config.run.min_duration == (w.FULL.arrest_duration if arrest else None)
+        assert not arrest or c.config.run.duration == w.FULL.arrest_duration == 30.0
     # its upper bound (every case to its run.duration; they end once averaged, accelerating or arrested)
     # fits 10.5 h of both cores
     assert sum(estimate_seconds(c.config) for c in full) < 2 * 10.5 * 3600

@@ -217,6 +217,52 @@ def test_the_summary_says_where_the_wall_clock_went(tmp_path, capsys):
     assert "time: stepping" in err and "measurements" in err and "(summary.json: timing)" in err
 
 
+def _looked(t, u, min_duration, every=10):
+    """``runner.look`` shown a mean velocity series every ``every`` samples as a run shows it (stop_early, the
+    default averaging), with ``run.min_duration``: (stop_reason, regime, last time looked, events)."""
+    import types
+
+    from chuteflow.measure.steady import RegimeDetector
+    from chuteflow.runner import look, look_state
+
+    run = types.SimpleNamespace(steady_window=0.5, averaging=2.0, averaging_samples=10, stop_early=True,
+                                min_duration=min_duration)
+    det = RegimeDetector(0.5, diameter=1e-3, mass=1.492e-6, gravity=9.8, angle=17.0)
+    st, events = look_state(), []
+    k = 0.5 * 500 * 1.492e-6 * u * u * 1.2
+    for end in range(every, t.size + 1, every):
+        e = look(det, st, t[:end], u[:end], k[:end], 500, None, step=end, time=float(t[end - 1]), dt=0.01,
+                 run=run, averaging_steps=200)
+        if e:
+            events.append((e, float(t[end - 1])))
+        if st.finished:
+            break
+    return st.stop_reason, st.regime, float(t[end - 1]), events
+
+
+def test_min_duration_follows_a_steady_bed_to_it_and_still_stops_at_an_arrest():
+    """A stationary 0.8 m/s series (AR(1), sd 3 %, tau_int 0.15 s) is averaged and ends at ~11 s; with
+    run.min_duration = 30 s it is still steady and running at 30 s.  The same bed stopping at 18 s
+    (U x exp(-(t - 18 s) / 0.3 s)) is declared steady, revoked, and ends arrested before 21 s."""
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(3)
+    t = np.arange(1, 3001) * 0.01
+    phi = 29.0 / 31.0
+    u = 0.8 + lfilter([1.0], [1.0, -phi], rng.standard_normal(t.size) * 0.024 * np.sqrt(1 - phi * phi))
+    reason, regime, end, events = _looked(t, u, None)
+    assert reason == "averaged" and end < 20.0
+    reason, regime, end, events = _looked(t, u, 30.0)
+    assert reason is None and regime == "steady" and end == pytest.approx(30.0)
+    assert all(e != "averaged" for e, _ in events) and any(e == "declared" and at < 20 for e, at in events)
+    stops = np.where(t > 18.0, u * np.exp(-(t - 18.0) / 0.3), u)
+    reason, regime, end, events = _looked(t, stops, 30.0)
+    assert reason == "arrested" and regime == "arrested" and 18.0 < end < 21.0
+    assert [e for e, _ in events][:1] == ["declared"] and "revoked" in [e for e, _ in events]
+    with pytest.raises(ChuteflowError, match="run.min_duration = 50.0 s: must be at most"):
+        small(run={"duration": 40.0, "min_duration": 50.0})
+
+
 def test_resume_of_a_finished_run_continues_or_says_why_not(tmp_path):
     from chuteflow.runner import Runner, _reopen
 

@@ -413,9 +413,14 @@ class Run(_Section):
     share of a step (``benchmarks/README.md``).
     ``engine`` is ``"cpu"`` (numba threads) or ``"gpu"`` (one NVIDIA GPU through numba.cuda, :mod:`chuteflow.gpu`:
     the same laws and outputs, results equal to the CPU engine's to round-off; it may change on resume).
+    ``min_duration`` (s; default none): the shortest the run goes with ``stop_early``: a steady state averaged
+    before it does not end the run (its steady span goes on being confirmed, and revoked if the bed changes),
+    while an accelerating or arrested verdict still does; so realisations are followed to a common time, as
+    an arrest hazard by that time needs (``chuteflow reproduce walton1993``'s arrest realisations).
     """
 
     duration: Positive | None = 40.0
+    min_duration: Positive | None = None
     steps: int | None = Field(None, gt=0)
     dt: Literal["auto"] | Positive = "auto"
     threads: int | None = Field(None, gt=0)
@@ -425,6 +430,14 @@ class Run(_Section):
     stop_early: bool = True
     orientations: bool = True
     engine: Literal["cpu", "gpu"] = "cpu"
+
+    @model_validator(mode="after")
+    def _check_min_duration(self) -> Run:
+        if self.min_duration is not None and self.steps is None and self.duration is not None \
+                and self.min_duration > self.duration * (1 + 1e-12):
+            raise ValueError(f"run.min_duration = {self.min_duration!r} s: must be at most run.duration = "
+                             f"{self.duration!r} s (the run ends there)")
+        return self
 
 
 class Output(_Section):

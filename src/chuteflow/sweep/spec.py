@@ -31,7 +31,7 @@ def flatten(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 #: config fields added after case keys were first issued: left out of the hash while at their defaults, so that
 #: a sweep begun before they existed keeps its keys (and resumes) under a newer chuteflow
-LATER_FIELDS = {"output": {"dump_columns": [], "contact_dump": False}, "run": {"engine": "cpu"},
+LATER_FIELDS = {"output": {"dump_columns": [], "contact_dump": False}, "run": {"engine": "cpu", "min_duration": None},
                 "chute": {"tilt_rate": None, "tilt_step": None, "tilt_every": None, "tilt_to": None},
                 "base": {"coverage": 1.0, "rolling_friction": None},
                 "neighbors": {"adaptive": False, "skin_min": None},

@@ -101,7 +101,8 @@ FULL = Settings(
            "the Fig. 2 variations of e and mu at 2.5 and 5 per d^2 (not 1.24, 10 and 20); stiffness x 10 at 20 "
            "per d^2 (the paper's 'deeper than 10', in the 5 d cell) and at 2.5 per d^2; no x 100 (10x the steps "
            "of x 1: 2e10 particle-steps at 20 per d^2); arrest realisations: 8 seeds at mu = 0.7 and 1.0 "
-           "(not 2 tan(theta)), 30 s each or to arrest (claim 14 as a hazard: the one arrest seen in 21 earlier "
+           "(not 2 tan(theta)), 30 s each or to arrest (run.min_duration = 30 s: a flow averaged earlier goes on "
+           "being confirmed to 30 s; claim 14 as a hazard: the one arrest seen in 21 earlier "
            "runs came at 3.7 s, and 30 s is ~8 times that: a bed still flowing then has outlasted the arrests "
            "seen by far; the report gives the Kaplan-Meier curve's arrest times)",))
 
@@ -133,7 +134,7 @@ def start_velocity(n: float) -> float:
 
 def study_case(s: Settings, n: float, e: float = 0.85, mu: float = 0.4, angle: float = 17.0,
           k: float = 1.0, start: float | None = None, seed: int | None = None,
-          duration: float | None = None) -> tuple[str, dict[str, Any]]:
+          duration: float | None = None, min_duration: float | None = None) -> tuple[str, dict[str, Any]]:
     full = s.name == "full"
     v0 = (start_velocity(n) if full else 1.0) if start is None else start
     label = f"N={n:g} e={e:g} mu={mu:g} theta={angle:g} K1x{k:g}"
@@ -155,6 +156,8 @@ def study_case(s: Settings, n: float, e: float = 0.85, mu: float = 0.4, angle: f
             duration = s.shallow_duration
     if duration is not None:
         o["run.duration"] = duration
+    if min_duration is not None:
+        o["run.min_duration"] = min_duration
     if full and s.deep_cell is not None and n >= s.deep_from - 1e-9:
         o["chute.length"] = o["chute.width"] = s.deep_cell * 1e-3
         label += f" cell={s.deep_cell:g}d"
@@ -177,8 +180,10 @@ def study_spec(s: Settings) -> SweepSpec:
         base["neighbors"] = {"skin": s.skin * d}
     args: list[dict[str, Any]] = [{"n": n} for n in s.depths]
     args += [{"n": n, "start": 1.0} for n in s.start_pair]
-    arrests = [{"n": s.regime_depth, "mu": mu, "start": 1.0, "seed": seed, "duration": s.arrest_duration}
-               for mu in s.arrest_friction for seed in s.arrest_seeds]
+    # followed to arrest_duration unless arrested: a flow averaged earlier goes on (run.min_duration), so that
+    # every realisation either arrests or is seen flowing at the hazard's horizon (claim 14)
+    arrests = [{"n": s.regime_depth, "mu": mu, "start": 1.0, "seed": seed, "duration": s.arrest_duration,
+                "min_duration": s.arrest_duration} for mu in s.arrest_friction for seed in s.arrest_seeds]
     rest = [{"n": n, "e": e, "mu": mu} for e, mu in s.fig2_materials for n in s.fig2_depths]
     rest += [{"n": s.regime_depth, "mu": mu} for mu in s.low_friction + s.high_friction]
     rest += [{"n": n} for n in s.extra_depths]
