@@ -5,6 +5,9 @@ from __future__ import annotations
 import base64
 import dataclasses
 import html
+import json
+import os
+import shutil
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -13,7 +16,22 @@ from rich.console import Console
 
 from ..errors import ChuteflowError
 from ..io.atomic import write_text
-from ..sweep import RATE_PER_CORE, SweepSpec, available_cores, estimate_seconds, gather, measured_rate, run_sweep
+from ..sweep import (
+    CASE,
+    CHECKPOINT,
+    ERROR,
+    LOG,
+    RATE_PER_CORE,
+    RUN,
+    SUMMARY,
+    SweepSpec,
+    available_cores,
+    estimate_seconds,
+    gather,
+    make_case,
+    measured_rate,
+    run_sweep,
+)
 from .evidence import FAILS, HOLDS, INCONCLUSIVE
 
 #: the report pages' style sheet (verdict cells coloured)
@@ -98,6 +116,79 @@ def hours(s: float) -> str:
     return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min"
 
 
+def continuations(spec: SweepSpec, out: Path, factor: float | None) -> tuple[list[dict], dict[str, str]]:
+    """The realisations of ``spec`` that ran out of time (stopped at their ``run.duration``: undecided, or
+    steady with an averaging window cut short), each to be continued once from its checkpoint to ``factor`` x
+    that duration: their sweep entries and a map from the continued case's key to the key of the run it
+    continues.
+
+    A continued run is the run of the longer duration, bit for bit (a resumed run is an uninterrupted one),
+    and a run that ended with its verdict before the first duration (``run.stop_early``) would have ended
+    there with either: so the study is that of the longer durations, run in two passes, the second only
+    where it is needed.  A run held to a ``run.min_duration`` (a horizon of its own, e.g. an arrest
+    hazard's), or one that runs to its end whatever its verdict, is not continued."""
+    if not factor or factor <= 1.0:
+        return [], {}
+    entries, continues = [], {}
+    for c in spec.expand():
+        run = c.config.run if c.ok else None
+        if run is None or run.min_duration is not None or run.steps is not None or run.duration is None \
+                or not run.stop_early:
+            continue
+        try:
+            s = json.loads((out / "cases" / c.key / SUMMARY).read_text())
+        except (OSError, ValueError):
+            continue
+        if s.get("stop_reason") != "duration":
+            continue
+        longer = float(run.duration) * factor
+        over = {**c.overrides, "run.duration": longer}
+        entries.append({"label": f"{c.label} to {longer:g} s", **over})
+        continues[make_case(spec.base, over).key] = c.key
+    return entries, continues
+
+
+#: what a continued case directory does not take from the run it continues (its own sweep files, the
+#: finished run's summary)
+_NOT_CONTINUED = (CASE, SUMMARY, RUN, ERROR, LOG, CHECKPOINT)
+
+
+def seed_continuations(out: Path, continues: dict[str, str]) -> None:
+    """Give each continued case directory the run it continues (files, snapshots, and last its checkpoint,
+    copied under another name and renamed, so that a copy cut short leaves no checkpoint), unless it has a
+    checkpoint or a summary of its own."""
+    for new, old in continues.items():
+        dst, src = out / "cases" / new, out / "cases" / old
+        if (dst / SUMMARY).is_file() or (dst / CHECKPOINT).is_file() or not (src / CHECKPOINT).is_file():
+            continue
+        dst.mkdir(parents=True, exist_ok=True)
+        for item in src.iterdir():
+            if item.name in _NOT_CONTINUED or item.name.endswith(".tmp"):
+                continue
+            if item.is_dir():
+                shutil.copytree(item, dst / item.name, dirs_exist_ok=True)
+            else:
+                shutil.copy2(item, dst / item.name)
+        part = dst / (CHECKPOINT + ".tmp")
+        shutil.copy2(src / CHECKPOINT, part)
+        os.replace(part, dst / CHECKPOINT)
+
+
+def with_continuations(spec: SweepSpec, entries: list[dict]) -> SweepSpec:
+    """``spec``'s cases (expanded) and the continued ones, as one sweep."""
+    every = [{"label": c.label, **c.overrides} for c in spec.expand()] + entries
+    return dataclasses.replace(spec, grid={}, cases=every, seeds=None)
+
+
+def superseded(table, continues: dict[str, str]):
+    """The study table with one row per realisation: a continued run in place of the run it continues once
+    it has finished (or failed); while it is pending, the run it continues."""
+    status = dict(zip(table["case"], table["status"], strict=True))
+    drop = {old for new, old in continues.items() if status.get(new) in ("done", "failed")}
+    drop |= {new for new in continues if status.get(new) not in ("done", "failed")}
+    return table[~table["case"].isin(drop)].reset_index(drop=True)
+
+
 def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable[..., Path], *,
               scheduler: str | None = None, workers: int | None = None, console: Console,
               quiet: bool = False, report_only: bool = False, ensemble: bool = False) -> Path:
@@ -105,7 +196,9 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     ``report(out, settings, table, wall, console)``; ``report_only``: run nothing, report on the cases
     finished so far (the others are listed as pending and their claims inconclusive or not tested);
     ``ensemble``: every case on the GPU engine, all in one ensemble process (``run_sweep(ensemble=True)``;
-    other case keys than the CPU study's, so keep the two apart with ``out``)."""
+    other case keys than the CPU study's, so keep the two apart with ``out``).  With ``settings.extend``, the
+    realisations that ran out of time then continue to ``extend`` x their run.duration (:func:`continuations`)."""
+    factor = getattr(settings, "extend", None)
     if ensemble:
         base = {sec: dict(v) for sec, v in spec.base.items()}
         base.setdefault("run", {})["engine"] = "gpu"
@@ -113,11 +206,13 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     if report_only:
         if not (out / "cases").is_dir():
             raise ChuteflowError(f"--report-only: {str(out)!r} holds no study (no cases/ directory)")
-        cases = spec.expand()
-        table = gather(cases, out, spec.parameters)
+        entries, continues = continuations(spec, out, factor)
+        every = with_continuations(spec, entries)
+        table = superseded(gather(every.expand(), out, spec.parameters), continues)
         done = int((table["status"] == "done").sum())
-        console.print(f"{title} {settings.name} study in {out}: reporting on {done} of {len(cases)} cases "
-                      "finished", highlight=False)
+        console.print(f"{title} {settings.name} study in {out}: reporting on {done} of {len(table)} cases "
+                      "finished" + (f" ({len(continues)} continued beyond their run.duration)" if continues else ""),
+                      highlight=False)
         return report(out, settings, table, None, console)
     left, seconds, rate, source = estimate(spec, out)
     if ensemble:
@@ -135,7 +230,23 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
                   f"{hours(seconds)} of one core{where} (upper bound: every case to run.duration at "
                   f"{rate:.2g} particle-steps/s per core, {source}; cases that reach their verdict stop "
                   "earlier)", highlight=False)
+    if factor:
+        console.print(f"then each realisation that ran out of time (undecided, or its averaging cut short) "
+                      f"continues once, from its checkpoint, to {factor:g} x its run.duration (runs held to a "
+                      "run.min_duration excepted)", highlight=False)
     t0 = time.time()
     result = run_sweep(spec, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
                        figures=False, show_table=False)
-    return report(out, settings, result.table, time.time() - t0, console)
+    entries, continues = continuations(spec, out, factor)
+    if not entries:
+        return report(out, settings, result.table, time.time() - t0, console)
+    seed_continuations(out, continues)
+    every = with_continuations(spec, entries)
+    left = [c for c in every.expand() if c.key in continues and not (out / "cases" / c.key / SUMMARY).is_file()]
+    rate = measured_rate(out) or RATE_PER_CORE
+    more = sum(estimate_seconds(c.config, rate) * (1.0 - 1.0 / factor) for c in left)
+    console.print(f"{len(continues)} realisations that ran out of time continue to {factor:g} x their run.duration, "
+                  f"{len(left)} to run: at most {hours(more)} of one core more", highlight=False)
+    result = run_sweep(every, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
+                       figures=False, show_table=False)
+    return report(out, settings, superseded(result.table, continues), time.time() - t0, console)

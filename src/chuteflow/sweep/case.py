@@ -204,8 +204,12 @@ def _run_one(d: Path) -> int:
             cfg = Config.from_dict(json.loads((d / CASE).read_text())["config"])
             summary = None
             if (d / CHECKPOINT).is_file():
+                # the case's own run.duration: a checkpoint of a shorter run of the same case (a study's
+                # continued realisation, reproduce.common.continuations) goes on to it
+                longer = [f"run.duration={cfg.run.duration!r}"] if cfg.run.steps is None and \
+                    cfg.run.duration is not None else None
                 try:
-                    summary = resume_case(d, quiet=True)
+                    summary = resume_case(d, longer, quiet=True)
                 except Interrupted:
                     raise
                 except Exception as exc:

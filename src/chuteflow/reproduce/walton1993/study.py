@@ -70,6 +70,10 @@ class Settings:
     #: further seeds of every case below ``deep_duration_from`` spheres per d^2 (the arrest realisations have
     #: their own): with the case's own (``init.seed`` = 0), its realisations, which the table averages
     seeds: tuple[int, ...] = ()
+    #: a realisation that ran out of time (undecided at its run.duration, or its averaging cut short there)
+    #: continues once, from its checkpoint, to ``extend`` x it
+    #: (``reproduce.common.continuations``: the study of the longer durations, run where it is needed)
+    extend: float | None = None
     notes: tuple[str, ...] = field(default=())
 
 
@@ -84,12 +88,14 @@ FULL = Settings(
     timeseries_interval=0.01, profile_interval=0.02, dt_fraction=None, order=True,
     shallow_duration=48.0, stiff_duration=10.0, deep_duration=14.0, arrest_friction=(0.7, 1.0),
     arrest_seeds=tuple(range(8)), arrest_duration=30.0, start_pair=(20.0,), deep_cell=5.0, skin=0.2,
-    seeds=(1, 2), deep_elsewhere=True,
+    seeds=(1, 2), deep_elsewhere=True, extend=2.0,
     notes=("cell 10 d x 10 d up to 10 per d^2, 5 d x 5 d at 20 and 40 per d^2 (the paper's cells were 5 or 10 "
            "spheres across, and its Figs. 1.5-1.6 of the 20 and 40 per d^2 flows show the entire cell); "
            "dt = t_c/100 (the default); Verlet skin 0.2 d (speed only: the forces are those of the default "
            "0.1 d); runs of at most 40 s (48 s at <= 2.5 per d^2, 10 s for the stiffer "
-           "spheres, 30 s for the arrest realisations), three realisations (seeds 0, 1, 2) of every case below 10 per "
+           "spheres, 30 s for the arrest realisations), and a realisation still undecided there (or averaging) "
+           "continued once from its checkpoint to twice that (the same run as one of the longer duration), "
+           "three realisations (seeds 0, 1, 2) of every case below 10 per "
            "d^2 (the arrest cases: 8 seeds; the beds with mu < tan(theta), which accelerate whatever their "
            "start: one), each ending once steady and averaged over 10 effective "
            "samples (2 x 10 correlation times of its slowest series: ~8 s at 5 per d^2), accelerating or arrested; the "

@@ -1,0 +1,70 @@
+"""A study's two passes: the realisations that ran out of time continue from their checkpoints."""
+
+import json
+import types
+
+import numpy as np
+from rich.console import Console
+
+from chuteflow import Config
+from chuteflow.reproduce.common import continuations, run_study, superseded
+from chuteflow.runner import run_case
+from chuteflow.simulation import load_checkpoint
+from chuteflow.sweep import SweepSpec
+
+#: ~50 spheres for 0.02 s: undecided at the end (a verdict needs far longer)
+TINY = {"particles": {"per_area": 2.0}, "chute": {"length": 0.005, "width": 0.005},
+        "run": {"duration": 0.02, "steady_window": 0.02},
+        "output": {"timeseries_interval": 0.0005, "plots": False, "order": False, "snapshot_interval": 1.0,
+                   "checkpoint_interval": 1.0, "vtu": False}}
+
+
+def test_a_study_continues_the_realisations_that_ran_out_of_time_bit_for_bit(tmp_path):
+    """With ``extend`` = 2, a realisation undecided at 0.02 s continues from its checkpoint to 0.04 s and takes
+    its row; its state then equals a run of 0.04 s from the start.  One held to a run.min_duration is not
+    continued; a report without running gives the same rows."""
+    spec = SweepSpec(base=TINY, cases=[{"label": "a", "contact.friction": 0.4},
+                                       {"label": "held", "contact.friction": 0.45, "run.min_duration": 0.02}],
+                     name="two-pass")
+    out, seen = tmp_path / "study", {}
+
+    def report(out_, settings, table, wall, console):
+        seen["table"] = table
+        return out_ / "report.md"
+
+    settings = types.SimpleNamespace(name="t", extend=2.0)
+    run_study("T", settings, spec, out, report, workers=1, console=Console(quiet=True), quiet=True)
+    t = seen["table"]
+    assert sorted(t["label"]) == ["a to 0.04 s", "held"]  # one row per realisation
+    rows = t.set_index("label")
+    assert rows.loc["a to 0.04 s", "simulated_time"] > 0.0399
+    assert rows.loc["held", "simulated_time"] < 0.0201
+    entries, continues = continuations(spec, out, 2.0)
+    assert len(entries) == 1 and entries[0]["run.duration"] == 0.04 and len(continues) == 1
+    new, old = next(iter(continues.items()))
+    s_new = json.loads((out / "cases" / new / "summary.json").read_text())
+    assert s_new["config"]["run"]["duration"] == 0.04 and s_new["stop_reason"] == "duration"
+    direct = tmp_path / "direct"
+    run_case(Config.from_dict({**TINY, "run": {**TINY["run"], "duration": 0.04}}), direct, quiet=True)
+    a, _, _ = load_checkpoint(out / "cases" / new / "checkpoint.h5")
+    b, _, _ = load_checkpoint(direct / "checkpoint.h5")
+    assert a.step == b.step > 0
+    for name in ("pos", "vel", "omg", "force"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    s_direct = json.loads((direct / "summary.json").read_text())
+    assert s_new["final_mean_velocity"] == s_direct["final_mean_velocity"]
+    # the run it continues is left as it was
+    assert json.loads((out / "cases" / old / "summary.json").read_text())["simulated_time"] < 0.0201
+    run_study("T", settings, spec, out, report, console=Console(quiet=True), quiet=True, report_only=True)
+    assert sorted(seen["table"]["label"]) == ["a to 0.04 s", "held"]
+    # without extend nothing is continued
+    assert continuations(spec, out, None) == ([], {})
+
+
+def test_superseded_keeps_one_row_per_realisation():
+    import pandas as pd
+
+    t = pd.DataFrame({"case": ["a", "a2", "b", "b2", "c"],
+                      "status": ["done", "done", "done", "pending", "done"]})
+    kept = superseded(t, {"a2": "a", "b2": "b"})
+    assert list(kept["case"]) == ["a2", "b", "c"]  # a continued run once finished; else the run it continues
