@@ -57,8 +57,9 @@ def test_a_study_continues_the_realisations_that_ran_out_of_time_bit_for_bit(tmp
     assert json.loads((out / "cases" / old / "summary.json").read_text())["simulated_time"] < 0.0201
     run_study("T", settings, spec, out, report, console=Console(quiet=True), quiet=True, report_only=True)
     assert sorted(seen["table"]["label"]) == ["a to 0.04 s", "held"]
-    # without extend nothing is continued
+    # without extend, or for a case the study's ``extendable`` refuses, nothing is continued
     assert continuations(spec, out, None) == ([], {})
+    assert continuations(spec, out, 2.0, lambda case: case.label != "a") == ([], {})
 
 
 def test_superseded_keeps_one_row_per_realisation():

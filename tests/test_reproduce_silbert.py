@@ -253,6 +253,11 @@ def test_study_cases_are_valid_and_the_model_is_silberts(settings):
     if settings is FULL:  # issue 39: >= 5 angles, >= 2 seeds per height; the cell check in the paper's cell
         assert len(FULL.hold_angles) >= 5 and len(FULL.hold_seeds) >= 2
         assert kinds["check"] == len(FULL.check_heights) >= 2 and FULL.check_cell == (20.0, 10.0)
+        # the steady flows (and the cell check's) may be continued past 2000 sqrt(d/g); the tilt and hold runs
+        # end where their protocols do
+        assert FULL.extend == 2.0
+        assert {c.label.split()[0] for c in cases if FULL.extendable(c)} == {"flow"}
+        assert sum(FULL.extendable(c) for c in cases) == kinds["flow"] + kinds["check"]
 
 
 def test_quick_study_fits_its_budget():

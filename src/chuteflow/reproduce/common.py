@@ -11,6 +11,7 @@ import shutil
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from rich.console import Console
 
@@ -116,7 +117,8 @@ def hours(s: float) -> str:
     return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min"
 
 
-def continuations(spec: SweepSpec, out: Path, factor: float | None) -> tuple[list[dict], dict[str, str]]:
+def continuations(spec: SweepSpec, out: Path, factor: float | None,
+                  keep: Callable[[Any], bool] | None = None) -> tuple[list[dict], dict[str, str]]:
     """The realisations of ``spec`` that ran out of time (stopped at their ``run.duration``: undecided, or
     steady with an averaging window cut short), each to be continued once from its checkpoint to ``factor`` x
     that duration: their sweep entries and a map from the continued case's key to the key of the run it
@@ -126,14 +128,15 @@ def continuations(spec: SweepSpec, out: Path, factor: float | None) -> tuple[lis
     and a run that ended with its verdict before the first duration (``run.stop_early``) would have ended
     there with either: so the study is that of the longer durations, run in two passes, the second only
     where it is needed.  A run held to a ``run.min_duration`` (a horizon of its own, e.g. an arrest
-    hazard's), or one that runs to its end whatever its verdict, is not continued."""
+    hazard's), one that runs to its end whatever its verdict, or a case ``keep`` refuses (e.g. a protocol
+    whose duration is its own, a layer held to t_max), is not continued."""
     if not factor or factor <= 1.0:
         return [], {}
     entries, continues = [], {}
     for c in spec.expand():
         run = c.config.run if c.ok else None
         if run is None or run.min_duration is not None or run.steps is not None or run.duration is None \
-                or not run.stop_early:
+                or not run.stop_early or (keep is not None and not keep(c)):
             continue
         try:
             s = json.loads((out / "cases" / c.key / SUMMARY).read_text())
@@ -197,8 +200,9 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     finished so far (the others are listed as pending and their claims inconclusive or not tested);
     ``ensemble``: every case on the GPU engine, all in one ensemble process (``run_sweep(ensemble=True)``;
     other case keys than the CPU study's, so keep the two apart with ``out``).  With ``settings.extend``, the
-    realisations that ran out of time then continue to ``extend`` x their run.duration (:func:`continuations`)."""
-    factor = getattr(settings, "extend", None)
+    realisations that ran out of time then continue to ``extend`` x their run.duration (:func:`continuations`;
+    ``settings.extendable(case)``, where given, says which may)."""
+    factor, keep = getattr(settings, "extend", None), getattr(settings, "extendable", None)
     if ensemble:
         base = {sec: dict(v) for sec, v in spec.base.items()}
         base.setdefault("run", {})["engine"] = "gpu"
@@ -206,7 +210,7 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     if report_only:
         if not (out / "cases").is_dir():
             raise ChuteflowError(f"--report-only: {str(out)!r} holds no study (no cases/ directory)")
-        entries, continues = continuations(spec, out, factor)
+        entries, continues = continuations(spec, out, factor, keep)
         every = with_continuations(spec, entries)
         table = superseded(gather(every.expand(), out, spec.parameters), continues)
         done = int((table["status"] == "done").sum())
@@ -237,7 +241,7 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     t0 = time.time()
     result = run_sweep(spec, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
                        figures=False, show_table=False)
-    entries, continues = continuations(spec, out, factor)
+    entries, continues = continuations(spec, out, factor, keep)
     if not entries:
         return report(out, settings, result.table, time.time() - t0, console)
     seed_continuations(out, continues)

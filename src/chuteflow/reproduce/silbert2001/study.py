@@ -97,7 +97,16 @@ class Settings:
     #: width in d), so that the bulk phi, the profile's exponent and u / h^(3/2) are compared between the sizes
     check_cell: tuple[float, float] | None = None
     check_heights: tuple[float, ...] = ()
+    #: a steady-flow run that ran out of time (undecided at ``duration``, or its averaging cut short there)
+    #: continues once, from its checkpoint, to ``extend`` x it (``reproduce.common.continuations``); the tilt
+    #: and hold runs end where their protocols do
+    extend: float | None = None
     notes: tuple[str, ...] = field(default=())
+
+    @staticmethod
+    def extendable(case) -> bool:
+        """Whether a case of the study may be continued: the steady flows only."""
+        return case.label.startswith("flow ")
 
 
 FULL = Settings(
@@ -105,11 +114,12 @@ FULL = Settings(
     angle_height=16.5, tilt_heights=(2.0, 3.0, 4.5, 6.5, 9.0, 13.0), tilt_seeds=(0, 1), tilt_from=27.0,
     tilt_to=16.0, tilt_rate=-0.02, duration=2000.0, steady_window=50.0, averaging=100.0, checkpoint_interval=10.0,
     hold_angles=(22.0, 23.0, 24.0, 26.0, 28.0), hold_heights=(2.0, 3.0, 4.5, 6.5, 9.0, 13.0), hold_seeds=(0, 1),
-    check_cell=(20.0, 10.0), check_heights=(11.0, 16.5),
+    check_cell=(20.0, 10.0), check_heights=(11.0, 16.5), extend=2.0,
     notes=("full: cell 10 d x 10 d (Silbert et al. used 20 d x 10 d); heights N/d^2 = 11, 16.5, 22 (h = 10-20 "
            "d) at 24 deg, angles 22-25 deg at N/d^2 = 16.5 (h = 15 d), h_stop from 6 heights x 2 seeds lowered "
            "from 27 deg at 0.02 deg per sqrt(d/g); steady runs of at most 2000 sqrt(d/g) (2e7 steps), each "
-           "averaged over at least 100 and until its window holds 10 effective samples of its slowest series: "
+           "averaged over at least 100 and until its window holds 10 effective samples of its slowest series, and "
+           "one still undecided at 2000 (or averaging) continued once from its checkpoint to 4000: "
            "the mean velocity of such a cell decorrelates over ~20-40 sqrt(d/g) (77 in a 6 d cell), and the "
            "steady test needs 10 effective samples, a window of 20 correlation times; h_stop also at fixed "
            "angles 22, 23, 24, 26, 28 deg: layers of N/d^2 = 2-13 (h = 1.7-11 d) x 2 seeds each started flowing "
