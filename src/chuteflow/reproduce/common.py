@@ -235,9 +235,13 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
                   f"{rate:.2g} particle-steps/s per core, {source}; cases that reach their verdict stop "
                   "earlier)", highlight=False)
     if factor:
+        may = [c for c in spec.expand() if c.ok and c.config.run.min_duration is None and c.config.run.stop_early
+               and c.config.run.duration is not None and (keep is None or keep(c))]
+        bound = sum(estimate_seconds(c.config, rate) for c in may) * (factor - 1.0)
         console.print(f"then each realisation that ran out of time (undecided, or its averaging cut short) "
                       f"continues once, from its checkpoint, to {factor:g} x its run.duration (runs held to a "
-                      "run.min_duration excepted)", highlight=False)
+                      f"run.min_duration excepted): at most {hours(bound)} of one core more if all {len(may)} "
+                      "that may did", highlight=False)
     t0 = time.time()
     result = run_sweep(spec, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
                        figures=False, show_table=False)
