@@ -2,6 +2,7 @@
 on a record, the profiles of a window's snapshots, the export, and the claims decided for each start."""
 
 import json
+import re
 import subprocess
 import sys
 
@@ -177,7 +178,13 @@ def test_the_polydisperse_control_is_kept_out_of_the_claims_and_says_what_it_cha
     results = w.evaluate_by_state(runs)
     assert dict((c.id, o.verdict) for c, o in results)["deep-plug"] == w.HOLDS
     note = control_note(results, swapped)
-    assert "claim 6 (deep-plug): holds with equal spheres, does not hold with the polydisperse beds" in note
+    assert "claim 6 (deep-plug): holds with equal spheres, does not hold with the polydisperse beds (it depends" \
+        in note
     same = control_note(results, deep.with_control(runs, deep.split_control(table(*[
         dict(_deep(10.0, s, plug=True), sizes="uniform 0.1") for s in ("fast", "v1")]))[1]))
-    assert "every claim keeps its verdict" in same
+    kept = re.search(r"claims ([0-9, ]+) keep their verdicts", same)
+    assert "claim 6 (deep-plug)" not in same and kept and "6" in kept.group(1).split(", ")
+    # a claim inconclusive with both says nothing of the crystallisation
+    verdicts = dict((c.id, o.verdict) for c, o in results)
+    if w.INCONCLUSIVE in verdicts.values():
+        assert "inconclusive (or not tested) with both, so the control tells nothing of them" in same

@@ -148,14 +148,34 @@ DEEP_NOTE = ("The beds of 10 or more spheres per d^2 are the deep study's runs (
 
 def control_note(results: Sequence[tuple[Claim, Outcome]], runs: pd.DataFrame) -> str:
     """What the polydisperse control changes: the claims re-decided with its beds in place of the equal
-    spheres of their depth and start (``runs``: ``deep.with_control``), those whose verdict differs named."""
+    spheres of their depth and start (``runs``: ``deep.with_control``).  A claim decided the same way with both
+    does not depend on the equal spheres' crystallisation; one decided differently does; one inconclusive
+    with either tells nothing of it, and is named so (an inconclusive claim that stays inconclusive is no
+    evidence that it does not depend)."""
     again = evaluate_by_state(by_case(runs), runs=runs)
-    changed = [f"claim {i + 1} ({c.id}): {o.verdict} with equal spheres, {o2.verdict} with the polydisperse beds"
-               for i, ((c, o), (_, o2)) in enumerate(zip(results, again, strict=True)) if o.verdict != o2.verdict]
+    changed, keeps, silent = [], [], []
+    for i, ((c, o), (_, o2)) in enumerate(zip(results, again, strict=True)):
+        name = f"claim {i + 1} ({c.id})"
+        if o.verdict == INCONCLUSIVE or o2.verdict == INCONCLUSIVE or UNTESTED in (o.verdict, o2.verdict):
+            if o.verdict != o2.verdict:
+                changed.append(f"{name}: {o.verdict} with equal spheres, {o2.verdict} with the polydisperse beds")
+            else:
+                silent.append(str(i + 1))
+        elif o.verdict != o2.verdict:
+            changed.append(f"{name}: {o.verdict} with equal spheres, {o2.verdict} with the polydisperse beds "
+                           "(it depends on the crystallisation)")
+        else:
+            keeps.append(str(i + 1))
+    parts = changed[:]
+    if keeps:
+        parts.append(f"claims {', '.join(keeps)} keep their verdicts (they do not depend on the equal spheres' "
+                     "crystallisation)")
+    if silent:
+        parts.append(f"claims {', '.join(silent)} are inconclusive (or not tested) with both, so the control "
+                     "tells nothing of them")
     return ("The polydisperse control (diameters uniform in [0.9 d, 1.1 d]; docs/walton1993/deep/), its beds in "
-            "place of the equal spheres of their depth and start, every claim decided again: " +
-            ("; ".join(changed) + "; every other claim keeps its verdict." if changed else
-             "every claim keeps its verdict (none depends on the equal spheres' crystallisation)."))
+            "place of the equal spheres of their depth and start, every claim decided again: " + "; ".join(parts)
+            + ".")
 
 
 def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float | None = None,
