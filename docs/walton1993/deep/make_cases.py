@@ -24,7 +24,9 @@ slowest series needs (2 x 10 tau_int, tau_int 0.86 s of the second layer's veloc
 means of 2.44-2.82 m/s from the fast start, 3.15-3.68 m/s from 1 m/s), a drift whose 95 % bound (0.52 m/s)
 exceeds the test's tolerance (10 % of U, 0.26 m/s); whether that wandering is stationary only a longer record
 can tell: the ceiling, 150 s.  N20-K100-fast, before it started: 90 s, as K1 x 10 from the same start needed
-72 s.  A raised cap continues the run from its checkpoint (``run_study.sh``:
+72 s.  The polydisperse pair ended at 60 s the one undecided (the acceleration series' correlation time
+not resolved, >= 0.97 s), the other declared steady at 54.5 s with its averaging beyond the record: 90 s.
+A raised cap continues the run from its checkpoint (``run_study.sh``:
 ``chuteflow resume --set run.duration=CAP``), bit for bit the longer run.
 
 ``python docs/walton1993/deep/make_cases.py`` rewrites the configs; ``run_study.sh`` runs them.
@@ -42,7 +44,8 @@ HERE = Path(__file__).resolve().parent
 SNAPSHOT_INTERVAL = 0.25  # s
 CAP = {10.0: 90.0, 20.0: 60.0, 40.0: 150.0}  # s, by spheres per d^2
 #: runs whose cap is their own (s): see the docstring
-EXTENDED = {"N20-K10-fast": 90.0, "N20-fast": 150.0, "N20-v1": 150.0, "N20-K100-fast": 90.0}
+EXTENDED = {"N20-K10-fast": 90.0, "N20-fast": 150.0, "N20-v1": 150.0, "N20-K100-fast": 90.0,
+            "N20-poly-fast": 90.0, "N20-poly-v1": 90.0}
 
 #: (name, spheres per d^2, K1 multiple, start: None = the study's 1.25 x expected speed, or m/s, spread),
 #: in the order they run (a run whose cap was raised continues when the loop next reaches it): 10 per d^2
