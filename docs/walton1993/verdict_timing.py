@@ -31,10 +31,14 @@ def _key(cfg: dict) -> tuple:
 
 
 def summaries(folder: Path) -> dict[tuple, dict]:
+    """Each case's summary by what makes it; a realisation continued to a longer run.duration (the study's
+    second pass, ``reproduce.common.continuations``) by its continued run."""
     out = {}
     for f in sorted((folder / "cases").glob("*/summary.json")):
         s = json.loads(f.read_text())
-        out[_key(s["config"])] = s
+        k = _key(s["config"])
+        if k not in out or (s["config"]["run"].get("duration") or 0) > (out[k]["config"]["run"].get("duration") or 0):
+            out[k] = s
     return out
 
 
