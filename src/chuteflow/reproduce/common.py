@@ -212,11 +212,14 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
             raise ChuteflowError(f"--report-only: {str(out)!r} holds no study (no cases/ directory)")
         entries, continues = continuations(spec, out, factor, keep)
         every = with_continuations(spec, entries)
-        table = superseded(gather(every.expand(), out, spec.parameters), continues)
+        table = gather(every.expand(), out, spec.parameters)
+        went_on = int(table["case"].isin(list(continues)).mul(table["status"] == "done").sum())
+        table = superseded(table, continues)
         done = int((table["status"] == "done").sum())
         console.print(f"{title} {settings.name} study in {out}: reporting on {done} of {len(table)} cases "
-                      "finished" + (f" ({len(continues)} continued beyond their run.duration)" if continues else ""),
-                      highlight=False)
+                      "finished" + (f" ({len(continues)} of them ran out of time: {went_on} continued to "
+                                    f"{factor:g} x their run.duration, {len(continues) - went_on} still to "
+                                    "continue)" if continues else ""), highlight=False)
         return report(out, settings, table, None, console)
     left, seconds, rate, source = estimate(spec, out)
     if ensemble:

@@ -66,7 +66,7 @@ def by_case(t: pd.DataFrame) -> pd.DataFrame:
     variables is returned as it is."""
     if not len(t) or any(k not in t.columns for k in CASE_KEYS):
         return t
-    keyed = t.assign(**{f"_{k}": t[k].astype(float).round(9).fillna(-1.0) for k in CASE_KEYS})
+    keyed = t.copy().assign(**{f"_{k}": t[k].astype(float).round(9).fillna(-1.0) for k in CASE_KEYS})  # one block
     intervals = _interval_names(t)
     bounds = {f"{n}_lo" for n in intervals} | {f"{n}_hi" for n in intervals}
     rows = []
