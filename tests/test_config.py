@@ -287,3 +287,8 @@ def test_none_is_written_and_read_as_the_word_none_where_the_default_is_not_none
     assert Config.from_dict({"output": {"snapshot_interval": "None"}}).output.snapshot_interval is None
     with pytest.raises(ChuteflowError, match="output.snapshot_interval = 'never'"):
         Config.from_dict({"output": {"snapshot_interval": "never"}})
+    # a field whose default is None takes the word too, so --set can unset what a file sets
+    path.write_text('[run]\nmin_duration = 20.0\n')
+    assert Config.from_toml(path).run.min_duration == 20.0
+    assert Config.from_toml(path, ["run.min_duration=none"]).run.min_duration is None
+    assert "min_duration" not in Config().to_toml()

@@ -25,8 +25,9 @@ Stiffness = float | str
 Positive = Annotated[float, Field(gt=0, allow_inf_nan=False)]
 
 
-#: the word for None in a field whose default is not None (``output.snapshot_interval = "none"``: no
-#: snapshots), as TOML has no null; ``Config.to_toml`` writes it, a file or ``--set`` may give it
+#: the word for None (``output.snapshot_interval = "none"``: no snapshots), as TOML has no null; a file or
+#: ``--set`` may give it to any field that may be None, and ``Config.to_toml`` writes it for a field whose
+#: default is not None
 NONE_WORD = "none"
 
 
@@ -36,6 +37,11 @@ def _nullable_with_default(model: type[BaseModel]) -> tuple[str, ...]:
                  if f.default is not None and type(None) in get_args(f.annotation))
 
 
+def _nullable(model: type[BaseModel]) -> tuple[str, ...]:
+    """The fields of ``model`` that may be None."""
+    return tuple(name for name, f in model.model_fields.items() if type(None) in get_args(f.annotation))
+
+
 class _Section(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
@@ -43,7 +49,7 @@ class _Section(BaseModel):
     @classmethod
     def _none_word(cls, data: Any) -> Any:
         if isinstance(data, dict):
-            for name in _nullable_with_default(cls):
+            for name in _nullable(cls):
                 v = data.get(name)
                 if isinstance(v, str) and v.strip().lower() == NONE_WORD:
                     data = {**data, name: None}
