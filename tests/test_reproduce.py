@@ -83,6 +83,15 @@ def test_arrest_is_a_hazard_decided_by_the_kaplan_meier_probability_by_30_s():
     half = arrest[:4] + flowing[:4]
     assert verdict(w.c_high_friction, table(*half)) == w.INCONCLUSIVE  # 1/2 inside its interval
     assert verdict(w.c_high_friction, table(row(5))) == w.UNTESTED
+    # a case of another series with mu > 2 tan theta (0.4 at 10 deg, 3 seeds, averaged and stopped before
+    # 30 s) is reported beside and neither decides nor blocks the hazard of the 8-seed sets
+    bystanders = [row(5.0, "steady", mu=0.4, angle=10.0, seed=s, simulated_time=29.9) for s in range(3)]
+    out = w.c_high_friction(table(*arrest, *bystanders))
+    assert out.verdict == w.HOLDS and "not a set of the hazard" in out.measured
+    assert verdict(w.c_high_friction, table(*bystanders)) == w.INCONCLUSIVE
+    pending = [dict(r, status="pending", regime="pending") for r in arrest]
+    out = w.c_high_friction(table(*pending, *bystanders))
+    assert out.verdict == w.INCONCLUSIVE and "none of the 1 sets of >= 8 realisations has a finished one" in out.note
 
 
 def test_kaplan_meier_closed_form_with_censoring():

@@ -186,44 +186,57 @@ ARREST_SEEDS = 8
 
 
 def c_high_friction(t: pd.DataFrame) -> Outcome:
-    """Arrest on the flat plane as a hazard: per friction mu > 2 tan theta (spheres and plane), the
-    realisations' arrest times (censored where a run ended flowing) give the Kaplan-Meier probability of
-    arrest by ARREST_BY = 30 s with its 95 % interval; holds when its lower bound exceeds 1/2 at every such
-    mu, does not hold when its upper bound is below 1/2 at one, inconclusive otherwise or with fewer than
-    ARREST_SEEDS finished realisations of a mu.  A run shorter than 30 s that ended flowing is censored where
-    it ended, so it weighs only up to there."""
+    """Arrest on the flat plane as a hazard: per set of realisations of one friction mu (spheres and plane)
+    > 2 tan theta at one angle, their arrest times (censored where a run ended flowing) give the Kaplan-Meier
+    probability of arrest by ARREST_BY = 30 s with its 95 % interval.  The hazard is decided on the sets the
+    study designed for it, of >= ARREST_SEEDS realisations each run to 30 s or to arrest: holds when the lower
+    bound exceeds 1/2 in every such set, does not hold when the upper bound is below 1/2 in one, inconclusive
+    otherwise, or while a realisation of such a set is unfinished or ended flowing before 30 s.  Smaller sets
+    (a case of another series that happens to have mu > 2 tan theta) and mu = 2 tan theta are reported beside.
+    """
     tan = np.tan(np.radians(t["angle"].astype(float)))
     every = t[(t["mu"] > 2 * tan - 1e-9) & (t["mu_base"] > 2 * tan - 1e-9)]
-    rows = every[every["status"] == "done"]
     if not len(every):
         return Outcome(UNTESTED, "no case with mu >= 2 tan(theta) in this study")
-    if not len(rows):
+    if not (every["status"] == "done").any():
         return Outcome(INCONCLUSIVE, f"none of the {len(every)} realisations with mu >= 2 tan(theta) has finished",
                        _undecided_note(every))
-    parts, votes, enough = [], [], True
-    for mu, g in rows.groupby("mu"):
-        ratio = mu / math.tan(math.radians(float(g["angle"].iloc[0])))
+    parts, votes, enough, sets = [], [], True, 0
+    for (mu, angle), design in every.groupby(["mu", "angle"]):
+        g = design[design["status"] == "done"]
+        ratio = mu / math.tan(math.radians(float(angle)))
+        voting = ratio > 2.0 + 1e-3 and len(design) >= ARREST_SEEDS
+        sets += voting
+        head = f"mu={mu:g} at {float(angle):g} deg ({ratio:.2f} tan theta)"
+        beside = "" if voting else " (reported beside: mu = 2 tan theta)" if ratio <= 2.0 + 1e-3 else \
+            f" (reported beside: {len(design)} realisations, not a set of the hazard)"
+        if not len(g):
+            parts.append(f"{head}: none of {len(design)} finished{beside}")
+            enough &= not voting
+            continue
         km = kaplan_meier(g["simulated_time"].astype(float), g["regime"] == "arrested", ARREST_BY)
         flowing = g.loc[g["regime"] != "arrested", "v_final"]
         longest = float(g["simulated_time"].max())
         when = ", ".join(f"{x:.2g}" for x in km["event_times"]) or "-"
-        parts.append(f"mu={mu:g} ({ratio:.2f} tan theta): {km['events']} of {len(g)} arrested by "
-                     f"{_g(min(longest, ARREST_BY))} s (at {when} s); "
+        parts.append(f"{head}: {km['events']} of {len(g)} arrested by {_g(min(longest, ARREST_BY))} s (at {when} s); "
                      f"P(arrest by {ARREST_BY:g} s) = {_g(km['probability'])} [{_g(km['low'])}, {_g(km['high'])}]"
                      + (f", median arrest {_g(km['median'])} s" if km["median"] is not None else "")
                      + (f"; the others end at {_g(float(flowing.min()))}-{_g(float(flowing.max()))} m/s"
-                        if len(flowing) else ""))
-        if ratio <= 2.0 + 1e-3:
-            continue  # mu = 2 tan theta: reported beside
+                        if len(flowing) else "")
+                     + beside)
+        if not voting:
+            continue
         done = (g["regime"] == "arrested") | (g["simulated_time"].astype(float) >= ARREST_BY - 1e-6)
-        enough &= len(g) >= ARREST_SEEDS and bool(done.all())
+        enough &= len(g) == len(design) and bool(done.all())
         votes.append(1 if km["low"] > 0.5 else -1 if km["high"] < 0.5 else 0)
     if not votes:
-        return Outcome(INCONCLUSIVE, "; ".join(parts), "no friction above 2 tan(theta) finished")
+        return Outcome(INCONCLUSIVE, "; ".join(parts),
+                       f"none of the {sets} sets of >= {ARREST_SEEDS} realisations has a finished one yet" if sets else
+                       f"no set of >= {ARREST_SEEDS} realisations of one friction above 2 tan(theta)")
     v = HOLDS if all(x == 1 for x in votes) else FAILS if any(x == -1 for x in votes) else INCONCLUSIVE
     note = ""
     if not enough and v != INCONCLUSIVE:
-        note = (f"needs >= {ARREST_SEEDS} realisations of each mu run to {ARREST_BY:g} s or to arrest: "
+        note = (f"needs >= {ARREST_SEEDS} realisations of each mu, every one run to {ARREST_BY:g} s or to arrest: "
                 f"'{v}' on fewer")
         v = INCONCLUSIVE
     return Outcome(v, "; ".join(parts), note)
@@ -680,10 +693,10 @@ CLAIMS: tuple[Claim, ...] = (
           "delta / flow height smaller (disjoint block intervals) in >= 75 % of the pairs, larger in none",
           c_shear_thinner),
     Claim("high-friction", "arrested flow for coefficients of friction greatly exceeding the inclination angle "
-          "tangent (e.g., by more than a factor of 2)", "arrest as a hazard on a flat plane: for each mu (spheres "
-          "and plane) > 2 tan(theta), >= 8 realisations (seeds) run to 30 s or to arrest; the Kaplan-Meier "
-          "probability of arrest by 30 s, with its 95 % interval, above 1/2 at every mu (holds) or below it at one "
-          "(does not hold); mu = 2 tan(theta) reported beside", c_high_friction,
+          "tangent (e.g., by more than a factor of 2)", "arrest as a hazard on a flat plane: for each set of >= 8 "
+          "realisations (seeds) of one mu (spheres and plane) > 2 tan(theta), run to 30 s or to arrest, the "
+          "Kaplan-Meier probability of arrest by 30 s, with its 95 % interval, above 1/2 in every set (holds) or "
+          "below it in one (does not hold); smaller sets and mu = 2 tan(theta) reported beside", c_high_friction,
           "on a flat frictional plane a bed stops only when the spheres touching the plane jam into a dense "
           "monolayer (a rare event: 1 of 21 realisations within ~4 s, and none of 3 in LAMMPS, at mu = 1, 5 per "
           "d^2); until then its bottom layer rolls, which the plane's friction does not resist, and the bed "
