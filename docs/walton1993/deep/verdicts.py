@@ -55,6 +55,9 @@ def row(name: str, v: dict) -> str:
                 f"{_g(v['first'])} | {v['revoked']} | {_g(v['steady_from'])} | {_g(v['detected_at'])} | - | - | - "
                 "| - | - | - |")
     why = f"undecided (limiting: {v['limiting']})" if v["regime"] == "undecided" else v["regime"]
+    if v["stop_reason"] in ("accelerating", "arrested") and v["end"] < v["record"] - 1.0:
+        # where a run with stop_early would have ended; the deep run's record goes on (stop_early = false)
+        why += f" at {_g(v['end'])} s (a run with stop_early ends there; this record goes on)"
     return (f"| {name} | {_g(v['record'])} | {why} | {_g(v['first'])} | {v['revoked']} | - | - | - | - | - | "
             f"{'>= ' + _g(v['tau_bound']) if v['tau_bound'] else '-'} | - | - |")
 
