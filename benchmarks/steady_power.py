@@ -43,7 +43,8 @@ from chuteflow.runner import look, look_state
 D, MASS, G, ANGLE, N = 1e-3, 1.492e-6, 9.8, 17.0, 500
 DT = 0.01
 U_INF, AMP, SD, TAU_INT = 0.8, 0.3 * 0.8, 0.03 * 0.8, 0.15
-RUN = types.SimpleNamespace(steady_window=0.5, averaging=2.0, averaging_samples=10, stop_early=True)
+RUN = types.SimpleNamespace(steady_window=0.5, averaging=2.0, averaging_samples=10, stop_early=True,
+                            min_duration=None)
 
 
 def series(rng, tau_r: float, duration: float, amp: float = AMP) -> tuple[np.ndarray, np.ndarray]:

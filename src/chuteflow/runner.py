@@ -127,7 +127,7 @@ def look(detector: RegimeDetector, st: LookState, times, mean_velocity, kinetic,
         detector.confirm(times, mean_velocity, kinetic, n_mobile, st.steady_from, layers)
     need = averaging_need(run, check)
     # run.min_duration: a steady state averaged earlier goes on being confirmed until then
-    shortest = getattr(run, "min_duration", None) or 0.0
+    shortest = run.min_duration or 0.0
     if check["verdict"] and time - st.detected_at >= need - 0.5 * dt and run.stop_early \
             and time >= shortest - 0.5 * dt:
         st.finished = True

@@ -117,6 +117,14 @@ def hours(s: float) -> str:
     return f"{s / 3600:.1f} h" if s >= 3600 else f"{s / 60:.0f} min"
 
 
+def may_continue(case, keep: Callable[[Any], bool] | None = None) -> bool:
+    """Whether a case may be continued past its run.duration (:func:`continuations`): a valid one that runs
+    to a run.duration, stops early at its verdict, is held to no run.min_duration, and ``keep`` accepts."""
+    run = case.config.run if case.ok else None
+    return run is not None and run.min_duration is None and run.steps is None and run.duration is not None \
+        and run.stop_early and (keep is None or keep(case))
+
+
 def continuations(spec: SweepSpec, out: Path, factor: float | None,
                   keep: Callable[[Any], bool] | None = None) -> tuple[list[dict], dict[str, str]]:
     """The realisations of ``spec`` that ran out of time (stopped at their ``run.duration``: undecided, or
@@ -134,9 +142,7 @@ def continuations(spec: SweepSpec, out: Path, factor: float | None,
         return [], {}
     entries, continues = [], {}
     for c in spec.expand():
-        run = c.config.run if c.ok else None
-        if run is None or run.min_duration is not None or run.steps is not None or run.duration is None \
-                or not run.stop_early or (keep is not None and not keep(c)):
+        if not may_continue(c, keep):
             continue
         try:
             s = json.loads((out / "cases" / c.key / SUMMARY).read_text())
@@ -144,7 +150,7 @@ def continuations(spec: SweepSpec, out: Path, factor: float | None,
             continue
         if s.get("stop_reason") != "duration":
             continue
-        longer = float(run.duration) * factor
+        longer = float(c.config.run.duration) * factor
         over = {**c.overrides, "run.duration": longer}
         entries.append({"label": f"{c.label} to {longer:g} s", **over})
         continues[make_case(spec.base, over).key] = c.key
@@ -238,8 +244,7 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
                   f"{rate:.2g} particle-steps/s per core, {source}; cases that reach their verdict stop "
                   "earlier)", highlight=False)
     if factor:
-        may = [c for c in spec.expand() if c.ok and c.config.run.min_duration is None and c.config.run.stop_early
-               and c.config.run.duration is not None and (keep is None or keep(c))]
+        may = [c for c in spec.expand() if may_continue(c, keep)]
         bound = sum(estimate_seconds(c.config, rate) for c in may) * (factor - 1.0)
         console.print(f"then each realisation that ran out of time (undecided, or its averaging cut short) "
                       f"continues once, from its checkpoint, to {factor:g} x its run.duration (runs held to a "
