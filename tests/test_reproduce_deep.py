@@ -40,6 +40,67 @@ def test_a_runs_verdict_shown_again_on_its_longer_record_is_the_runs_own(tmp_pat
     assert v["final_mean_velocity"] == pytest.approx(first["final_mean_velocity"], rel=1e-12)
 
 
+def _surge_record(path, ramp: float, u_inf=2.0, tau=0.8, duration=40.0, seed=3):
+    """A synthetic deep-run record: a bed that accelerates at 0.9 g sin(17 deg) from 1 m/s for ``ramp`` s (a
+    crystal sliding on a rolling layer), then relaxes to ``u_inf`` as U_inf + A exp(-(t - ramp) / tau), with
+    AR(1) noise (sd 3 % of U, tau_int 0.15 s; layers 1 %); sampled every 0.01 s as the runs record.  Returns
+    (t, the noiseless U)."""
+    import xarray as xr
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(seed)
+    t = np.arange(1, int(round(duration / 0.01)) + 1) * 0.01
+    top = 1.0 + 0.9 * 9.8 * np.sin(np.radians(17.0)) * ramp
+    clean = np.where(t < ramp, 1.0 + (top - 1.0) * t / ramp, u_inf + (top - u_inf) * np.exp(-(t - ramp) / tau))
+    phi = 29.0 / 31.0
+
+    def noise():
+        return lfilter([1.0], [1.0, -phi], rng.standard_normal(t.size) * np.sqrt(1 - phi * phi))
+
+    u = clean * (1 + 0.03 * noise())
+    data = {"mean_velocity": u, "kinetic": 0.5 * 500 * 1.492e-6 * u * u * 1.2 * (1 + 0.02 * noise())}
+    for j in range(4):
+        data[f"velocity_layer_{j + 1}"] = u * (0.8 + 0.1 * j) * (1 + 0.01 * noise())
+        data[f"solids_fraction_layer_{j + 1}"] = 0.58 - 0.05 * j + 0.005 * noise()
+    path.mkdir(parents=True)
+    cfg = small(run={"duration": duration, "steady_window": 0.5, "averaging": 2.0, "stop_early": False})
+    (path / "config.toml").write_text(cfg.to_toml())
+    (path / "summary.json").write_text(json.dumps({"particles": 500}))
+    xr.Dataset({k: ("time", v) for k, v in data.items()}, coords={"time": t}).to_netcdf(
+        path / "timeseries.nc", engine="h5netcdf")
+    return t, clean
+
+
+def test_a_bed_that_surges_then_settles_is_decided_on_the_record_after_the_stop(tmp_path):
+    """A record that accelerates for 6 s, then relaxes to 2 m/s (tau 0.8 s): the runner's look stops it as
+    accelerating during the surge; the record after the stop, looked at as a run from there, is steady, its
+    window starting where the relaxation left is below the reported half-width, its interval covering 2 m/s.
+    The verdict is that phase's, and ``early`` and the report's note name the stop.  A bed that accelerates
+    throughout keeps the runner's verdict, each phase after the stop accelerating again."""
+    t, clean = _surge_record(tmp_path / "surge", ramp=6.0)
+    v = deep.verdict(tmp_path / "surge")
+    first, *later = v["phases"]
+    assert first["regime"] == "accelerating" and 1.0 < first["at"] < 6.0
+    assert later and later[0]["from"] == pytest.approx(first["at"] + 0.01, abs=1e-9)
+    assert v["regime"] == "steady" and v["stop_reason"] == "averaged" and later[-1]["stop_reason"] == "averaged"
+    assert v["early"] == {"regime": "accelerating", "at": first["at"]} and v["record"] == pytest.approx(40.0)
+    iv = v["averages"]["intervals"]["mean_velocity"]
+    assert iv["low"] < 2.0 < iv["high"]
+    left = (clean[t < 6.0].max() - 2.0) * np.exp(-(v["steady_from"] - 6.0) / 0.8)
+    assert v["steady_from"] > 6.0 and left < iv["half_width"]
+    (tmp_path / "runs" / "N40-v1").mkdir(parents=True)
+    (tmp_path / "runs" / "N40-v1" / "summary.json").write_text(json.dumps(
+        {"early": v["early"], "steady_from": v["steady_from"], "steady_detected_at": v["detected_at"]}))
+    note = deep.early_note(tmp_path / "runs")
+    assert note is not None and f"N40-v1 was accelerating at {first['at']:.4g} s" in note
+    assert f"steady from {v['steady_from']:.4g} s" in note
+    _surge_record(tmp_path / "runaway", ramp=41.0, duration=20.0)
+    v = deep.verdict(tmp_path / "runaway")
+    assert v["regime"] == "accelerating" and v["early"] is None and v["end"] < 6.0
+    assert len(v["phases"]) >= 2 and all(ph["regime"] == "accelerating" for ph in v["phases"][:-1])
+    assert deep.early_note(tmp_path / "none") is None
+
+
 def test_profiles_of_a_snapshot_equal_the_runners_own_profiles(tmp_path):
     """The profiles ``window_profiles`` computes from a dump are those the runner computes from the live
     state (``Snapshot.from_simulation``): same slabs, velocity, solids fraction and crystal-like fraction to

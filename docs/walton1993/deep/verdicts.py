@@ -45,7 +45,11 @@ def row(name: str, v: dict) -> str:
     if v["stop_reason"] == "averaged":
         avg = v["averages"]
         iv = avg["intervals"]["mean_velocity"]
-        return (f"| {name} | {_g(v['record'])} | steady | {_g(v['first'])} | {v['revoked']} | "
+        said = "steady"
+        if v.get("early"):  # the record after an early stop, looked at as a run from there (deep.verdict)
+            said += (f" in the record from {_g(v['from'])} s, looked at as a run from there "
+                     f"({v['early']['regime']} at {_g(v['early']['at'])} s, where a run with stop_early ends)")
+        return (f"| {name} | {_g(v['record'])} | {said} | {_g(v['first'])} | {v['revoked']} | "
                 f"{_g(v['steady_from'])} | {_g(v['detected_at'])} | {_g(v['end'])} | {_g(iv['mean'])} "
                 f"[{_g(iv['low'])}, {_g(iv['high'])}] | {_g(avg['n_eff_velocity'])} | "
                 f"{_g(avg['correlation_time'])}, {v['check'].get('slowest')} | {_g(iv['relaxation_bound'])} | "
@@ -58,6 +62,10 @@ def row(name: str, v: dict) -> str:
     if v["stop_reason"] in ("accelerating", "arrested") and v["end"] < v["record"] - 1.0:
         # where a run with stop_early would have ended; the deep run's record goes on (stop_early = false)
         why += f" at {_g(v['end'])} s (a run with stop_early ends there; this record goes on)"
+        later = [f"from {_g(ph['from'])} s: {ph['regime']}" + (f" at {_g(ph['at'])} s" if ph["stop_reason"] else "")
+                 for ph in (v.get("phases") or [])[1:]]
+        if later:
+            why += "; the record after it, each part looked at as a run from its start: " + ", ".join(later)
     return (f"| {name} | {_g(v['record'])} | {why} | {_g(v['first'])} | {v['revoked']} | - | - | - | - | - | "
             f"{'>= ' + _g(v['tau_bound']) if v['tau_bound'] else '-'} | - | - |")
 

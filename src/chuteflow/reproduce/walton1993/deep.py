@@ -82,24 +82,59 @@ def _mobile(run: Path) -> int:
     return int(np.count_nonzero(~f.frozen))
 
 
+#: the most phases ``verdict`` reads from one record (an early stop, then the record after it as a run from there)
+MAX_PHASES = 20
+
+
 def verdict(run: str | Path) -> dict[str, Any]:
     """The verdict of the run in ``run`` (``config.toml``, ``timeseries.nc``) as ``runner.look`` reaches it
     on its record, looked at after every sample with ``run.stop_early = true``: regime, stop_reason, the
     first declaration, the revocations, steady_from, detected_at, ``end`` (s: where the verdict stopped the
     run, else the record's end), and for an averaged steady state ``check`` (the test over the steady span)
     and ``averages`` (``steady_averages`` over [detected_at, end]), else ``late``: the mean velocity's interval
-    over the later half of the record (how fast the bed went, not a steady average)."""
-    from ...measure.averages import steady_averages
-    from ...measure.timeseries import layer_arrays
-    from ...runner import detector, look, look_state
+    over the later half of the record (how fast the bed went, not a steady average).
+
+    A deep run goes on past a verdict that would have stopped it (accelerating, arrested).  The record after
+    such a stop is then looked at as a run started from the state at the stop (a replica resumed there: its
+    own MSER start, relaxation fit and, for an accelerating verdict, its own starting speed), and so on after
+    each further stop.  ``phases`` lists them: ``{"from", "regime", "stop_reason", "at"}`` (s).  Where a later
+    phase is an averaged steady state, the verdict is that phase's (its averages, window and evidence), and
+    ``early`` names the first phase's stop (``{"regime", "at"}``): the bed was, say, accelerating at 10.7 s,
+    and the record shows it steady after; the report says both.  Otherwise the verdict is the first phase's,
+    the runner's own."""
+    from ...runner import detector
 
     run = Path(run)
     cfg, t, data = _record(run)
     if t.size < 11:
         raise ValueError(f"{run}: a record of {t.size} samples is too short for a verdict")
-    lay = layer_arrays(data)
     n = _mobile(run)
     det = detector(cfg)
+    first = _phase(cfg, det, t, data, n, 0)
+    phases = [first]
+    while len(phases) < MAX_PHASES and phases[-1]["stop_reason"] in ("accelerating", "arrested") and \
+            t.size - phases[-1]["_stop"] >= 11:
+        phases.append(_phase(cfg, det, t, data, n, phases[-1]["_stop"]))
+    steady = next((ph for ph in phases[1:] if ph["stop_reason"] == "averaged"), None)
+    out = dict(steady if steady is not None else first)
+    out["record"] = float(t[-1])
+    out["phases"] = [{"from": ph["from"], "regime": ph["regime"], "stop_reason": ph["stop_reason"],
+                      "at": ph["end"]} for ph in phases]
+    out["early"] = {"regime": first["regime"], "at": first["end"]} if steady is not None else None
+    for ph in (out, *phases):
+        ph.pop("_stop", None)
+    return out
+
+
+def _phase(cfg: Config, det, t: np.ndarray, data: dict[str, np.ndarray], n: int, start: int) -> dict[str, Any]:
+    """``verdict``'s look at the record from sample ``start`` on, as a run that starts there."""
+    from ...measure.averages import steady_averages
+    from ...measure.timeseries import layer_arrays
+    from ...runner import look, look_state
+
+    t = t[start:]
+    data = {k: v[start:] for k, v in data.items()}
+    lay = layer_arrays(data)
     run_cfg = cfg.run.model_copy(update={"stop_early": True})
     dt = float(t[1] - t[0])
     st = look_state()
@@ -115,10 +150,10 @@ def verdict(run: str | Path) -> dict[str, Any]:
             break
     ev = st.evidence.get("steady", {}) if isinstance(st.evidence, dict) else {}
     out: dict[str, Any] = {
-        "record": float(t[-1]), "regime": st.regime, "stop_reason": st.stop_reason, "first": first,
+        "from": float(t[0]), "regime": st.regime, "stop_reason": st.stop_reason, "first": first,
         "revoked": revoked, "revocations": list(st.revoked), "steady_from": st.steady_from,
         "detected_at": st.detected_at, "particles": n, "evidence": st.evidence, "limiting": ev.get("limiting"),
-        "tau_bound": ev.get("correlation_time_bound")}
+        "tau_bound": ev.get("correlation_time_bound"), "_stop": start + t.size}
     if st.stop_reason == "averaged":
         sub = {k: v[:end] for k, v in data.items()}
         check = det.confirm(t[:end], sub["mean_velocity"], sub["kinetic"], n, st.steady_from,
@@ -129,12 +164,14 @@ def verdict(run: str | Path) -> dict[str, Any]:
                    final_mean_velocity=float(data["mean_velocity"][end - 1]))
     else:  # a verdict that stops a run (accelerating, arrested) ends the record where it was reached
         last = end if st.finished else t.size
-        out.update(end=float(t[last - 1]), final_mean_velocity=float(data["mean_velocity"][last - 1]))
+        out.update(end=float(t[last - 1]), final_mean_velocity=float(data["mean_velocity"][last - 1]),
+                   _stop=start + last)
         # without a steady state: the mean velocity over the later half of the record, with its interval (the
         # window's own correlation, widened where unresolved), which says how fast the bed went, not that it
         # was steady
         sub = {k: v[:last] for k, v in data.items()}
-        late = steady_averages(t[:last], sub, 0.5 * float(t[last - 1]), angle=cfg.chute.angle,
+        origin = float(t[0]) if start else 0.0  # where this phase's run starts
+        late = steady_averages(t[:last], sub, 0.5 * (origin + float(t[last - 1])), angle=cfg.chute.angle,
                                gravity=cfg.chute.gravity)
         out["late"] = {"window": [late["t_start"], late["t_end"]], "n_eff": late["n_eff_velocity"],
                        "mean_velocity": late["intervals"]["mean_velocity"]}
@@ -218,6 +255,8 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
                      "first_declared_at": v["first"]},
         "reanalysed": "the run's record shown again to runner.look (chuteflow.reproduce.walton1993.deep): the "
                       "verdict and averages the run would have ended with had it stopped early",
+        "phases": v.get("phases"),
+        "early": v.get("early"),
     }
     if steady:
         avg = v["averages"]
@@ -260,6 +299,26 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
     write_text(dest / "summary.json", json.dumps(strict_json(summary), indent=1))
     write_text(dest / "case.json", json.dumps({"name": name, "config": cfg.model_dump(mode="json")}, indent=1))
     return sweep_row(name, summary)
+
+
+def early_note(folder: str | Path) -> str | None:
+    """The report's sentence on the exported runs in ``folder`` whose steady state follows an early stop
+    (``verdict``'s ``early``): where a run with ``stop_early`` would have ended, and the later phase the
+    case's averages come from; None where there is none."""
+    said = []
+    for case in sorted(Path(folder).glob("*/summary.json")):
+        s = json.loads(case.read_text())
+        early = s.get("early")
+        if not early:
+            continue
+        said.append(f"{case.parent.name} was {early['regime']} at {early['at']:.4g} s, where a run with "
+                    f"stop_early ends; its record after that, looked at as a run from there, is steady from "
+                    f"{s['steady_from']:.4g} s (shown at {s['steady_detected_at']:.4g} s), and its averages "
+                    "are that window's")
+    if not said:
+        return None
+    return ("Deep runs whose record goes on past a verdict that would have stopped them: " + "; ".join(said) +
+            ". The claims use that later window; the run's summary keeps every phase (phases).")
 
 
 def sweep_row(name: str, summary: dict[str, Any]) -> dict[str, Any]:

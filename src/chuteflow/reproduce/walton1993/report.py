@@ -19,7 +19,7 @@ from ...io.atomic import write_text
 from ..common import html_figure, html_page, html_table, md_figures, md_table, run_study
 from ..evidence import FAILS, HOLDS, INCONCLUSIVE, UNTESTED
 from .claims import DEPENDS, Claim, Outcome, _g, _iv, evaluate_by_state
-from .deep import deep_sweep, merge, split_control, with_control
+from .deep import deep_sweep, early_note, merge, split_control, with_control
 from .figures import figures
 from .realisations import by_case
 from .study import FULL, PAPER, QUICK, Settings, study_spec
@@ -206,6 +206,8 @@ def report(out: Path, settings: Settings, sweep_table: pd.DataFrame, wall: float
     t = by_case(runs)
     results = evaluate_by_state(t, runs=runs)
     notes = [DEEP_NOTE] if deep is not None else []
+    if deep is not None and (early := early_note(out / "deep")):
+        notes.append(early)
     if deep is None and settings.deep_elsewhere:
         notes.append("This study leaves the beds of 10 or more spheres per d^2 to the deep study "
                      "(docs/walton1993/deep/), and this report was built without its runs: the claims on those "
