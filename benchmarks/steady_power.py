@@ -47,19 +47,20 @@ RUN = types.SimpleNamespace(steady_window=0.5, averaging=2.0, averaging_samples=
                             min_duration=None)
 
 
-def series(rng, tau_r: float, duration: float, amp: float = AMP) -> tuple[np.ndarray, np.ndarray]:
+def series(rng, tau_r: float, duration: float, amp: float = AMP, sd: float = SD,
+           tau_int: float = TAU_INT) -> tuple[np.ndarray, np.ndarray]:
     t = np.arange(1, int(round(duration / DT)) + 1) * DT
-    g = 2.0 * TAU_INT / DT  # inefficiency of the AR(1): (1 + phi) / (1 - phi)
+    g = 2.0 * tau_int / DT  # inefficiency of the AR(1): (1 + phi) / (1 - phi)
     phi = (g - 1.0) / (g + 1.0)
-    e = rng.standard_normal(t.size) * SD * math.sqrt(1.0 - phi * phi)
-    e[0] = rng.standard_normal() * SD
+    e = rng.standard_normal(t.size) * sd * math.sqrt(1.0 - phi * phi)
+    e[0] = rng.standard_normal() * sd
     noise = lfilter([1.0], [1.0, -phi], e)
     relax = amp * np.exp(-t / tau_r) if math.isfinite(tau_r) else 0.0 * t
     return t, U_INF + relax + noise
 
 
-def realisation(rng, tau_r: float, duration: float, amp: float) -> dict:
-    t, u = series(rng, tau_r, duration, amp)
+def realisation(rng, tau_r: float, duration: float, amp: float, sd: float = SD, tau_int: float = TAU_INT) -> dict:
+    t, u = series(rng, tau_r, duration, amp, sd, tau_int)
     k = 0.5 * N * MASS * u * u * 1.2
     det = RegimeDetector(RUN.steady_window, diameter=D, mass=MASS, gravity=G, angle=ANGLE)
     st = look_state()
@@ -74,7 +75,8 @@ def realisation(rng, tau_r: float, duration: float, amp: float) -> dict:
         revoked += event == "revoked"
         if st.finished:
             break
-    relax = (lambda at: amp * math.exp(-at / tau_r)) if math.isfinite(tau_r) else (lambda at: 0.0)
+    # the relaxation left at an instant, in size (a bed started below its speed relaxes from beneath)
+    relax = (lambda at: abs(amp) * math.exp(-at / tau_r)) if math.isfinite(tau_r) else (lambda at: 0.0)
     out = {"first": first, "revoked": revoked, "reason": st.stop_reason, "end": float(t[end - 1]),
            "premature_first": first is not None and relax(first[0]) > det.rel_tol * U_INF,
            "premature": st.stop_reason == "averaged" and relax(st.steady_from) > det.rel_tol * U_INF}
@@ -111,9 +113,18 @@ def main(argv: list[str] | None = None) -> int:
                     help="simulated time (s) per realisation; default max(40 s (run.duration), 8 tau_r)")
     ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--no-stationary", action="store_true", help="leave out the stationary row (A = 0)")
+    ap.add_argument("--amplitude", type=float, default=None,
+                    help="A / U_inf (default 0.3: a bed started 1.3x its speed; negative: started below it)")
+    ap.add_argument("--noise", type=float, default=None, help="the noise's sd / U_inf (default 0.03)")
+    ap.add_argument("--tau-int", type=float, default=TAU_INT,
+                    help="the noise's integrated correlation time (s, default 0.15)")
     args = ap.parse_args(argv)
-    print(f"steady verdict under the runner's looks: U = {U_INF} + {AMP:.3g} exp(-t/tau_r) + AR(1) "
-          f"(sd {SD:.3g} m/s, tau_int {TAU_INT} s), {args.realisations} realisations per row")
+    # the defaults are the module's constants themselves (the quoted runs' series, bit for bit)
+    amp_set = AMP if args.amplitude is None else args.amplitude * U_INF
+    sd = SD if args.noise is None else args.noise * U_INF
+    tau_int = args.tau_int
+    print(f"steady verdict under the runner's looks: U = {U_INF} + {amp_set:.3g} exp(-t/tau_r) + AR(1) "
+          f"(sd {sd:.3g} m/s, tau_int {tau_int} s), {args.realisations} realisations per row")
     print("| tau_r (s) | run (s) | declared | first premature | averaged | premature (<= 5 %) | biased (<= 5 %) "
           "| missed (<= 5 %) | revoked | median first detection (s) | median end (s) | median half-width (m/s) "
           "| wall (s) |")
@@ -122,9 +133,9 @@ def main(argv: list[str] | None = None) -> int:
     for tau_r in [*args.taus, *([] if args.no_stationary else [math.inf])]:
         rng = np.random.default_rng([args.seed, int(min(tau_r, 1e6) * 1000)])
         duration = args.duration or max(40.0, 8.0 * tau_r if math.isfinite(tau_r) else 40.0)
-        amp = AMP if math.isfinite(tau_r) else 0.0
+        amp = amp_set if math.isfinite(tau_r) else 0.0
         t0 = time.perf_counter()
-        rows = [realisation(rng, tau_r, duration, amp) for _ in range(args.realisations)]
+        rows = [realisation(rng, tau_r, duration, amp, sd, tau_int) for _ in range(args.realisations)]
         wall = time.perf_counter() - t0
         n = len(rows)
         declared = sum(r["first"] is not None for r in rows)

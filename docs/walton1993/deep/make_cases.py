@@ -23,8 +23,10 @@ slowest series needs (2 x 10 tau_int, tau_int 0.86 s of the second layer's veloc
 20 per d^2 pair (K1 x 1) ended undecided at 60 s: over 15-60 s their velocity wanders between states (5 s
 means of 2.44-2.82 m/s from the fast start, 3.15-3.68 m/s from 1 m/s), a drift whose 95 % bound (0.52 m/s)
 exceeds the test's tolerance (10 % of U, 0.26 m/s); whether that wandering is stationary only a longer record
-can tell: the ceiling, 150 s.  N20-K100-fast, before it started: 90 s, as K1 x 10 from the same start needed
-72 s.  The polydisperse pair ended at 60 s the one undecided (the acceleration series' correlation time
+can tell: the ceiling, 150 s.  K1 x 100, before it started: 90 s, as K1 x 10 needed 72 s; and from 1 m/s
+(N20-K100-v1, first planned from the fast start): at the 150 s ceiling K1 x 1's fast start is undecided, so the
+1 m/s start is the one state in which K1 x 1 and K1 x 10 are both decided and a third stiffness can be compared
+with them (claims 17, 18).  The polydisperse pair ended at 60 s the one undecided (the acceleration series' correlation time
 not resolved, >= 0.97 s), the other declared steady at 54.5 s with its averaging beyond the record: 90 s.
 A raised cap continues the run from its checkpoint (``run_study.sh``:
 ``chuteflow resume --set run.duration=CAP``), bit for bit the longer run.
@@ -44,7 +46,7 @@ HERE = Path(__file__).resolve().parent
 SNAPSHOT_INTERVAL = 0.25  # s
 CAP = {10.0: 90.0, 20.0: 60.0, 40.0: 150.0}  # s, by spheres per d^2
 #: runs whose cap is their own (s): see the docstring
-EXTENDED = {"N20-K10-fast": 90.0, "N20-fast": 150.0, "N20-v1": 150.0, "N20-K100-fast": 90.0,
+EXTENDED = {"N20-K10-fast": 90.0, "N20-fast": 150.0, "N20-v1": 150.0, "N20-K100-v1": 90.0,
             "N20-poly-fast": 90.0, "N20-poly-v1": 90.0}
 
 #: (name, spheres per d^2, K1 multiple, start: None = the study's 1.25 x expected speed, or m/s, spread),
@@ -62,7 +64,7 @@ RUNS = (
     ("N20-poly-fast", 20.0, 1.0, None, 0.1),
     ("N20-poly-v1", 20.0, 1.0, 1.0, 0.1),
     ("N40-v1", 40.0, 1.0, 1.0, 0.0),
-    ("N20-K100-fast", 20.0, 100.0, None, 0.0),
+    ("N20-K100-v1", 20.0, 100.0, 1.0, 0.0),
 )
 
 
