@@ -26,9 +26,9 @@ exceeds the test's tolerance (10 % of U, 0.26 m/s); whether that wandering is st
 can tell: the ceiling, 150 s.  K1 x 100, before it started: 90 s, as K1 x 10 needed 72 s; and from 1 m/s
 (N20-K100-v1, first planned from the fast start): at the 150 s ceiling K1 x 1's fast start is undecided, so the
 1 m/s start is the one state in which K1 x 1 and K1 x 10 are both decided and a third stiffness can be compared
-with them (claims 17, 18).  The polydisperse pair ended at 60 s the one undecided (the acceleration series' correlation time
-not resolved, >= 0.97 s), the other declared steady at 54.5 s with its averaging beyond the record: 90 s.
-A raised cap continues the run from its checkpoint (``run_study.sh``:
+with them (claims 17, 18).  The polydisperse pair ended at 60 s the one undecided (the acceleration series'
+correlation time not resolved, >= 0.97 s), the other declared steady at 54.5 s with its averaging beyond the
+record: 90 s.  A raised cap continues the run from its checkpoint (``run_study.sh``:
 ``chuteflow resume --set run.duration=CAP``), bit for bit the longer run.
 
 ``python docs/walton1993/deep/make_cases.py`` rewrites the configs; ``run_study.sh`` runs them.
