@@ -98,6 +98,9 @@ def test_a_bed_that_surges_then_settles_is_decided_on_the_record_after_the_stop(
     v = deep.verdict(tmp_path / "runaway")
     assert v["regime"] == "accelerating" and v["early"] is None and v["end"] < 6.0
     assert len(v["phases"]) >= 2 and all(ph["regime"] == "accelerating" for ph in v["phases"][:-1])
+    # how fast it went: over the later half of the whole record, not of the part before the first stop
+    assert v["late"]["window"][0] == pytest.approx(10.0, abs=0.01) and v["late"]["window"][1] == pytest.approx(20.0)
+    assert v["late"]["mean_velocity"]["mean"] > v["final_mean_velocity"]
     assert deep.early_note(tmp_path / "none") is None
 
 
@@ -195,10 +198,12 @@ def test_export_writes_a_case_the_study_table_reads(tmp_path):
     t = w.study_table(sweep, dest, w.FULL)
     assert t.loc[0, "N"] == cfg.particles.per_area and t.loc[0, "regime"] == s["regime"]
     assert t.loc[0, "state"] == "fast" and not np.isfinite(float(t.loc[0].get("shear_thickness_d", np.nan)))
-    # how fast it went over the later half of its record, with an interval (claim 12's "not the slowest")
+    # how fast it went over the later half of its whole record (it goes on past the accelerating verdict at
+    # simulated_time), with an interval (claim 12's "not the slowest")
     late = s["late"]["mean_velocity"]
+    assert s["simulated_time"] < s["record"] and len(s["phases"]) >= 2
     assert late["low"] < late["mean"] < late["high"] and s["late"]["window"][0] == pytest.approx(
-        0.5 * s["simulated_time"], abs=0.006)
+        0.5 * s["record"], abs=0.006)
     assert t.loc[0, "v_late"] == pytest.approx(late["mean"] / 1.0) and t.loc[0, "v_late_lo"] == late["low"]
     # the report with these runs in place of the study's deep beds: copied beside it, named in its account
     study = tmp_path / "study"

@@ -101,7 +101,8 @@ def verdict(run: str | Path) -> dict[str, Any]:
     phase is an averaged steady state, the verdict is that phase's (its averages, window and evidence), and
     ``early`` names the first phase's stop (``{"regime", "at"}``): the bed was, say, accelerating at 10.7 s,
     and the record shows it steady after; the report says both.  Otherwise the verdict is the first phase's,
-    the runner's own."""
+    the runner's own, and ``late`` is over the later half of the whole record (where the bed ended up, not
+    where the runner would have stopped it)."""
     from ...runner import detector
 
     run = Path(run)
@@ -121,6 +122,8 @@ def verdict(run: str | Path) -> dict[str, Any]:
     out["phases"] = [{"from": ph["from"], "regime": ph["regime"], "stop_reason": ph["stop_reason"],
                       "at": ph["end"]} for ph in phases]
     out["early"] = {"regime": first["regime"], "at": first["end"]} if steady is not None else None
+    if steady is None and len(phases) > 1:  # the record went on past the stop: its later half, not the stop's
+        out["late"] = _late(cfg, t, data, 0.0)
     for ph in (out, *phases):
         ph.pop("_stop", None)
     return out
@@ -166,16 +169,20 @@ def _phase(cfg: Config, det, t: np.ndarray, data: dict[str, np.ndarray], n: int,
         last = end if st.finished else t.size
         out.update(end=float(t[last - 1]), final_mean_velocity=float(data["mean_velocity"][last - 1]),
                    _stop=start + last)
-        # without a steady state: the mean velocity over the later half of the record, with its interval (the
-        # window's own correlation, widened where unresolved), which says how fast the bed went, not that it
-        # was steady
-        sub = {k: v[:last] for k, v in data.items()}
+        # without a steady state: how fast the bed went over the later half of the record (``_late``)
         origin = float(t[0]) if start else 0.0  # where this phase's run starts
-        late = steady_averages(t[:last], sub, 0.5 * (origin + float(t[last - 1])), angle=cfg.chute.angle,
-                               gravity=cfg.chute.gravity)
-        out["late"] = {"window": [late["t_start"], late["t_end"]], "n_eff": late["n_eff_velocity"],
-                       "mean_velocity": late["intervals"]["mean_velocity"]}
+        out["late"] = _late(cfg, t[:last], {k: v[:last] for k, v in data.items()}, origin)
     return out
+
+
+def _late(cfg: Config, t: np.ndarray, data: dict[str, np.ndarray], origin: float) -> dict[str, Any]:
+    """The mean velocity over the later half of [origin, t[-1]], with its interval (the window's own
+    correlation, widened where unresolved): how fast the bed went, not a steady average."""
+    from ...measure.averages import steady_averages
+
+    late = steady_averages(t, data, 0.5 * (origin + float(t[-1])), angle=cfg.chute.angle, gravity=cfg.chute.gravity)
+    return {"window": [late["t_start"], late["t_end"]], "n_eff": late["n_eff_velocity"],
+            "mean_velocity": late["intervals"]["mean_velocity"]}
 
 
 def window_profiles(run: str | Path, t_start: float, t_end: float, blocks: int = DEFAULT_BLOCKS, cfg=None):
