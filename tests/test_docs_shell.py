@@ -77,6 +77,12 @@ NOT_RUN = {
         "500 realisations (hours; the page is its output)",
     "docs/steady_power.md: python benchmarks/steady_power.py --realisations 500 --taus 10 --no-stationary":
         "500 realisations (hours; the page is its output)",
+    "docs/steady_power.md: python benchmarks/steady_power.py --realisations 100 --taus 0.3 3 --no-stationary "
+    "--amplitude -0.3": "100 realisations per row (minutes; the page is its output)",
+    "docs/steady_power.md: python benchmarks/steady_power.py --realisations 100 --taus 0.3 3 --tau-int 0.5":
+        "300 realisations (tens of minutes; the page is its output)",
+    "docs/steady_power.md: python benchmarks/steady_power.py --realisations 200 --taus 0.3 --no-stationary "
+    "--tau-int 0.5 --duration 80 --seed 7": "200 realisations of 80 s (tens of minutes; the page is its output)",
     "docs/guide/gpu.md: chuteflow run --set run.engine=gpu --out out/gpu": "needs an NVIDIA GPU",
     "docs/guide/gpu.md: chuteflow resume out/gpu --set run.engine=cpu": "continues the GPU run of the line before",
     "docs/guide/gpu.md: bash benchmarks/gpu_wheels.sh": "downloads wheels (a network)",
