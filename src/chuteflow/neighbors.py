@@ -163,14 +163,17 @@ def _cell_list(pos, cell_size, lx, ly):
     return cell, counts, members, ncx, ncy, ncz
 
 
-@njit(cache=True)
-def _stencil(n):
-    """Distinct neighbour offsets in a periodic direction with n cells."""
-    if n >= 3:
-        return np.array([-1, 0, 1])
+@njit(cache=True, inline="always")
+def _stencil(n, periodic=True):
+    """The distinct neighbour offsets along a direction with n cells, as (first, how many): -1, 0, 1; 0, 1
+    with two periodic cells; 0 alone with one.  An aperiodic direction has all three (``_periodic`` drops
+    the cells beyond its ends).  Two integers rather than an array: the scan's loops over them then carry
+    no array to count references of."""
+    if n >= 3 or not periodic:
+        return -1, 3
     if n == 2:
-        return np.array([0, 1])
-    return np.array([0])
+        return 0, 2
+    return 0, 1
 
 
 @njit(cache=True, inline="always")
@@ -200,33 +203,19 @@ def _take(i, lo, hi, members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, l
     it.  No branch on the outcome (a third of the candidates pass, at random): the slot is written anyway and
     k advances by the test's truth value.  Column ``cap`` of ``out`` takes the writes past the capacity (the
     scan then runs again, wider).  The reach is (r_a + s) + r_b with a the lower index of the two, whichever
-    sphere finds the pair: the same number, bit for bit, as a scan of rows by the lower index.  Unsigned
-    indices spare numba's negative-index wrap on every access, a good part of the scan's time."""
+    sphere finds the pair: the same number, bit for bit, as a scan of rows by the lower index.  Signed
+    indices throughout: converting them to unsigned (to spare numba's negative-index wrap) made the serial
+    build 3-4 times slower (``benchmarks/CHANGELOG.md``)."""
     for m in range(lo, hi):
-        j = np.uint64(members[np.uint64(m)])
+        j = members[m]
         dx, dy = minimum_image(pos[j, 0] - xi, pos[j, 1] - yi, lx, ly)
         dz = pos[j, 2] - zi
         rj = rad[j]
         s = 0.5 * (si + skins[j])  # the pair's skin: one value whichever sphere finds it (s when all are s)
         cut = (ri + s + rj) if i < j else (rj + s + ri)
         ok = (dx * dx + dy * dy + dz * dz < cut * cut) & (not (fi & frozen[j]))
-        out[i, np.uint64(min(k, cap))] = j
+        out[i, min(k, cap)] = j
         k += ok
-    return k
-
-
-@njit(cache=True, inline="always")
-def _take_cells(i, row, cx, inner, sx, ncx, counts, members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly,
-                out, k, cap):
-    """The candidates of the cells cx - 1, cx, cx + 1 of one row of cells (``row``: the row's first cell):
-    one run of ``members`` away from the periodic seam (``inner``), else cell by cell."""
-    if inner:
-        return _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, si,
-                     skins, fi, lx, ly, out, k, cap)
-    for ox in sx:
-        c = row + _periodic(cx + ox, ncx, True)
-        k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi, lx, ly, out, k,
-                  cap)
     return k
 
 
@@ -253,11 +242,10 @@ def _scan(pos, rad, frozen, skins, lx, ly, cell, counts, members, slot, ncx, ncy
     """
     n = pos.shape[0]
     cap = out.shape[1] - 1  # the last column is scratch (see _take)
-    sx = _stencil(ncx)
+    sx0, nsx = _stencil(ncx)
     py = ly < math.inf
-    sy = _stencil(ncy) if py else np.array([-1, 0, 1])
-    for i_ in prange(n):
-        i = np.uint64(i_)
+    sy0, nsy = _stencil(ncy, py)
+    for i in prange(n):
         k = 0
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -269,16 +257,29 @@ def _scan(pos, rad, frozen, skins, lx, ly, cell, counts, members, slot, ncx, ncy
         cy = cell[i, 1]
         cz = cell[i, 2]
         inner = ncx >= 3 and 0 < cx < ncx - 1
-        if cz + 1 < ncz:  # the layer above: all nine cells
-            for oy in sy:
-                cyy = _periodic(cy + oy, ncy, py)
-                if cyy >= 0:
-                    k = _take_cells(i, ((cz + 1) * ncy + cyy) * ncx, cx, inner, sx, ncx, counts, members, pos, rad,
-                                    frozen, xi, yi, zi, ri, si, skins, fi, lx, ly, out, k, cap)
-        cyy = _forward(cy, ncy, py)
-        if cyy >= 0:  # the next row of this layer: three cells
-            k = _take_cells(i, (cz * ncy + cyy) * ncx, cx, inner, sx, ncx, counts, members, pos, rad, frozen, xi,
-                            yi, zi, ri, si, skins, fi, lx, ly, out, k, cap)
+        # the layer above (nine cells: three rows of three), then the next row of this layer (three cells): one
+        # loop over the four rows, so that _take is inlined at one level (an inlined helper calling it left
+        # those calls as calls, with their arrays' reference counts, most of the serial build's time)
+        for q in range(nsy + 1):
+            if q < nsy:
+                if cz + 1 >= ncz:
+                    continue
+                cyy = _periodic(cy + sy0 + q, ncy, py)
+                layer = cz + 1
+            else:
+                cyy = _forward(cy, ncy, py)
+                layer = cz
+            if cyy < 0:
+                continue
+            row = (layer * ncy + cyy) * ncx
+            if inner:  # cx - 1 .. cx + 1: one run of members
+                k = _take(i, counts[row + cx - 1], counts[row + cx + 2], members, pos, rad, frozen, xi, yi, zi, ri, si,
+                          skins, fi, lx, ly, out, k, cap)
+            else:  # across the periodic seam: cell by cell
+                for ox in range(nsx):
+                    c = row + _periodic(cx + sx0 + ox, ncx, True)
+                    k = _take(i, counts[c], counts[c + 1], members, pos, rad, frozen, xi, yi, zi, ri, si, skins, fi,
+                              lx, ly, out, k, cap)
         row = (cz * ncy + cy) * ncx
         after = slot[i] + 1
         if inner:  # the spheres after i in its cell, and the next cell
