@@ -296,7 +296,8 @@ def test_study_cases_cover_the_paper():
     runs = {(n, k, start, spread) for _, n, k, start, spread in make_cases.RUNS}
     for n in (10.0, 20.0, 40.0):
         assert {(n, 1.0, None, 0.0), (n, 1.0, 1.0, 0.0)} <= runs
-    assert {(20.0, 10.0, None, 0.0), (20.0, 10.0, 1.0, 0.0), (20.0, 100.0, None, 0.0)} <= runs
+    # K1 x 100 from 1 m/s: the start in which K1 x 1 and K1 x 10 are both decided (make_cases.py)
+    assert {(20.0, 10.0, None, 0.0), (20.0, 10.0, 1.0, 0.0), (20.0, 100.0, 1.0, 0.0)} <= runs
     # stiffness at a depth "deeper than 10 per unit area" and at a shallow one
     assert set(w.FULL.stiffness) == {20.0, 2.5} and all(ks == (10.0,) for ks in w.FULL.stiffness.values())
     quick = w.study_spec(w.QUICK).expand()
