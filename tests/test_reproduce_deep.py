@@ -40,7 +40,7 @@ def test_a_runs_verdict_shown_again_on_its_longer_record_is_the_runs_own(tmp_pat
     assert v["final_mean_velocity"] == pytest.approx(first["final_mean_velocity"], rel=1e-12)
 
 
-def _surge_record(path, ramp: float, u_inf=2.0, tau=0.8, duration=40.0, seed=3):
+def _surge_record(path, ramp: float, u_inf=2.0, tau=0.8, duration=40.0, seed=3, decline=0.0):
     """A synthetic deep-run record: a bed that accelerates at 0.9 g sin(17 deg) from 1 m/s for ``ramp`` s (a
     crystal sliding on a rolling layer), then relaxes to ``u_inf`` as U_inf + A exp(-(t - ramp) / tau), with
     AR(1) noise (sd 3 % of U, tau_int 0.15 s; layers 1 %); sampled every 0.01 s as the runs record.  Returns
@@ -52,6 +52,7 @@ def _surge_record(path, ramp: float, u_inf=2.0, tau=0.8, duration=40.0, seed=3):
     t = np.arange(1, int(round(duration / 0.01)) + 1) * 0.01
     top = 1.0 + 0.9 * 9.8 * np.sin(np.radians(17.0)) * ramp
     clean = np.where(t < ramp, 1.0 + (top - 1.0) * t / ramp, u_inf + (top - u_inf) * np.exp(-(t - ramp) / tau))
+    clean = clean - decline * np.clip(t - ramp, 0.0, None)  # a bed still slowing (m/s^2)
     phi = 29.0 / 31.0
 
     def noise():
@@ -90,7 +91,8 @@ def test_a_bed_that_surges_then_settles_is_decided_on_the_record_after_the_stop(
     assert v["steady_from"] > 6.0 and left < iv["half_width"]
     (tmp_path / "runs" / "N40-v1").mkdir(parents=True)
     (tmp_path / "runs" / "N40-v1" / "summary.json").write_text(json.dumps(
-        {"early": v["early"], "steady_from": v["steady_from"], "steady_detected_at": v["detected_at"]}))
+        {"early": v["early"], "regime": "steady", "steady_from": v["steady_from"],
+         "steady_detected_at": v["detected_at"]}))
     note = deep.early_note(tmp_path / "runs")
     assert note is not None and f"N40-v1 was accelerating at {first['at']:.4g} s" in note
     assert f"steady from {v['steady_from']:.4g} s" in note
@@ -102,6 +104,17 @@ def test_a_bed_that_surges_then_settles_is_decided_on_the_record_after_the_stop(
     assert v["late"]["window"][0] == pytest.approx(10.0, abs=0.01) and v["late"]["window"][1] == pytest.approx(20.0)
     assert v["late"]["mean_velocity"]["mean"] > v["final_mean_velocity"]
     assert deep.early_note(tmp_path / "none") is None
+    # a surge, then a bed that slows all along (neither steady nor accelerating over the 34 s after the stop):
+    # the record contradicts the accelerating verdict, so the case is undecided, the early stop named
+    _surge_record(tmp_path / "wanders", ramp=6.0, decline=0.02)
+    v = deep.verdict(tmp_path / "wanders")
+    first, *later = v["phases"]
+    assert first["regime"] == "accelerating" and later[-1]["regime"] == "undecided"
+    assert v["regime"] == "undecided" and v["stop_reason"] is None and v["early"]["regime"] == "accelerating"
+    assert v["late"]["window"][0] == pytest.approx(20.0, abs=0.01)
+    (tmp_path / "runs" / "N40-v1" / "summary.json").write_text(json.dumps(
+        {"early": v["early"], "regime": v["regime"], "record": v["record"]}))
+    assert "is undecided to its end (40 s), and so is the case" in deep.early_note(tmp_path / "runs")
 
 
 def test_profiles_of_a_snapshot_equal_the_runners_own_profiles(tmp_path):

@@ -59,7 +59,10 @@ def row(name: str, v: dict) -> str:
                 f"{_g(v['first'])} | {v['revoked']} | {_g(v['steady_from'])} | {_g(v['detected_at'])} | - | - | - "
                 "| - | - | - |")
     why = f"undecided (limiting: {v['limiting']})" if v["regime"] == "undecided" else v["regime"]
-    if v["stop_reason"] in ("accelerating", "arrested") and v["end"] < v["record"] - 1.0:
+    if v.get("early"):  # the record after an early stop contradicts it (deep.verdict)
+        why += (f" in the record from {_g(v['from'])} s, looked at as a run from there ({v['early']['regime']} at "
+                f"{_g(v['early']['at'])} s before, where a run with stop_early ends)")
+    elif v["stop_reason"] in ("accelerating", "arrested") and v["end"] < v["record"] - 1.0:
         # where a run with stop_early would have ended; the deep run's record goes on (stop_early = false)
         why += f" at {_g(v['end'])} s (a run with stop_early ends there; this record goes on)"
         later = [f"from {_g(ph['from'])} s: {ph['regime']}" + (f" at {_g(ph['at'])} s" if ph["stop_reason"] else "")

@@ -100,9 +100,13 @@ def verdict(run: str | Path) -> dict[str, Any]:
     each further stop.  ``phases`` lists them: ``{"from", "regime", "stop_reason", "at"}`` (s).  Where a later
     phase is an averaged steady state, the verdict is that phase's (its averages, window and evidence), and
     ``early`` names the first phase's stop (``{"regime", "at"}``): the bed was, say, accelerating at 10.7 s,
-    and the record shows it steady after; the report says both.  Otherwise the verdict is the first phase's,
-    the runner's own, and ``late`` is over the later half of the whole record (where the bed ended up, not
-    where the runner would have stopped it)."""
+    and the record shows it steady after; the report says both.  Where a later phase contradicts the stop
+    without a steady state (``_contradicts``: a bed that was accelerating at 10.7 s and is undecided over the
+    139 s after, ending them slower than it began them), the verdict is that phase's, ``early`` again naming
+    the stop.  Otherwise (every later part the same verdict, or none that contradicts it) the verdict is the
+    first phase's, the runner's own.
+    Without an averaged steady state, ``late`` is over the later half of the whole record (where the bed
+    ended up, not where the runner would have stopped it)."""
     from ...runner import detector
 
     run = Path(run)
@@ -116,17 +120,34 @@ def verdict(run: str | Path) -> dict[str, Any]:
     while len(phases) < MAX_PHASES and phases[-1]["stop_reason"] in ("accelerating", "arrested") and \
             t.size - phases[-1]["_stop"] >= 11:
         phases.append(_phase(cfg, det, t, data, n, phases[-1]["_stop"]))
-    steady = next((ph for ph in phases[1:] if ph["stop_reason"] == "averaged"), None)
-    out = dict(steady if steady is not None else first)
+    later = next((ph for ph in phases[1:] if ph["stop_reason"] == "averaged"), None)
+    if later is None:
+        later = next((ph for ph in phases[1:] if _contradicts(ph, first)), None)
+    out = dict(later if later is not None else first)
     out["record"] = float(t[-1])
     out["phases"] = [{"from": ph["from"], "regime": ph["regime"], "stop_reason": ph["stop_reason"],
                       "at": ph["end"]} for ph in phases]
-    out["early"] = {"regime": first["regime"], "at": first["end"]} if steady is not None else None
-    if steady is None and len(phases) > 1:  # the record went on past the stop: its later half, not the stop's
-        out["late"] = _late(cfg, t, data, 0.0)
+    out["early"] = {"regime": first["regime"], "at": first["end"]} if later is not None else None
+    if out["stop_reason"] != "averaged" and len(phases) > 1:  # the record went on past the stop: its later
+        out["late"] = _late(cfg, t, data, 0.0)  # half, not the stop's
     for ph in (out, *phases):
         ph.pop("_stop", None)
+        ph.pop("speeds", None)
     return out
+
+
+def _contradicts(ph: dict[str, Any], first: dict[str, Any]) -> bool:
+    """Whether a later part of the record, ``ph``, contradicts the first part's stopping verdict: another
+    stopping verdict (an accelerating bed that arrests); or none to the record's end where the bed, said to
+    accelerate, ends that part no faster than it began it (the mean velocity over its last tenth against its
+    first), or, said to be arrested, moves on for at least as long as the first verdict needed."""
+    if ph["stop_reason"] in ("accelerating", "arrested"):
+        return ph["regime"] != first["regime"]
+    if ph["stop_reason"] is not None:
+        return False
+    if first["regime"] == "accelerating":
+        return ph["speeds"][1] <= ph["speeds"][0]
+    return ph["end"] - ph["from"] >= first["end"] - first["from"]
 
 
 def _phase(cfg: Config, det, t: np.ndarray, data: dict[str, np.ndarray], n: int, start: int) -> dict[str, Any]:
@@ -157,6 +178,9 @@ def _phase(cfg: Config, det, t: np.ndarray, data: dict[str, np.ndarray], n: int,
         "revoked": revoked, "revocations": list(st.revoked), "steady_from": st.steady_from,
         "detected_at": st.detected_at, "particles": n, "evidence": st.evidence, "limiting": ev.get("limiting"),
         "tau_bound": ev.get("correlation_time_bound"), "_stop": start + t.size}
+    tenth = max(10, t.size // 10)  # how fast the part began and ended (m/s: its first and last tenths)
+    u = data["mean_velocity"]
+    out["speeds"] = (float(np.mean(u[:tenth])), float(np.mean(u[-tenth:])))
     if st.stop_reason == "averaged":
         sub = {k: v[:end] for k, v in data.items()}
         check = det.confirm(t[:end], sub["mean_velocity"], sub["kinetic"], n, st.steady_from,
@@ -177,10 +201,14 @@ def _phase(cfg: Config, det, t: np.ndarray, data: dict[str, np.ndarray], n: int,
 
 def _late(cfg: Config, t: np.ndarray, data: dict[str, np.ndarray], origin: float) -> dict[str, Any]:
     """The mean velocity over the later half of [origin, t[-1]], with its interval (the window's own
-    correlation, widened where unresolved): how fast the bed went, not a steady average."""
+    correlation, widened where unresolved, and the relaxation bound of a fit over that half alone): how fast
+    the bed went, not a steady average.  The fit is the half's own so that a transient before it (a runaway
+    to 25 m/s) does not stand for the relaxation still to come."""
     from ...measure.averages import steady_averages
 
-    late = steady_averages(t, data, 0.5 * (origin + float(t[-1])), angle=cfg.chute.angle, gravity=cfg.chute.gravity)
+    half = t >= 0.5 * (origin + float(t[-1]))
+    t, data = t[half], {k: v[half] for k, v in data.items()}
+    late = steady_averages(t, data, float(t[0]), angle=cfg.chute.angle, gravity=cfg.chute.gravity)
     return {"window": [late["t_start"], late["t_end"]], "n_eff": late["n_eff_velocity"],
             "mean_velocity": late["intervals"]["mean_velocity"]}
 
@@ -318,14 +346,18 @@ def early_note(folder: str | Path) -> str | None:
         early = s.get("early")
         if not early:
             continue
-        said.append(f"{case.parent.name} was {early['regime']} at {early['at']:.4g} s, where a run with "
-                    f"stop_early ends; its record after that, looked at as a run from there, is steady from "
-                    f"{s['steady_from']:.4g} s (shown at {s['steady_detected_at']:.4g} s), and its averages "
-                    "are that window's")
+        head = (f"{case.parent.name} was {early['regime']} at {early['at']:.4g} s, where a run with stop_early "
+                "ends; its record after that, looked at as a run from there, is ")
+        if s.get("regime") == "steady":
+            said.append(head + f"steady from {s['steady_from']:.4g} s (shown at {s['steady_detected_at']:.4g} "
+                        "s), and its averages are that window's")
+        else:
+            said.append(head + f"{s.get('regime')} to its end ({s.get('record', math.nan):.4g} s), and so is the "
+                        "case")
     if not said:
         return None
     return ("Deep runs whose record goes on past a verdict that would have stopped them: " + "; ".join(said) +
-            ". The claims use that later window; the run's summary keeps every phase (phases).")
+            ". The claims read the later verdict; the run's summary keeps every phase (phases).")
 
 
 def sweep_row(name: str, summary: dict[str, Any]) -> dict[str, Any]:
