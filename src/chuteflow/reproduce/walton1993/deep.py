@@ -129,7 +129,7 @@ def verdict(run: str | Path) -> dict[str, Any]:
                       "at": ph["end"]} for ph in phases]
     out["early"] = {"regime": first["regime"], "at": first["end"]} if later is not None else None
     if out["stop_reason"] != "averaged" and len(phases) > 1:  # the record went on past the stop: its later
-        out["late"] = _late(cfg, t, data, 0.0)  # half, not the stop's
+        out["late"] = _late(cfg, t, data, 0.0, phases[-1]["from"])  # half, not the stop's
     for ph in (out, *phases):
         ph.pop("_stop", None)
         ph.pop("speeds", None)
@@ -199,16 +199,19 @@ def _phase(cfg: Config, det, t: np.ndarray, data: dict[str, np.ndarray], n: int,
     return out
 
 
-def _late(cfg: Config, t: np.ndarray, data: dict[str, np.ndarray], origin: float) -> dict[str, Any]:
+def _late(cfg: Config, t: np.ndarray, data: dict[str, np.ndarray], origin: float,
+          fit_from: float | None = None) -> dict[str, Any]:
     """The mean velocity over the later half of [origin, t[-1]], with its interval (the window's own
-    correlation, widened where unresolved, and the relaxation bound of a fit over that half alone): how fast
-    the bed went, not a steady average.  The fit is the half's own so that a transient before it (a runaway
-    to 25 m/s) does not stand for the relaxation still to come."""
+    correlation, widened where unresolved, and the relaxation bound of a fit over the record from
+    ``fit_from``, default its start): how fast the bed went, not a steady average.  After an early stop
+    ``verdict`` starts the fit at the last part's start, so that a transient before it (a runaway to
+    25 m/s) does not stand for the relaxation still to come."""
     from ...measure.averages import steady_averages
 
-    half = t >= 0.5 * (origin + float(t[-1]))
-    t, data = t[half], {k: v[half] for k, v in data.items()}
-    late = steady_averages(t, data, float(t[0]), angle=cfg.chute.angle, gravity=cfg.chute.gravity)
+    if fit_from is not None:
+        keep = t >= fit_from
+        t, data = t[keep], {k: v[keep] for k, v in data.items()}
+    late = steady_averages(t, data, 0.5 * (origin + float(t[-1])), angle=cfg.chute.angle, gravity=cfg.chute.gravity)
     return {"window": [late["t_start"], late["t_end"]], "n_eff": late["n_eff_velocity"],
             "mean_velocity": late["intervals"]["mean_velocity"]}
 
