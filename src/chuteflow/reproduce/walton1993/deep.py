@@ -208,10 +208,11 @@ def _late(cfg: Config, t: np.ndarray, data: dict[str, np.ndarray], origin: float
     25 m/s) does not stand for the relaxation still to come."""
     from ...measure.averages import steady_averages
 
-    if fit_from is not None:
-        keep = t >= fit_from
+    start = 0.5 * (origin + float(t[-1]))
+    if fit_from is not None:  # (never after the window's start)
+        keep = t >= min(fit_from, start)
         t, data = t[keep], {k: v[keep] for k, v in data.items()}
-    late = steady_averages(t, data, 0.5 * (origin + float(t[-1])), angle=cfg.chute.angle, gravity=cfg.chute.gravity)
+    late = steady_averages(t, data, start, angle=cfg.chute.angle, gravity=cfg.chute.gravity)
     return {"window": [late["t_start"], late["t_end"]], "n_eff": late["n_eff_velocity"],
             "mean_velocity": late["intervals"]["mean_velocity"]}
 
