@@ -299,3 +299,22 @@ def test_relaxation_bound_covers_the_relaxation_still_to_come(tau_r):
         later.append(rb["bounds"][1])
     assert hits >= 90, hits
     assert np.median(later) < truth
+
+
+def test_relaxation_bound_before_the_first_finite_sample():
+    """A series that starts later than the run (its first samples NaN, as a quantity the code began to record
+    in a resumed run): a time before its first finite sample is bounded as at that sample, a finite bound
+    with no overflow, and no smaller than the bound there."""
+    import warnings
+
+    from chuteflow.measure.steady import relaxation_bound
+
+    rng = np.random.default_rng(5)
+    t = np.arange(1, 2001) * DT
+    u = 0.8 + 0.24 * np.exp(-t / 2.0) + 0.01 * rng.standard_normal(t.size)
+    u[:500] = np.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rb = relaxation_bound(t, u, [t[0], t[500], t[-1]])
+    assert np.isfinite(rb["bounds"]).all()
+    assert rb["bounds"][0] == rb["bounds"][1] > rb["bounds"][2]

@@ -224,7 +224,8 @@ def relaxation_bound(t, y, at: float, alpha: float = 0.05, taus: int = 40) -> di
     s2 = max(float(ssr[best]), 0.0) / (n - 3)
     region = ssr - ssr[best] <= special.chdtri(1, alpha) * s2 * g
     se_amp = np.sqrt(s2 * g / sff)
-    times = np.atleast_1d(np.asarray(at, dtype=float))
+    # a time before the first finite sample (a series that starts later than the run) is bounded as at it
+    times = np.maximum(np.atleast_1d(np.asarray(at, dtype=float)), t[0])
     decay = np.exp(-(times[:, None] - t[0]) / grid[None, :])
     upper = ((np.abs(amp) + t_quantile(1.0 - alpha, dof) * se_amp) * decay)[:, region].max(axis=1)
     slow = bool(region[-1] and abs(amp[-1]) > t_quantile(1.0 - alpha / 2, dof) * se_amp[-1])

@@ -128,8 +128,11 @@ def verdict(run: str | Path) -> dict[str, Any]:
     out["phases"] = [{"from": ph["from"], "regime": ph["regime"], "stop_reason": ph["stop_reason"],
                       "at": ph["end"]} for ph in phases]
     out["early"] = {"regime": first["regime"], "at": first["end"]} if later is not None else None
-    if out["stop_reason"] != "averaged" and len(phases) > 1:  # the record went on past the stop: its later
-        out["late"] = _late(cfg, t, data, 0.0, phases[-1]["from"])  # half, not the stop's
+    if out["stop_reason"] != "averaged":  # how fast the bed went: over the later half of the record, or of the
+        # part before the runner's stop where nothing came after it; after an early stop the fit from the last part
+        last = t.size if len(phases) > 1 else first["_stop"]
+        out["late"] = _late(cfg, t[:last], {k: v[:last] for k, v in data.items()}, 0.0,
+                            phases[-1]["from"] if len(phases) > 1 else None)
     for ph in (out, *phases):
         ph.pop("_stop", None)
         ph.pop("speeds", None)
@@ -193,9 +196,6 @@ def _phase(cfg: Config, det, t: np.ndarray, data: dict[str, np.ndarray], n: int,
         last = end if st.finished else t.size
         out.update(end=float(t[last - 1]), final_mean_velocity=float(data["mean_velocity"][last - 1]),
                    _stop=start + last)
-        # without a steady state: how fast the bed went over the later half of the record (``_late``)
-        origin = float(t[0]) if start else 0.0  # where this phase's run starts
-        out["late"] = _late(cfg, t[:last], {k: v[:last] for k, v in data.items()}, origin)
     return out
 
 
