@@ -97,3 +97,25 @@ def test_the_largest_overlap_over_each_block_and_over_the_window():
     assert w["half_width"] == pytest.approx(hw, rel=1e-9)
     assert w["window_max"] == pytest.approx(2e-5) and w["n_eff"] == pytest.approx(n_eff, rel=0.01)
     assert "overlap_p99" in iv
+
+
+@pytest.mark.parametrize("n_eff", [3, 5])
+def test_a_window_that_cannot_measure_its_correlation_still_covers_the_mean(n_eff):
+    """Without tau_int from a longer span (an undecided record's later half, ``deep._late``), a window of 600
+    samples of AR(1) noise holding 3 or 5 effective samples estimates its own correlation, biased low (the
+    statistical half-width alone covers the mean in ~88 % of such windows), and the reported interval, which
+    adds the bound on a relaxation still to come, covers it in >= 95 % of 300 (measured: 99-100 %)."""
+    rng = np.random.default_rng(11 + n_eff)
+    n = 600
+    g = n / n_eff
+    phi = (g - 1) / (g + 1)
+    t = np.arange(n) * DT
+    hits = 0
+    for _ in range(300):
+        e = rng.standard_normal(n) * math.sqrt(1 - phi ** 2)
+        x = lfilter([1.0], [1.0, -phi], e, zi=[phi * rng.standard_normal()])[0]
+        a = steady_averages(t, _series(x), 0.0, angle=17.0, gravity=9.8)
+        iv = a["intervals"]["mean_velocity"]
+        hits += iv["low"] <= 0.0 <= iv["high"]
+    assert a["correlation_from"] == "window, not measured"
+    assert hits / 300 >= 0.95, hits

@@ -8,11 +8,13 @@ Over the window [t_0, t_end] of the time series (``TimeSeries``):
   Chodera 2016, as in ``steady``), and that of B block means, t_{0.975, B-1} sd / sqrt(B)
   (``steady.block_interval``), B = n_eff / 2 within [4, 20] (``steady.blocks_for``).  n_eff = T / (2 tau_int)
   over the window's length T, with ``correlation_time`` tau_int measured over the whole steady span (a window
-  shorter than ~10 tau_int cannot measure its own correlation: ``steady.inefficiency`` then gives n_eff = 1);
-  without it, tau_int of U in the window itself.  On AR(1) noise with a known tau_int the first covers the
-  mean in 94-96 % of realisations at n_eff = 10-30, batch means of two effective samples in 90-93 %
-  (adjacent blocks are correlated; ``tests/measure/test_averages.py``).  A window with n_eff < 2 B = 8 (a run
-  cut by ``run.duration`` before its averaging was long enough) is ``resolved = False``;
+  spanning fewer than 30 inefficiencies does not measure its own: ``correlation.integrated_time``); without
+  it, the estimate of U's in the window itself (``correlation_from`` says which, and whether measured).  On
+  AR(1) noise with a known tau_int the first covers the mean in 94-96 % of realisations at n_eff = 10-30,
+  batch means of two effective samples in 90-93 % (adjacent blocks are correlated); a window of 3-5 effective
+  samples with its own, unmeasured, estimate in ~88 %, and with the relaxation bound below added in >= 95 %
+  (``tests/measure/test_averages.py``).  A window with n_eff < 2 B = 8 (a run cut by ``run.duration`` before
+  its averaging was long enough) is ``resolved = False``;
 - to each half-width is added the relaxation the series still had to make at the window's start, its
   upper 95 % bound from a fit of c + A exp(-t / tau) over the whole run (``steady.relaxation_bound``):
   the interval is then that of the settled value, not only of the window's mean (``statistical_half_width``
