@@ -9,8 +9,8 @@ the run on.  For each snapshot: the mean velocity of the free spheres, the basal
 free spheres whose centres lie in the 1 d slab above the base's top, ``summary.json``'s ``basal_slab``; all
 spheres have one mass) and that slab's solids fraction by count (their volume over the slab's, L W d).  Each
 series' mean has a 95 % interval from batch means (``chuteflow.measure.steady``: the batches hold about two
-statistical inefficiencies of the series, Sokal's window, at least 4), so a drifting series gets a wide
-interval rather than a false one; each case's regime verdict is listed beside it.
+statistical inefficiencies of the series, ``measure.correlation.integrated_time``, at least 4), so a
+drifting series gets a wide interval rather than a false one; each case's regime verdict is listed beside it.
 
 The verdict on "the basal slip decreases as the base gets rougher" compares neighbours in roughness (d_base
 = d, coverage 0 -> 25 -> 50 -> 100 %) with ``chuteflow.reproduce.evidence.order``: it holds when every step up

@@ -5,8 +5,8 @@
 For each run directory, over [t_from, end] of ``timeseries.nc``: the median of the mean velocity U, the share of
 the time U spends more than ``rise`` m/s above it, the number of such excursions (surges: U crossing
 median + rise upwards, each ending when U falls back below median + rise / 2) and their peaks, and the mean
-velocity's correlation time and effective samples (``measure.steady.inefficiency``, Sokal's window), as a
-Markdown table.
+velocity's correlation time and effective samples (``measure.correlation.integrated_time``: a bound where the
+record does not measure it), as a Markdown table.
 """
 
 from __future__ import annotations
