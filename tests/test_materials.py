@@ -203,8 +203,10 @@ def test_bad_material_settings_name_the_field(change, field):
 
 
 def test_materials_need_particles_materials_and_the_toml_round_trips():
-    with pytest.raises(ChuteflowError, match="materials.a: defined but unused"):
+    with pytest.raises(ChuteflowError, match="materials.a: defined but unused") as err:
         Config.from_dict({"materials": {"a": {}}})
+    # a whole-config check names its own field: no empty one, and not the whole config as its value
+    assert str(err.value).startswith("materials.a: defined but unused"), str(err.value)
     cfg = Config.from_dict(_sections(a={"friction": 0.3}, mixed=[{"materials": ["a", "b"], "friction": 0.2}]))
     again = Config.from_dict(__import__("tomllib").loads(cfg.to_toml()))
     assert again == cfg

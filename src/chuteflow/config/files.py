@@ -207,7 +207,8 @@ def format_validation_error(exc: ValidationError, root: Any) -> str:
         msg = err["msg"]
         if msg.startswith("Value error, "):
             msg = msg[len("Value error, ") :]
-            if " = " in msg.split(":")[0]:
+            # a message that names its field(s) itself, or one of a whole-config check (no field to name)
+            if " = " in msg.split(":")[0] or not path:
                 lines.append(msg)
                 continue
         if err["type"] == "extra_forbidden":
