@@ -13,7 +13,8 @@ intervals as the summary builds them (``measure.averages``, with the bound on th
 It writes ``verdicts.md`` (one row per finished run) and ``runs/<case>/`` (``deep.export``: the run as a case
 of the study over its averaging window, with the profiles of that window's snapshots), which
 ``chuteflow reproduce walton1993 --report-only --deep docs/walton1993/deep/runs`` reads in place of the
-study's own deep beds.  A run still going to its cap is left out (its older export, if any, is kept).
+study's own deep beds.  A run still going to its cap (one whose cap was raised) keeps its older row of
+``verdicts.md``, marked as running, and its older export; a run not yet started has no row.
 """
 
 from __future__ import annotations
@@ -39,6 +40,25 @@ def finished(run: Path, cap: float) -> bool:
     with xr.open_dataset(run / "timeseries.nc", engine="h5netcdf") as ds:
         t = ds["time"].values
     return bool(t.size and float(t[-1]) >= cap - 1.0)  # a raised cap continues a finished run
+
+
+RUNNING = " (running to its {cap:g} s cap: the row of its shorter record)"
+
+
+def older_rows(path: Path) -> dict[str, str]:
+    """The rows of an earlier ``verdicts.md``'s verdict table by case, each with its case cell as ``row``
+    writes it."""
+    if not path.is_file():
+        return {}
+    out = {}
+    for line in path.read_text().splitlines():
+        if line.startswith("## "):  # the profiles' table follows: not verdict rows
+            break
+        cells = line.split(" | ")
+        if line.startswith("| ") and len(cells) > 3 and not line.startswith("| case "):
+            name = cells[0][2:].split(" (running")[0]
+            out[name] = " | ".join([f"| {name}"] + cells[1:])
+    return out
 
 
 def row(name: str, v: dict) -> str:
@@ -119,9 +139,12 @@ def main(argv: list[str] | None = None) -> int:
     lines = ["| case | record (s) | verdict | first declared (s) | revoked | steady from (s) | shown at (s) | "
              "averaged to (s) | U (m/s) [95 %] | n_eff | tau_int (s), slowest | relaxation bound (m/s) | "
              "traction ratio |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    older = older_rows(HERE / "verdicts.md")
     for name, *_ in make_cases.RUNS:
         cap = Config.from_toml(HERE / "cases" / name / "config.toml").run.duration
         if not finished(study / name, cap):
+            if name in older:
+                lines.append(older[name].replace(f"| {name} |", f"| {name}{RUNNING.format(cap=cap)} |", 1))
             continue
         v = verdict(study / name)
         try:
@@ -134,7 +157,8 @@ def main(argv: list[str] | None = None) -> int:
     text = ("# The deep runs' verdicts under the statistics of issues 37 and 42\n\n"
             "Built by `python docs/walton1993/deep/verdicts.py` (its docstring says how) on "
             f"{datetime.date.today().isoformat()}: each record shown again to `runner.look`, one sample at a "
-            "time; a run still going to its cap is left out.\n\n" + "\n".join(lines) + "\n\n" + measures())
+            "time; a run still going to a raised cap keeps the row of its shorter record, marked as running.\n\n"
+            + "\n".join(lines) + "\n\n" + measures())
     (HERE / "verdicts.md").write_text(text)
     return 0
 
