@@ -73,6 +73,27 @@ def test_arrest_is_a_hazard_decided_by_the_kaplan_meier_probability_by_30_s():
     flowing = [row(5.0, "steady", mu=1.0, v=0.12, seed=s, simulated_time=30.0) for s in range(10)]
     out = w.c_high_friction(table(*flowing))
     assert out.verdict == w.FAILS and "0 of 10" in out.measured  # P(arrest by 30 s) in [0, 0.31]
+    # why 30 s is long enough, from the distribution: the arrests all early, the flows left at 30 s settled
+    assert "of the 10 flowing at 30 s, 10 steady: 30 s spans the arrests" in out.measured
+    assert "the last arrest at 8 s, none in the 22 s after it" in w.c_high_friction(table(*arrest)).measured
+    # undecided flows: far from rest when the fastest slowing their drift allows (95 %) cannot stop them within
+    # another 30 s (0.45 m/s at 0.002 m/s^2: 225 s), else not shown far, and 30 s may be short
+    far = [row(5.0, "undecided", mu=1.0, seed=s, simulated_time=30.0, v_final=0.45, slowing_bound=0.002)
+           for s in range(3, 9)]
+    out = w.c_high_friction(table(*arrest[:3], *far))
+    assert "6 of the 6 undecided slowing at most 0.002 m/s^2 at 95 %, at least 225 s from rest: 30 s spans" \
+        in out.measured
+    near = [dict(r, slowing_bound=0.1) for r in far[:3]]  # 0.45 m/s at 0.1 m/s^2: 4.5 s from rest
+    out = w.c_high_friction(table(*arrest[:3], *far[3:], *near))
+    assert "3 of the 6 undecided" in out.measured and "30 s may be short" in out.measured
+    # a probability below 1/2 by 30 s fails the claim only where 30 s is shown to span the arrests
+    still = [row(5.0, "undecided", mu=1.0, seed=s, simulated_time=30.0, v_final=0.45, slowing_bound=b)
+             for s, b in zip(range(10), [0.002] * 9 + [0.1], strict=True)]
+    out = w.c_high_friction(table(*still))
+    assert out.verdict == w.INCONCLUSIVE and "not shown to span the arrests" in out.note
+    assert verdict(w.c_high_friction, table(*[dict(r, slowing_bound=0.002) for r in still])) == w.FAILS
+    unknown = [dict(r, slowing_bound=math.nan) for r in far]  # the velocity not tested: not shown far
+    assert "6 undecided: 30 s may be short" in w.c_high_friction(table(*arrest[:3], *unknown)).measured
     # fewer than 8 seeds, or runs that ended before 30 s still flowing: not decided
     out = w.c_high_friction(table(*arrest[:6]))  # 6 of 6: P >= 0.54, decided but on too few seeds
     assert out.verdict == w.INCONCLUSIVE and ">= 8 realisations" in out.note

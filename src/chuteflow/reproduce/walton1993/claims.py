@@ -193,6 +193,10 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
     bound exceeds 1/2 in every such set, does not hold when the upper bound is below 1/2 in one, inconclusive
     otherwise, or while a realisation of such a set is unfinished or ended flowing before 30 s.  Smaller sets
     (a case of another series that happens to have mu > 2 tan theta) and mu = 2 tan theta are reported beside.
+    Each set says why 30 s is long enough, from its distribution (``_horizon``): when its last arrest came, and
+    whether each realisation flowing at 30 s is steady (settled) or, undecided, too far from rest to stop
+    within another 30 s at the fastest slowing its drift allows; where 30 s is not shown long enough, a
+    probability below 1/2 by then does not make the claim fail (inconclusive: the flows left may yet stop).
     """
     tan = np.tan(np.radians(t["angle"].astype(float)))
     every = t[(t["mu"] > 2 * tan - 1e-9) & (t["mu_base"] > 2 * tan - 1e-9)]
@@ -201,7 +205,7 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
     if not (every["status"] == "done").any():
         return Outcome(INCONCLUSIVE, f"none of the {len(every)} realisations with mu >= 2 tan(theta) has finished",
                        _undecided_note(every))
-    parts, votes, enough, sets = [], [], True, 0
+    parts, votes, enough, sets, short = [], [], True, 0, False
     for (mu, angle), design in every.groupby(["mu", "angle"]):
         g = design[design["status"] == "done"]
         ratio = mu / math.tan(math.radians(float(angle)))
@@ -226,6 +230,9 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
                      + beside)
         if not voting:
             continue
+        said, spans = _horizon(km, g)
+        parts[-1] += said
+        short |= not spans
         done = (g["regime"] == "arrested") | (g["simulated_time"].astype(float) >= ARREST_BY - 1e-6)
         enough &= len(g) == len(design) and bool(done.all())
         votes.append(1 if km["low"] > 0.5 else -1 if km["high"] < 0.5 else 0)
@@ -235,11 +242,49 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
                        f"no set of >= {ARREST_SEEDS} realisations of one friction above 2 tan(theta)")
     v = HOLDS if all(x == 1 for x in votes) else FAILS if any(x == -1 for x in votes) else INCONCLUSIVE
     note = ""
+    if v == FAILS and short:  # a low probability by 30 s says little if the flows left may yet stop
+        v, note = INCONCLUSIVE, (f"'{FAILS}' by {ARREST_BY:g} s, but {ARREST_BY:g} s is not shown to span the "
+                                 "arrests: a flowing realisation neither steady nor far from rest may yet arrest")
     if not enough and v != INCONCLUSIVE:
         note = (f"needs >= {ARREST_SEEDS} realisations of each mu, every one run to {ARREST_BY:g} s or to arrest: "
                 f"'{v}' on fewer")
         v = INCONCLUSIVE
     return Outcome(v, "; ".join(parts), note)
+
+
+def _horizon(km: dict, g: pd.DataFrame) -> tuple[str, bool]:
+    """Why ARREST_BY is long enough for a set of arrest realisations, from the distribution: when the arrests
+    came (the time without one after the last), and the realisations flowing at the horizon: steady (a
+    settled flow, no longer slowing towards rest), or undecided but slowing, at the fastest their velocity
+    test's drift allows at 95 % (``table``'s ``slowing_bound``, m/s^2), too slowly to stop within another
+    ARREST_BY (their speed over that rate exceeds it: an arrest after the horizon is then a sudden jam, not
+    the end of a slowing), or not shown so (then they may yet arrest, and the probability is that by the
+    horizon only).  Returns the text and whether the horizon spans the set's arrests (every flowing
+    realisation steady or far from rest)."""
+    flowing = g[(g["regime"] != "arrested") & (g["simulated_time"].astype(float) >= ARREST_BY - 1e-6)]
+    settled = flowing["regime"] == "steady"
+    rate = flowing["slowing_bound"].astype(float) if "slowing_bound" in flowing else pd.Series(np.nan, flowing.index)
+    to_rest = flowing["v_final"].astype(float) / rate.where(rate > 0, np.nan)
+    far = (~settled) & ((rate == 0) | (to_rest > ARREST_BY))
+    bits = []
+    if km["events"]:
+        last = max(km["event_times"])
+        bits.append(f"the last arrest at {_g(last)} s, none in the {_g(ARREST_BY - last)} s after it")
+    if len(flowing):
+        txt = f"of the {len(flowing)} flowing at {ARREST_BY:g} s, {int(settled.sum())} steady"
+        if far.any():
+            soonest = float(to_rest[far].min()) if to_rest[far].notna().any() else math.inf
+            txt += f", {int(far.sum())} of the {int((~settled).sum())} undecided " + (
+                f"slowing at most {_g(float(rate[far].max()))} m/s^2 at 95 %, at least {_g(soonest)} s from rest"
+                if math.isfinite(soonest) else "not slowing at 95 %")
+        elif (~settled).any():
+            txt += f", {int((~settled).sum())} undecided"
+        bits.append(txt)
+    enough = bool((settled | far).all())
+    return (f" ({'; '.join(bits)}: {ARREST_BY:g} s " +
+            ("spans the arrests the set makes, a later one being a sudden jam, not the end of a slowing"
+             if enough else "may be short: a flowing bed not shown to be settled or far from rest may yet arrest")
+            + ")") if bits else "", enough
 
 
 def c_one_two(t: pd.DataFrame) -> Outcome:

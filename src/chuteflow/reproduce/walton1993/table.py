@@ -145,6 +145,15 @@ def study_table(sweep: pd.DataFrame, out: Path, settings: Settings | None = None
             row.update(limiting=lim, limiting_drift_bound=_num(test.get("bound")),
                        limiting_tolerance=_num(test.get("tolerance")),
                        limiting_sampled=bool(test.get("measured") and test.get("enough_samples")))
+            # the fastest slowing of U across the test's window that its drift allows at 95 % (one-sided, the
+            # TOST's lower bound: drift - (bound - |drift|)), m/s^2, 0 where the bound allows no slowing; from
+            # the velocity test or the acceleration test before it (they share U's fit); NaN where neither ran
+            # (claim 14: how far a flowing bed is from stopping)
+            tests = ev.get("tests") or {}
+            vt = tests.get("velocity") or tests.get("acceleration") or {}
+            drift, bound, width = _num(vt.get("drift")), _num(vt.get("bound")), _num(ev.get("window"))
+            if math.isfinite(drift) and math.isfinite(bound) and width > 0:
+                row["slowing_bound"] = max(0.0, -(drift - (bound - abs(drift))) / width)
         except (OSError, KeyError, ValueError, TypeError):
             pass
         for part in ("normal_fraction", "tangential_fraction"):
