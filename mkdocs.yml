@@ -24,6 +24,7 @@ exclude_docs: |
   *.html
   cases/
   walton1993/deep/N*/
+  studies/state/
 
 validation:
   nav:
