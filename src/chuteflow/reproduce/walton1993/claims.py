@@ -233,7 +233,7 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
         said, spans = _horizon(km, g)
         parts[-1] += said
         short |= not spans
-        done = (g["regime"] == "arrested") | (g["simulated_time"].astype(float) >= ARREST_BY - 1e-6)
+        done = (g["regime"] == "arrested") | _ran_to_horizon(g)
         enough &= len(g) == len(design) and bool(done.all())
         votes.append(1 if km["low"] > 0.5 else -1 if km["high"] < 0.5 else 0)
     if not votes:
@@ -252,6 +252,11 @@ def c_high_friction(t: pd.DataFrame) -> Outcome:
     return Outcome(v, "; ".join(parts), note)
 
 
+def _ran_to_horizon(g: pd.DataFrame) -> pd.Series:
+    """The realisations of ``g`` that ran to ARREST_BY (s), whatever their regime."""
+    return g["simulated_time"].astype(float) >= ARREST_BY - 1e-6
+
+
 def _horizon(km: dict, g: pd.DataFrame) -> tuple[str, bool]:
     """Why ARREST_BY is long enough for a set of arrest realisations, from the distribution: when the arrests
     came (the time without one after the last), and the realisations flowing at the horizon: steady (a
@@ -261,7 +266,7 @@ def _horizon(km: dict, g: pd.DataFrame) -> tuple[str, bool]:
     the end of a slowing), or not shown so (then they may yet arrest, and the probability is that by the
     horizon only).  Returns the text and whether the horizon spans the set's arrests (every flowing
     realisation steady or far from rest)."""
-    flowing = g[(g["regime"] != "arrested") & (g["simulated_time"].astype(float) >= ARREST_BY - 1e-6)]
+    flowing = g[(g["regime"] != "arrested") & _ran_to_horizon(g)]
     settled = flowing["regime"] == "steady"
     rate = flowing["slowing_bound"].astype(float) if "slowing_bound" in flowing else pd.Series(np.nan, flowing.index)
     to_rest = flowing["v_final"].astype(float) / rate.where(rate > 0, np.nan)
