@@ -69,3 +69,44 @@ def test_superseded_keeps_one_row_per_realisation():
                       "status": ["done", "done", "done", "pending", "done"]})
     kept = superseded(t, {"a2": "a", "b2": "b"})
     assert list(kept["case"]) == ["a2", "b", "c"]  # a continued run once finished; else the run it continues
+
+
+def test_a_study_continues_a_continued_run_that_ran_out_of_time_again_up_to_its_passes(tmp_path):
+    """With ``extend`` = 2 and ``passes`` = 2, a realisation undecided at 0.02 s goes on to 0.04 s, undecided
+    again to 0.08 s, and that run takes its row: its state equals a run of 0.08 s from the start.  The chain
+    is listed as far as its runs have finished, and a report without running gives the same rows."""
+    spec = SweepSpec(base=TINY, cases=[{"label": "a", "contact.friction": 0.4}], name="three-pass")
+    out, seen = tmp_path / "study", {}
+
+    def report(out_, settings, table, wall, console):
+        seen["table"] = table
+        return out_ / "report.md"
+
+    assert continuations(spec, out, 2.0, passes=2) == ([], {})  # nothing has run: nothing ran out of time
+    settings = types.SimpleNamespace(name="t", extend=2.0, passes=2)
+    run_study("T", settings, spec, out, report, workers=1, console=Console(quiet=True), quiet=True)
+    assert list(seen["table"]["label"]) == ["a to 0.08 s"]
+    entries, continues = continuations(spec, out, 2.0, passes=2)
+    assert [e["label"] for e in entries] == ["a to 0.04 s", "a to 0.08 s"]
+    assert [e["run.duration"] for e in entries] == [0.04, 0.08] and len(continues) == 2
+    last = next(k for k, v in continues.items() if v in continues)  # the link whose run continues a continuation
+    direct = tmp_path / "direct"
+    run_case(Config.from_dict({**TINY, "run": {**TINY["run"], "duration": 0.08}}), direct, quiet=True)
+    a, _, _ = load_checkpoint(out / "cases" / last / "checkpoint.h5")
+    b, _, _ = load_checkpoint(direct / "checkpoint.h5")
+    assert a.step == b.step > 0
+    for name in ("pos", "vel", "omg", "force"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    # one pass lists the first link only; a report without running keeps the chain's last finished run
+    assert [e["label"] for e in continuations(spec, out, 2.0, passes=1)[0]] == ["a to 0.04 s"]
+    run_study("T", settings, spec, out, report, console=Console(quiet=True), quiet=True, report_only=True)
+    assert list(seen["table"]["label"]) == ["a to 0.08 s"]
+
+
+def test_superseded_keeps_the_last_finished_run_of_a_chain():
+    import pandas as pd
+
+    t = pd.DataFrame({"case": ["a", "a2", "a4"], "status": ["done", "done", "pending"]})
+    assert list(superseded(t, {"a2": "a", "a4": "a2"})["case"]) == ["a2"]
+    t["status"] = "done"
+    assert list(superseded(t, {"a2": "a", "a4": "a2"})["case"]) == ["a4"]

@@ -126,34 +126,40 @@ def may_continue(case, keep: Callable[[Any], bool] | None = None) -> bool:
 
 
 def continuations(spec: SweepSpec, out: Path, factor: float | None,
-                  keep: Callable[[Any], bool] | None = None) -> tuple[list[dict], dict[str, str]]:
+                  keep: Callable[[Any], bool] | None = None, passes: int = 1) -> tuple[list[dict], dict[str, str]]:
     """The realisations of ``spec`` that ran out of time (stopped at their ``run.duration``: undecided, or
-    steady with an averaging window cut short), each to be continued once from its checkpoint to ``factor`` x
-    that duration: their sweep entries and a map from the continued case's key to the key of the run it
-    continues.
+    steady with an averaging window cut short), each to be continued from its checkpoint to ``factor`` x
+    that duration, and, up to ``passes`` times, a continued run that ran out of time again to ``factor`` x
+    its own: their sweep entries and a map from each continued case's key to the key of the run it
+    continues (a chain a -> a2 -> a4 is two links).  A pass is listed only where the run it continues has
+    finished, so the entries grow as the passes run.
 
     A continued run is the run of the longer duration, bit for bit (a resumed run is an uninterrupted one),
     and a run that ended with its verdict before the first duration (``run.stop_early``) would have ended
-    there with either: so the study is that of the longer durations, run in two passes, the second only
-    where it is needed.  A run held to a ``run.min_duration`` (a horizon of its own, e.g. an arrest
-    hazard's), one that runs to its end whatever its verdict, or a case ``keep`` refuses (e.g. a protocol
-    whose duration is its own, a layer held to t_max), is not continued."""
+    there with either: so the study is that of the longest durations, run in passes, each only where it is
+    needed.  A run held to a ``run.min_duration`` (a horizon of its own, e.g. an arrest hazard's), one that
+    runs to its end whatever its verdict, or a case ``keep`` refuses (e.g. a protocol whose duration is its
+    own, a layer held to t_max), is not continued."""
     if not factor or factor <= 1.0:
         return [], {}
     entries, continues = [], {}
-    for c in spec.expand():
-        if not may_continue(c, keep):
-            continue
-        try:
-            s = json.loads((out / "cases" / c.key / SUMMARY).read_text())
-        except (OSError, ValueError):
-            continue
-        if s.get("stop_reason") != "duration":
-            continue
-        longer = float(c.config.run.duration) * factor
-        over = {**c.overrides, "run.duration": longer}
-        entries.append({"label": f"{c.label} to {longer:g} s", **over})
-        continues[make_case(spec.base, over).key] = c.key
+    current = [(c, c.label) for c in spec.expand() if may_continue(c, keep)]
+    for _ in range(passes):
+        ran_out = []
+        for c, label in current:
+            try:
+                s = json.loads((out / "cases" / c.key / SUMMARY).read_text())
+            except (OSError, ValueError):
+                continue
+            if s.get("stop_reason") != "duration":
+                continue
+            longer = float(c.config.run.duration) * factor
+            over = {**c.overrides, "run.duration": longer}
+            entries.append({"label": f"{label} to {longer:g} s", **over})
+            new = make_case(spec.base, over)
+            continues[new.key] = c.key
+            ran_out.append((new, label))
+        current = ran_out
     return entries, continues
 
 
@@ -209,6 +215,7 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     realisations that ran out of time then continue to ``extend`` x their run.duration (:func:`continuations`;
     ``settings.extendable(case)``, where given, says which may)."""
     factor, keep = getattr(settings, "extend", None), getattr(settings, "extendable", None)
+    passes = int(getattr(settings, "passes", 1) or 1)
     if ensemble:
         base = {sec: dict(v) for sec, v in spec.base.items()}
         base.setdefault("run", {})["engine"] = "gpu"
@@ -216,16 +223,17 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     if report_only:
         if not (out / "cases").is_dir():
             raise ChuteflowError(f"--report-only: {str(out)!r} holds no study (no cases/ directory)")
-        entries, continues = continuations(spec, out, factor, keep)
+        entries, continues = continuations(spec, out, factor, keep, passes)
         every = with_continuations(spec, entries)
         table = gather(every.expand(), out, spec.parameters)
         went_on = int(table["case"].isin(list(continues)).mul(table["status"] == "done").sum())
         table = superseded(table, continues)
         done = int((table["status"] == "done").sum())
         console.print(f"{title} {settings.name} study in {out}: reporting on {done} of {len(table)} cases "
-                      "finished" + (f" ({len(continues)} of them ran out of time: {went_on} continued to "
-                                    f"{factor:g} x their run.duration, {len(continues) - went_on} still to "
-                                    "continue)" if continues else ""), highlight=False)
+                      "finished" + (f" ({len(continues)} continuations of runs that ran out of time, each to "
+                                    f"{factor:g} x its run.duration: {went_on} finished, "
+                                    f"{len(continues) - went_on} still to run)" if continues else ""),
+                      highlight=False)
         return report(out, settings, table, None, console)
     left, seconds, rate, source = estimate(spec, out)
     if ensemble:
@@ -245,24 +253,29 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
                   "earlier)", highlight=False)
     if factor:
         may = [c for c in spec.expand() if may_continue(c, keep)]
-        bound = sum(estimate_seconds(c.config, rate) for c in may) * (factor - 1.0)
+        bound = sum(estimate_seconds(c.config, rate) for c in may) * (factor ** passes - 1.0)
+        times = "once" if passes == 1 else f"up to {passes} times"
         console.print(f"then each realisation that ran out of time (undecided, or its averaging cut short) "
-                      f"continues once, from its checkpoint, to {factor:g} x its run.duration (runs held to a "
-                      f"run.min_duration excepted): at most {hours(bound)} of one core more if all {len(may)} "
-                      "that may did", highlight=False)
+                      f"continues {times}, from its checkpoint, to {factor:g} x its run.duration each time "
+                      f"(runs held to a run.min_duration excepted): at most {hours(bound)} of one core more if "
+                      f"all {len(may)} that may did", highlight=False)
     t0 = time.time()
     result = run_sweep(spec, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
                        figures=False, show_table=False)
-    entries, continues = continuations(spec, out, factor, keep)
-    if not entries:
-        return report(out, settings, result.table, time.time() - t0, console)
-    seed_continuations(out, continues)
-    every = with_continuations(spec, entries)
-    left = [c for c in every.expand() if c.key in continues and not (out / "cases" / c.key / SUMMARY).is_file()]
-    rate = measured_rate(out) or RATE_PER_CORE
-    more = sum(estimate_seconds(c.config, rate) * (1.0 - 1.0 / factor) for c in left)
-    console.print(f"{len(continues)} realisations that ran out of time continue to {factor:g} x their run.duration, "
-                  f"{len(left)} to run: at most {hours(more)} of one core more", highlight=False)
-    result = run_sweep(every, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
-                       figures=False, show_table=False)
+    continues: dict[str, str] = {}
+    for k in range(1, passes + 1):
+        entries, links = continuations(spec, out, factor, keep, k)
+        if len(links) == len(continues):  # no run of the last pass ran out of time: nothing more to continue
+            break
+        continues = links
+        seed_continuations(out, continues)
+        every = with_continuations(spec, entries)
+        left = [c for c in every.expand() if c.key in continues and not (out / "cases" / c.key / SUMMARY).is_file()]
+        rate = measured_rate(out) or RATE_PER_CORE
+        more = sum(estimate_seconds(c.config, rate) * (1.0 - 1.0 / factor) for c in left)
+        console.print(f"pass {k} of {passes}: {len(continues)} continuations of realisations that ran out of time, "
+                      f"each to {factor:g} x its run.duration, {len(left)} to run: at most {hours(more)} of one "
+                      "core more", highlight=False)
+        result = run_sweep(every, out, scheduler=scheduler, workers=workers, console=console, quiet=quiet,
+                           figures=False, show_table=False)
     return report(out, settings, superseded(result.table, continues), time.time() - t0, console)

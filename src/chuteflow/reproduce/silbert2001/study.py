@@ -98,9 +98,10 @@ class Settings:
     check_cell: tuple[float, float] | None = None
     check_heights: tuple[float, ...] = ()
     #: a steady-flow run that ran out of time (undecided at ``duration``, or its averaging cut short there)
-    #: continues once, from its checkpoint, to ``extend`` x it (``reproduce.common.continuations``); the tilt
-    #: and hold runs end where their protocols do
+    #: continues, from its checkpoint, to ``extend`` x it, and so on up to ``passes`` times
+    #: (``reproduce.common.continuations``); the tilt and hold runs end where their protocols do
     extend: float | None = None
+    passes: int = 1
     notes: tuple[str, ...] = field(default=())
 
     @staticmethod

@@ -71,9 +71,10 @@ class Settings:
     #: their own): with the case's own (``init.seed`` = 0), its realisations, which the table averages
     seeds: tuple[int, ...] = ()
     #: a realisation that ran out of time (undecided at its run.duration, or its averaging cut short there)
-    #: continues once, from its checkpoint, to ``extend`` x it
+    #: continues, from its checkpoint, to ``extend`` x it, and so on up to ``passes`` times
     #: (``reproduce.common.continuations``: the study of the longer durations, run where it is needed)
     extend: float | None = None
+    passes: int = 1
     notes: tuple[str, ...] = field(default=())
 
 
