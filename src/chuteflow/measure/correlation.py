@@ -27,6 +27,17 @@ known tau_int): the median of tau_int's relative error is within 10 % at true n_
 true n_eff <= 5 is reported as measured with n_eff >= 10 in <= 5 % of series (the Sokal window with c = 3,
 this module's predecessor: 13-25 % at true n_eff 3-5).  One series of n_eff 20 fixes its tau_int only to
 about +-25 % (the estimator's own scatter); at true n_eff 50, 90 % of series are measured.
+
+Where the calibration is tight (2000 series of 600 samples each, medians of the relative error of the
+estimate, measured or not): AR(1) -0.06 at n_eff 20, -0.01 at 50; the tests' mixture (80 % of the
+variance in the slow part, 10 times slower) -0.10 at 20, -0.05 at 50, 0.00 at 100, so the test at n_eff 20
+sits at its line.  The bias is the tail that Geyer's sequence cuts where noise first makes a pair sum
+negative, and it grows as the slow part carries less of the variance, since the series then holds fewer
+effective samples of it: half the variance in a part 10 times slower gives -0.23, -0.10, -0.04 at n_eff 20,
+50, 100, and 6 % of its series of true n_eff 5 are measured at n_eff >= 10; a fifth of it gives -0.40,
+-0.27, -0.17, -0.05 at 20, 50, 100, 200.  Such a series' n_eff is overstated, so an interval resting on it
+alone is short: ``averages`` widens it with block means and the relaxation bound (on these mixtures its
+reported interval covers the mean in >= 99 % of windows that estimate their own correlation).
 """
 
 from __future__ import annotations
