@@ -16,7 +16,13 @@ KEPT = ["sweep.json", "cases/a/case.json", "cases/a/config.toml", "cases/a/summa
         "cases/a/timeseries.nc", "cases/a/profiles.nc", "cases/a/profile_blocks.nc", "cases/a/log.txt",
         "cases/b/case.json", "cases/b/checkpoint.h5"]
 LEFT = ["cases/a/.chuteflow.lock", "cases/a/.lock", "cases/a/snapshots/dump.0000000000.lammpstrj",
-        "cases/a/snapshots/summary.json", "cases/a/process.log", "cases/b/checkpoint.h5.tmp"]
+        "cases/a/snapshots/summary.json", "cases/a/process.log", "cases/b/checkpoint.h5.tmp",
+        "cases/c/checkpoint.h5", "cases/c/timeseries.nc"]
+#: a run that ran out of time (a) may continue: its checkpoint goes along; one that ended at its verdict (c)
+#: goes on no further: its summary and profiles go along, its checkpoint and time series stay behind
+SUMMARIES = {"cases/a/summary.json": '{"stop_reason": "duration"}',
+             "cases/c/summary.json": '{"stop_reason": "averaged"}'}
+KEPT += ["cases/c/summary.json", "cases/c/profiles.nc", "cases/c/case.json"]
 
 
 def _run(tmp: Path, what: str, studies: Path) -> str:
@@ -35,12 +41,12 @@ def test_save_keeps_what_a_resume_reads_and_restore_fills_only_missing_studies(t
     studies = tmp_path / "studies"
     for rel in KEPT + LEFT:
         (studies / "demo" / rel).parent.mkdir(parents=True, exist_ok=True)
-        (studies / "demo" / rel).write_bytes(rel.encode())
+        (studies / "demo" / rel).write_text(SUMMARIES.get(rel, rel))
     out = _run(tmp_path, "save", studies)
     state = tmp_path / "docs" / "studies" / "state" / "demo"
-    assert "demo: 1 finished records, 2 checkpoints" in out
+    assert "demo: 2 finished records, 2 checkpoints" in out
     assert sorted(str(p.relative_to(state)) for p in state.rglob("*") if p.is_file()) == sorted(KEPT)
-    assert all((state / rel).read_bytes() == rel.encode() for rel in KEPT)
+    assert all((state / rel).read_text() == SUMMARIES.get(rel, rel) for rel in KEPT)
 
     # a second save replaces the state: a file gone from the study is gone from the state
     (studies / "demo" / "cases" / "b" / "checkpoint.h5").unlink()
