@@ -117,6 +117,20 @@ def test_a_bed_that_surges_then_settles_is_decided_on_the_record_after_the_stop(
     assert "is undecided to its end (40 s), and so is the case" in deep.early_note(tmp_path / "runs")
 
 
+def test_a_steady_run_without_its_windows_snapshots_exports_its_averages_and_says_it_has_no_profiles(tmp_path):
+    """A run carried to another machine without its snapshots (``docs/studies/state.sh``) is still a case: its
+    verdict and intervals come from its time series, and its summary says why it has no profiles."""
+    _surge_record(tmp_path / "N40-v1", ramp=6.0)
+    (tmp_path / "runs" / "N40-v1").mkdir(parents=True)
+    (tmp_path / "runs" / "N40-v1" / "profiles.nc").write_text("stale")  # an earlier export's: not kept
+    deep.export(tmp_path / "N40-v1", tmp_path / "runs" / "N40-v1")
+    s = json.loads((tmp_path / "runs" / "N40-v1" / "summary.json").read_text())
+    assert s["regime"] == "steady" and s["intervals"]["mean_velocity"]["low"] < 2.0 < s["intervals"][
+        "mean_velocity"]["high"]
+    assert s["profiles"].startswith("none: ") and "0 snapshots" in s["profiles"]
+    assert not (tmp_path / "runs" / "N40-v1" / "profiles.nc").exists()
+
+
 def test_profiles_of_a_snapshot_equal_the_runners_own_profiles(tmp_path):
     """The profiles ``window_profiles`` computes from a dump are those the runner computes from the live
     state (``Snapshot.from_simulation``): same slabs, velocity, solids fraction and crystal-like fraction to

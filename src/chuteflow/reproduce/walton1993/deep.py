@@ -307,17 +307,23 @@ def export(run: str | Path, dest: str | Path, name: str | None = None,
         summary["base_traction"] = {**avg["base_traction"], "window": [avg["t_start"], avg["t_end"]],
                                     "over": "averaging window"}
         blocks = int(avg.get("blocks") or DEFAULT_BLOCKS)
-        whole, parts = window_profiles(run, avg["t_start"], avg["t_end"], blocks, cfg)
-        attrs = dict(diameter=p.diameter, steady_from=float(v["steady_from"]), regime="steady",
-                     samples=whole.samples, t_start_s=whole.t_start, t_end_s=whole.t_end,
-                     source="snapshots of the averaging window (chuteflow.reproduce.walton1993.deep)")
-        ds = _profile_dataset(whole)
-        ds.attrs.update(attrs)
-        write_dataset(ds, dest / "profiles.nc")
-        bds = blocks_dataset(parts, PROFILE_FIELDS)
-        bds.attrs.update(diameter=p.diameter, steady_from=float(v["steady_from"]), regime="steady",
-                         description="time-averaged profiles of consecutive blocks of the averaging window")
-        write_dataset(bds, dest / "profile_blocks.nc")
+        try:
+            whole, parts = window_profiles(run, avg["t_start"], avg["t_end"], blocks, cfg)
+        except ValueError as exc:  # the window's snapshots are gone (a run carried without them): no profiles
+            summary["profiles"] = f"none: {exc}"
+            for f in ("profiles.nc", "profile_blocks.nc"):
+                (dest / f).unlink(missing_ok=True)
+        else:
+            attrs = dict(diameter=p.diameter, steady_from=float(v["steady_from"]), regime="steady",
+                         samples=whole.samples, t_start_s=whole.t_start, t_end_s=whole.t_end,
+                         source="snapshots of the averaging window (chuteflow.reproduce.walton1993.deep)")
+            ds = _profile_dataset(whole)
+            ds.attrs.update(attrs)
+            write_dataset(ds, dest / "profiles.nc")
+            bds = blocks_dataset(parts, PROFILE_FIELDS)
+            bds.attrs.update(diameter=p.diameter, steady_from=float(v["steady_from"]), regime="steady",
+                             description="time-averaged profiles of consecutive blocks of the averaging window")
+            write_dataset(bds, dest / "profile_blocks.nc")
     else:
         summary["intervals"] = {}
         summary["averaging"] = None
