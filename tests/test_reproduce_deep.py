@@ -157,6 +157,10 @@ def test_profiles_of_a_snapshot_equal_the_runners_own_profiles(tmp_path):
         assert np.allclose(a, b, rtol=1e-12, atol=1e-15, equal_nan=True), name
     with pytest.raises(ValueError, match="fewer than the 2 blocks"):
         deep.window_profiles(run, 0.0, sim.time + 1.0, blocks=2)
+    # a window that had more snapshots than are left (a run carried without its earlier ones) is refused
+    every = cfg.output.snapshot_interval
+    with pytest.raises(ValueError, match=f"1 snapshots in .* of the 2 it had \\(one every {every:g} s\\)"):
+        deep.window_profiles(run, sim.time - 1e-6, sim.time + 2 * every, blocks=1)
 
 
 def test_state_of_names_the_start_and_refuses_others():

@@ -9,7 +9,8 @@ narrow where U wanders slowly: a description of the record, not yet a verdict). 
 claims) wait for the statistics of the audit issue, and are computed from these records once the runs reach
 their caps.  ``series/<case>.csv`` keeps the 0.1 s means of the record (U, flow height, largest overlap,
 the base plane's force F_x and F_z, the four layer velocities) so that the report can be rebuilt, and read,
-without the run directories.
+without the run directories: where a run's directory is missing, or holds a shorter record (a run started
+again on another machine), the kept series stands.
 """
 
 from __future__ import annotations
@@ -48,6 +49,16 @@ def series(run: Path) -> dict | None:
     return out
 
 
+def carried(name: str) -> dict | None:
+    """The 0.1 s means this report kept of a run (``series/<name>.csv``), None where it kept none: the record
+    of a run whose directory is not on this machine, or is shorter here (started again after a move)."""
+    path = HERE / "series" / f"{name}.csv"
+    if not path.is_file():
+        return None
+    data = np.atleast_2d(np.loadtxt(path, delimiter=",", skiprows=1))
+    return {"time": data[:, 0], **{c: data[:, i + 1] for i, c in enumerate(COLUMNS)}, "diameter": 1e-3}
+
+
 def relaxation(t: np.ndarray, u: np.ndarray) -> dict:
     """Least-squares U_inf + A exp(-t / tau_r) (the fit's 95 % intervals; see the module docstring)."""
     from scipy.optimize import curve_fit
@@ -73,18 +84,21 @@ def main(argv: list[str]) -> int:
     for name, n, k, _start, spread in make_cases.RUNS:
         cap = make_cases.EXTENDED.get(name, make_cases.CAP[n])  # the case's own cap (cases/<name>/config.toml)
         run = study / name
-        s = series(run)
+        s, kept = series(run), carried(name)
         # done: its summary is of a run to its duration, and that duration is the cap (a raised cap goes on)
         summary = json.loads((run / "summary.json").read_text()) if (run / "summary.json").is_file() else {}
         done = summary.get("stop_reason") == "duration" and \
             float((summary.get("config") or {}).get("run", {}).get("duration") or 0.0) >= cap - 1e-9
+        if kept is not None and (s is None or kept["time"][-1] > s["time"][-1]):
+            s, done = kept, bool(kept["time"][-1] >= cap - 1.0)  # the longer record is the one kept here
+        elif s is not None:
+            header = ",".join(("time_s",) + COLUMNS)
+            np.savetxt(HERE / "series" / f"{name}.csv", np.column_stack([s["time"]] + [s[c] for c in COLUMNS]),
+                       delimiter=",", header=header, comments="", fmt="%.6g")
         if s is None:
             rows.append(f"| {name} | {n:g} | x{k:g} | {spread:g} | 0 / {cap:g} s | not started | | | | | |")
             continue
         t, u = s["time"], s["mean_velocity"]
-        header = ",".join(("time_s",) + COLUMNS)
-        np.savetxt(HERE / "series" / f"{name}.csv", np.column_stack([t] + [s[c] for c in COLUMNS]), delimiter=",",
-                   header=header, comments="", fmt="%.6g")
         fit = relaxation(t, u)
         last = t >= t[-1] - 10.0
         state = "done" if done else "running"

@@ -14,7 +14,8 @@ It writes ``verdicts.md`` (one row per finished run) and ``runs/<case>/`` (``dee
 of the study over its averaging window, with the profiles of that window's snapshots), which
 ``chuteflow reproduce walton1993 --report-only --deep docs/walton1993/deep/runs`` reads in place of the
 study's own deep beds.  A run still going to its cap (one whose cap was raised) keeps its older row of
-``verdicts.md``, marked as running, and its older export; a run not yet started has no row.
+``verdicts.md``, marked as running, and its older export; a run not yet started has no row.  A finished run
+whose directory is not on this machine keeps its row and export as they are (its export reached its cap).
 """
 
 from __future__ import annotations
@@ -43,6 +44,15 @@ def finished(run: Path, cap: float) -> bool:
 
 
 RUNNING = " (running to its {cap:g} s cap: the row of its shorter record)"
+
+
+def exported_to(name: str, cap: float) -> bool:
+    """Whether ``runs/<name>/`` holds the export of a record up to the cap (s): its row stands as it is where
+    the run's directory is not on this machine (or its run was started again, and is shorter here)."""
+    import json
+
+    path = HERE / "runs" / name / "summary.json"
+    return path.is_file() and float(json.loads(path.read_text()).get("record") or 0.0) >= cap - 1.0
 
 
 def older_rows(path: Path) -> dict[str, str]:
@@ -144,7 +154,8 @@ def main(argv: list[str] | None = None) -> int:
         cap = Config.from_toml(HERE / "cases" / name / "config.toml").run.duration
         if not finished(study / name, cap):
             if name in older:
-                lines.append(older[name].replace(f"| {name} |", f"| {name}{RUNNING.format(cap=cap)} |", 1))
+                lines.append(older[name] if exported_to(name, cap) else
+                             older[name].replace(f"| {name} |", f"| {name}{RUNNING.format(cap=cap)} |", 1))
             continue
         v = verdict(study / name)
         try:
