@@ -19,6 +19,18 @@ TINY = {"particles": {"per_area": 2.0}, "chute": {"length": 0.005, "width": 0.00
                    "checkpoint_interval": 1.0, "vtu": False}}
 
 
+def _same_as_a_direct_run(case_dir, duration: float, direct):
+    """Assert that the continued run in ``case_dir`` ended in the state of a run of ``duration`` s from the start
+    (run into ``direct``, returned)."""
+    run_case(Config.from_dict({**TINY, "run": {**TINY["run"], "duration": duration}}), direct, quiet=True)
+    a, _, _ = load_checkpoint(case_dir / "checkpoint.h5")
+    b, _, _ = load_checkpoint(direct / "checkpoint.h5")
+    assert a.step == b.step > 0
+    for name in ("pos", "vel", "omg", "force"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    return direct
+
+
 def test_a_study_continues_the_realisations_that_ran_out_of_time_bit_for_bit(tmp_path):
     """With ``extend`` = 2, a realisation undecided at 0.02 s continues from its checkpoint to 0.04 s and takes
     its row; its state then equals a run of 0.04 s from the start.  One held to a run.min_duration is not
@@ -44,13 +56,7 @@ def test_a_study_continues_the_realisations_that_ran_out_of_time_bit_for_bit(tmp
     new, old = next(iter(continues.items()))
     s_new = json.loads((out / "cases" / new / "summary.json").read_text())
     assert s_new["config"]["run"]["duration"] == 0.04 and s_new["stop_reason"] == "duration"
-    direct = tmp_path / "direct"
-    run_case(Config.from_dict({**TINY, "run": {**TINY["run"], "duration": 0.04}}), direct, quiet=True)
-    a, _, _ = load_checkpoint(out / "cases" / new / "checkpoint.h5")
-    b, _, _ = load_checkpoint(direct / "checkpoint.h5")
-    assert a.step == b.step > 0
-    for name in ("pos", "vel", "omg", "force"):
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    direct = _same_as_a_direct_run(out / "cases" / new, 0.04, tmp_path / "direct")
     s_direct = json.loads((direct / "summary.json").read_text())
     assert s_new["final_mean_velocity"] == s_direct["final_mean_velocity"]
     # the run it continues is left as it was
@@ -90,13 +96,7 @@ def test_a_study_continues_a_continued_run_that_ran_out_of_time_again_up_to_its_
     assert [e["label"] for e in entries] == ["a to 0.04 s", "a to 0.08 s"]
     assert [e["run.duration"] for e in entries] == [0.04, 0.08] and len(continues) == 2
     last = next(k for k, v in continues.items() if v in continues)  # the link whose run continues a continuation
-    direct = tmp_path / "direct"
-    run_case(Config.from_dict({**TINY, "run": {**TINY["run"], "duration": 0.08}}), direct, quiet=True)
-    a, _, _ = load_checkpoint(out / "cases" / last / "checkpoint.h5")
-    b, _, _ = load_checkpoint(direct / "checkpoint.h5")
-    assert a.step == b.step > 0
-    for name in ("pos", "vel", "omg", "force"):
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    _same_as_a_direct_run(out / "cases" / last, 0.08, tmp_path / "direct")
     # one pass lists the first link only; a report without running keeps the chain's last finished run
     assert [e["label"] for e in continuations(spec, out, 2.0, passes=1)[0]] == ["a to 0.04 s"]
     run_study("T", settings, spec, out, report, console=Console(quiet=True), quiet=True, report_only=True)
