@@ -212,7 +212,8 @@ def run_study(title: str, settings, spec: SweepSpec, out: Path, report: Callable
     finished so far (the others are listed as pending and their claims inconclusive or not tested);
     ``ensemble``: every case on the GPU engine, all in one ensemble process (``run_sweep(ensemble=True)``;
     other case keys than the CPU study's, so keep the two apart with ``out``).  With ``settings.extend``, the
-    realisations that ran out of time then continue to ``extend`` x their run.duration (:func:`continuations`;
+    realisations that ran out of time then continue to ``extend`` x their run.duration, and those that run out
+    again so on, up to ``settings.passes`` times (default 1) (:func:`continuations`;
     ``settings.extendable(case)``, where given, says which may)."""
     factor, keep = getattr(settings, "extend", None), getattr(settings, "extendable", None)
     passes = int(getattr(settings, "passes", 1) or 1)
