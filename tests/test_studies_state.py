@@ -17,12 +17,14 @@ KEPT = ["sweep.json", "cases/a/case.json", "cases/a/config.toml", "cases/a/summa
         "cases/b/case.json", "cases/b/checkpoint.h5"]
 LEFT = ["cases/a/.chuteflow.lock", "cases/a/.lock", "cases/a/snapshots/dump.0000000000.lammpstrj",
         "cases/a/snapshots/summary.json", "cases/a/process.log", "cases/b/checkpoint.h5.tmp",
-        "cases/c/checkpoint.h5", "cases/c/timeseries.nc"]
+        "cases/c/checkpoint.h5", "cases/c/timeseries.nc", "cases/h/checkpoint.h5", "cases/h/timeseries.nc"]
 #: a run that ran out of time (a) may continue: its checkpoint goes along; one that ended at its verdict (c)
 #: goes on no further: its summary and profiles go along, its checkpoint and time series stay behind
+#: nor one held to a run.min_duration (h: an arrest realisation's horizon), which is never continued
 SUMMARIES = {"cases/a/summary.json": '{"stop_reason": "duration"}',
-             "cases/c/summary.json": '{"stop_reason": "averaged"}'}
-KEPT += ["cases/c/summary.json", "cases/c/profiles.nc", "cases/c/case.json"]
+             "cases/c/summary.json": '{"stop_reason": "averaged"}',
+             "cases/h/summary.json": '{"stop_reason": "duration", "config": {"run": {"min_duration": 30.0}}}'}
+KEPT += ["cases/c/summary.json", "cases/c/profiles.nc", "cases/c/case.json", "cases/h/summary.json"]
 
 
 def _run(tmp: Path, what: str, studies: Path) -> str:
@@ -44,7 +46,7 @@ def test_save_keeps_what_a_resume_reads_and_restore_fills_only_missing_studies(t
         (studies / "demo" / rel).write_text(SUMMARIES.get(rel, rel))
     out = _run(tmp_path, "save", studies)
     state = tmp_path / "docs" / "studies" / "state" / "demo"
-    assert "demo: 2 finished records, 2 checkpoints" in out
+    assert "demo: 3 finished records, 2 checkpoints" in out
     assert sorted(str(p.relative_to(state)) for p in state.rglob("*") if p.is_file()) == sorted(KEPT)
     assert all((state / rel).read_text() == SUMMARIES.get(rel, rel) for rel in KEPT)
 

@@ -8,8 +8,9 @@
 # the checkpoint (a run resumes from it bit for bit, and a finished one that ran out of time continues from it).
 # Snapshots, dumps and lock files are left behind: the first two are outputs, and a lock would hold a run that is
 # no longer running.  A run that ended at its verdict (summary.json's stop_reason other than "duration") goes
-# on no further, so its checkpoint and time series stay behind too (its summary holds the verdict's evidence);
-# one that ran out of time keeps both, for a continuation. `save` writes a folder anew (rsync --delete semantics by hand) so that a case that has
+# on no further, so its checkpoint and time series stay behind too (its summary holds the verdict's evidence),
+# and so does one held to a run.min_duration (a horizon of its own, never continued); one that ran out of time
+# keeps both, for a continuation. `save` writes a folder anew (rsync --delete semantics by hand) so that a case that has
 # since moved on replaces its older state; unchanged files are unchanged blobs for git.
 set -eu
 HERE="$(cd "$(dirname "$0")" && pwd)"
@@ -28,7 +29,8 @@ copy_kept() {  # copy_kept SRC DEST: the kept files of SRC's tree into DEST, the
     cp -p "$src/$rel" "$dest/$rel"
   done
   find "$dest" -name summary.json -print0 | while IFS= read -r -d '' f; do
-    if python3 -c 'import json, sys; sys.exit(json.load(open(sys.argv[1])).get("stop_reason") == "duration")' "$f"
+    if python3 -c 'import json, sys; s = json.load(open(sys.argv[1]))
+sys.exit(s.get("stop_reason") == "duration" and (s.get("config") or {}).get("run", {}).get("min_duration") is None)' "$f"
     then rm -f "$(dirname "$f")/checkpoint.h5" "$(dirname "$f")/timeseries.nc"; fi
   done
 }
