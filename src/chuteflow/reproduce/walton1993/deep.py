@@ -242,9 +242,10 @@ def window_profiles(run: str | Path, t_start: float, t_end: float, blocks: int =
         raise ValueError(f"{run}: {len(frames)} snapshots in [{t_start:g}, {t_end:g}] s, fewer than the "
                          f"{blocks} blocks asked for")
     every = cfg.output.snapshot_interval
-    if every and len(frames) < math.floor((t_end - t_start) / every + 1e-6):  # some are gone: not this window's
+    had = math.floor((t_end - t_start) / every + 1e-6) if every else 0
+    if len(frames) < had:  # some are gone (a run carried without them): not this window's profiles
         raise ValueError(f"{run}: {len(frames)} snapshots in [{t_start:g}, {t_end:g}] s, of the "
-                         f"{math.floor((t_end - t_start) / every + 1e-6)} it had (one every {every:g} s)")
+                         f"{had} it had (one every {every:g} s)")
     top = max(float(np.max(f.positions[:, 2] + f.radii)) for f in frames)
     prof = Profiles(top + 2 * p.diameter, cfg.output.bin_width, diameter=p.diameter, order=cfg.output.order)
     whole = ProfileAccumulator()
